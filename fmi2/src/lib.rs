@@ -1,0 +1,1 @@
+pub use fmi_sys::fmi2 as sys;

@@ -1,0 +1,1 @@
+//! Subspace identification (thesis chapter 2). Filled in by the identification work.

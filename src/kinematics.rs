@@ -1,0 +1,1 @@
+//! Kinematics framework (thesis 3.1-3.22).

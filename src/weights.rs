@@ -1,0 +1,1 @@
+//! Frequency weights (thesis 3.33-3.36).
