@@ -1,6 +1,20 @@
 //! mfosc: model-free operational-space control of robot manipulators (Saleem 2009),
 //! shipped as the FMI 2.0 Co-Simulation FMU `MfoscPlanar2R`.
+//!
+//! One module per concept: [`variables`] (the FMU interface), [`fmu`] (the model behind the
+//! shared FMI glue), [`controller`] (the sequence of a sample), [`excitation`],
+//! [`identification`], [`kinematics`], [`weights`].
 
+pub mod controller;
+pub mod excitation;
+pub mod fmu;
 pub mod identification;
 pub mod kinematics;
+pub mod variables;
 pub mod weights;
+
+/// The model the exported FMI functions serve.
+pub type FmuModel = fmu::MfoscPlanar2R;
+
+#[path = "../fmi2/src/fmi2_functions.rs"]
+mod fmi2_functions;

@@ -1,0 +1,470 @@
+//! One FMU instance: the FMI 2.0 Co-Simulation state machine, the value store, and the
+//! argument checks shared by every model. Everything here is safe Rust; the C boundary
+//! (pointers, panics) is in [`crate::export`].
+
+use crate::description::ModelInfo;
+use crate::logger::{LogStatus, Logger};
+use crate::variables::{Causality, Kind, Type, Values, Variability, VariableTable};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+/// What a model's callback reports when it succeeds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepStatus {
+    Ok,
+    /// Succeeded, with a warning already logged.
+    Warning,
+    /// The step could not be completed (state stepFailed); the reason is logged.
+    Discard,
+}
+
+/// A model error: logged by the glue and returned as fmi2Error (or fmi2Fatal).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct ModelError {
+    pub fatal: bool,
+    pub message: String,
+}
+
+impl ModelError {
+    pub fn error(message: impl Into<String>) -> Self {
+        ModelError { fatal: false, message: message.into() }
+    }
+    pub fn fatal(message: impl Into<String>) -> Self {
+        ModelError { fatal: true, message: message.into() }
+    }
+}
+
+pub type ModelResult = Result<StepStatus, ModelError>;
+
+/// What a model callback sees besides its values: the logger and why it is called.
+pub struct Context<'a> {
+    logger: &'a Logger,
+    /// A parameter was set since the last callback.
+    pub parameters_changed: bool,
+}
+
+impl Context<'_> {
+    /// A debug message in one of the model's log categories.
+    pub fn debug(&self, category: &str, message: &str) {
+        self.logger.log(LogStatus::Ok, category, message);
+    }
+    pub fn is_enabled(&self, category: &str) -> bool {
+        self.logger.is_enabled(category)
+    }
+    /// A warning; return [`StepStatus::Warning`] after it.
+    pub fn warning(&self, message: &str) {
+        self.logger.log(LogStatus::Warning, "", message);
+    }
+}
+
+/// A model that the glue turns into an FMU. The model owns its internal state; the glue owns
+/// the variables' values and the lifecycle.
+pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
+    fn info() -> &'static ModelInfo;
+    fn variables() -> &'static VariableTable;
+    /// A fresh model, as after fmi2Instantiate or fmi2Reset.
+    fn new() -> Self;
+    /// Compute the outputs from the current parameters and inputs (initialization mode, and
+    /// after inputs were set at a communication point when the model has direct feedthrough).
+    fn compute_outputs(&mut self, values: &mut Values, time: f64, ctx: &Context) -> ModelResult;
+    /// Leave initialization mode: parameters are final from here on.
+    fn exit_initialization(&mut self, values: &mut Values, time: f64, ctx: &Context) -> ModelResult;
+    /// Advance from `time` by `step` (> 0) and leave the outputs valid at `time + step`.
+    fn do_step(&mut self, values: &mut Values, time: f64, step: f64, ctx: &Context) -> ModelResult;
+
+    /// The model description generated from [`Model::info`] and [`Model::variables`].
+    fn description_xml() -> String {
+        crate::description::model_description(Self::info(), Self::variables())
+    }
+}
+
+/// The instance states of FMI 2.0 Co-Simulation (section 4.2.4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum State {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+impl State {
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Instantiated => "instantiated",
+            State::InitializationMode => "initializationMode",
+            State::StepComplete => "stepComplete",
+            State::StepFailed => "stepFailed",
+            State::Terminated => "terminated",
+            State::Error => "error",
+            State::Fatal => "fatal",
+        }
+    }
+}
+
+/// The states in which each group of functions may be called.
+pub mod allowed {
+    use super::State::{self, *};
+    pub const ANY_BUT_FATAL: &[State] =
+        &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
+    pub const SETUP: &[State] = &[Instantiated];
+    pub const EXIT_INIT: &[State] = &[InitializationMode];
+    pub const TERMINATE: &[State] = &[StepComplete, StepFailed];
+    pub const GET: &[State] = &[InitializationMode, StepComplete, StepFailed, Terminated, Error];
+    pub const SET: &[State] = &[Instantiated, InitializationMode, StepComplete];
+    pub const STEP: &[State] = &[StepComplete];
+    pub const STATUS: &[State] = &[StepComplete, StepFailed, Terminated];
+    pub const DERIVATIVES: &[State] = &[InitializationMode, StepComplete];
+}
+
+/// Everything that fmi2GetFMUstate saves: enough to continue bit for bit.
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Snapshot<M> {
+    pub model_identifier: String,
+    pub guid: String,
+    pub state: State,
+    pub time: f64,
+    pub values: Values,
+    pub outputs_stale: bool,
+    pub parameters_changed: bool,
+    pub model: M,
+}
+
+/// Relative tolerance for "this step starts where the last one ended".
+pub const TIME_TOLERANCE: f64 = 1e-9;
+
+pub struct Instance<M: Model> {
+    pub state: State,
+    pub logger: Logger,
+    pub values: Values,
+    pub model: M,
+    pub time: f64,
+    pub stop_time: Option<f64>,
+    /// Outputs must be recomputed before they are read (inputs or parameters changed).
+    outputs_stale: bool,
+    parameters_changed: bool,
+}
+
+/// A call refused before it reached the model: logged, returned as fmi2Error, state unchanged.
+#[derive(Debug, thiserror::Error)]
+pub enum CallError {
+    #[error("{function}: unknown value reference {vr}")]
+    UnknownVr { function: &'static str, vr: u32 },
+    #[error("{function}: value reference {vr} ({name}) is not of this type")]
+    WrongType { function: &'static str, vr: u32, name: String },
+    #[error("{function}: {name} (causality {causality}, variability {variability}) cannot be set in state {state}")]
+    NotSettable { function: &'static str, name: String, causality: &'static str, variability: &'static str, state: &'static str },
+    #[error("{function}: {name} = {value} is not a finite number")]
+    NotFinite { function: &'static str, name: String, value: f64 },
+    #[error("{function}: {name} = {value} is outside [{min}, {max}]")]
+    OutOfRange { function: &'static str, name: String, value: String, min: String, max: String },
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(logger: Logger) -> Self {
+        Instance {
+            state: State::Instantiated,
+            logger,
+            values: M::variables().start_values(),
+            model: M::new(),
+            time: 0.0,
+            stop_time: None,
+            outputs_stale: true,
+            parameters_changed: true,
+        }
+    }
+
+    pub fn log_error(&self, message: &str) {
+        self.logger.log(LogStatus::Error, "", message);
+    }
+
+    pub fn log_event(&self, message: &str) {
+        self.logger.log(LogStatus::Ok, "logEvents", message);
+    }
+
+    /// Map a model callback's result to a status, moving to error or fatal state on failure.
+    fn finish(&mut self, result: ModelResult) -> LogStatus {
+        match result {
+            Ok(StepStatus::Ok) => LogStatus::Ok,
+            Ok(StepStatus::Warning) => LogStatus::Warning,
+            Ok(StepStatus::Discard) => {
+                self.state = State::StepFailed;
+                LogStatus::Discard
+            }
+            Err(e) => {
+                let status = if e.fatal { LogStatus::Fatal } else { LogStatus::Error };
+                self.logger.log(status, "", &e.message);
+                self.state = if e.fatal { State::Fatal } else { State::Error };
+                status
+            }
+        }
+    }
+
+    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), CallError> {
+        if !start_time.is_finite() {
+            return Err(CallError::Invalid(format!("fmi2SetupExperiment: startTime {start_time} is not finite")));
+        }
+        if let Some(stop) = stop_time {
+            if !(stop >= start_time) {
+                return Err(CallError::Invalid(format!(
+                    "fmi2SetupExperiment: stopTime {stop} is before startTime {start_time}"
+                )));
+            }
+        }
+        self.time = start_time;
+        self.stop_time = stop_time;
+        Ok(())
+    }
+
+    pub fn enter_initialization(&mut self) -> LogStatus {
+        self.state = State::InitializationMode;
+        self.log_event(&format!("entered initialization mode at t = {}", self.time));
+        LogStatus::Ok
+    }
+
+    /// Recompute the outputs if inputs or parameters changed since they were last computed.
+    fn refresh_outputs(&mut self) -> LogStatus {
+        if !self.outputs_stale || !matches!(self.state, State::InitializationMode | State::StepComplete) {
+            return LogStatus::Ok;
+        }
+        let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };
+        let result = self.model.compute_outputs(&mut self.values, self.time, &ctx);
+        if result.is_ok() {
+            self.outputs_stale = false;
+            self.parameters_changed = false;
+        }
+        self.finish(result)
+    }
+
+    pub fn exit_initialization(&mut self) -> LogStatus {
+        let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };
+        let result = self.model.exit_initialization(&mut self.values, self.time, &ctx);
+        self.parameters_changed = false;
+        self.outputs_stale = M::info().direct_feedthrough;
+        let status = self.finish(result);
+        if status <= LogStatus::Warning {
+            self.state = State::StepComplete;
+            self.log_event(&format!("initialized at t = {}", self.time));
+        }
+        status
+    }
+
+    pub fn do_step(&mut self, current: f64, step: f64) -> Result<LogStatus, CallError> {
+        if !step.is_finite() || step <= 0.0 {
+            return Err(CallError::Invalid(format!("fmi2DoStep: communicationStepSize {step} must be positive and finite")));
+        }
+        let scale = self.time.abs().max(step).max(1.0);
+        if !current.is_finite() || (current - self.time).abs() > TIME_TOLERANCE * scale {
+            return Err(CallError::Invalid(format!(
+                "fmi2DoStep: currentCommunicationPoint {current} is not where the last step ended ({}); \
+                 this FMU does not roll back without fmi2SetFMUstate",
+                self.time
+            )));
+        }
+        let status = self.refresh_outputs();
+        if status > LogStatus::Warning {
+            return Ok(status);
+        }
+        let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };
+        let result = self.model.do_step(&mut self.values, self.time, step, &ctx);
+        let ok = result.is_ok();
+        let step_status = self.finish(result);
+        if ok {
+            self.time += step;
+            self.outputs_stale = M::info().direct_feedthrough;
+            self.parameters_changed = false;
+        }
+        Ok(step_status.max(status))
+    }
+
+    pub fn terminate(&mut self) -> LogStatus {
+        self.state = State::Terminated;
+        self.log_event(&format!("terminated at t = {}", self.time));
+        LogStatus::Ok
+    }
+
+    pub fn reset(&mut self) -> LogStatus {
+        self.state = State::Instantiated;
+        self.values = M::variables().start_values();
+        self.model = M::new();
+        self.time = 0.0;
+        self.stop_time = None;
+        self.outputs_stale = true;
+        self.parameters_changed = true;
+        self.log_event("reset to the instantiated state");
+        LogStatus::Ok
+    }
+
+    fn lookup(&self, function: &'static str, vr: u32, kind: Kind) -> Result<&'static crate::variables::ScalarVariable, CallError> {
+        let v = M::variables().get(vr).ok_or(CallError::UnknownVr { function, vr })?;
+        if v.kind() != kind {
+            return Err(CallError::WrongType { function, vr, name: v.name.clone() });
+        }
+        Ok(v)
+    }
+
+    /// Read values; `out[k]` receives the value of `vrs[k]`.
+    pub fn get<T: Copy>(&mut self, function: &'static str, kind: Kind, vrs: &[u32], out: &mut [T], read: impl Fn(&Values, usize) -> T) -> Result<LogStatus, CallError> {
+        for &vr in vrs {
+            self.lookup(function, vr, kind)?;
+        }
+        let status = self.refresh_outputs();
+        for (o, &vr) in out.iter_mut().zip(vrs) {
+            *o = read(&self.values, vr as usize);
+        }
+        Ok(status)
+    }
+
+    /// Check that a variable may be set now (FMI 2.0, section 4.2.4 and table 2.2.7).
+    fn check_settable(&self, function: &'static str, v: &crate::variables::ScalarVariable) -> Result<(), CallError> {
+        let d = &v.decl;
+        let ok = match (d.causality, d.variability, self.state) {
+            (_, Variability::Constant, _) => false,
+            (Causality::Parameter, Variability::Fixed, State::Instantiated | State::InitializationMode) => true,
+            (Causality::Parameter, Variability::Tunable, State::Instantiated | State::InitializationMode | State::StepComplete) => true,
+            (Causality::Input, _, State::Instantiated | State::InitializationMode | State::StepComplete) => true,
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(CallError::NotSettable {
+                function,
+                name: v.name.clone(),
+                causality: d.causality.name(),
+                variability: d.variability.name(),
+                state: self.state.name(),
+            })
+        }
+    }
+
+    /// Set Real values: all are checked (settable, finite, within min/max) before any is stored.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        const F: &str = "fmi2SetReal";
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = self.lookup(F, vr, Kind::Real)?;
+            self.check_settable(F, v)?;
+            if !x.is_finite() {
+                return Err(CallError::NotFinite { function: F, name: v.name.clone(), value: x });
+            }
+            if let Type::Real { min, max, .. } = v.decl.ty {
+                if min.is_some_and(|m| x < m) || max.is_some_and(|m| x > m) {
+                    return Err(CallError::OutOfRange {
+                        function: F,
+                        name: v.name.clone(),
+                        value: x.to_string(),
+                        min: min.map_or("-inf".into(), |m| m.to_string()),
+                        max: max.map_or("inf".into(), |m| m.to_string()),
+                    });
+                }
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            self.values.real[vr as usize] = x;
+            self.mark_changed(vr);
+        }
+        Ok(())
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        const F: &str = "fmi2SetInteger";
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let v = self.lookup(F, vr, Kind::Integer)?;
+            self.check_settable(F, v)?;
+            let range = match v.decl.ty {
+                Type::Integer { min, max, .. } => (min, max),
+                Type::Enumeration { ty, .. } if !ty.contains(x) => {
+                    return Err(CallError::Invalid(format!(
+                        "{F}: {} = {x} is not an item of enumeration {} ({})",
+                        v.name,
+                        ty.name,
+                        ty.items.iter().map(|(n, k, _)| format!("{n}={k}")).collect::<Vec<_>>().join(", ")
+                    )))
+                }
+                _ => (None, None),
+            };
+            if range.0.is_some_and(|m| x < m) || range.1.is_some_and(|m| x > m) {
+                return Err(CallError::OutOfRange {
+                    function: F,
+                    name: v.name.clone(),
+                    value: x.to_string(),
+                    min: range.0.map_or("-inf".into(), |m| m.to_string()),
+                    max: range.1.map_or("inf".into(), |m| m.to_string()),
+                });
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            self.values.integer[vr as usize] = x;
+            self.mark_changed(vr);
+        }
+        Ok(())
+    }
+
+    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        const F: &str = "fmi2SetBoolean";
+        for &vr in vrs {
+            let v = self.lookup(F, vr, Kind::Boolean)?;
+            self.check_settable(F, v)?;
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            self.values.boolean[vr as usize] = x;
+            self.mark_changed(vr);
+        }
+        Ok(())
+    }
+
+    fn mark_changed(&mut self, vr: u32) {
+        self.outputs_stale = true;
+        if M::variables().get(vr).is_some_and(|v| v.decl.causality == Causality::Parameter) {
+            self.parameters_changed = true;
+        }
+    }
+
+    pub fn snapshot(&self) -> Snapshot<M> {
+        let info = M::info();
+        Snapshot {
+            model_identifier: info.model_identifier.to_string(),
+            guid: info.guid(M::variables()),
+            state: self.state,
+            time: self.time,
+            values: self.values.clone(),
+            outputs_stale: self.outputs_stale,
+            parameters_changed: self.parameters_changed,
+            model: self.model.clone(),
+        }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot<M>) {
+        self.state = s.state;
+        self.time = s.time;
+        self.values = s.values.clone();
+        self.outputs_stale = s.outputs_stale;
+        self.parameters_changed = s.parameters_changed;
+        self.model = s.model.clone();
+    }
+
+    pub fn serialize(s: &Snapshot<M>) -> Result<Vec<u8>, CallError> {
+        postcard::to_stdvec(s).map_err(|e| CallError::Invalid(format!("fmi2SerializeFMUstate: {e}")))
+    }
+
+    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot<M>, CallError> {
+        let s: Snapshot<M> = postcard::from_bytes(bytes)
+            .map_err(|e| CallError::Invalid(format!("fmi2DeSerializeFMUstate: not a state of this FMU ({e})")))?;
+        let info = M::info();
+        if s.model_identifier != info.model_identifier || s.guid != info.guid(M::variables()) {
+            return Err(CallError::Invalid(format!(
+                "fmi2DeSerializeFMUstate: the state belongs to {} {}, not to this FMU",
+                s.model_identifier, s.guid
+            )));
+        }
+        if s.values.real.len() != M::variables().len() {
+            return Err(CallError::Invalid("fmi2DeSerializeFMUstate: corrupt state (wrong number of values)".into()));
+        }
+        Ok(s)
+    }
+}

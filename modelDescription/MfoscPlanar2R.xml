@@ -1,0 +1,356 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{a6b21310-c785-3252-a85d-70fce1b68a8d}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+  </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="Law" description="Control law synthesized at every sample">
+      <Enumeration>
+        <Item name="hinf" value="1" description="Operational-space H-infinity control (Theorem 3.1)"/>
+        <Item name="h2" value="2" description="Operational-space H2 control (Theorem 3.2)"/>
+        <Item name="robust" value="3" description="Robust H-infinity control with uncertainty weights (Theorem 3.3)"/>
+        <Item name="hybrid" value="4" description="Hybrid force/position control (Theorem 4.1)"/>
+        <Item name="impedance" value="5" description="Impedance control (Theorem 4.2)"/>
+        <Item name="bias_removal" value="6" description="Bias removal with joint-torque sensors (Proposition 5.1)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Lifecycle: instantiation, initialization, mode changes, termination"/>
+    <Category name="logStatusWarning" description="Messages sent with status fmi2Warning"/>
+    <Category name="logStatusDiscard" description="Messages sent with status fmi2Discard"/>
+    <Category name="logStatusError" description="Messages sent with status fmi2Error"/>
+    <Category name="logStatusFatal" description="Messages sent with status fmi2Fatal"/>
+    <Category name="logAll" description="Everything, including per-step debug messages"/>
+    <Category name="logSample" description="Per-sample diagnostics of the controller"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.01"/>
+  <ModelVariables>
+    <!-- index 1 -->
+    <ScalarVariable name="r[1]" valueReference="0" description="Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 2 -->
+    <ScalarVariable name="r[2]" valueReference="1" description="Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 3 -->
+    <ScalarVariable name="r[3]" valueReference="2" description="Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 4 -->
+    <ScalarVariable name="r[4]" valueReference="3" description="Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 5 -->
+    <ScalarVariable name="r[5]" valueReference="4" description="Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 6 -->
+    <ScalarVariable name="r[6]" valueReference="5" description="Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 7 -->
+    <ScalarVariable name="y[1]" valueReference="6" description="Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 8 -->
+    <ScalarVariable name="y[2]" valueReference="7" description="Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 9 -->
+    <ScalarVariable name="y[3]" valueReference="8" description="Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 10 -->
+    <ScalarVariable name="y[4]" valueReference="9" description="Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 11 -->
+    <ScalarVariable name="y[5]" valueReference="10" description="Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 12 -->
+    <ScalarVariable name="y[6]" valueReference="11" description="Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)" causality="input" variability="continuous">
+      <Real start="0.0"/>
+    </ScalarVariable>
+    <!-- index 13 -->
+    <ScalarVariable name="tau_g[1]" valueReference="12" description="Joint-torque sensor readings" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="tau_g[2]" valueReference="13" description="Joint-torque sensor readings" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="f[1]" valueReference="14" description="Measured end-effector force" causality="input" variability="continuous">
+      <Real unit="N" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="f[2]" valueReference="15" description="Measured end-effector force" causality="input" variability="continuous">
+      <Real unit="N" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="tau_opt[1]" valueReference="16" description="Torque command for this sample, saturated at tau_max" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 18 -->
+    <ScalarVariable name="tau_opt[2]" valueReference="17" description="Torque command for this sample, saturated at tau_max" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 19 -->
+    <ScalarVariable name="lambda" valueReference="18" description="Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 20 -->
+    <ScalarVariable name="mode" valueReference="19" description="0: excitation, 1: control" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 21 -->
+    <ScalarVariable name="gamma" valueReference="20" description="H-infinity bound used at this sample (0 in excitation)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 22 -->
+    <ScalarVariable name="gamma_min" valueReference="21" description="Smallest achievable gamma at this sample (3.29) (0 in excitation)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 23 -->
+    <ScalarVariable name="rank" valueReference="22" description="Numerical rank of the identification data (0 until the window is full)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="y_pred[1]" valueReference="23" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="y_pred[2]" valueReference="24" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="y_pred[3]" valueReference="25" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 27 -->
+    <ScalarVariable name="y_pred[4]" valueReference="26" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 28 -->
+    <ScalarVariable name="y_pred[5]" valueReference="27" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 29 -->
+    <ScalarVariable name="y_pred[6]" valueReference="28" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 30 -->
+    <ScalarVariable name="x[1]" valueReference="29" description="Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 31 -->
+    <ScalarVariable name="x[2]" valueReference="30" description="Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 32 -->
+    <ScalarVariable name="x[3]" valueReference="31" description="Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 33 -->
+    <ScalarVariable name="x[4]" valueReference="32" description="Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 34 -->
+    <ScalarVariable name="x[5]" valueReference="33" description="Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 35 -->
+    <ScalarVariable name="x[6]" valueReference="34" description="Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 36 -->
+    <ScalarVariable name="prediction_error" valueReference="35" description="Norm of the last y minus the prediction made for it (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+      <Real/>
+    </ScalarVariable>
+    <!-- index 37 -->
+    <ScalarVariable name="link_length[1]" valueReference="36" description="Link lengths of the planar 2R kinematics (6.8)" causality="parameter" variability="fixed">
+      <Real unit="m" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 38 -->
+    <ScalarVariable name="link_length[2]" valueReference="37" description="Link lengths of the planar 2R kinematics (6.8)" causality="parameter" variability="fixed">
+      <Real unit="m" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 39 -->
+    <ScalarVariable name="sample_time" valueReference="38" description="Controller sample time; communication steps must be whole multiples of it" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.01" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 40 -->
+    <ScalarVariable name="horizon" valueReference="39" description="Prediction horizon i (block rows of the Hankel matrices)" causality="parameter" variability="fixed">
+      <Integer start="10" min="1"/>
+    </ScalarVariable>
+    <!-- index 41 -->
+    <ScalarVariable name="window" valueReference="40" description="Identification window j (columns of the Hankel matrices)" causality="parameter" variability="fixed">
+      <Integer start="500" min="1"/>
+    </ScalarVariable>
+    <!-- index 42 -->
+    <ScalarVariable name="excitation_time" valueReference="41" description="Length of the excitation phase (PRBS, then settling)" causality="parameter" variability="fixed">
+      <Real unit="s" start="11.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 43 -->
+    <ScalarVariable name="excitation_amplitude[1]" valueReference="42" description="PRBS amplitude per joint" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="8.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 44 -->
+    <ScalarVariable name="excitation_amplitude[2]" valueReference="43" description="PRBS amplitude per joint" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="3.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 45 -->
+    <ScalarVariable name="excitation_seed" valueReference="44" description="Seed of the PRBS" causality="parameter" variability="fixed">
+      <Integer start="1" min="0"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="excitation_hold" valueReference="45" description="Time the PRBS holds each level (rounded to whole samples)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.05" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="settle_time" valueReference="46" description="Final part of the excitation with the PRBS off and the stiffer settle gains, so that control starts at rest" causality="parameter" variability="fixed">
+      <Real unit="s" start="3.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="taper_time" valueReference="47" description="Ramp of the PRBS amplitude down to zero, and of the hold gains up to the settle gains" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="joint_hold" valueReference="48" description="Add the joint-space hold kp (q0 - q) - kd qdot to the excitation (keeps the arm near q0)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 50 -->
+    <ScalarVariable name="hold_gains[1]" valueReference="49" description="[kp (N m/rad), kd (N m s/rad)] of the hold during the PRBS" causality="parameter" variability="fixed">
+      <Real start="30.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 51 -->
+    <ScalarVariable name="hold_gains[2]" valueReference="50" description="[kp (N m/rad), kd (N m s/rad)] of the hold during the PRBS" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 52 -->
+    <ScalarVariable name="settle_gains[1]" valueReference="51" description="[kp (N m/rad), kd (N m s/rad)] of the hold while settling" causality="parameter" variability="fixed">
+      <Real start="100.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 53 -->
+    <ScalarVariable name="settle_gains[2]" valueReference="52" description="[kp (N m/rad), kd (N m s/rad)] of the hold while settling" causality="parameter" variability="fixed">
+      <Real start="40.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 54 -->
+    <ScalarVariable name="tau_max[1]" valueReference="53" description="Actuator torque limits per joint" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="200.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 55 -->
+    <ScalarVariable name="tau_max[2]" valueReference="54" description="Actuator torque limits per joint" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="200.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 56 -->
+    <ScalarVariable name="law" valueReference="55" description="Control law after the excitation phase" causality="parameter" variability="fixed">
+      <Enumeration declaredType="Law" start="1"/>
+    </ScalarVariable>
+    <!-- index 57 -->
+    <ScalarVariable name="gamma_factor" valueReference="56" description="gamma = gamma_factor x max(gamma_min, sqrt(lambda_max(P)))" causality="parameter" variability="fixed">
+      <Real start="1.1" min="1.0"/>
+    </ScalarVariable>
+    <!-- index 58 -->
+    <ScalarVariable name="lambda_fixed" valueReference="57" description="Damping factor lambda of the DLS inverse (3.21)" causality="parameter" variability="fixed">
+      <Real start="5.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 59 -->
+    <ScalarVariable name="d_max" valueReference="58" description="Largest step of the clamped reference (3.12), (6.7)" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.05" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 60 -->
+    <ScalarVariable name="w1_position[1]" valueReference="59" description="Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
+      <Real start="10000.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 61 -->
+    <ScalarVariable name="w1_position[2]" valueReference="60" description="Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
+      <Real start="12.566370614359172" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 62 -->
+    <ScalarVariable name="w1_position[3]" valueReference="61" description="Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
+      <Real start="0.5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 63 -->
+    <ScalarVariable name="w1_velocity_gain" valueReference="62" description="Error weight W1 on the velocity rows (constant)" causality="parameter" variability="fixed">
+      <Real start="300.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 64 -->
+    <ScalarVariable name="w1_acceleration_gain" valueReference="63" description="Error weight W1 on the acceleration rows (constant)" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 65 -->
+    <ScalarVariable name="w2[1]" valueReference="64" description="Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 66 -->
+    <ScalarVariable name="w2[2]" valueReference="65" description="Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
+      <Real start="6.283185307179586" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 67 -->
+    <ScalarVariable name="w2[3]" valueReference="66" description="Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
+      <Real start="125.66370614359172" min="0.0"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="17"/>
+      <Unknown index="18"/>
+      <Unknown index="19"/>
+      <Unknown index="20"/>
+      <Unknown index="21"/>
+      <Unknown index="22"/>
+      <Unknown index="23"/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="28"/>
+      <Unknown index="29"/>
+      <Unknown index="30"/>
+      <Unknown index="31"/>
+      <Unknown index="32"/>
+      <Unknown index="33"/>
+      <Unknown index="34"/>
+      <Unknown index="35"/>
+      <Unknown index="36"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

@@ -1,0 +1,184 @@
+//! The plant as an FMI model: parameters in, one RK4-integrated communication step at a time.
+//!
+//! Sampling convention (the controller's, reading notes item 5): the torque input is held over
+//! each step [t, t + h); the outputs at t + h are the state at the end of the step, with qddot,
+//! tau_g and f evaluated under the torque that was held during it. No output depends directly
+//! on the input set at the same communication point (ModelStructure `dependencies=""`), except
+//! in initialization mode, where qddot and tau_g are evaluated under the current input.
+
+use crate::dynamics::{self, ArmParameters, ArmState, Wall};
+use crate::variables::*;
+use mfosc_fmi2::{
+    Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, Values, VariableTable,
+};
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+pub static INFO: ModelInfo = ModelInfo {
+    model_name: "Planar2RArm",
+    model_identifier: "Planar2RArm",
+    description: "Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall",
+    version: env!("CARGO_PKG_VERSION"),
+    log_categories: &[],
+    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 1e-3 },
+    direct_feedthrough: false,
+    enum_types: &[],
+};
+
+/// More substeps than this per communication step is refused (a typo in max_substep would
+/// otherwise hang the host).
+const MAX_SUBSTEPS_PER_STEP: f64 = 1e7;
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Planar2RArm {
+    params: ArmParameters,
+    state: ArmState,
+    /// Communication steps taken: the index of the noise sample.
+    steps: u64,
+}
+
+impl Planar2RArm {
+    fn read_parameters(v: &Values) -> Result<ArmParameters, ModelError> {
+        let wall = v.b(WALL_ENABLED).then(|| Wall {
+            normal: v.real2(WALL_NORMAL),
+            offset: v.r(WALL_OFFSET),
+            stiffness: v.r(WALL_STIFFNESS),
+            damping: v.r(WALL_DAMPING),
+        });
+        let p = ArmParameters {
+            link_length: v.real2(LINK_LENGTH),
+            link_mass: v.real2(LINK_MASS),
+            com_distance: v.real2(COM_DISTANCE),
+            link_inertia: v.real2(LINK_INERTIA),
+            payload_mass: v.r(PAYLOAD_MASS),
+            gravity: v.r(GRAVITY),
+            viscous_friction: v.real2(VISCOUS_FRICTION),
+            coulomb_friction: v.real2(COULOMB_FRICTION),
+            coulomb_velocity: v.r(COULOMB_VELOCITY),
+            wall,
+        };
+        p.validate().map_err(|e| ModelError::error(e.to_string()))?;
+        if !(v.r(MAX_SUBSTEP) > 0.0) {
+            return Err(ModelError::error(format!("parameter max_substep must be > 0, got {}", v.r(MAX_SUBSTEP))));
+        }
+        Ok(p.normalized())
+    }
+
+    /// Write every output from the state, under the torque `tau` (held during the last step).
+    fn publish(&self, v: &mut Values, tau: &Vector2<f64>) {
+        let p = &self.params;
+        let (q, qd) = (&self.state.q, &self.state.qdot);
+        let qdd = dynamics::acceleration(p, q, qd, tau);
+        let noise = [v.r(NOISE_STD_Q), v.r(NOISE_STD_QDOT), v.r(NOISE_STD_QDDOT)];
+        let seed = v.i(NOISE_SEED) as u64;
+        let clean = [q[0], q[1], qd[0], qd[1], qdd[0], qdd[1]];
+        for (k, (y, x)) in v.real_mut(Y).iter_mut().zip(clean).enumerate() {
+            let std = noise[k / 2];
+            *y = if std > 0.0 { x + std * gaussian(seed, self.steps, k as u64) } else { x };
+        }
+        v.real_mut(X_EE).copy_from_slice(dynamics::forward_kinematics(p, q).as_slice());
+        v.real_mut(TAU_G).copy_from_slice(dynamics::joint_torque_sensor(p, q, qd, tau).as_slice());
+        v.real_mut(F).copy_from_slice(dynamics::contact_force(p, q, qd).as_slice());
+        v.set_r(ENERGY, dynamics::kinetic_energy(p, q, qd) + dynamics::potential_energy(p, q));
+    }
+
+    fn start(&mut self, v: &Values) -> Result<(), ModelError> {
+        self.params = Self::read_parameters(v)?;
+        self.state = ArmState { q: v.real2(Q_START).into(), qdot: v.real2(QDOT_START).into() };
+        self.steps = 0;
+        Ok(())
+    }
+}
+
+/// Counter-based Gaussian noise: a pure function of (seed, step, channel), so that outputs are
+/// reproducible, restored FMU states continue identically, and there is no RNG state to save.
+/// SplitMix64 hashing and the Box-Muller transform.
+fn gaussian(seed: u64, step: u64, channel: u64) -> f64 {
+    fn splitmix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    let a = splitmix(seed ^ splitmix(step.wrapping_mul(16).wrapping_add(channel)));
+    let b = splitmix(a);
+    let u1 = ((a >> 11) as f64 + 0.5) / (1u64 << 53) as f64; // in (0, 1)
+    let u2 = (b >> 11) as f64 / (1u64 << 53) as f64;
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+impl Model for Planar2RArm {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn variables() -> &'static VariableTable {
+        static TABLE: OnceLock<VariableTable> = OnceLock::new();
+        TABLE.get_or_init(|| VariableTable::new(DECLARATIONS).expect("the Planar2RArm variable table is valid"))
+    }
+
+    fn new() -> Self {
+        Planar2RArm {
+            params: ArmParameters::default(),
+            state: ArmState { q: Vector2::zeros(), qdot: Vector2::zeros() },
+            steps: 0,
+        }
+    }
+
+    fn compute_outputs(&mut self, v: &mut Values, _time: f64, _ctx: &Context) -> ModelResult {
+        // Only initialization mode reaches here with changed values (no feedthrough).
+        self.start(v)?;
+        let tau = Vector2::from(v.real2(TAU));
+        self.publish(v, &tau);
+        Ok(StepStatus::Ok)
+    }
+
+    fn exit_initialization(&mut self, v: &mut Values, time: f64, ctx: &Context) -> ModelResult {
+        self.compute_outputs(v, time, ctx)
+    }
+
+    fn do_step(&mut self, v: &mut Values, time: f64, step: f64, _ctx: &Context) -> ModelResult {
+        let max_substep = v.r(MAX_SUBSTEP);
+        if step / max_substep > MAX_SUBSTEPS_PER_STEP {
+            return Err(ModelError::error(format!(
+                "fmi2DoStep: a step of {step} s needs more than {MAX_SUBSTEPS_PER_STEP:e} substeps of max_substep = {max_substep} s"
+            )));
+        }
+        let tau = Vector2::from(v.real2(TAU));
+        let next = dynamics::integrate(&self.params, &self.state, &tau, step, max_substep);
+        if !(next.q.iter().chain(next.qdot.iter()).all(|x| x.is_finite())) {
+            return Err(ModelError::error(format!(
+                "the arm's state became non-finite in the step from t = {time} (torque {:?}); the plant cannot continue",
+                tau.as_slice()
+            )));
+        }
+        self.state = next;
+        self.steps += 1;
+        self.publish(v, &tau);
+        Ok(StepStatus::Ok)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variable_table_is_valid() {
+        assert_eq!(Planar2RArm::variables().len(), 45);
+    }
+
+    #[test]
+    fn noise_is_standard_normal_and_reproducible() {
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|k| gaussian(7, k, 3)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        // Standard errors: 1/sqrt(n) = 0.0022 for the mean, sqrt(2/n) = 0.0032 for the variance.
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.015, "variance {var}");
+        assert_eq!(gaussian(7, 5, 3).to_bits(), gaussian(7, 5, 3).to_bits());
+        assert_ne!(gaussian(7, 5, 3), gaussian(8, 5, 3));
+    }
+}

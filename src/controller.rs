@@ -1,0 +1,278 @@
+//! The controller that sequences a sample (thesis Figure 6.1): read y and r, record the data,
+//! compute the torque, publish the diagnostics. Safe Rust, independent of FMI.
+//!
+//! A sample is computed by [`Controller::sample`] (pure: it may run several times while a
+//! master sets inputs) and committed once by [`Controller::commit`] when the communication
+//! step is taken.
+//!
+//! Sampling convention (reading notes, working formulation item 5): tau_k is held over
+//! [t_k, t_k+1); the y seen at t_k+1 is the measurement at the end of that interval, so the
+//! identification data pairs tau_k with the y of the next sample.
+
+use crate::excitation::{Excitation, ExcitationConfig};
+use crate::kinematics::{Kinematics, Planar2R};
+use crate::variables::MODE_EXCITATION;
+use serde::{Deserialize, Serialize};
+
+/// The control laws of the `law` parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Law {
+    Hinf = 1,
+    H2 = 2,
+    Robust = 3,
+    Hybrid = 4,
+    Impedance = 5,
+    BiasRemoval = 6,
+}
+
+impl Law {
+    pub fn from_value(v: i32) -> Option<Law> {
+        [Law::Hinf, Law::H2, Law::Robust, Law::Hybrid, Law::Impedance, Law::BiasRemoval].into_iter().find(|l| *l as i32 == v)
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Law::Hinf => "hinf",
+            Law::H2 => "h2",
+            Law::Robust => "robust",
+            Law::Hybrid => "hybrid",
+            Law::Impedance => "impedance",
+            Law::BiasRemoval => "bias_removal",
+        }
+    }
+}
+
+/// A first-order s-domain weight `gain (s + zero) / (s + pole)`, per channel.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FirstOrderWeight {
+    pub gain: f64,
+    pub zero: f64,
+    pub pole: f64,
+}
+
+/// Everything the controller is configured with, validated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ControllerConfig {
+    pub link_length: [f64; 2],
+    pub sample_time: f64,
+    pub horizon: usize,
+    pub window: usize,
+    pub excitation_time: f64,
+    pub settle_time: f64,
+    pub excitation: ExcitationConfig,
+    pub tau_max: [f64; 2],
+    pub law: Law,
+    pub gamma_factor: f64,
+    pub lambda_fixed: f64,
+    pub d_max: f64,
+    pub w1_position: FirstOrderWeight,
+    pub w1_velocity_gain: f64,
+    pub w1_acceleration_gain: f64,
+    pub w2: FirstOrderWeight,
+}
+
+/// A parameter the controller cannot work with.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("parameter {name} = {value} must be {requirement}")]
+    Invalid { name: &'static str, value: String, requirement: &'static str },
+    #[error("parameter law = {0} is not one of hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6")]
+    UnknownLaw(i32),
+}
+
+fn require(ok: bool, name: &'static str, value: impl ToString, requirement: &'static str) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid { name, value: value.to_string(), requirement })
+    }
+}
+
+impl ControllerConfig {
+    /// Check every parameter against what the controller needs; the message names it.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (k, &l) in self.link_length.iter().enumerate() {
+            require(l > 0.0 && l.is_finite(), ["link_length[1]", "link_length[2]"][k], l, "> 0")?;
+        }
+        require(self.sample_time > 0.0 && self.sample_time.is_finite(), "sample_time", self.sample_time, "> 0")?;
+        require(self.horizon >= 1, "horizon", self.horizon, ">= 1")?;
+        require(self.window >= 1, "window", self.window, ">= 1")?;
+        require(self.settle_time >= 0.0, "settle_time", self.settle_time, ">= 0")?;
+        require(
+            self.excitation_time >= self.settle_time,
+            "excitation_time",
+            self.excitation_time,
+            ">= settle_time (the PRBS runs for excitation_time - settle_time)",
+        )?;
+        require(
+            self.excitation.taper_time <= self.excitation_time - self.settle_time,
+            "taper_time",
+            self.excitation.taper_time,
+            "<= excitation_time - settle_time (the taper ends the PRBS part)",
+        )?;
+        for (k, &t) in self.tau_max.iter().enumerate() {
+            require(t > 0.0 && t.is_finite(), ["tau_max[1]", "tau_max[2]"][k], t, "> 0")?;
+        }
+        for (k, &a) in self.excitation.amplitude.iter().enumerate() {
+            require(
+                a <= self.tau_max[k],
+                ["excitation_amplitude[1]", "excitation_amplitude[2]"][k],
+                a,
+                "<= tau_max of its joint (the excitation must respect the torque limits)",
+            )?;
+        }
+        require(self.gamma_factor > 1.0, "gamma_factor", self.gamma_factor, "> 1 (gamma must exceed gamma_min)")?;
+        require(self.d_max > 0.0, "d_max", self.d_max, "> 0")?;
+        for (name, w) in [("w1_position", &self.w1_position), ("w2", &self.w2)] {
+            require(w.gain > 0.0 && w.zero >= 0.0 && w.pole >= 0.0, name, format!("{w:?}"), "[gain > 0, zero >= 0, pole >= 0]")?;
+            // Tustin maps s = -pole to z = (2 - pole dt)/(2 + pole dt): |z| < 1 for any pole >= 0;
+            // a pole at or beyond the Nyquist rate folds onto z <= 0.
+            require(
+                w.pole * self.sample_time < 2.0 && w.zero * self.sample_time < 2.0,
+                name,
+                format!("{w:?}"),
+                "zero and pole below 2 / sample_time (rad/s), where Tustin's map stays faithful",
+            )?;
+        }
+        require(self.w1_velocity_gain > 0.0, "w1_velocity_gain", self.w1_velocity_gain, "> 0")?;
+        require(self.w1_acceleration_gain > 0.0, "w1_acceleration_gain", self.w1_acceleration_gain, "> 0")?;
+        Ok(())
+    }
+}
+
+/// The inputs of one sample.
+#[derive(Clone, Copy, Debug)]
+pub struct Inputs<'a> {
+    /// [x_r; xdot_r; xddot_r]
+    pub r: &'a [f64],
+    /// [q; qdot; qddot]
+    pub y: &'a [f64],
+    pub tau_g: &'a [f64],
+    pub f: &'a [f64],
+}
+
+/// What a sample publishes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SampleOutput {
+    pub tau: [f64; 2],
+    pub lambda: f64,
+    pub mode: i32,
+    pub gamma: f64,
+    pub gamma_min: f64,
+    pub rank: i32,
+    pub y_pred: [f64; 6],
+    pub x: [f64; 6],
+    pub prediction_error: f64,
+    /// The torque hit tau_max on some joint.
+    pub saturated: bool,
+}
+
+/// A sample the controller refuses to compute.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SampleError {
+    #[error("input {name} = {value} is not finite")]
+    NonFiniteInput { name: String, value: f64 },
+}
+
+/// What happened at a committed sample that the environment should hear about.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// The excitation phase ended but the configured law cannot run in this build.
+    LawUnavailable(Law),
+}
+
+/// The controller of one FMU instance.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Controller {
+    pub config: ControllerConfig,
+    kinematics: Planar2R,
+    excitation: Excitation,
+    /// Samples committed so far.
+    k: u64,
+    /// The torque of the last committed sample (held over the interval that ends now).
+    last_tau: Option<[f64; 2]>,
+    /// Recorded (tau_k, y_{k+1}) pairs, oldest first, at most 2i + j - 1 (the Hankel data).
+    recorded: std::collections::VecDeque<([f64; 2], [f64; 6])>,
+    law_unavailable_reported: bool,
+}
+
+impl Controller {
+    pub fn new(config: ControllerConfig) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let capacity = 2 * config.horizon + config.window - 1;
+        Ok(Controller {
+            kinematics: Planar2R::new(config.link_length[0], config.link_length[1]),
+            excitation: Excitation::new(config.excitation.clone()),
+            k: 0,
+            last_tau: None,
+            recorded: std::collections::VecDeque::with_capacity(capacity),
+            law_unavailable_reported: false,
+            config,
+        })
+    }
+
+    /// Time since the start of the run, at the current sample.
+    pub fn time(&self) -> f64 {
+        self.k as f64 * self.config.sample_time
+    }
+
+    /// Samples committed so far.
+    pub fn samples(&self) -> u64 {
+        self.k
+    }
+
+    /// Identification data recorded so far: (tau_k, y_{k+1}) pairs, oldest first.
+    pub fn recorded(&self) -> impl Iterator<Item = &([f64; 2], [f64; 6])> {
+        self.recorded.iter()
+    }
+
+    /// Compute the sample at the current time from the inputs (no state changes).
+    pub fn sample(&self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
+        for (name, values) in [("r", inputs.r), ("y", inputs.y), ("tau_g", inputs.tau_g), ("f", inputs.f)] {
+            if let Some((i, &v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(SampleError::NonFiniteInput { name: format!("{name}[{}]", i + 1), value: v });
+            }
+        }
+        self.kinematics.operational_state(inputs.y, &mut out.x);
+        // The excitation torque, also after excitation_time until a control law exists: the
+        // PRBS is off by then and the settle gains hold the arm at rest.
+        let mut tau = [0.0; 2];
+        self.excitation.torque(self.time(), inputs.y, &mut tau);
+        out.saturated = false;
+        for (t, max) in tau.iter_mut().zip(self.config.tau_max) {
+            if t.abs() > max {
+                *t = t.clamp(-max, max);
+                out.saturated = true;
+            }
+        }
+        out.tau = tau;
+        out.mode = MODE_EXCITATION;
+        out.lambda = self.config.lambda_fixed;
+        out.gamma = 0.0;
+        out.gamma_min = 0.0;
+        out.rank = 0;
+        out.y_pred = [0.0; 6];
+        out.prediction_error = 0.0;
+        Ok(())
+    }
+
+    /// Commit the sample computed by [`Controller::sample`] for these inputs: record the data,
+    /// advance the excitation and the sample counter.
+    pub fn commit(&mut self, inputs: &Inputs, out: &SampleOutput) -> Option<Event> {
+        if let Some(tau) = self.last_tau {
+            let mut y = [0.0; 6];
+            y.copy_from_slice(inputs.y);
+            if self.recorded.len() == 2 * self.config.horizon + self.config.window - 1 {
+                self.recorded.pop_front();
+            }
+            self.recorded.push_back((tau, y));
+        }
+        self.last_tau = Some(out.tau);
+        self.excitation.commit(inputs.y);
+        self.k += 1;
+        if self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time && !self.law_unavailable_reported {
+            self.law_unavailable_reported = true;
+            return Some(Event::LawUnavailable(self.config.law));
+        }
+        None
+    }
+}

@@ -1,0 +1,217 @@
+//! `MfoscPlanar2R` as an FMI model: the parameters configure a [`Controller`], the inputs
+//! feed its samples, the outputs publish them.
+//!
+//! The controller has direct feedthrough: the torque at a communication point is computed
+//! from the inputs set at that point (no extra sample of delay). A communication step of m
+//! sample times commits m samples; the inputs are held over the internal ones, so a proper
+//! loop uses a communication step equal to `sample_time`.
+
+use crate::controller::{ConfigError, Controller, ControllerConfig, Event, FirstOrderWeight, Inputs, Law, SampleOutput};
+use crate::excitation::ExcitationConfig;
+use crate::variables::*;
+use mfosc_fmi2::{Block, Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, Values, VariableTable};
+use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
+
+pub static INFO: ModelInfo = ModelInfo {
+    model_name: "MfoscPlanar2R",
+    model_identifier: "MfoscPlanar2R",
+    description: "Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque",
+    version: env!("CARGO_PKG_VERSION"),
+    log_categories: &[("logSample", "Per-sample diagnostics of the controller")],
+    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 },
+    direct_feedthrough: true,
+    enum_types: &[&LAW_TYPE],
+};
+
+/// Relative tolerance for "the step is a whole multiple of sample_time".
+pub const STEP_MULTIPLE_TOLERANCE: f64 = 1e-9;
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct MfoscPlanar2R {
+    controller: Option<Controller>,
+    /// The sample computed for the current inputs, committed by the next doStep.
+    pending: Option<SampleOutput>,
+}
+
+fn weight(v: &Values, b: Block) -> FirstOrderWeight {
+    let w = v.real(b);
+    FirstOrderWeight { gain: w[0], zero: w[1], pole: w[2] }
+}
+
+/// Read and validate the configuration from the parameters.
+pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
+    let sample_time = v.r(SAMPLE_TIME);
+    let excitation_time = v.r(EXCITATION_TIME);
+    let settle_time = v.r(SETTLE_TIME);
+    let hold = v.r(EXCITATION_HOLD);
+    let law = Law::from_value(v.i(LAW)).ok_or(ConfigError::UnknownLaw(v.i(LAW)))?;
+    let config = ControllerConfig {
+        link_length: v.real2(LINK_LENGTH),
+        sample_time,
+        horizon: v.i(HORIZON).max(0) as usize,
+        window: v.i(WINDOW).max(0) as usize,
+        excitation_time,
+        settle_time,
+        excitation: ExcitationConfig {
+            amplitude: v.real(EXCITATION_AMPLITUDE).to_vec(),
+            seed: v.i(EXCITATION_SEED) as u32,
+            hold_samples: ((hold / sample_time).round() as u32).max(1),
+            prbs_end: excitation_time - settle_time,
+            taper_time: v.r(TAPER_TIME),
+            joint_hold: v.b(JOINT_HOLD),
+            hold_gains: v.real2(HOLD_GAINS),
+            settle_gains: v.real2(SETTLE_GAINS),
+        },
+        tau_max: v.real2(TAU_MAX),
+        law,
+        gamma_factor: v.r(GAMMA_FACTOR),
+        lambda_fixed: v.r(LAMBDA_FIXED),
+        d_max: v.r(D_MAX),
+        w1_position: weight(v, W1_POSITION),
+        w1_velocity_gain: v.r(W1_VELOCITY_GAIN),
+        w1_acceleration_gain: v.r(W1_ACCELERATION_GAIN),
+        w2: weight(v, W2),
+    };
+    config.validate()?;
+    Ok(config)
+}
+
+fn inputs(v: &Values) -> Inputs<'_> {
+    Inputs { r: v.real(R), y: v.real(Y), tau_g: v.real(TAU_G), f: v.real(F) }
+}
+
+fn publish(v: &mut Values, out: &SampleOutput) {
+    v.real_mut(TAU_OPT).copy_from_slice(&out.tau);
+    v.set_r(LAMBDA, out.lambda);
+    v.set_i(MODE, out.mode);
+    v.set_r(GAMMA, out.gamma);
+    v.set_r(GAMMA_MIN, out.gamma_min);
+    v.set_i(RANK, out.rank);
+    v.real_mut(Y_PRED).copy_from_slice(&out.y_pred);
+    v.real_mut(X).copy_from_slice(&out.x);
+    v.set_r(PREDICTION_ERROR, out.prediction_error);
+}
+
+/// The number of sample times in a communication step, or why it is not a whole number.
+pub fn samples_in_step(step: f64, sample_time: f64) -> Result<u64, String> {
+    let m = (step / sample_time).round();
+    if m < 1.0 || (step - m * sample_time).abs() > STEP_MULTIPLE_TOLERANCE * step {
+        return Err(format!(
+            "fmi2DoStep: the communication step {step} s is not a whole multiple of sample_time = {sample_time} s \
+             (the controller runs at a fixed rate; use a step of k x {sample_time} s)"
+        ));
+    }
+    Ok(m as u64)
+}
+
+impl MfoscPlanar2R {
+    fn controller(&mut self, v: &Values, ctx: &Context) -> Result<&mut Controller, ModelError> {
+        if ctx.parameters_changed || self.controller.is_none() {
+            let config = read_config(v).map_err(|e| ModelError::error(e.to_string()))?;
+            self.controller = Some(Controller::new(config).map_err(|e| ModelError::error(e.to_string()))?);
+        }
+        Ok(self.controller.as_mut().expect("just built"))
+    }
+}
+
+impl Model for MfoscPlanar2R {
+    fn info() -> &'static ModelInfo {
+        &INFO
+    }
+
+    fn variables() -> &'static VariableTable {
+        static TABLE: OnceLock<VariableTable> = OnceLock::new();
+        TABLE.get_or_init(|| VariableTable::new(DECLARATIONS).expect("the MfoscPlanar2R variable table is valid"))
+    }
+
+    fn new() -> Self {
+        MfoscPlanar2R { controller: None, pending: None }
+    }
+
+    fn compute_outputs(&mut self, v: &mut Values, _time: f64, ctx: &Context) -> ModelResult {
+        let controller = self.controller(v, ctx)?;
+        let mut out = SampleOutput::default();
+        controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+        publish(v, &out);
+        self.pending = Some(out);
+        Ok(StepStatus::Ok)
+    }
+
+    fn exit_initialization(&mut self, v: &mut Values, time: f64, ctx: &Context) -> ModelResult {
+        self.compute_outputs(v, time, ctx)
+    }
+
+    fn do_step(&mut self, v: &mut Values, _time: f64, step: f64, ctx: &Context) -> ModelResult {
+        let controller = self.controller.as_mut().ok_or_else(|| ModelError::error("fmi2DoStep before initialization"))?;
+        let m = samples_in_step(step, controller.config.sample_time).map_err(ModelError::error)?;
+        let mut status = StepStatus::Ok;
+        for s in 0..m {
+            let out = match (s, self.pending.take()) {
+                (0, Some(out)) => out,
+                _ => {
+                    let mut out = SampleOutput::default();
+                    controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+                    out
+                }
+            };
+            if let Some(Event::LawUnavailable(law)) = controller.commit(&inputs(v), &out) {
+                ctx.warning(&format!(
+                    "t = {:.6} s: the excitation phase is over, but control law '{}' is not available in this build yet; \
+                     the controller keeps holding the arm with the settle gains (mode stays 0)",
+                    controller.time(),
+                    law.name()
+                ));
+                status = StepStatus::Warning;
+            }
+            if ctx.is_enabled("logSample") {
+                ctx.debug("logSample", &format!("sample {} tau = {:?} saturated = {}", controller.samples(), out.tau, out.saturated));
+            }
+            publish(v, &out);
+        }
+        Ok(status)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn variable_table_is_valid() {
+        assert_eq!(MfoscPlanar2R::variables().len(), 67);
+    }
+
+    #[test]
+    fn start_values_give_a_valid_configuration() {
+        let v = MfoscPlanar2R::variables().start_values();
+        read_config(&v).unwrap();
+    }
+
+    #[test]
+    fn steps_must_be_whole_multiples_of_the_sample_time() {
+        assert_eq!(samples_in_step(0.10000000000000003, 0.1), Ok(1));
+        assert_eq!(samples_in_step(0.01, 0.001), Ok(10));
+        assert_eq!(samples_in_step(0.3, 0.1), Ok(3));
+        assert!(samples_in_step(0.15, 0.1).is_err());
+        assert!(samples_in_step(0.0004, 0.001).is_err());
+        assert!(samples_in_step(0.1 * (1.0 + 1e-7), 0.1).is_err());
+    }
+
+    #[test]
+    fn impossible_parameters_are_named() {
+        let mut v = MfoscPlanar2R::variables().start_values();
+        v.real_mut(EXCITATION_AMPLITUDE)[0] = 500.0;
+        let e = read_config(&v).unwrap_err().to_string();
+        assert!(e.contains("excitation_amplitude[1]"), "{e}");
+        let mut v = MfoscPlanar2R::variables().start_values();
+        v.set_r(SETTLE_TIME, 20.0);
+        assert!(read_config(&v).unwrap_err().to_string().contains("excitation_time"));
+        let mut v = MfoscPlanar2R::variables().start_values();
+        v.set_r(GAMMA_FACTOR, 1.0);
+        assert!(read_config(&v).unwrap_err().to_string().contains("gamma_factor"));
+        let mut v = MfoscPlanar2R::variables().start_values();
+        v.set_i(LAW, 9);
+        assert!(matches!(read_config(&v), Err(ConfigError::UnknownLaw(9))));
+    }
+}

@@ -1,0 +1,178 @@
+//! The variables of `MfoscPlanar2R`: the one source of truth from which the model
+//! description, the value store and the argument checks are derived.
+
+use mfosc_fmi2::variables::{Block, Causality as C, Declaration, EnumType, Type, Variability as V};
+
+// Inputs
+pub const R: Block = Block::array(0, 6);
+pub const Y: Block = Block::array(6, 6);
+pub const TAU_G: Block = Block::array(12, 2);
+pub const F: Block = Block::array(14, 2);
+// Outputs
+pub const TAU_OPT: Block = Block::array(16, 2);
+pub const LAMBDA: Block = Block::scalar(18);
+pub const MODE: Block = Block::scalar(19);
+pub const GAMMA: Block = Block::scalar(20);
+pub const GAMMA_MIN: Block = Block::scalar(21);
+pub const RANK: Block = Block::scalar(22);
+pub const Y_PRED: Block = Block::array(23, 6);
+pub const X: Block = Block::array(29, 6);
+pub const PREDICTION_ERROR: Block = Block::scalar(35);
+// Parameters
+pub const LINK_LENGTH: Block = Block::array(36, 2);
+pub const SAMPLE_TIME: Block = Block::scalar(38);
+pub const HORIZON: Block = Block::scalar(39);
+pub const WINDOW: Block = Block::scalar(40);
+pub const EXCITATION_TIME: Block = Block::scalar(41);
+pub const EXCITATION_AMPLITUDE: Block = Block::array(42, 2);
+pub const EXCITATION_SEED: Block = Block::scalar(44);
+pub const EXCITATION_HOLD: Block = Block::scalar(45);
+pub const SETTLE_TIME: Block = Block::scalar(46);
+pub const TAPER_TIME: Block = Block::scalar(47);
+pub const JOINT_HOLD: Block = Block::scalar(48);
+pub const HOLD_GAINS: Block = Block::array(49, 2);
+pub const SETTLE_GAINS: Block = Block::array(51, 2);
+pub const TAU_MAX: Block = Block::array(53, 2);
+pub const LAW: Block = Block::scalar(55);
+pub const GAMMA_FACTOR: Block = Block::scalar(56);
+pub const LAMBDA_FIXED: Block = Block::scalar(57);
+pub const D_MAX: Block = Block::scalar(58);
+pub const W1_POSITION: Block = Block::array(59, 3);
+pub const W1_VELOCITY_GAIN: Block = Block::scalar(62);
+pub const W1_ACCELERATION_GAIN: Block = Block::scalar(63);
+pub const W2: Block = Block::array(64, 3);
+
+/// The control laws (`law`), thesis chapters 3, 4 and 5.
+pub static LAW_TYPE: EnumType = EnumType {
+    name: "Law",
+    description: "Control law synthesized at every sample",
+    items: &[
+        ("hinf", 1, "Operational-space H-infinity control (Theorem 3.1)"),
+        ("h2", 2, "Operational-space H2 control (Theorem 3.2)"),
+        ("robust", 3, "Robust H-infinity control with uncertainty weights (Theorem 3.3)"),
+        ("hybrid", 4, "Hybrid force/position control (Theorem 4.1)"),
+        ("impedance", 5, "Impedance control (Theorem 4.2)"),
+        ("bias_removal", 6, "Bias removal with joint-torque sensors (Proposition 5.1)"),
+    ],
+};
+
+/// Values of `mode`.
+pub const MODE_EXCITATION: i32 = 0;
+pub const MODE_CONTROL: i32 = 1;
+
+const fn unit(u: &'static str) -> Option<&'static str> {
+    if u.is_empty() {
+        None
+    } else {
+        Some(u)
+    }
+}
+
+const fn input(name: &'static str, block: Block, u: &'static str, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Real { start: Some(&[0.0]), min: None, max: None, unit: unit(u) },
+        causality: C::Input,
+        variability: V::Continuous,
+        description,
+    }
+}
+
+const fn out(name: &'static str, block: Block, u: &'static str, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Real { start: None, min: None, max: None, unit: unit(u) },
+        causality: C::Output,
+        variability: V::Discrete,
+        description,
+    }
+}
+
+const fn int_out(name: &'static str, block: Block, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Integer { start: None, min: None, max: None },
+        causality: C::Output,
+        variability: V::Discrete,
+        description,
+    }
+}
+
+/// A fixed Real parameter; `min` is inclusive (FMI semantics); strict bounds are checked by
+/// the model with a message.
+const fn par(name: &'static str, block: Block, start: &'static [f64], min: Option<f64>, u: &'static str, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Real { start: Some(start), min, max: None, unit: unit(u) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description,
+    }
+}
+
+const fn int_par(name: &'static str, block: Block, start: &'static [i32], min: i32, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Integer { start: Some(start), min: Some(min), max: None },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description,
+    }
+}
+
+pub const DECLARATIONS: &[Declaration] = &[
+    input("r", R, "", "Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)"),
+    input("y", Y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)"),
+    input("tau_g", TAU_G, "N.m", "Joint-torque sensor readings"),
+    input("f", F, "N", "Measured end-effector force"),
+    out("tau_opt", TAU_OPT, "N.m", "Torque command for this sample, saturated at tau_max"),
+    out("lambda", LAMBDA, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
+    int_out("mode", MODE, "0: excitation, 1: control"),
+    out("gamma", GAMMA, "", "H-infinity bound used at this sample (0 in excitation)"),
+    out("gamma_min", GAMMA_MIN, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
+    int_out("rank", RANK, "Numerical rank of the identification data (0 until the window is full)"),
+    out("y_pred", Y_PRED, "", "One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)"),
+    out("x", X, "", "Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)"),
+    out("prediction_error", PREDICTION_ERROR, "", "Norm of the last y minus the prediction made for it (0 until a predictor exists)"),
+    par("link_length", LINK_LENGTH, &[1.0], Some(0.0), "m", "Link lengths of the planar 2R kinematics (6.8)"),
+    par("sample_time", SAMPLE_TIME, &[0.01], Some(0.0), "s", "Controller sample time; communication steps must be whole multiples of it"),
+    int_par("horizon", HORIZON, &[10], 1, "Prediction horizon i (block rows of the Hankel matrices)"),
+    int_par("window", WINDOW, &[500], 1, "Identification window j (columns of the Hankel matrices)"),
+    par("excitation_time", EXCITATION_TIME, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
+    par("excitation_amplitude", EXCITATION_AMPLITUDE, &[8.0, 3.0], Some(0.0), "N.m", "PRBS amplitude per joint"),
+    int_par("excitation_seed", EXCITATION_SEED, &[1], 0, "Seed of the PRBS"),
+    par("excitation_hold", EXCITATION_HOLD, &[0.05], Some(0.0), "s", "Time the PRBS holds each level (rounded to whole samples)"),
+    par("settle_time", SETTLE_TIME, &[3.0], Some(0.0), "s", "Final part of the excitation with the PRBS off and the stiffer settle gains, so that control starts at rest"),
+    par("taper_time", TAPER_TIME, &[0.5], Some(0.0), "s", "Ramp of the PRBS amplitude down to zero, and of the hold gains up to the settle gains"),
+    Declaration {
+        name: "joint_hold",
+        block: JOINT_HOLD,
+        ty: Type::Boolean { start: Some(&[true]) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Add the joint-space hold kp (q0 - q) - kd qdot to the excitation (keeps the arm near q0)",
+    },
+    par("hold_gains", HOLD_GAINS, &[30.0, 10.0], Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold during the PRBS"),
+    par("settle_gains", SETTLE_GAINS, &[100.0, 40.0], Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold while settling"),
+    par("tau_max", TAU_MAX, &[200.0], Some(0.0), "N.m", "Actuator torque limits per joint"),
+    Declaration {
+        name: "law",
+        block: LAW,
+        ty: Type::Enumeration { ty: &LAW_TYPE, start: Some(1) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Control law after the excitation phase",
+    },
+    par("gamma_factor", GAMMA_FACTOR, &[1.1], Some(1.0), "", "gamma = gamma_factor x max(gamma_min, sqrt(lambda_max(P)))"),
+    par("lambda_fixed", LAMBDA_FIXED, &[5.0], Some(0.0), "", "Damping factor lambda of the DLS inverse (3.21)"),
+    par("d_max", D_MAX, &[0.05], Some(0.0), "m", "Largest step of the clamped reference (3.12), (6.7)"),
+    par("w1_position", W1_POSITION, &[1e4, 12.566370614359172, 0.5], Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+    par("w1_velocity_gain", W1_VELOCITY_GAIN, &[300.0], Some(0.0), "", "Error weight W1 on the velocity rows (constant)"),
+    par("w1_acceleration_gain", W1_ACCELERATION_GAIN, &[1.0], Some(0.0), "", "Error weight W1 on the acceleration rows (constant)"),
+    par("w2", W2, &[1.0, 6.283185307179586, 125.66370614359172], Some(0.0), "", "Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+];
