@@ -215,3 +215,16 @@ mod tests {
         assert!(matches!(read_config(&v), Err(ConfigError::UnknownLaw(9))));
     }
 }
+
+#[cfg(test)]
+mod description_tests {
+    use super::*;
+
+    /// The checked-in model description is the one generated from the variables: a change to
+    /// the variables must come with `cargo run -p fmu-build -- --update` and a reviewed diff.
+    #[test]
+    fn checked_in_model_description_is_current() {
+        let checked_in = include_str!("../modelDescription/MfoscPlanar2R.xml");
+        assert!(MfoscPlanar2R::description_xml() == checked_in, "modelDescription/MfoscPlanar2R.xml is stale: run `cargo run -p fmu-build -- --update`");
+    }
+}

@@ -12,30 +12,23 @@ The sensor output tau_g is the joint torque including gravity, as thesis (5.1) u
 = M qdd + C qdot = M qdd + nle - g_pin, where nle = rnea(q, qdot, 0) = C qdot + g_pin.
 """
 import shutil
-from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
-FMU_PATH = ROOT / "target" / "fmu" / "Planar2RArm.fmu"
+import fmpy
+import numpy as np
+import pinocchio as pin
+from fmpy.fmi2 import FMU2Slave
 
-# The only skip condition: the FMU has not been built. Missing Python packages are errors.
-if not FMU_PATH.is_file():
-    pytest.skip(f"{FMU_PATH} does not exist yet (build it with `cargo run -p fmu-build`)",
-                allow_module_level=True)
-
-import fmpy  # noqa: E402
-import numpy as np  # noqa: E402
-import pinocchio as pin  # noqa: E402
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
-
-from planar2r_urdf import planar2r_urdf  # noqa: E402
+from conftest import PLANT_FMU as FMU_PATH, _require
+from planar2r_urdf import planar2r_urdf
 
 TOL = 1e-9  # |a - b| <= TOL * max(1, |b|), componentwise with the max over the vector
 
 
 @pytest.fixture(scope="module")
 def fmu_files():
+    _require(FMU_PATH)
     md = fmpy.read_model_description(str(FMU_PATH))
     unzipdir = fmpy.extract(str(FMU_PATH))
     yield md, unzipdir

@@ -229,7 +229,13 @@ impl<M: Model> Instance<M> {
 
     /// Recompute the outputs if inputs or parameters changed since they were last computed.
     fn refresh_outputs(&mut self) -> LogStatus {
-        if !self.outputs_stale || !matches!(self.state, State::InitializationMode | State::StepComplete) {
+        // Without direct feedthrough, outputs between steps come from the last doStep alone.
+        let due = match self.state {
+            State::InitializationMode => true,
+            State::StepComplete => M::info().direct_feedthrough,
+            _ => false,
+        };
+        if !self.outputs_stale || !due {
             return LogStatus::Ok;
         }
         let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };

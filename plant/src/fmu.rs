@@ -182,3 +182,15 @@ mod tests {
         assert_ne!(gaussian(7, 5, 3), gaussian(8, 5, 3));
     }
 }
+
+#[cfg(test)]
+mod description_tests {
+    use super::*;
+
+    /// The checked-in model description is the one generated from the variables.
+    #[test]
+    fn checked_in_model_description_is_current() {
+        let checked_in = include_str!("../../modelDescription/Planar2RArm.xml");
+        assert!(Planar2RArm::description_xml() == checked_in, "modelDescription/Planar2RArm.xml is stale: run `cargo run -p fmu-build -- --update`");
+    }
+}
