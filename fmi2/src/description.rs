@@ -286,36 +286,3 @@ pub fn model_description(info: &ModelInfo, table: &VariableTable) -> String {
     text.push('\n');
     text
 }
-
-/// A Markdown table of the variables, for the README and the FMU's documentation.
-pub fn variables_markdown(table: &VariableTable) -> String {
-    let mut out = String::from("| name | vr | causality | variability | type | start | unit | description |\n|---|---|---|---|---|---|---|---|\n");
-    for d in &table.declarations {
-        let name = if d.block.len == 1 { d.name.to_string() } else { format!("{}[1..{}]", d.name, d.block.len) };
-        let vr = if d.block.len == 1 { d.block.vr.to_string() } else { format!("{}..{}", d.block.vr, d.block.at(d.block.len - 1)) };
-        let (ty, start, unit) = match d.ty {
-            Type::Real { start, unit, .. } => ("Real".to_string(), start.map(|s| fmt_list(s)).unwrap_or_default(), unit.unwrap_or("")),
-            Type::Integer { start, .. } => ("Integer".to_string(), start.map(|s| fmt_list(s)).unwrap_or_default(), ""),
-            Type::Enumeration { ty, start } => {
-                (format!("Enumeration {}", ty.name), start.and_then(|s| ty.name_of(s)).unwrap_or("").to_string(), "")
-            }
-            Type::Boolean { start } => ("Boolean".to_string(), start.map(|s| fmt_list(s)).unwrap_or_default(), ""),
-        };
-        let kind = ty;
-        out.push_str(&format!(
-            "| `{name}` | {vr} | {} | {} | {kind} | {start} | {unit} | {} |\n",
-            d.causality.name(),
-            d.variability.name(),
-            d.description.replace('|', "\\|")
-        ));
-    }
-    out
-}
-
-fn fmt_list<T: std::fmt::Debug>(s: &[T]) -> String {
-    if s.len() == 1 {
-        format!("{:?}", s[0])
-    } else {
-        s.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ")
-    }
-}

@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Every test: the Rust unit and integration tests of the workspace, then the Python tests
+# (FMPy co-simulation, FMI conformance, Pinocchio reference, fmpy validate).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+bash scripts/setup.sh
+echo "== cargo test (release profile: shares the FMU build's artifacts)"
+cargo test -q --release --workspace
+echo "== pytest"
+.venv/bin/python -m pytest -q tests
