@@ -210,6 +210,18 @@ impl Controller {
         })
     }
 
+    /// Check the internal state against the configuration (a deserialized FMU state).
+    pub fn validate_state(&self) -> Result<(), String> {
+        let n = self.config.link_length.len();
+        if self.excitation.config != self.config.excitation || self.kinematics.link_length != self.config.link_length {
+            return Err("controller state disagrees with its configuration".into());
+        }
+        if self.recorded.len() > 2 * self.config.horizon + self.config.window - 1 {
+            return Err("controller state has more data than its window".into());
+        }
+        self.excitation.validate(n)
+    }
+
     /// Time since the start of the run, at the current sample.
     pub fn time(&self) -> f64 {
         self.k as f64 * self.config.sample_time

@@ -90,6 +90,19 @@ impl Excitation {
         Excitation { config, registers, in_level: 0, q0: None }
     }
 
+    /// Check the internal state's sizes (a deserialized FMU state).
+    pub fn validate(&self, joints: usize) -> Result<(), String> {
+        let ok = self.config.amplitude.len() == joints
+            && self.registers.len() == joints
+            && self.config.hold_samples >= 1
+            && self.q0.as_ref().is_none_or(|q| q.len() == joints);
+        if ok {
+            Ok(())
+        } else {
+            Err("excitation state has the wrong size".into())
+        }
+    }
+
     /// Amplitude factor a(t) of the PRBS.
     pub fn taper(&self, t: f64) -> f64 {
         let c = &self.config;

@@ -142,9 +142,19 @@ impl Model for MfoscPlanar2R {
         self.compute_outputs(v, time, ctx)
     }
 
+    fn validate_state(&self, v: &Values) -> Result<(), String> {
+        match &self.controller {
+            Some(c) => {
+                c.config.validate().map_err(|e| e.to_string())?;
+                c.validate_state()
+            }
+            None => read_config(v).map(|_| ()).map_err(|e| e.to_string()),
+        }
+    }
+
     fn do_step(&mut self, v: &mut Values, _time: f64, step: f64, ctx: &Context) -> ModelResult {
         let controller = self.controller.as_mut().ok_or_else(|| ModelError::error("fmi2DoStep before initialization"))?;
-        let m = samples_in_step(step, controller.config.sample_time).map_err(ModelError::error)?;
+        let m = samples_in_step(step, controller.config.sample_time).map_err(ModelError::refused)?;
         let mut status = StepStatus::Ok;
         for s in 0..m {
             let out = match (s, self.pending.take()) {

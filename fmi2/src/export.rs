@@ -10,8 +10,19 @@ use crate::variables::Kind;
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-const INSTANCE_MAGIC: u64 = 0x6d66_6f73_635f_6932; // "mfosc_i2"
-const STATE_MAGIC: u64 = 0x6d66_6f73_635f_7332; // "mfosc_s2"
+/// Tags of our instance and state handles, distinct per model: a handle of another mfosc FMU
+/// loaded in the same process (or a freed one) is refused instead of being misread.
+fn instance_magic<M: Model>() -> u64 {
+    0x6d66_6f73_635f_6932 ^ model_hash::<M>() // "mfosc_i2"
+}
+
+fn state_magic<M: Model>() -> u64 {
+    0x6d66_6f73_635f_7332 ^ model_hash::<M>() // "mfosc_s2"
+}
+
+fn model_hash<M: Model>() -> u64 {
+    M::info().model_identifier.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+}
 
 #[repr(C)]
 struct Handle<M: Model> {
@@ -49,11 +60,11 @@ unsafe fn with_instance<M: Model>(
     if c.is_null() {
         return ERROR;
     }
-    // SAFETY: c is non-null; a live handle of ours starts with INSTANCE_MAGIC (checked before
+    // SAFETY: c is non-null; a live handle of ours starts with its model's instance magic (checked before
     // anything else is read). A pointer that never came from fmi2Instantiate is undefined
     // behaviour by the standard; the magic catches the common misuse (a freed or foreign one).
     let handle = unsafe { &mut *(c as *mut Handle<M>) };
-    if handle.magic != INSTANCE_MAGIC {
+    if handle.magic != instance_magic::<M>() {
         return ERROR;
     }
     let inst = &mut handle.instance;
@@ -153,7 +164,7 @@ pub unsafe fn instantiate<M: Model>(
             Some(_) => {}
         }
         if fmu_type != fmi2Type_fmi2CoSimulation {
-            return fail(format!("{} supports Co-Simulation only (fmuType = {fmu_type})", info.model_identifier));
+            return fail(format!("{} supports Co-Simulation only (fmuType = {})", info.model_identifier, fmu_type as i32));
         }
         let expected = info.guid(M::variables());
         match unsafe { c_str(guid) } {
@@ -164,7 +175,7 @@ pub unsafe fn instantiate<M: Model>(
                 ))
             }
         }
-        let handle = Box::new(Handle { magic: INSTANCE_MAGIC, instance: Instance::<M>::new(logger) });
+        let handle = Box::new(Handle { magic: instance_magic::<M>(), instance: Instance::<M>::new(logger) });
         handle.instance.log_event(&format!("instantiated {}", info.model_identifier));
         Box::into_raw(handle) as fmi2Component
     }));
@@ -177,7 +188,7 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     }
     // SAFETY: as in `with_instance`: only a handle carrying our magic is touched.
     let handle = unsafe { &mut *(c as *mut Handle<M>) };
-    if handle.magic != INSTANCE_MAGIC {
+    if handle.magic != instance_magic::<M>() {
         return;
     }
     let _ = catch_unwind(AssertUnwindSafe(|| handle.instance.log_event("freeing the instance")));
@@ -332,9 +343,9 @@ unsafe fn state_handle<'a, M: Model>(s: fmi2FMUstate, function: &str) -> Result<
     if s.is_null() {
         return Err(CallError::Invalid(format!("{function}: FMUstate is NULL")));
     }
-    // SAFETY: non-null; our state handles start with STATE_MAGIC, checked before use.
+    // SAFETY: non-null; our state handles start with their model's state magic, checked before use.
     let h = unsafe { &mut *(s as *mut StateHandle<M>) };
-    if h.magic != STATE_MAGIC {
+    if h.magic != state_magic::<M>() {
         return Err(CallError::Invalid(format!("{function}: FMUstate was not created by this FMU")));
     }
     Ok(h)
@@ -349,7 +360,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) ->
             }
             let snapshot = inst.snapshot();
             if (*s).is_null() {
-                *s = Box::into_raw(Box::new(StateHandle { magic: STATE_MAGIC, snapshot, bytes: None })) as fmi2FMUstate;
+                *s = Box::into_raw(Box::new(StateHandle { magic: state_magic::<M>(), snapshot, bytes: None })) as fmi2FMUstate;
             } else {
                 let h = state_handle::<M>(*s, F)?;
                 h.snapshot = snapshot;
@@ -374,7 +385,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate) -> fmi2
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2FreeFMUstate";
     unsafe {
-        with_instance::<M>(c, F, allowed::ANY_BUT_FATAL, |_| {
+        with_instance::<M>(c, F, allowed::ANY, |_| {
             if s.is_null() || (*s).is_null() {
                 return Ok(LogStatus::Ok);
             }
@@ -439,7 +450,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, buffer: *const f
                 h.snapshot = snapshot;
                 h.bytes = None;
             } else {
-                *s = Box::into_raw(Box::new(StateHandle { magic: STATE_MAGIC, snapshot, bytes: None })) as fmi2FMUstate;
+                *s = Box::into_raw(Box::new(StateHandle { magic: state_magic::<M>(), snapshot, bytes: None })) as fmi2FMUstate;
             }
             Ok(LogStatus::Ok)
         })

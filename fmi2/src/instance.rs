@@ -18,20 +18,35 @@ pub enum StepStatus {
     Discard,
 }
 
+/// How bad a [`ModelError`] is: what it does to the instance state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Severity {
+    /// The call was refused before anything changed (a bad argument): fmi2Error, state kept.
+    Refused,
+    /// The computation failed: fmi2Error, error state (fmi2Reset recovers).
+    Error,
+    /// The instance cannot go on: fmi2Fatal.
+    Fatal,
+}
+
 /// A model error: logged by the glue and returned as fmi2Error (or fmi2Fatal).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{message}")]
 pub struct ModelError {
-    pub fatal: bool,
+    pub severity: Severity,
     pub message: String,
 }
 
 impl ModelError {
     pub fn error(message: impl Into<String>) -> Self {
-        ModelError { fatal: false, message: message.into() }
+        ModelError { severity: Severity::Error, message: message.into() }
     }
     pub fn fatal(message: impl Into<String>) -> Self {
-        ModelError { fatal: true, message: message.into() }
+        ModelError { severity: Severity::Fatal, message: message.into() }
+    }
+    /// A call the model refuses without changing anything (a bad argument).
+    pub fn refused(message: impl Into<String>) -> Self {
+        ModelError { severity: Severity::Refused, message: message.into() }
     }
 }
 
@@ -73,6 +88,12 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// Advance from `time` by `step` (> 0) and leave the outputs valid at `time + step`.
     fn do_step(&mut self, values: &mut Values, time: f64, step: f64, ctx: &Context) -> ModelResult;
 
+    /// Check a model state read back by fmi2DeSerializeFMUstate against its values before it
+    /// is used (a state from another build or a corrupted buffer must not reach a panic).
+    fn validate_state(&self, _values: &Values) -> Result<(), String> {
+        Ok(())
+    }
+
     /// The model description generated from [`Model::info`] and [`Model::variables`].
     fn description_xml() -> String {
         crate::description::model_description(Self::info(), Self::variables())
@@ -108,6 +129,7 @@ impl State {
 /// The states in which each group of functions may be called.
 pub mod allowed {
     use super::State::{self, *};
+    pub const ANY: &[State] = &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal];
     pub const ANY_BUT_FATAL: &[State] =
         &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
     pub const SETUP: &[State] = &[Instantiated];
@@ -197,9 +219,13 @@ impl<M: Model> Instance<M> {
                 LogStatus::Discard
             }
             Err(e) => {
-                let status = if e.fatal { LogStatus::Fatal } else { LogStatus::Error };
+                let status = if e.severity == Severity::Fatal { LogStatus::Fatal } else { LogStatus::Error };
                 self.logger.log(status, "", &e.message);
-                self.state = if e.fatal { State::Fatal } else { State::Error };
+                match e.severity {
+                    Severity::Refused => {}
+                    Severity::Error => self.state = State::Error,
+                    Severity::Fatal => self.state = State::Fatal,
+                }
                 status
             }
         }
@@ -271,6 +297,14 @@ impl<M: Model> Instance<M> {
                  this FMU does not roll back without fmi2SetFMUstate",
                 self.time
             )));
+        }
+        if let Some(stop) = self.stop_time {
+            if current + step > stop + TIME_TOLERANCE * scale {
+                return Err(CallError::Invalid(format!(
+                    "fmi2DoStep: the step to {} goes beyond stopTime = {stop} set in fmi2SetupExperiment",
+                    current + step
+                )));
+            }
         }
         let status = self.refresh_outputs();
         if status > LogStatus::Warning {
@@ -454,13 +488,25 @@ impl<M: Model> Instance<M> {
         self.model = s.model.clone();
     }
 
+    /// postcard bytes of the snapshot followed by their 64-bit FNV-1a checksum.
     pub fn serialize(s: &Snapshot<M>) -> Result<Vec<u8>, CallError> {
-        postcard::to_stdvec(s).map_err(|e| CallError::Invalid(format!("fmi2SerializeFMUstate: {e}")))
+        let mut bytes = postcard::to_stdvec(s).map_err(|e| CallError::Invalid(format!("fmi2SerializeFMUstate: {e}")))?;
+        let sum = checksum(&bytes);
+        bytes.extend_from_slice(&sum.to_le_bytes());
+        Ok(bytes)
     }
 
     pub fn deserialize(bytes: &[u8]) -> Result<Snapshot<M>, CallError> {
-        let s: Snapshot<M> = postcard::from_bytes(bytes)
-            .map_err(|e| CallError::Invalid(format!("fmi2DeSerializeFMUstate: not a state of this FMU ({e})")))?;
+        const F: &str = "fmi2DeSerializeFMUstate";
+        let corrupt = |why: &str| CallError::Invalid(format!("{F}: not a valid state of this FMU ({why})"));
+        if bytes.len() < 8 {
+            return Err(corrupt("too short"));
+        }
+        let (payload, sum) = bytes.split_at(bytes.len() - 8);
+        if checksum(payload).to_le_bytes() != sum {
+            return Err(corrupt("checksum mismatch: truncated or corrupted"));
+        }
+        let s: Snapshot<M> = postcard::from_bytes(payload).map_err(|e| corrupt(&e.to_string()))?;
         let info = M::info();
         if s.model_identifier != info.model_identifier || s.guid != info.guid(M::variables()) {
             return Err(CallError::Invalid(format!(
@@ -468,9 +514,15 @@ impl<M: Model> Instance<M> {
                 s.model_identifier, s.guid
             )));
         }
-        if s.values.real.len() != M::variables().len() {
-            return Err(CallError::Invalid("fmi2DeSerializeFMUstate: corrupt state (wrong number of values)".into()));
+        let n = M::variables().len();
+        if s.values.real.len() != n || s.values.integer.len() != n || s.values.boolean.len() != n {
+            return Err(corrupt("wrong number of values"));
         }
+        s.model.validate_state(&s.values).map_err(|e| corrupt(&e))?;
         Ok(s)
     }
+}
+
+fn checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }

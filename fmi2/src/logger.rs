@@ -58,7 +58,7 @@ impl Logger {
         categories: Vec<&'static str>,
         debug_on: bool,
     ) -> Self {
-        let enabled = vec![true; categories.len()];
+        let enabled = vec![debug_on; categories.len()];
         Logger { callback, environment, instance_name: c_string(instance_name), categories, enabled, debug_on }
     }
 
@@ -66,12 +66,13 @@ impl Logger {
         self.instance_name.to_str().unwrap_or("?")
     }
 
-    /// fmi2SetDebugLogging: with no categories, switch all of them; otherwise switch the named
-    /// ones. Returns the first unknown category name, if any (nothing is changed then).
+    /// fmi2SetDebugLogging: with no categories, switch debug logging on or off as a whole
+    /// (on: every category); otherwise switch the named ones, where `logAll` stands for every
+    /// category. Returns the first unknown category name, if any (nothing is changed then).
     pub fn set_debug_logging(&mut self, on: bool, names: &[String]) -> Result<(), String> {
         if names.is_empty() {
             self.debug_on = on;
-            self.enabled.iter_mut().for_each(|e| *e = true);
+            self.enabled.iter_mut().for_each(|e| *e = on);
             return Ok(());
         }
         let mut idx = Vec::with_capacity(names.len());
@@ -81,23 +82,24 @@ impl Logger {
                 None => return Err(n.clone()),
             }
         }
-        if on {
-            // Turning on a subset: exactly these categories are logged.
-            if !self.debug_on {
-                self.enabled.iter_mut().for_each(|e| *e = false);
-            }
+        if on && !self.debug_on {
+            // Turning on a subset from off: exactly these categories are logged.
+            self.enabled.iter_mut().for_each(|e| *e = false);
             self.debug_on = true;
         }
         for i in idx {
-            self.enabled[i] = on;
+            if self.categories[i] == "logAll" {
+                self.enabled.iter_mut().for_each(|e| *e = on);
+            } else {
+                self.enabled[i] = on;
+            }
         }
         Ok(())
     }
 
     /// Whether an fmi2OK message of this category would be sent.
     pub fn is_enabled(&self, category: &str) -> bool {
-        self.debug_on
-            && self.categories.iter().zip(&self.enabled).any(|(c, e)| *e && (*c == category || *c == "logAll"))
+        self.debug_on && self.categories.iter().zip(&self.enabled).any(|(c, e)| *e && *c == category)
     }
 
     /// Send a message with a status; OK messages are filtered by category.

@@ -138,10 +138,18 @@ impl Model for Planar2RArm {
         self.compute_outputs(v, time, ctx)
     }
 
+    fn validate_state(&self, v: &Values) -> Result<(), String> {
+        self.params.validate().map_err(|e| e.to_string())?;
+        if self.state.q.iter().chain(self.state.qdot.iter()).any(|x| !x.is_finite()) {
+            return Err("the arm's state is not finite".into());
+        }
+        Self::read_parameters(v).map(|_| ()).map_err(|e| e.message)
+    }
+
     fn do_step(&mut self, v: &mut Values, time: f64, step: f64, _ctx: &Context) -> ModelResult {
         let max_substep = v.r(MAX_SUBSTEP);
         if step / max_substep > MAX_SUBSTEPS_PER_STEP {
-            return Err(ModelError::error(format!(
+            return Err(ModelError::refused(format!(
                 "fmi2DoStep: a step of {step} s needs more than {MAX_SUBSTEPS_PER_STEP:e} substeps of max_substep = {max_substep} s"
             )));
         }
