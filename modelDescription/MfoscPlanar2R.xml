@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{a6b21310-c785-3252-a85d-70fce1b68a8d}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{76021dbb-c78b-e647-f56e-332707e71a10}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -26,6 +26,14 @@
         <Item name="bias_removal" value="6" description="Bias removal with joint-torque sensors (Proposition 5.1)"/>
       </Enumeration>
     </SimpleType>
+    <SimpleType name="PredictorMethod" description="Solver of the subspace predictor [Lw Ltau] (2.13)">
+      <Enumeration>
+        <Item name="pseudo_inverse" value="1" description="Truncated SVD pseudo-inverse of the data (2.13), the reference"/>
+        <Item name="qr_svd" value="2" description="QR of the data, then SVD (2.16)-(2.19)"/>
+        <Item name="cholesky_svd" value="3" description="Cholesky of the Gram matrix, then SVD (2.20)-(2.24)"/>
+        <Item name="rank_deficient_cholesky" value="4" description="Pivoted Cholesky and Courrieu&apos;s pseudo-inverse (Theorem 2.1, 2.27)"/>
+      </Enumeration>
+    </SimpleType>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Lifecycle: instantiation, initialization, mode changes, termination"/>
@@ -35,6 +43,7 @@
     <Category name="logStatusFatal" description="Messages sent with status fmi2Fatal"/>
     <Category name="logAll" description="Everything, including per-step debug messages"/>
     <Category name="logSample" description="Per-sample diagnostics of the controller"/>
+    <Category name="logIdentification" description="Predictor refreshes and the rank gate; the identification window at each accepted refresh"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.01"/>
   <ModelVariables>
@@ -305,6 +314,26 @@
     <!-- index 67 -->
     <ScalarVariable name="w2[3]" valueReference="66" description="Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
       <Real start="125.66370614359172" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 68 -->
+    <ScalarVariable name="predictor_method" valueReference="67" description="Solver of the subspace predictor" causality="parameter" variability="fixed">
+      <Enumeration declaredType="PredictorMethod" start="4"/>
+    </ScalarVariable>
+    <!-- index 69 -->
+    <ScalarVariable name="predictor_period" valueReference="68" description="Samples between predictor refreshes" causality="parameter" variability="fixed">
+      <Integer start="1" min="1"/>
+    </ScalarVariable>
+    <!-- index 70 -->
+    <ScalarVariable name="min_rank" valueReference="69" description="Rank gate: a new predictor replaces the current one only if the data&apos;s numerical rank is at least this (0: 2 horizon n + 2 n)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="rank_tolerance" valueReference="70" description="Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count" causality="parameter" variability="fixed">
+      <Real start="1e-7" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="gram_rebuild_period" valueReference="71" description="Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update" causality="parameter" variability="fixed">
+      <Integer start="1000" min="0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -10,6 +10,7 @@
 //! identification data pairs tau_k with the y of the next sample.
 
 use crate::excitation::{Excitation, ExcitationConfig};
+use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::kinematics::{Kinematics, Planar2R};
 use crate::variables::MODE_EXCITATION;
 use serde::{Deserialize, Serialize};
@@ -56,6 +57,10 @@ pub struct ControllerConfig {
     pub sample_time: f64,
     pub horizon: usize,
     pub window: usize,
+    /// Solver, rank tolerance, rank gate and Gram rebuild period (horizon and window as above).
+    pub identification: IdentificationConfig,
+    /// Samples between predictor refreshes.
+    pub predictor_period: usize,
     pub excitation_time: f64,
     pub settle_time: f64,
     pub excitation: ExcitationConfig,
@@ -77,6 +82,10 @@ pub enum ConfigError {
     Invalid { name: &'static str, value: String, requirement: &'static str },
     #[error("parameter law = {0} is not one of hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6")]
     UnknownLaw(i32),
+    #[error("parameter predictor_method = {0} is not one of pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4")]
+    UnknownPredictorMethod(i32),
+    #[error("identification parameters: {0}")]
+    Identification(String),
 }
 
 fn require(ok: bool, name: &'static str, value: impl ToString, requirement: &'static str) -> Result<(), ConfigError> {
@@ -96,6 +105,23 @@ impl ControllerConfig {
         require(self.sample_time > 0.0 && self.sample_time.is_finite(), "sample_time", self.sample_time, "> 0")?;
         require(self.horizon >= 1, "horizon", self.horizon, ">= 1")?;
         require(self.window >= 1, "window", self.window, ">= 1")?;
+        require(self.predictor_period >= 1, "predictor_period", self.predictor_period, ">= 1")?;
+        let id = &self.identification;
+        if (id.joints, id.horizon, id.window) != (2, self.horizon, self.window) {
+            return Err(ConfigError::Identification("sizes disagree with horizon and window".into()));
+        }
+        require(
+            id.rank_tolerance > 0.0 && id.rank_tolerance < 1.0,
+            "rank_tolerance",
+            id.rank_tolerance,
+            "in (0, 1), relative to the largest singular value",
+        )?;
+        require(
+            id.min_rank <= id.rows_g(),
+            "min_rank",
+            id.min_rank,
+            "<= 5 horizon n, the rows of G = [Tp; Yp; Tf] (no predictor could pass the gate)",
+        )?;
         require(self.settle_time >= 0.0, "settle_time", self.settle_time, ">= 0")?;
         require(
             self.excitation_time >= self.settle_time,
@@ -171,6 +197,8 @@ pub struct SampleOutput {
 pub enum SampleError {
     #[error("input {name} = {value} is not finite")]
     NonFiniteInput { name: String, value: f64 },
+    #[error("identification: {0}")]
+    Identification(String),
 }
 
 /// What happened at a committed sample that the environment should hear about.
@@ -178,6 +206,16 @@ pub enum SampleError {
 pub enum Event {
     /// The excitation phase ended but the configured law cannot run in this build.
     LawUnavailable(Law),
+    /// The excitation phase ended without a predictor that passed the rank gate.
+    NoPredictor { rank: usize, min_rank: usize },
+}
+
+/// What a committed sample did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CommitReport {
+    pub event: Option<Event>,
+    /// The predictor refresh of this sample, if one was due.
+    pub refresh: Option<RefreshOutcome>,
 }
 
 /// The controller of one FMU instance.
@@ -190,24 +228,61 @@ pub struct Controller {
     k: u64,
     /// The torque of the last committed sample (held over the interval that ends now).
     last_tau: Option<[f64; 2]>,
-    /// Recorded (tau_k, y_{k+1}) pairs, oldest first, at most 2i + j - 1 (the Hankel data).
-    recorded: std::collections::VecDeque<([f64; 2], [f64; 6])>,
+    /// The subspace predictor, fed (tau_k, y_{k+1}) pairs (thesis chapter 2).
+    identifier: Identifier,
+    /// The prediction published with the last committed sample, for `prediction_error`.
+    last_prediction: Option<[f64; 6]>,
+    /// Scratch for w_p (4in): no allocation per sample.
+    w_p: Vec<f64>,
     law_unavailable_reported: bool,
 }
 
 impl Controller {
     pub fn new(config: ControllerConfig) -> Result<Self, ConfigError> {
         config.validate()?;
-        let capacity = 2 * config.horizon + config.window - 1;
+        let identifier =
+            Identifier::new(config.identification.clone()).map_err(|e| ConfigError::Identification(e.to_string()))?;
         Ok(Controller {
             kinematics: Planar2R::new(config.link_length[0], config.link_length[1]),
             excitation: Excitation::new(config.excitation.clone()),
             k: 0,
             last_tau: None,
-            recorded: std::collections::VecDeque::with_capacity(capacity),
+            identifier,
+            last_prediction: None,
+            w_p: vec![0.0; 8 * config.horizon],
             law_unavailable_reported: false,
             config,
         })
+    }
+
+    /// The identification engine.
+    pub fn identifier(&self) -> &Identifier {
+        &self.identifier
+    }
+
+    /// Whether the predictor may be refreshed at time t: during the PRBS, and after the
+    /// excitation phase; not while settling, so that the first predictor comes from the
+    /// PRBS data (a window of calm data predicts badly; reading notes, item 6).
+    fn refresh_allowed(&self, t: f64) -> bool {
+        t < self.config.excitation.prbs_end || t >= self.config.excitation_time
+    }
+
+    /// One-step-ahead prediction (2.14) of y_{k+1} under tau_k: w_p is the window's newest
+    /// i - 1 pairs and the pair (tau_{k-1}, y_k) that this sample will commit.
+    fn predict(&mut self, y: &[f64], tau: &[f64; 2], out: &mut [f64; 6]) -> Result<bool, IdentificationError> {
+        let (Some(p), Some(last_tau)) = (self.identifier.predictor(), self.last_tau) else {
+            return Ok(false);
+        };
+        let (n, i) = (2, self.config.horizon);
+        let ni = n * i;
+        let w = &mut self.w_p;
+        self.identifier.window().past_vector(w)?;
+        w.copy_within(n..ni, 0);
+        w[ni - n..ni].copy_from_slice(&last_tau);
+        w.copy_within(ni + 3 * n..4 * ni, ni);
+        w[4 * ni - 3 * n..].copy_from_slice(y);
+        p.predict_next(w, tau, out)?;
+        Ok(true)
     }
 
     /// Check the internal state against the configuration (a deserialized FMU state).
@@ -216,8 +291,8 @@ impl Controller {
         if self.excitation.config != self.config.excitation || self.kinematics.link_length != self.config.link_length {
             return Err("controller state disagrees with its configuration".into());
         }
-        if self.recorded.len() > 2 * self.config.horizon + self.config.window - 1 {
-            return Err("controller state has more data than its window".into());
+        if self.identifier.config() != &self.config.identification {
+            return Err("controller state: identifier disagrees with the configuration".into());
         }
         self.excitation.validate(n)
     }
@@ -232,13 +307,8 @@ impl Controller {
         self.k
     }
 
-    /// Identification data recorded so far: (tau_k, y_{k+1}) pairs, oldest first.
-    pub fn recorded(&self) -> impl Iterator<Item = &([f64; 2], [f64; 6])> {
-        self.recorded.iter()
-    }
-
-    /// Compute the sample at the current time from the inputs (no state changes).
-    pub fn sample(&self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
+    /// Compute the sample at the current time from the inputs (no state changes but scratch).
+    pub fn sample(&mut self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
         for (name, values) in [("r", inputs.r), ("y", inputs.y), ("tau_g", inputs.tau_g), ("f", inputs.f)] {
             if let Some((i, &v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Err(SampleError::NonFiniteInput { name: format!("{name}[{}]", i + 1), value: v });
@@ -261,30 +331,44 @@ impl Controller {
         out.lambda = self.config.lambda_fixed;
         out.gamma = 0.0;
         out.gamma_min = 0.0;
-        out.rank = 0;
-        out.y_pred = [0.0; 6];
-        out.prediction_error = 0.0;
+        out.rank = self.identifier.last_rank() as i32;
+        out.prediction_error = match self.last_prediction {
+            Some(p) => p.iter().zip(inputs.y).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt(),
+            None => 0.0,
+        };
+        let mut y_pred = [0.0; 6];
+        match self.predict(inputs.y, &tau, &mut y_pred) {
+            Ok(_) => out.y_pred = y_pred,
+            Err(e) => return Err(SampleError::Identification(e.to_string())),
+        }
         Ok(())
     }
 
-    /// Commit the sample computed by [`Controller::sample`] for these inputs: record the data,
-    /// advance the excitation and the sample counter.
-    pub fn commit(&mut self, inputs: &Inputs, out: &SampleOutput) -> Option<Event> {
+    /// Commit the sample computed by [`Controller::sample`] for these inputs: record the
+    /// identification data, refresh the predictor when due, advance the excitation and the
+    /// sample counter.
+    pub fn commit(&mut self, inputs: &Inputs, out: &SampleOutput) -> Result<CommitReport, SampleError> {
+        let mut report = CommitReport::default();
+        let t = self.time();
         if let Some(tau) = self.last_tau {
-            let mut y = [0.0; 6];
-            y.copy_from_slice(inputs.y);
-            if self.recorded.len() == 2 * self.config.horizon + self.config.window - 1 {
-                self.recorded.pop_front();
+            self.identifier.push(&tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+            let due = self.k % self.config.predictor_period as u64 == 0;
+            if self.identifier.window().is_full() && due && self.refresh_allowed(t) {
+                let outcome = self.identifier.refresh().map_err(|e| SampleError::Identification(e.to_string()))?;
+                report.refresh = Some(outcome);
             }
-            self.recorded.push_back((tau, y));
         }
+        self.last_prediction = self.identifier.predictor().map(|_| out.y_pred);
         self.last_tau = Some(out.tau);
         self.excitation.commit(inputs.y);
         self.k += 1;
         if self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time && !self.law_unavailable_reported {
             self.law_unavailable_reported = true;
-            return Some(Event::LawUnavailable(self.config.law));
+            report.event = Some(match self.identifier.predictor() {
+                None => Event::NoPredictor { rank: self.identifier.last_rank(), min_rank: self.config.identification.min_rank },
+                Some(_) => Event::LawUnavailable(self.config.law),
+            });
         }
-        None
+        Ok(report)
     }
 }

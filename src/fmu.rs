@@ -8,6 +8,7 @@
 
 use crate::controller::{ConfigError, Controller, ControllerConfig, Event, FirstOrderWeight, Inputs, Law, SampleOutput};
 use crate::excitation::ExcitationConfig;
+use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::variables::*;
 use mfosc_fmi2::{Block, Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, Values, VariableTable};
 use serde::{Deserialize, Serialize};
@@ -18,10 +19,13 @@ pub static INFO: ModelInfo = ModelInfo {
     model_identifier: "MfoscPlanar2R",
     description: "Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque",
     version: env!("CARGO_PKG_VERSION"),
-    log_categories: &[("logSample", "Per-sample diagnostics of the controller")],
+    log_categories: &[
+        ("logSample", "Per-sample diagnostics of the controller"),
+        ("logIdentification", "Predictor refreshes and the rank gate; the identification window at each accepted refresh"),
+    ],
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 },
     direct_feedthrough: true,
-    enum_types: &[&LAW_TYPE],
+    enum_types: &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE],
 };
 
 /// Relative tolerance for "the step is a whole multiple of sample_time".
@@ -46,11 +50,28 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
     let settle_time = v.r(SETTLE_TIME);
     let hold = v.r(EXCITATION_HOLD);
     let law = Law::from_value(v.i(LAW)).ok_or(ConfigError::UnknownLaw(v.i(LAW)))?;
+    let method = match v.i(PREDICTOR_METHOD) {
+        1 => PredictorMethod::PseudoInverse,
+        2 => PredictorMethod::QrSvd,
+        3 => PredictorMethod::CholeskySvd,
+        4 => PredictorMethod::RankDeficientCholesky,
+        other => return Err(ConfigError::UnknownPredictorMethod(other)),
+    };
+    let (horizon, window) = (v.i(HORIZON).max(1) as usize, v.i(WINDOW).max(1) as usize);
+    let mut identification = IdentificationConfig::new(2, horizon, window);
+    identification.method = method;
+    identification.rank_tolerance = v.r(RANK_TOLERANCE);
+    identification.rebuild_period = v.i(GRAM_REBUILD_PERIOD).max(0) as usize;
+    if v.i(MIN_RANK) > 0 {
+        identification.min_rank = v.i(MIN_RANK) as usize;
+    }
     let config = ControllerConfig {
         link_length: v.real2(LINK_LENGTH),
         sample_time,
-        horizon: v.i(HORIZON).max(0) as usize,
-        window: v.i(WINDOW).max(0) as usize,
+        horizon,
+        window,
+        identification,
+        predictor_period: v.i(PREDICTOR_PERIOD).max(1) as usize,
         excitation_time,
         settle_time,
         excitation: ExcitationConfig {
@@ -115,6 +136,27 @@ impl MfoscPlanar2R {
     }
 }
 
+/// Debug log of a refresh; at an accepted one also the window it came from (full precision),
+/// so that a test can recompute (2.13) independently.
+fn log_refresh(ctx: &Context, controller: &Controller, outcome: &RefreshOutcome) {
+    let k = controller.samples();
+    match outcome {
+        RefreshOutcome::Accepted { rank } => {
+            let id = controller.identifier();
+            let (tau, y) = id.window().hankel_data();
+            let c = id.config();
+            ctx.debug(
+                "logIdentification",
+                &format!("sample {k}: predictor accepted, rank {rank}; window n={} i={} j={} tau={tau:?} y={y:?}", c.joints, c.horizon, c.window),
+            );
+        }
+        RefreshOutcome::Rejected { rank, min_rank, kept_previous } => ctx.debug(
+            "logIdentification",
+            &format!("sample {k}: predictor rejected, rank {rank} < min_rank {min_rank}; previous kept: {kept_previous}"),
+        ),
+    }
+}
+
 impl Model for MfoscPlanar2R {
     fn info() -> &'static ModelInfo {
         &INFO
@@ -165,14 +207,32 @@ impl Model for MfoscPlanar2R {
                     out
                 }
             };
-            if let Some(Event::LawUnavailable(law)) = controller.commit(&inputs(v), &out) {
-                ctx.warning(&format!(
-                    "t = {:.6} s: the excitation phase is over, but control law '{}' is not available in this build yet; \
-                     the controller keeps holding the arm with the settle gains (mode stays 0)",
-                    controller.time(),
-                    law.name()
-                ));
-                status = StepStatus::Warning;
+            let report = controller.commit(&inputs(v), &out).map_err(|e| ModelError::error(e.to_string()))?;
+            match report.event {
+                Some(Event::LawUnavailable(law)) => {
+                    ctx.warning(&format!(
+                        "t = {:.6} s: the excitation phase is over, but control law '{}' is not available in this build yet; \
+                         the controller keeps holding the arm with the settle gains (mode stays 0)",
+                        controller.time(),
+                        law.name()
+                    ));
+                    status = StepStatus::Warning;
+                }
+                Some(Event::NoPredictor { rank, min_rank }) => {
+                    ctx.warning(&format!(
+                        "t = {:.6} s: the excitation phase is over, but no predictor passed the rank gate \
+                         (last rank {rank} < min_rank {min_rank}); the controller stays in excitation mode, holding the arm \
+                         (excite longer, or lower min_rank or rank_tolerance)",
+                        controller.time()
+                    ));
+                    status = StepStatus::Warning;
+                }
+                None => {}
+            }
+            if let Some(outcome) = report.refresh {
+                if ctx.is_enabled("logIdentification") {
+                    log_refresh(ctx, controller, &outcome);
+                }
             }
             if ctx.is_enabled("logSample") {
                 ctx.debug("logSample", &format!("sample {} tau = {:?} saturated = {}", controller.samples(), out.tau, out.saturated));
@@ -189,7 +249,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 67);
+        assert_eq!(MfoscPlanar2R::variables().len(), 72);
     }
 
     #[test]

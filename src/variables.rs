@@ -41,6 +41,23 @@ pub const W1_POSITION: Block = Block::array(59, 3);
 pub const W1_VELOCITY_GAIN: Block = Block::scalar(62);
 pub const W1_ACCELERATION_GAIN: Block = Block::scalar(63);
 pub const W2: Block = Block::array(64, 3);
+pub const PREDICTOR_METHOD: Block = Block::scalar(67);
+pub const PREDICTOR_PERIOD: Block = Block::scalar(68);
+pub const MIN_RANK: Block = Block::scalar(69);
+pub const RANK_TOLERANCE: Block = Block::scalar(70);
+pub const GRAM_REBUILD_PERIOD: Block = Block::scalar(71);
+
+/// The predictor solvers (`predictor_method`), thesis chapter 2.
+pub static PREDICTOR_METHOD_TYPE: EnumType = EnumType {
+    name: "PredictorMethod",
+    description: "Solver of the subspace predictor [Lw Ltau] (2.13)",
+    items: &[
+        ("pseudo_inverse", 1, "Truncated SVD pseudo-inverse of the data (2.13), the reference"),
+        ("qr_svd", 2, "QR of the data, then SVD (2.16)-(2.19)"),
+        ("cholesky_svd", 3, "Cholesky of the Gram matrix, then SVD (2.20)-(2.24)"),
+        ("rank_deficient_cholesky", 4, "Pivoted Cholesky and Courrieu's pseudo-inverse (Theorem 2.1, 2.27)"),
+    ],
+};
 
 /// The control laws (`law`), thesis chapters 3, 4 and 5.
 pub static LAW_TYPE: EnumType = EnumType {
@@ -175,4 +192,16 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("w1_velocity_gain", W1_VELOCITY_GAIN, &[300.0], Some(0.0), "", "Error weight W1 on the velocity rows (constant)"),
     par("w1_acceleration_gain", W1_ACCELERATION_GAIN, &[1.0], Some(0.0), "", "Error weight W1 on the acceleration rows (constant)"),
     par("w2", W2, &[1.0, 6.283185307179586, 125.66370614359172], Some(0.0), "", "Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+    Declaration {
+        name: "predictor_method",
+        block: PREDICTOR_METHOD,
+        ty: Type::Enumeration { ty: &PREDICTOR_METHOD_TYPE, start: Some(4) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Solver of the subspace predictor",
+    },
+    int_par("predictor_period", PREDICTOR_PERIOD, &[1], 1, "Samples between predictor refreshes"),
+    int_par("min_rank", MIN_RANK, &[0], 0, "Rank gate: a new predictor replaces the current one only if the data's numerical rank is at least this (0: 2 horizon n + 2 n)"),
+    par("rank_tolerance", RANK_TOLERANCE, &[1e-7], Some(0.0), "", "Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count"),
+    int_par("gram_rebuild_period", GRAM_REBUILD_PERIOD, &[1000], 0, "Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update"),
 ];

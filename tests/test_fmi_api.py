@@ -836,7 +836,7 @@ def test_debug_logging_unknown_category(model, new, bad):
     msg = expect_error(inst, lambda: inst.set_debug_logging(True, ["logEvents", bad]),
                        f"fmi2SetDebugLogging: unknown log category {json.dumps(bad)} (declared: logEvents, "
                        "logStatusWarning, logStatusDiscard, logStatusError, logStatusFatal, logAll")
-    assert msg.endswith("logAll, logSample)" if spec["id"] == "MfoscPlanar2R" else "logAll)")
+    assert msg.endswith("logAll, logSample, logIdentification)" if spec["id"] == "MfoscPlanar2R" else "logAll)")
     # Nothing was switched: logEvents stays off.
     inst.clear_log()
     inst.initialize()
@@ -1207,11 +1207,21 @@ def serialized_state(new, lib, h, steps=20):
     return inst, data
 
 
+def sample_positions(n, seed=7, edge=128, inner=150):
+    """All positions within `edge` of either end of an n-byte state, and `inner` seeded ones
+    between (the controller's state holds its identification window: ~100 kB)."""
+    import random
+    pos = set(range(min(n, edge))) | set(range(max(0, n - edge), n))
+    rng = random.Random(seed)
+    pos |= {rng.randrange(n) for _ in range(inner)}
+    return sorted(pos)
+
+
 def test_truncated_state_is_refused(model, new):
     lib, spec = model
     _, data = serialized_state(new, lib, spec["h"])
     inst = new(lib, "dst")
-    for n in range(len(data)):
+    for n in sample_positions(len(data)):
         inst.clear_log()
         s, st = inst.deserialize(data[:n])
         assert s == ERROR, n
@@ -1261,20 +1271,23 @@ def test_state_of_the_other_model_is_refused(libs, new):
 
 
 def test_corrupted_state_never_crashes(model, new):
-    """Every byte flipped in turn: DeSerialize refuses it or accepts it; nothing crashes."""
+    """Bytes flipped one at a time: refused by the checksum; resealed, refused by the parser or
+    the model's validation, or accepted as a state that can be used without a fatal error."""
     lib, spec = model
     _, data = serialized_state(new, lib, spec["h"])
     inst = new(lib, "dst")
-    accepted = 0
-    for i in range(len(data)):
+    user = initialized(new, lib, name="user")
+    for i in sample_positions(len(data) - 8):
         bad = bytearray(data)
         bad[i] ^= 0xFF
         s, st = inst.deserialize(bytes(bad))
+        assert s == ERROR and "checksum mismatch" in inst.last_error(), i
+        s, st = inst.deserialize(reseal(bad))
         assert s in (OK, ERROR), i
         if s == OK:
-            accepted += 1
+            assert user.set_state(st) in (OK, ERROR), i
+            assert user.get_real(user.vrs(spec["output"]))[0] != FATAL, i
             assert inst.free_state(st) == OK
-    assert accepted < len(data)
     assert_usable(inst, spec)
 
 
@@ -1712,8 +1725,9 @@ def test_controller_excitation_respects_tau_max(ctl, new):
 
 @pytest.mark.parametrize("law, name", [(1, "hinf"), (2, "h2"), (6, "bias_removal")])
 def test_controller_warns_once_when_the_excitation_ends(ctl, new, law, name):
+    # A small identification problem (2i + j - 1 = 13 samples) that fits in the 0.3 s of PRBS.
     inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},
-                       integer={"law": law})
+                       integer={"law": law, "horizon": 2, "window": 10, "min_rank": 1})
     h = 0.01
     statuses, modes = [], []
     for k in range(100):
@@ -1735,6 +1749,24 @@ def test_controller_warns_once_when_the_excitation_ends(ctl, new, law, name):
 def test_controller_warning_within_a_multi_sample_step(ctl, new):
     inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1})
     assert [inst.do_step(k * 0.1, 0.1) for k in range(10)] == [OK] * 4 + [WARNING] + [OK] * 5
+
+
+def test_controller_warns_when_no_predictor_passed_the_rank_gate(ctl, new):
+    """The default window (2i + j - 1 = 519 samples) cannot fill in 0.3 s of PRBS at 10 ms."""
+    inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1})
+    h = 0.01
+    for k in range(60):
+        assert inst.set_real(inst.vrs(*Y), y_of(k * h)) == OK
+        inst.clear_log()
+        status = inst.do_step(k * h, h)
+        if k == 49:
+            assert status == WARNING
+            [m] = inst.log
+            assert "no predictor passed the rank gate (last rank 0 < min_rank 44)" in m.message
+            assert "the controller stays in excitation mode" in m.message
+        else:
+            assert status == OK
+    assert inst.integer("mode", "rank") == [0, 0]
 
 
 # ---------------------------------------------------------------------------------------------

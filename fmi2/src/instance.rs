@@ -506,14 +506,16 @@ impl<M: Model> Instance<M> {
         if checksum(payload).to_le_bytes() != sum {
             return Err(corrupt("checksum mismatch: truncated or corrupted"));
         }
-        let s: Snapshot<M> = postcard::from_bytes(payload).map_err(|e| corrupt(&e.to_string()))?;
+        // The header first (model identifier, GUID), so that another model's state is named.
+        let (identifier, guid): (String, String) =
+            postcard::take_from_bytes(payload).map(|(h, _)| h).map_err(|e| corrupt(&e.to_string()))?;
         let info = M::info();
-        if s.model_identifier != info.model_identifier || s.guid != info.guid(M::variables()) {
+        if identifier != info.model_identifier || guid != info.guid(M::variables()) {
             return Err(CallError::Invalid(format!(
-                "fmi2DeSerializeFMUstate: the state belongs to {} {}, not to this FMU",
-                s.model_identifier, s.guid
+                "fmi2DeSerializeFMUstate: the state belongs to {identifier} {guid}, not to this FMU"
             )));
         }
+        let s: Snapshot<M> = postcard::from_bytes(payload).map_err(|e| corrupt(&e.to_string()))?;
         let n = M::variables().len();
         if s.values.real.len() != n || s.values.integer.len() != n || s.values.boolean.len() != n {
             return Err(corrupt("wrong number of values"));

@@ -38,7 +38,7 @@ impl RefreshOutcome {
 }
 
 /// The current predictor behind a rank gate, with counters.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct GatedPredictor {
     current: Predictor,
     valid: bool,
@@ -49,6 +49,24 @@ pub struct GatedPredictor {
 }
 
 impl GatedPredictor {
+    /// Check the sizes of a deserialized gate against `config`.
+    pub(super) fn check_consistent(&self, config: &super::IdentificationConfig) -> Result<(), String> {
+        let ni = config.joints * config.horizon;
+        let p = &self.current;
+        let ok = p.joints() == config.joints
+            && p.horizon() == config.horizon
+            && p.lw.nrows() == 3 * ni
+            && p.lw.ncols() == 4 * ni
+            && p.ltau.nrows() == 3 * ni
+            && p.ltau.ncols() == ni
+            && self.min_rank == config.min_rank;
+        if ok {
+            Ok(())
+        } else {
+            Err("identification predictor does not match its configuration".into())
+        }
+    }
+
     /// No current predictor yet; storage for one is allocated here.
     pub fn new(joints: usize, horizon: usize, min_rank: usize) -> Self {
         GatedPredictor {

@@ -64,6 +64,7 @@ mod gate;
 mod pivchol;
 mod predictor;
 mod solver;
+mod state;
 pub mod synthetic;
 mod window;
 
@@ -81,7 +82,7 @@ use thiserror::Error;
 const EPS: f64 = f64::EPSILON;
 
 /// Which solver computes `[Lw Ltau]` (2.13).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize)]
 pub enum PredictorMethod {
     /// (2.13) as the reference: `Yf G^+` with `G^+` from a truncated SVD of the explicit
     /// (scaled) `G`; `O(i^2 j)`, exact tolerance semantics.
@@ -127,7 +128,7 @@ impl PredictorMethod {
 }
 
 /// Parameters of the identification engine.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IdentificationConfig {
     /// `n`: number of joints (torque inputs); outputs are `3n`.
     pub joints: usize,

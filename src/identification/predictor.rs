@@ -6,11 +6,13 @@ use super::window::{check_len, DataWindow};
 use super::IdentificationError;
 
 /// `[y_k; ...; y_{k+i-1}] ~ Lw w_p + Ltau tau_f` (2.14), acting on raw (unscaled) data.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Predictor {
     /// `Lw` (3in x 4in): columns follow `w_p = [tau_{k-i..k-1}; y_{k-i..k-1}]`.
+    #[serde(with = "super::state::mat")]
     pub lw: Mat<f64>,
     /// `Ltau` (3in x in): columns follow `tau_f = [tau_k; ...; tau_{k+i-1}]`.
+    #[serde(with = "super::state::mat")]
     pub ltau: Mat<f64>,
     /// Numerical rank of the row-scaled `G = [Tp; Yp; Tf]` it was computed from.
     pub rank: usize,

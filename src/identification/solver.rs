@@ -153,6 +153,24 @@ impl SolverWorkspace {
         }
     }
 
+    /// Pivot order of the last rank-deficient Cholesky factorization (saved with the FMU state:
+    /// the next gather starts from it).
+    pub fn pivot_order(&self) -> Option<&[usize]> {
+        self.gram.as_ref().map(|w| w.perm.as_slice())
+    }
+
+    /// Restore a saved pivot order (a permutation of `0..5in`).
+    pub fn set_pivot_order(&mut self, perm: &[usize]) -> Result<(), String> {
+        let m = self.m;
+        let mut seen = vec![false; m];
+        if perm.len() != m || !perm.iter().all(|&k| k < m && !std::mem::replace(&mut seen[k], true)) {
+            return Err("saved pivot order is not a permutation of the rows of G".into());
+        }
+        self.ensure(PredictorMethod::RankDeficientCholesky);
+        self.gram.as_mut().expect("just ensured").perm.copy_from_slice(perm);
+        Ok(())
+    }
+
     /// Allocates the workspaces of `method` if not yet done.
     pub fn ensure(&mut self, method: PredictorMethod) {
         let (m, p, j) = (self.m, self.p, self.j);

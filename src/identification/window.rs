@@ -31,7 +31,7 @@ pub struct HankelViews<'a> {
 /// Storage is a mirrored ring: every sample is written at slot `s` and at slot `s + cap`
 /// (`cap = 2i + j - 1`), so the window is always one contiguous run of memory and the Hankel
 /// matrices are plain strided views into it.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct DataWindow {
     n: usize,
     i: usize,
@@ -42,6 +42,7 @@ pub struct DataWindow {
     tau_buf: Vec<f64>,
     y_buf: Vec<f64>,
     /// `A A^T` (8in x 8in, both triangles), valid once the window is full.
+    #[serde(with = "super::state::mat")]
     gram: Mat<f64>,
     gram_valid: bool,
     rebuild_period: usize,
@@ -76,6 +77,29 @@ impl DataWindow {
             cols: vec![0.0; 2 * rows],
             cols_signed: vec![0.0; 2 * rows],
         })
+    }
+
+    /// Check the sizes of a deserialized window against `config`.
+    pub(super) fn check_consistent(&self, config: &IdentificationConfig) -> Result<(), String> {
+        let rows = config.rows_a();
+        let cap = config.samples_needed();
+        let ok = self.n == config.joints
+            && self.i == config.horizon
+            && self.j == config.window
+            && self.cap == cap
+            && self.tau_buf.len() == 2 * cap * self.n
+            && self.y_buf.len() == 2 * cap * 3 * self.n
+            && self.gram.nrows() == rows
+            && self.gram.ncols() == rows
+            && self.cols.len() == 2 * rows
+            && self.cols_signed.len() == 2 * rows
+            && self.rebuild_period == config.rebuild_period
+            && self.tau_buf.iter().chain(&self.y_buf).all(|x| x.is_finite());
+        if ok {
+            Ok(())
+        } else {
+            Err("identification window does not match its configuration".into())
+        }
     }
 
     /// `n` joints.
