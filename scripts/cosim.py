@@ -109,10 +109,12 @@ def hold_reference(x0):
 
 
 def cosimulate(duration, dt, controller_params=None, plant_params=None, reference=None,
-               controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU):
+               controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, before_step=None):
     """Run the closed loop for `duration` s at step `dt` (also the controller's sample time).
 
     `reference(t)` returns r = [x_r; xdot_r; xddot_r] (6,); default: hold the start position.
+    `before_step(k, controller, plant)`, if given, runs before the k-th pair of doSteps (to
+    switch debug logging, say).
     Returns a dict of arrays, one row per communication point t_k (before the step), and the
     controller's log messages.
     """
@@ -162,6 +164,8 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
             rec["x_ee"].append(plant.fmu.getReal(vr_xee))
             rec["diag"].append(controller.fmu.getReal(vr_diag))
             rec["mode_rank"].append(controller.fmu.getInteger(vr_int))
+            if before_step is not None:
+                before_step(k, controller, plant)
             status = controller.fmu.fmi2DoStep(controller.fmu.component, t, dt, 1)
             if status > FMI_WARNING:
                 raise RuntimeError(f"controller doStep at t = {t} returned {status}: {controller.messages[-3:]}")

@@ -136,8 +136,12 @@ impl MfoscPlanar2R {
     }
 }
 
-/// Debug log of a refresh; at an accepted one also the window it came from (full precision),
-/// so that a test can recompute (2.13) independently.
+/// Bytes of the window dump per log message.
+const DUMP_PART: usize = 1500;
+
+/// Debug log of a refresh; at an accepted one also the window it came from (full precision,
+/// in parts of DUMP_PART bytes: "dump K part p of P: ..."), so that a test can recompute
+/// (2.13) independently.
 fn log_refresh(ctx: &Context, controller: &Controller, outcome: &RefreshOutcome) {
     let k = controller.samples();
     match outcome {
@@ -145,10 +149,12 @@ fn log_refresh(ctx: &Context, controller: &Controller, outcome: &RefreshOutcome)
             let id = controller.identifier();
             let (tau, y) = id.window().hankel_data();
             let c = id.config();
-            ctx.debug(
-                "logIdentification",
-                &format!("sample {k}: predictor accepted, rank {rank}; window n={} i={} j={} tau={tau:?} y={y:?}", c.joints, c.horizon, c.window),
-            );
+            let dump = format!("sample {k}: predictor accepted, rank {rank}; window n={} i={} j={} tau={tau:?} y={y:?}", c.joints, c.horizon, c.window);
+            // Masters cap a message (FMPy at 2048 bytes): send the dump in numbered parts.
+            let parts: Vec<&str> = dump.as_bytes().chunks(DUMP_PART).map(|b| std::str::from_utf8(b).expect("ASCII")).collect();
+            for (p, part) in parts.iter().enumerate() {
+                ctx.debug("logIdentification", &format!("dump {k} part {} of {}: {part}", p + 1, parts.len()));
+            }
         }
         RefreshOutcome::Rejected { rank, min_rank, kept_previous } => ctx.debug(
             "logIdentification",
