@@ -74,6 +74,16 @@ def main():
     print(f"closed loop: {args.duration} s at dt = {args.dt} s, {len(t)} samples")
     print(f"  joint excursion from q0: {np.abs(q - q[0]).max(axis=0).round(4)} rad")
     print(f"  max |tau|: {np.abs(run['tau']).max(axis=0).round(3)} N m")
+    pred, meas = run["y_pred"][:-1], run["y"][1:]
+    has = np.any(pred != 0.0, axis=1)
+    if has.any():
+        k0 = int(np.argmax(has))
+        e = np.abs(pred - meas)[has]
+        print(f"  first predictor at t = {t[k0]:.2f} s, rank {run['rank'][k0]}; rank at the end {run['rank'][-1]}")
+        print(f"  one-step prediction error of q: RMS {np.sqrt(np.mean(e[:, :2] ** 2)):.2e} rad, "
+              f"max {e[:, :2].max():.2e} rad")
+    else:
+        print("  no predictor passed the rank gate")
     print(f"  samples in control mode: {control.sum()} of {len(t)}")
     if control.any():
         print(f"  tracking error in control: RMS {1e3 * np.sqrt(np.mean(err[control] ** 2)):.3f} mm")

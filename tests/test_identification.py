@@ -17,6 +17,7 @@ from cosim import cosimulate  # noqa: E402
 
 DT, I, J, N = 1e-3, 10, 1000, 2
 PRBS_END = 8000  # samples: excitation_time 11 s - settle_time 3 s
+EXCITATION_END = 11000
 DUMP_AT = 6000   # the sample whose accepted refresh is dumped for the numpy check
 
 
@@ -29,7 +30,7 @@ def run():
         elif k == DUMP_AT + 1:
             controller.fmu.setDebugLogging(False, ["logIdentification"])
 
-    r = cosimulate(9.0, DT, controller_params={"window": J, "horizon": I}, before_step=dump_window)
+    r = cosimulate(12.0, DT, controller_params={"window": J, "horizon": I}, before_step=dump_window)
     parts = {}
     for _, category, m in r["messages"]:
         h = re.match(r"dump (\d+) part (\d+) of (\d+): ", m) if category == "logIdentification" else None
@@ -95,9 +96,20 @@ def test_predictor_is_frozen_while_settling_and_predicts_the_calm_arm(run):
     """During the settle phase the predictor from the PRBS data is kept (no refresh)."""
     pred, meas, has = one_step(run)
     rank = run["rank"]
-    assert np.all(rank[PRBS_END + 1:] == rank[PRBS_END])
-    sel = has & (np.arange(len(has)) >= PRBS_END + 500)
+    assert np.all(rank[PRBS_END + 1:EXCITATION_END + 1] == rank[PRBS_END])
+    sel = has & (np.arange(len(has)) >= PRBS_END + 500) & (np.arange(len(has)) < EXCITATION_END)
     assert np.abs(pred - meas)[sel][:, :2].max() < 1e-8
+
+
+def test_after_the_excitation_the_gate_rejects_calm_data_and_keeps_the_predictor(run):
+    """Refreshes resume after excitation_time on the held, motionless arm: its data has rank 3
+    (measured), far below 2in + 2n = 44, so every candidate is rejected, `rank` shows it, and
+    the predictor from the PRBS keeps predicting (q to 1e-9 rad measured)."""
+    pred, meas, has = one_step(run)
+    after = np.arange(len(has)) >= EXCITATION_END + 100
+    assert np.all(run["rank"][EXCITATION_END + 100:] < 2 * I * N + 2 * N)
+    assert np.all(has[after])
+    assert np.abs(pred - meas)[after][:, :2].max() < 1e-8
 
 
 def parse_dump(message):
