@@ -12,6 +12,7 @@
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::kinematics::{Kinematics, Planar2R};
+use crate::weights::{ChannelWeight, WeightDesign};
 use crate::variables::MODE_EXCITATION;
 use serde::{Deserialize, Serialize};
 
@@ -31,23 +32,8 @@ impl Law {
         [Law::Hinf, Law::H2, Law::Robust, Law::Hybrid, Law::Impedance, Law::BiasRemoval].into_iter().find(|l| *l as i32 == v)
     }
     pub fn name(self) -> &'static str {
-        match self {
-            Law::Hinf => "hinf",
-            Law::H2 => "h2",
-            Law::Robust => "robust",
-            Law::Hybrid => "hybrid",
-            Law::Impedance => "impedance",
-            Law::BiasRemoval => "bias_removal",
-        }
+        crate::variables::LAW_TYPE.name_of(self as i32).expect("every law is an item of the Law enumeration")
     }
-}
-
-/// A first-order s-domain weight `gain (s + zero) / (s + pole)`, per channel.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FirstOrderWeight {
-    pub gain: f64,
-    pub zero: f64,
-    pub pole: f64,
 }
 
 /// Everything the controller is configured with, validated.
@@ -69,10 +55,8 @@ pub struct ControllerConfig {
     pub gamma_factor: f64,
     pub lambda_fixed: f64,
     pub d_max: f64,
-    pub w1_position: FirstOrderWeight,
-    pub w1_velocity_gain: f64,
-    pub w1_acceleration_gain: f64,
-    pub w2: FirstOrderWeight,
+    /// The s-domain weights W1, W2 (discretized by Tustin at sample_time).
+    pub weights: WeightDesign,
 }
 
 /// A parameter the controller cannot work with.
@@ -148,19 +132,30 @@ impl ControllerConfig {
         }
         require(self.gamma_factor > 1.0, "gamma_factor", self.gamma_factor, "> 1 (gamma must exceed gamma_min)")?;
         require(self.d_max > 0.0, "d_max", self.d_max, "> 0")?;
-        for (name, w) in [("w1_position", &self.w1_position), ("w2", &self.w2)] {
-            require(w.gain > 0.0 && w.zero >= 0.0 && w.pole >= 0.0, name, format!("{w:?}"), "[gain > 0, zero >= 0, pole >= 0]")?;
-            // Tustin maps s = -pole to z = (2 - pole dt)/(2 + pole dt): |z| < 1 for any pole >= 0;
-            // a pole at or beyond the Nyquist rate folds onto z <= 0.
+        for (name, w) in [("w1_position", &self.weights.w1_position), ("w2", &self.weights.w2)] {
+            let ChannelWeight::FirstOrder { gain, zero, pole } = *w else {
+                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a first-order weight" });
+            };
+            // Tustin maps s = -pole to z = (2 - pole dt)/(2 + pole dt): a pole or zero at or
+            // beyond the Nyquist rate folds onto z <= 0.
+            let zero = zero.unwrap_or(0.0);
+            require(gain > 0.0, name, format!("{w:?}"), "gain > 0")?;
             require(
-                w.pole * self.sample_time < 2.0 && w.zero * self.sample_time < 2.0,
+                pole * self.sample_time < 2.0 && zero * self.sample_time < 2.0,
                 name,
                 format!("{w:?}"),
                 "zero and pole below 2 / sample_time (rad/s), where Tustin's map stays faithful",
             )?;
         }
-        require(self.w1_velocity_gain > 0.0, "w1_velocity_gain", self.w1_velocity_gain, "> 0")?;
-        require(self.w1_acceleration_gain > 0.0, "w1_acceleration_gain", self.w1_acceleration_gain, "> 0")?;
+        for (name, w) in [("w1_velocity_gain", &self.weights.w1_velocity), ("w1_acceleration_gain", &self.weights.w1_acceleration)] {
+            let ChannelWeight::Constant { gain } = *w else {
+                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a constant weight" });
+            };
+            require(gain > 0.0, name, gain, "> 0")?;
+        }
+        self.weights
+            .build(2, self.sample_time, self.horizon)
+            .map_err(|e| ConfigError::Invalid { name: "w1_position, w2", value: e.to_string(), requirement: "valid weights" })?;
         Ok(())
     }
 }

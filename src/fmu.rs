@@ -6,7 +6,8 @@
 //! sample times commits m samples; the inputs are held over the internal ones, so a proper
 //! loop uses a communication step equal to `sample_time`.
 
-use crate::controller::{ConfigError, Controller, ControllerConfig, Event, FirstOrderWeight, Inputs, Law, SampleOutput};
+use crate::controller::{ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput};
+use crate::weights::{ChannelWeight, WeightDesign};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::variables::*;
@@ -38,9 +39,10 @@ pub struct MfoscPlanar2R {
     pending: Option<SampleOutput>,
 }
 
-fn weight(v: &Values, b: Block) -> FirstOrderWeight {
+/// A [gain, zero, pole] parameter block as gain (s + zero)/(s + pole).
+fn first_order(v: &Values, b: Block) -> ChannelWeight {
     let w = v.real(b);
-    FirstOrderWeight { gain: w[0], zero: w[1], pole: w[2] }
+    ChannelWeight::FirstOrder { gain: w[0], zero: Some(w[1]), pole: w[2] }
 }
 
 /// Read and validate the configuration from the parameters.
@@ -89,10 +91,12 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         gamma_factor: v.r(GAMMA_FACTOR),
         lambda_fixed: v.r(LAMBDA_FIXED),
         d_max: v.r(D_MAX),
-        w1_position: weight(v, W1_POSITION),
-        w1_velocity_gain: v.r(W1_VELOCITY_GAIN),
-        w1_acceleration_gain: v.r(W1_ACCELERATION_GAIN),
-        w2: weight(v, W2),
+        weights: WeightDesign {
+            w1_position: first_order(v, W1_POSITION),
+            w1_velocity: ChannelWeight::Constant { gain: v.r(W1_VELOCITY_GAIN) },
+            w1_acceleration: ChannelWeight::Constant { gain: v.r(W1_ACCELERATION_GAIN) },
+            w2: first_order(v, W2),
+        },
     };
     config.validate()?;
     Ok(config)
@@ -261,7 +265,9 @@ mod tests {
     #[test]
     fn start_values_give_a_valid_configuration() {
         let v = MfoscPlanar2R::variables().start_values();
-        read_config(&v).unwrap();
+        let config = read_config(&v).unwrap();
+        // The weight parameters start at the prototype's 10 ms design (weights.rs).
+        assert_eq!(config.weights, WeightDesign::default());
     }
 
     #[test]
