@@ -3,13 +3,14 @@
 //!
 //! One module per concept: [`variables`] (the FMU interface), [`fmu`] (the model behind the
 //! shared FMI glue), [`controller`] (the sequence of a sample), [`excitation`],
-//! [`identification`], [`kinematics`], [`weights`].
+//! [`identification`], [`kinematics`], [`weights`], [`synthesis`].
 
 pub mod controller;
 pub mod excitation;
 pub mod fmu;
 pub mod identification;
 pub mod kinematics;
+pub mod synthesis;
 pub mod variables;
 pub mod weights;
 

@@ -1,0 +1,1 @@
+//! Control-law synthesis (thesis chapter 3): one module per law.
