@@ -3,7 +3,6 @@
 The README's test command builds them first (`cargo run -p fmu-build`); a missing FMU is an
 error, not a skip.
 """
-import os
 import shutil
 import sys
 from pathlib import Path
@@ -12,11 +11,9 @@ import fmpy
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-FMU_DIR = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "fmu"
-CONTROLLER_FMU = FMU_DIR / "MfoscPlanar2R.fmu"
-PLANT_FMU = FMU_DIR / "Planar2RArm.fmu"
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(ROOT / "scripts"))
+from cosim import CONTROLLER_FMU, PLANT_FMU  # noqa: E402  (one definition of where the FMUs are)
 
 
 def _require(path):
