@@ -1,1 +1,4 @@
 //! Control-law synthesis (thesis chapter 3): one module per law.
+
+pub mod h2;
+pub mod hinf;

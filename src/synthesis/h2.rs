@@ -1,0 +1,131 @@
+//! Operational-space H2 law of Theorem 3.2: as written (3.65), and with the reference preview.
+//!
+//! The preview form is the gamma -> infinity limit of the working H-infinity law
+//! ([`super::hinf`]): the disturbance r is zero, the known column v = r_known - c, and the weight
+//! states stay in the cost, so tau = -(B^T P B + Q2)^-1 [B^T P (M1 Lw w_p - v) - B^T M2^T H1^T Gamma1 x_w1
+//! + H2^T Gamma2 x_w2]. Thesis disagreement: (3.65) drops the weight states and the reference
+//! (the text says so); kept as written in [`h2_as_written`], extended in [`h2_closed_form`].
+
+use faer::prelude::*;
+use faer::{Mat, MatRef};
+
+use super::hinf::{assemble_l1, assemble_l2, p_and_b, HinfInputs};
+
+fn col(s: &[f64]) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(s, s.len(), 1)
+}
+
+fn to_vec(m: &Mat<f64>) -> Vec<f64> {
+    (0..m.nrows()).map(|k| m[(k, 0)]).collect()
+}
+
+/// (3.65) exactly: tau = -(B^T P B + Q2)^-1 B^T P M1 Lw w_p with P = M2^T Q1 M2, B = M1 Ltau.
+pub fn h2_as_written(
+    m1: MatRef<'_, f64>,
+    m2: MatRef<'_, f64>,
+    lw: MatRef<'_, f64>,
+    ltau: MatRef<'_, f64>,
+    q1: MatRef<'_, f64>,
+    q2: MatRef<'_, f64>,
+    w_p: &[f64],
+) -> Vec<f64> {
+    let p = m2.transpose() * q1 * m2;
+    let b = m1 * ltau;
+    let pb = &p * &b;
+    let a3 = b.transpose() * &pb + q2;
+    let rhs = -(pb.transpose() * (m1 * (lw * col(w_p))));
+    to_vec(&a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs))
+}
+
+/// H2 with the reference preview and the weight states: closed form (3.65 extended), Cholesky of B^T P B + Q2.
+pub fn h2_closed_form(inp: &HinfInputs<'_>) -> Vec<f64> {
+    let (p, b) = p_and_b(inp);
+    let a3 = b.transpose() * &p * &b + inp.hw2.q.as_ref();
+    let a = inp.m1 * (inp.lw * col(inp.w_p));
+    let gxv = inp.m2.transpose() * (inp.hw1.h_t_gamma.as_ref() * col(inp.x_w1));
+    let u = &p * (&a - col(inp.v)) - &gxv;
+    let rhs = -(b.transpose() * &u + inp.hw2.h_t_gamma.as_ref() * col(inp.x_w2));
+    to_vec(&a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs))
+}
+
+/// Direct solve of the H2 stationarity condition: the tau block row of L1 [0; tau] = -L2 [known] (3.49), (3.50), dense LU.
+pub fn h2_direct_solve(inp: &HinfInputs<'_>) -> Vec<f64> {
+    let (p, b) = p_and_b(inp);
+    let nr = p.nrows();
+    let nt = b.ncols();
+    let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), 0.0);
+    let l2 = assemble_l2(inp, p.as_ref(), b.as_ref());
+    let known: Vec<f64> = inp.w_p.iter().chain(inp.x_w1).chain(inp.x_w2).chain(inp.v).copied().collect();
+    let rhs = -(l2.as_ref().submatrix(nr, 0, nt, l2.ncols()) * col(&known));
+    let a3 = l1.as_ref().submatrix(nr, nr, nt, nt).to_owned();
+    to_vec(&a3.partial_piv_lu().solve(&rhs))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
+    use crate::synthesis::hinf::{closed_form, HinfWorkspace};
+
+    #[test]
+    fn h2_closed_form_equals_direct_solve_and_hessian_is_positive() {
+        let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+        let mut worst = 0.0f64;
+        for i in 3..=5 {
+            for _ in 0..3 {
+                let pr = Problem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let (p, b) = p_and_b(&inp);
+                let a3 = b.transpose() * &p * &b + inp.hw2.q.as_ref();
+                let c3 = cond(a3.as_ref());
+                // Forward errors ~ size * cond(A3) * eps; cond(A3) < 1e6 keeps them below 1e-9.
+                assert!(c3 < 1e6, "cond(A3) = {c3:e}");
+                let e = rel_err(&h2_closed_form(&inp), &h2_direct_solve(&inp));
+                assert!(e < 1e-9, "H2 closed form vs direct: {e:e}");
+                // The only player is tau: its Hessian A3 = B^T P B + Q2 must be positive definite.
+                let eig = a3.self_adjoint_eigenvalues(faer::Side::Lower).unwrap();
+                assert!(eig.iter().all(|&x| x > 0.0));
+                worst = worst.max(e);
+            }
+        }
+        println!("H2 closed form vs direct solve: worst rel err {worst:.2e}");
+    }
+
+    #[test]
+    fn h2_preview_is_the_gamma_to_infinity_limit_of_hinf() {
+        let mut rng = Rng(0x6C62_272E_07BB_0142);
+        for i in 3..=5 {
+            let pr = Problem::random(&mut rng, i);
+            let inp = pr.inputs();
+            let mut ws = HinfWorkspace::new(2, 2, i, pr.w.w1.states(), pr.w.w2.states());
+            let (_, smax) = ws.prepare(&inp).unwrap();
+            // Q~1 = P + P^2 / gamma^2 + ...: at gamma = 1e5 sqrt(lambda_max P) the law differs from
+            // its limit by ~ 1e-10 relative (times cond(B^T P B + Q2)); 1e-7 leaves room for that.
+            let (_, tau) = closed_form(&inp, 1e5 * smax).unwrap();
+            let e = rel_err(&tau, &h2_closed_form(&inp));
+            assert!(e < 1e-7, "i = {i}: {e:e}");
+        }
+    }
+
+    #[test]
+    fn h2_as_written_is_the_preview_law_without_known_terms() {
+        let mut rng = Rng(0x1405_7B7E_F767_814F);
+        let mut pr = Problem::random(&mut rng, 4);
+        pr.x_w1.iter_mut().for_each(|x| *x = 0.0);
+        pr.x_w2.iter_mut().for_each(|x| *x = 0.0);
+        pr.v.iter_mut().for_each(|x| *x = 0.0);
+        let inp = pr.inputs();
+        let tw = h2_as_written(
+            inp.m1,
+            inp.m2,
+            inp.lw,
+            inp.ltau,
+            inp.hw1.q.as_ref(),
+            inp.hw2.q.as_ref(),
+            inp.w_p,
+        );
+        // Same formula, different operation order: rounding only (cond(A3) small here), 1e-12.
+        let e = rel_err(&tw, &h2_closed_form(&inp));
+        assert!(e < 1e-12, "{e:e}");
+    }
+}

@@ -1,0 +1,741 @@
+//! Operational-space H-infinity law of Theorem 3.1, in the working formulation of the reading notes.
+//!
+//! The game (one horizon, sample k): e = M2 (r + v - M1 yhat_f) with yhat_f = Lw w_p + Ltau tau,
+//! z1 = H1 e + Gamma1 x_w1, z2 = H2 tau + Gamma2 x_w2, and
+//! J = |z1|^2 + |z2|^2 - gamma^2 |r|^2, minimized by tau, maximized by the disturbance r.
+//! v = r_known - c (known reference over the horizon minus the tiled offset of the affine N1) is
+//! the known column; with v = 0 and the thesis N1 this is exactly (3.49), (3.50), (3.58).
+//!
+//! With P = M2^T Q1 M2 and B = M1 Ltau the stationarity conditions read
+//! L1 [r; tau] = -L2 [w_p; x_w1; x_w2; v] with L1 exactly (3.49) and L2 (3.50) plus the column
+//! [P; -(P B)^T] for v.
+//!
+//! Thesis disagreements (what was chosen):
+//! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol(I + K K^T)^-1 R), R = H1 M2,
+//!   K K^T = R B Q2^-1 B^T R^T (reading notes, item 3); equal to (3.29) where P is invertible (tested).
+//! - K = R B H2^-1 in the notes; here K = R B L2^-T with Q2 = L2 L2^T (Cholesky), which gives the
+//!   same K K^T without assuming H2 triangular/invertible block by block.
+//! - (3.40)-(3.41) only give the max-min point; a min-max saddle also needs P - gamma^2 I < 0, so
+//!   gamma = gamma_factor * max(gamma_min, sqrt(lambda_max P)) (issue 4). Since
+//!   gamma_min^2 = lambda_max(P - P B A3^-1 B^T P) <= lambda_max(P), the max is always sqrt(lambda_max P).
+//! - Q~1 = ((P)^-1 - gamma^-2 I)^-1 (below (3.61)) is evaluated as gamma^2 (gamma^2 I - P)^-1 P,
+//!   the left-hand side of the same identity in the thesis, which needs no P^-1.
+//! - (3.64) is extended with the known term: -B^T Q~1 v inside the bracket (reading notes, item 2).
+//! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
+use faer::linalg::matmul::matmul;
+use faer::linalg::svd::{self, ComputeSvdVectors};
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::prelude::*;
+use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
+
+use crate::weights::HorizonWeight;
+
+/// Failures of the H-infinity synthesis.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HinfError {
+    /// A matrix that must be symmetric positive definite was not.
+    #[error("H-infinity synthesis: {stage} is not positive definite")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        stage: &'static str,
+    },
+    /// The SVD behind gamma_min did not converge.
+    #[error("H-infinity synthesis: SVD of {stage} failed")]
+    Svd {
+        /// Which matrix.
+        stage: &'static str,
+    },
+}
+
+/// Everything the law needs at one sample (sizes: n joints, l DOF, horizon i).
+#[derive(Clone, Copy, Debug)]
+pub struct HinfInputs<'a> {
+    /// M1 (3.30), 3li x 3ni.
+    pub m1: MatRef<'a, f64>,
+    /// M2 (3.31), 3ni x 3li.
+    pub m2: MatRef<'a, f64>,
+    /// Lw (2.13), 3ni x 4ni.
+    pub lw: MatRef<'a, f64>,
+    /// Ltau (2.13), 3ni x ni.
+    pub ltau: MatRef<'a, f64>,
+    /// H1, Gamma1, Q1 of W1 (3.33)-(3.35).
+    pub hw1: &'a HorizonWeight,
+    /// H2, Gamma2, Q2 of W2 (3.33)-(3.35).
+    pub hw2: &'a HorizonWeight,
+    /// w_p (4ni).
+    pub w_p: &'a [f64],
+    /// State of W1 (nw1).
+    pub x_w1: &'a [f64],
+    /// State of W2 (nw2).
+    pub x_w2: &'a [f64],
+    /// Known column v = r_known - tile(c) (3li); zero for the thesis law.
+    pub v: &'a [f64],
+}
+
+/// Scalars of one synthesis; tau_opt and r_wc are read from the workspace.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HinfScalars {
+    /// gamma used (3.23).
+    pub gamma: f64,
+    /// gamma_min (3.29), safe form.
+    pub gamma_min: f64,
+    /// sqrt(lambda_max(P)) = sigma_max(H1 M2): the min-max bound.
+    pub sqrt_lambda_max_p: f64,
+}
+
+fn col(s: &[f64]) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(s, s.len(), 1)
+}
+
+fn chol(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<(), HinfError> {
+    let stack = MemStack::new(mem);
+    llt::cholesky_in_place(m, LltRegularization::default(), Par::Seq, stack, Default::default())
+        .map(|_| ())
+        .map_err(|_| HinfError::NotPositiveDefinite { stage })
+}
+
+/// rhs <- (L L^T)^-1 rhs with L the lower triangle of `l`.
+fn chol_solve(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
+    solve_lower_triangular_in_place(l, rhs.rb_mut(), Par::Seq);
+    solve_upper_triangular_in_place(l.transpose(), rhs.rb_mut(), Par::Seq);
+}
+
+fn sigma_max(a: MatRef<'_, f64>, s: &mut Col<f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<f64, HinfError> {
+    let stack = MemStack::new(mem);
+    svd::svd(a, s.as_diagonal_mut(), None, None, Par::Seq, stack, Default::default())
+        .map_err(|_| HinfError::Svd { stage })?;
+    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+}
+
+fn scale(mut m: MatMut<'_, f64>, f: f64) {
+    for c in 0..m.ncols() {
+        for r in 0..m.nrows() {
+            m[(r, c)] *= f;
+        }
+    }
+}
+
+/// Workspace of the law (3.28)/(3.64) for fixed (n, l, i, nw1, nw2): no allocation per sample.
+pub struct HinfWorkspace {
+    n: usize,
+    l: usize,
+    i: usize,
+    nw1: usize,
+    nw2: usize,
+    r1: Mat<f64>,
+    p: Mat<f64>,
+    b: Mat<f64>,
+    pb: Mat<f64>,
+    a3: Mat<f64>,
+    l2: Mat<f64>,
+    rb: Mat<f64>,
+    kt: Mat<f64>,
+    gx: Mat<f64>,
+    y: Mat<f64>,
+    sv: Col<f64>,
+    am: Mat<f64>,
+    x: Mat<f64>,
+    qt: Mat<f64>,
+    qtb: Mat<f64>,
+    sg: Mat<f64>,
+    lw_wp: Mat<f64>,
+    a: Mat<f64>,
+    h1g1x: Mat<f64>,
+    gxv: Mat<f64>,
+    h2g2x: Mat<f64>,
+    t1: Mat<f64>,
+    u: Mat<f64>,
+    tau: Mat<f64>,
+    r: Mat<f64>,
+    mem: MemBuffer,
+}
+
+impl std::fmt::Debug for HinfWorkspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HinfWorkspace")
+            .field("n", &self.n)
+            .field("l", &self.l)
+            .field("i", &self.i)
+            .field("nw1", &self.nw1)
+            .field("nw2", &self.nw2)
+            .finish_non_exhaustive()
+    }
+}
+
+impl HinfWorkspace {
+    /// Allocate for n joints, l DOF, horizon i, W1 with nw1 states, W2 with nw2 states.
+    pub fn new(n: usize, l: usize, i: usize, nw1: usize, nw2: usize) -> Self {
+        let (ni, li) = (n * i, l * i);
+        let (y3, x3) = (3 * ni, 3 * li);
+        let req = StackReq::any_of(&[
+            llt::cholesky_in_place_scratch::<f64>(y3.max(x3).max(ni), Par::Seq, Default::default()),
+            svd::svd_scratch::<f64>(y3, x3, ComputeSvdVectors::No, ComputeSvdVectors::No, Par::Seq, Default::default()),
+        ]);
+        Self {
+            n,
+            l,
+            i,
+            nw1,
+            nw2,
+            r1: Mat::zeros(y3, x3),
+            p: Mat::zeros(x3, x3),
+            b: Mat::zeros(x3, ni),
+            pb: Mat::zeros(x3, ni),
+            a3: Mat::zeros(ni, ni),
+            l2: Mat::zeros(ni, ni),
+            rb: Mat::zeros(y3, ni),
+            kt: Mat::zeros(ni, y3),
+            gx: Mat::zeros(y3, y3),
+            y: Mat::zeros(y3, x3),
+            sv: Col::zeros(y3.min(x3)),
+            am: Mat::zeros(x3, x3),
+            x: Mat::zeros(x3, x3),
+            qt: Mat::zeros(x3, x3),
+            qtb: Mat::zeros(x3, ni),
+            sg: Mat::zeros(ni, ni),
+            lw_wp: Mat::zeros(y3, 1),
+            a: Mat::zeros(x3, 1),
+            h1g1x: Mat::zeros(y3, 1),
+            gxv: Mat::zeros(x3, 1),
+            h2g2x: Mat::zeros(ni, 1),
+            t1: Mat::zeros(x3, 1),
+            u: Mat::zeros(x3, 1),
+            tau: Mat::zeros(ni, 1),
+            r: Mat::zeros(x3, 1),
+            mem: MemBuffer::new(req),
+        }
+    }
+
+    fn check(&self, inp: &HinfInputs<'_>) {
+        let (ni, li) = (self.n * self.i, self.l * self.i);
+        assert_eq!(inp.m1.shape(), (3 * li, 3 * ni), "M1 size");
+        assert_eq!(inp.m2.shape(), (3 * ni, 3 * li), "M2 size");
+        assert_eq!(inp.lw.shape(), (3 * ni, 4 * ni), "Lw size");
+        assert_eq!(inp.ltau.shape(), (3 * ni, ni), "Ltau size");
+        assert_eq!(inp.hw1.h.shape(), (3 * ni, 3 * ni), "H1 size");
+        assert_eq!(inp.hw1.h_t_gamma.shape(), (3 * ni, self.nw1), "H1^T Gamma1 size");
+        assert_eq!(inp.hw2.q.shape(), (ni, ni), "Q2 size");
+        assert_eq!(inp.hw2.h_t_gamma.shape(), (ni, self.nw2), "H2^T Gamma2 size");
+        assert_eq!(inp.w_p.len(), 4 * ni, "w_p length");
+        assert_eq!(inp.x_w1.len(), self.nw1, "x_w1 length");
+        assert_eq!(inp.x_w2.len(), self.nw2, "x_w2 length");
+        assert_eq!(inp.v.len(), 3 * li, "v length");
+    }
+
+    /// P, B, A3 and gamma_min (3.29) in the safe form, sqrt(lambda_max P); independent of gamma.
+    pub fn prepare(&mut self, inp: &HinfInputs<'_>) -> Result<(f64, f64), HinfError> {
+        self.check(inp);
+        let q2 = inp.hw2.q.as_ref();
+        matmul(self.r1.as_mut(), Accum::Replace, inp.hw1.h.as_ref(), inp.m2, 1.0, Par::Seq); // R = H1 M2
+        matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq); // P = R^T R
+        matmul(self.b.as_mut(), Accum::Replace, inp.m1, inp.ltau, 1.0, Par::Seq); // B = M1 Ltau
+        matmul(self.pb.as_mut(), Accum::Replace, self.p.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
+        self.a3.copy_from(q2); // A3 = B^T P B + Q2 (3.54)
+        matmul(self.a3.as_mut(), Accum::Add, self.b.transpose(), self.pb.as_ref(), 1.0, Par::Seq);
+        // K^T = L2^-1 (R B)^T with Q2 = L2 L2^T, so K K^T = R B Q2^-1 B^T R^T.
+        self.l2.copy_from(q2);
+        chol(self.l2.as_mut(), &mut self.mem, "Q2")?;
+        matmul(self.rb.as_mut(), Accum::Replace, self.r1.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
+        self.kt.copy_from(self.rb.transpose());
+        solve_lower_triangular_in_place(self.l2.as_ref(), self.kt.as_mut(), Par::Seq);
+        // I + K K^T = Lx Lx^T; gamma_min = sigma_max(Lx^-1 R).
+        self.gx.fill(0.0);
+        for k in 0..self.gx.nrows() {
+            self.gx[(k, k)] = 1.0;
+        }
+        matmul(self.gx.as_mut(), Accum::Add, self.kt.transpose(), self.kt.as_ref(), 1.0, Par::Seq);
+        chol(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
+        self.y.copy_from(self.r1.as_ref());
+        solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
+        let gamma_min = sigma_max(self.y.as_ref(), &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2")?;
+        let sqrt_lmax_p = sigma_max(self.r1.as_ref(), &mut self.sv, &mut self.mem, "H1 M2")?;
+        Ok((gamma_min, sqrt_lmax_p))
+    }
+
+    /// Closed form (3.64) extended with the known term, at a given gamma; needs `prepare` first.
+    ///
+    /// Fails unless gamma^2 I - P > 0 (the disturbance block is concave): the min-max saddle.
+    pub fn solve_at(&mut self, inp: &HinfInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+        self.check(inp);
+        let g2 = gamma * gamma;
+        // am = gamma^2 I - P = -A1 (3.54), Cholesky.
+        self.am.copy_from(self.p.as_ref());
+        scale(self.am.as_mut(), -1.0);
+        for k in 0..self.am.nrows() {
+            self.am[(k, k)] += g2;
+        }
+        chol(self.am.as_mut(), &mut self.mem, "gamma^2 I - P")?;
+        // X = (gamma^2 I - P)^-1 P; Q~1 = gamma^2 X (3.62); I + gamma^-2 Q~1 = I + X (3.63).
+        self.x.copy_from(self.p.as_ref());
+        chol_solve(self.am.as_ref(), self.x.as_mut());
+        self.qt.copy_from(self.x.as_ref());
+        scale(self.qt.as_mut(), g2);
+        // Sg = B^T Q~1 B + Q2 (3.64).
+        matmul(self.qtb.as_mut(), Accum::Replace, self.qt.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
+        self.sg.copy_from(inp.hw2.q.as_ref());
+        matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
+        chol(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q2")?;
+        // Known vectors: a = M1 Lw w_p, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2.
+        matmul(self.lw_wp.as_mut(), Accum::Replace, inp.lw, col(inp.w_p), 1.0, Par::Seq);
+        matmul(self.a.as_mut(), Accum::Replace, inp.m1, self.lw_wp.as_ref(), 1.0, Par::Seq);
+        matmul(self.h1g1x.as_mut(), Accum::Replace, inp.hw1.h_t_gamma.as_ref(), col(inp.x_w1), 1.0, Par::Seq);
+        matmul(self.gxv.as_mut(), Accum::Replace, inp.m2.transpose(), self.h1g1x.as_ref(), 1.0, Par::Seq);
+        matmul(self.h2g2x.as_mut(), Accum::Replace, inp.hw2.h_t_gamma.as_ref(), col(inp.x_w2), 1.0, Par::Seq);
+        // t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
+        for k in 0..self.t1.nrows() {
+            self.t1[(k, 0)] = self.a[(k, 0)] - inp.v[k];
+        }
+        matmul(self.u.as_mut(), Accum::Replace, self.qt.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
+        matmul(self.u.as_mut(), Accum::Add, self.x.as_ref(), self.gxv.as_ref(), -1.0, Par::Seq);
+        for k in 0..self.u.nrows() {
+            self.u[(k, 0)] -= self.gxv[(k, 0)];
+        }
+        // tau = -Sg^-1 (B^T u + H2^T Gamma2 x_w2) (3.64 + known term).
+        self.tau.copy_from(self.h2g2x.as_ref());
+        matmul(self.tau.as_mut(), Accum::Add, self.b.transpose(), self.u.as_ref(), 1.0, Par::Seq);
+        chol_solve(self.sg.as_ref(), self.tau.as_mut());
+        scale(self.tau.as_mut(), -1.0);
+        // r row of (3.58): r = (gamma^2 I - P)^-1 (gxv - P t1 - P B tau).
+        self.r.copy_from(self.gxv.as_ref());
+        matmul(self.r.as_mut(), Accum::Add, self.p.as_ref(), self.t1.as_ref(), -1.0, Par::Seq);
+        matmul(self.r.as_mut(), Accum::Add, self.pb.as_ref(), self.tau.as_ref(), -1.0, Par::Seq);
+        chol_solve(self.am.as_ref(), self.r.as_mut());
+        Ok(())
+    }
+
+    /// One sample of the law: gamma = gamma_factor max(gamma_min, sqrt(lambda_max P)), then (3.64).
+    pub fn solve(&mut self, inp: &HinfInputs<'_>, gamma_factor: f64) -> Result<HinfScalars, HinfError> {
+        let (gamma_min, sqrt_lambda_max_p) = self.prepare(inp)?;
+        let gamma = gamma_factor * gamma_min.max(sqrt_lambda_max_p);
+        self.solve_at(inp, gamma)?;
+        Ok(HinfScalars { gamma, gamma_min, sqrt_lambda_max_p })
+    }
+
+    /// tau_opt over the horizon (ni); the torque applied is its first n entries (6.3).
+    pub fn tau(&self) -> &[f64] {
+        self.tau.col_as_slice(0)
+    }
+
+    /// The worst-case disturbance r (3li).
+    pub fn r_wc(&self) -> &[f64] {
+        self.r.col_as_slice(0)
+    }
+
+    /// P = M2^T Q1 M2 of the last `prepare`.
+    pub fn p(&self) -> MatRef<'_, f64> {
+        self.p.as_ref()
+    }
+
+    /// B = M1 Ltau of the last `prepare`.
+    pub fn b(&self) -> MatRef<'_, f64> {
+        self.b.as_ref()
+    }
+}
+
+/// P = M2^T Q1 M2 and B = M1 Ltau, formed directly (allocating).
+pub fn p_and_b(inp: &HinfInputs<'_>) -> (Mat<f64>, Mat<f64>) {
+    let p = inp.m2.transpose() * inp.hw1.q.as_ref() * inp.m2;
+    let b = inp.m1 * inp.ltau;
+    (p, b)
+}
+
+/// L1 (3.49): [P - gamma^2 I, -P B; -(P B)^T, B^T P B + Q2].
+pub fn assemble_l1(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q2: MatRef<'_, f64>, gamma: f64) -> Mat<f64> {
+    let (nr, nt) = (p.nrows(), b.ncols());
+    let pb = p * b;
+    let a3 = b.transpose() * &pb + q2;
+    let mut l1 = Mat::zeros(nr + nt, nr + nt);
+    l1.as_mut().submatrix_mut(0, 0, nr, nr).copy_from(p);
+    for k in 0..nr {
+        l1[(k, k)] -= gamma * gamma;
+    }
+    l1.as_mut().submatrix_mut(0, nr, nr, nt).copy_from(-&pb);
+    l1.as_mut().submatrix_mut(nr, 0, nt, nr).copy_from((-&pb).transpose());
+    l1.as_mut().submatrix_mut(nr, nr, nt, nt).copy_from(&a3);
+    l1
+}
+
+/// L2 (3.50) with the known column: columns [w_p | x_w1 | x_w2 | v].
+pub fn assemble_l2(inp: &HinfInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let (nr, nt) = (p.nrows(), b.ncols());
+    let (nwp, nw1, nw2) = (inp.lw.ncols(), inp.hw1.h_t_gamma.ncols(), inp.hw2.h_t_gamma.ncols());
+    let pb = p * b;
+    let m1lw = inp.m1 * inp.lw;
+    let g1 = inp.m2.transpose() * inp.hw1.h_t_gamma.as_ref();
+    let mut l2 = Mat::zeros(nr + nt, nwp + nw1 + nw2 + nr);
+    l2.as_mut().submatrix_mut(0, 0, nr, nwp).copy_from(-(p * &m1lw));
+    l2.as_mut().submatrix_mut(0, nwp, nr, nw1).copy_from(&g1);
+    l2.as_mut().submatrix_mut(0, nwp + nw1 + nw2, nr, nr).copy_from(p);
+    l2.as_mut().submatrix_mut(nr, 0, nt, nwp).copy_from(pb.transpose() * &m1lw);
+    l2.as_mut().submatrix_mut(nr, nwp, nt, nw1).copy_from(-(b.transpose() * &g1));
+    l2.as_mut().submatrix_mut(nr, nwp + nw1, nt, nw2).copy_from(inp.hw2.h_t_gamma.as_ref());
+    l2.as_mut().submatrix_mut(nr, nwp + nw1 + nw2, nt, nr).copy_from(-pb.transpose());
+    l2
+}
+
+/// Direct solve of the saddle system (3.58) with the known column: [r; tau] = -L1^-1 L2 [w_p; x_w1; x_w2; v] (dense LU).
+pub fn direct_solve(inp: &HinfInputs<'_>, gamma: f64) -> (Vec<f64>, Vec<f64>) {
+    let (p, b) = p_and_b(inp);
+    let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), gamma);
+    let l2 = assemble_l2(inp, p.as_ref(), b.as_ref());
+    let known: Vec<f64> = inp.w_p.iter().chain(inp.x_w1).chain(inp.x_w2).chain(inp.v).copied().collect();
+    let rhs = -(&l2 * col(&known));
+    let sol = l1.partial_piv_lu().solve(&rhs);
+    let nr = p.nrows();
+    let r = (0..nr).map(|k| sol[(k, 0)]).collect();
+    let tau = (nr..sol.nrows()).map(|k| sol[(k, 0)]).collect();
+    (r, tau)
+}
+
+/// Closed form (3.64) with the known term at a given gamma (allocates a workspace): (r_wc, tau_opt).
+pub fn closed_form(inp: &HinfInputs<'_>, gamma: f64) -> Result<(Vec<f64>, Vec<f64>), HinfError> {
+    let ni = inp.ltau.ncols();
+    let (n, l) = (inp.hw2.h.nrows() / inp.hw2.horizon, inp.m1.nrows() / (3 * inp.hw2.horizon));
+    debug_assert_eq!(n * inp.hw2.horizon, ni);
+    let mut ws = HinfWorkspace::new(n, l, inp.hw2.horizon, inp.hw1.h_t_gamma.ncols(), inp.hw2.h_t_gamma.ncols());
+    ws.prepare(inp)?;
+    ws.solve_at(inp, gamma)?;
+    Ok((ws.r_wc().to_vec(), ws.tau().to_vec()))
+}
+
+fn sym_eigs(m: MatRef<'_, f64>) -> Vec<f64> {
+    let s = (m + m.transpose()) * 0.5;
+    let mut e = s.self_adjoint_eigenvalues(Side::Lower).expect("symmetric eigenvalues");
+    e.sort_by(|a, b| a.total_cmp(b));
+    e
+}
+
+/// gamma_min exactly as (3.29) writes it: sqrt(lambda_max[(P^-1 + B Q2^-1 B^T)^-1]); needs P invertible.
+pub fn gamma_min_literal(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q2: MatRef<'_, f64>) -> f64 {
+    let ip = Mat::<f64>::identity(p.nrows(), p.ncols());
+    let pinv = p.partial_piv_lu().solve(&ip);
+    let q2inv_bt = q2.partial_piv_lu().solve(b.transpose().to_owned());
+    let inner = &pinv + b * &q2inv_bt;
+    let outer = inner.partial_piv_lu().solve(&ip);
+    sym_eigs(outer.as_ref()).last().copied().unwrap_or(0.0).sqrt()
+}
+
+/// Inertia of L1 (3.53)-(3.54) at gamma: eigenvalue extremes of the saddle conditions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SaddleInertia {
+    /// lambda_max(A1 - A2 A3^-1 A2^T): (3.40) holds iff < 0.
+    pub schur_max: f64,
+    /// lambda_min(A3): (3.41) holds iff > 0.
+    pub a3_min: f64,
+    /// lambda_max(P - gamma^2 I): the disturbance block alone is concave iff < 0 (min-max saddle).
+    pub disturbance_max: f64,
+    /// lambda_min of the torque Hessian after eliminating r, A3 - A2^T A1^-1 A2 (meaningful when A1 < 0).
+    pub torque_min: f64,
+}
+
+/// Evaluate (3.40), (3.41) and the min-max condition P - gamma^2 I < 0 (allocating, for checks).
+pub fn saddle_inertia(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q2: MatRef<'_, f64>, gamma: f64) -> SaddleInertia {
+    let nr = p.nrows();
+    let mut a1 = p.to_owned();
+    for k in 0..nr {
+        a1[(k, k)] -= gamma * gamma;
+    }
+    let a2 = -(p * b);
+    let a3 = b.transpose() * p * b + q2;
+    let schur = &a1 - &a2 * a3.partial_piv_lu().solve(a2.transpose().to_owned());
+    let tors = &a3 - a2.transpose() * a1.partial_piv_lu().solve(&a2);
+    let e_s = sym_eigs(schur.as_ref());
+    let e_3 = sym_eigs(a3.as_ref());
+    let e_1 = sym_eigs(a1.as_ref());
+    let e_t = sym_eigs(tors.as_ref());
+    SaddleInertia {
+        schur_max: *e_s.last().unwrap(),
+        a3_min: e_3[0],
+        disturbance_max: *e_1.last().unwrap(),
+        torque_min: e_t[0],
+    }
+}
+
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::kinematics::{fill_block_diag, KinematicMaps, N1Form, Planar2R};
+    use crate::weights::{ChannelWeight, WeightDesign, Weights};
+
+    /// Deterministic xorshift64* generator: uniform in [lo, hi).
+    pub(crate) struct Rng(pub(crate) u64);
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+            lo + (hi - lo) * u
+        }
+        pub(crate) fn vec(&mut self, len: usize) -> Vec<f64> {
+            (0..len).map(|_| self.uniform(-1.0, 1.0)).collect()
+        }
+        fn mat(&mut self, r: usize, c: usize) -> Mat<f64> {
+            Mat::from_fn(r, c, |_, _| self.uniform(-1.0, 1.0))
+        }
+        fn first_order(&mut self) -> ChannelWeight {
+            ChannelWeight::FirstOrder {
+                gain: self.uniform(0.5, 2.0),
+                zero: Some(self.uniform(1.0, 10.0)),
+                pole: self.uniform(0.5, 20.0),
+            }
+        }
+    }
+
+    /// One random, well-conditioned problem: 2R arm at random q, random stable weights and predictor.
+    pub(crate) struct Problem {
+        pub(crate) m1: Mat<f64>,
+        pub(crate) m2: Mat<f64>,
+        pub(crate) lw: Mat<f64>,
+        pub(crate) ltau: Mat<f64>,
+        pub(crate) w: Weights,
+        pub(crate) w_p: Vec<f64>,
+        pub(crate) x_w1: Vec<f64>,
+        pub(crate) x_w2: Vec<f64>,
+        pub(crate) v: Vec<f64>,
+    }
+
+    impl Problem {
+        pub(crate) fn random(rng: &mut Rng, i: usize) -> Self {
+            let (n, l) = (2, 2);
+            let arm = Planar2R::new(1.0, 0.8);
+            let mut maps = KinematicMaps::for_kinematics(&arm);
+            // q2 away from the singularity q2 = 0, pi so that M2 has full column rank.
+            let q = [rng.uniform(-3.0, 3.0), rng.uniform(0.4, 2.6)];
+            let qd = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
+            maps.update(&arm, N1Form::Affine, 0.1, &q, &qd).unwrap();
+            let mut m1 = Mat::zeros(3 * l * i, 3 * n * i);
+            let mut m2 = Mat::zeros(3 * n * i, 3 * l * i);
+            fill_block_diag(maps.n1.as_ref(), i, m1.as_mut());
+            fill_block_diag(maps.n2.as_ref(), i, m2.as_mut());
+            let design = WeightDesign {
+                w1_position: rng.first_order(),
+                w1_velocity: rng.first_order(),
+                w1_acceleration: ChannelWeight::Constant { gain: rng.uniform(0.5, 2.0) },
+                w2: rng.first_order(),
+            };
+            let w = design.build(n, 0.01, i).unwrap();
+            let ni = n * i;
+            let (nw1, nw2) = (w.w1.states(), w.w2.states());
+            Problem {
+                m1,
+                m2,
+                lw: rng.mat(3 * ni, 4 * ni),
+                ltau: rng.mat(3 * ni, ni),
+                w_p: rng.vec(4 * ni),
+                x_w1: rng.vec(nw1),
+                x_w2: rng.vec(nw2),
+                v: rng.vec(3 * l * i),
+                w,
+            }
+        }
+
+        pub(crate) fn inputs(&self) -> HinfInputs<'_> {
+            HinfInputs {
+                m1: self.m1.as_ref(),
+                m2: self.m2.as_ref(),
+                lw: self.lw.as_ref(),
+                ltau: self.ltau.as_ref(),
+                hw1: &self.w.hw1,
+                hw2: &self.w.hw2,
+                w_p: &self.w_p,
+                x_w1: &self.x_w1,
+                x_w2: &self.x_w2,
+                v: &self.v,
+            }
+        }
+
+        fn workspace(&self, i: usize) -> HinfWorkspace {
+            HinfWorkspace::new(2, 2, i, self.w.w1.states(), self.w.w2.states())
+        }
+    }
+
+    pub(crate) fn cond(m: MatRef<'_, f64>) -> f64 {
+        let s = m.singular_values().unwrap();
+        let mx = s.iter().fold(0.0f64, |a, b| a.max(*b));
+        let mn = s.iter().fold(f64::INFINITY, |a, b| a.min(*b));
+        mx / mn
+    }
+
+    pub(crate) fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+        let d = a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        let s = b.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+        d / s
+    }
+
+    #[test]
+    fn closed_form_equals_direct_solve() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut worst = 0.0f64;
+        let mut worst_cond = 0.0f64;
+        for i in 3..=5 {
+            for _ in 0..4 {
+                let pr = Problem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let mut ws = pr.workspace(i);
+                let sc = ws.solve(&inp, 1.1).unwrap();
+                assert!(sc.gamma >= 1.1 * sc.gamma_min && sc.gamma >= 1.1 * sc.sqrt_lambda_max_p * (1.0 - 1e-15));
+                let (r_d, tau_d) = direct_solve(&inp, sc.gamma);
+                let (p, b) = p_and_b(&inp);
+                let c1 = cond(assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), sc.gamma).as_ref());
+                // "Well-conditioned": both solves are backward stable, so their forward errors are
+                // about size * cond(L1) * eps; cond(L1) < 1e5 bounds that by ~1e-10 < 1e-9.
+                assert!(c1 < 1e5, "cond(L1) = {c1:e}: problem not well-conditioned");
+                let e_tau = rel_err(ws.tau(), &tau_d);
+                let e_r = rel_err(ws.r_wc(), &r_d);
+                assert!(e_tau < 1e-9 && e_r < 1e-9, "i = {i}: tau rel err {e_tau:e}, r rel err {e_r:e}");
+                // The allocating wrapper is the same computation.
+                let (r_c, tau_c) = closed_form(&inp, sc.gamma).unwrap();
+                assert_eq!((r_c.as_slice(), tau_c.as_slice()), (ws.r_wc(), ws.tau()));
+                // Reuse of the workspace gives the same numbers (no stale state).
+                ws.solve(&inp, 1.1).unwrap();
+                assert_eq!(ws.tau(), tau_c.as_slice());
+                worst = worst.max(e_tau).max(e_r);
+                worst_cond = worst_cond.max(c1);
+            }
+        }
+        println!("closed form vs direct solve: worst rel err {worst:.2e}, worst cond(L1) {worst_cond:.2e}");
+    }
+
+    #[test]
+    fn closed_form_equals_direct_solve_with_prototype_weights() {
+        // The default (prototype) weights: 1e4 on the position rows make P ill-conditioned.
+        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
+        let mut pr = Problem::random(&mut rng, 10);
+        pr.w = WeightDesign::default().build(2, 0.01, 10).unwrap();
+        pr.x_w1 = rng.vec(pr.w.w1.states());
+        pr.x_w2 = rng.vec(pr.w.w2.states());
+        let inp = pr.inputs();
+        let mut ws = pr.workspace(10);
+        let sc = ws.solve(&inp, 1.1).unwrap();
+        let (r_d, tau_d) = direct_solve(&inp, sc.gamma);
+        let (p, b) = p_and_b(&inp);
+        let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), sc.gamma);
+        let c1 = cond(l1.as_ref());
+        let e_tau = rel_err(ws.tau(), &tau_d);
+        let e_r = rel_err(ws.r_wc(), &r_d);
+        // Normwise forward error of a backward-stable solve: <= c * size * eps * cond(L1); c = 10 is a
+        // safety factor for the max-norm used here.
+        let bound = 10.0 * l1.nrows() as f64 * f64::EPSILON * c1;
+        println!("prototype weights, i = 10: cond(L1) {c1:.2e}, tau rel err {e_tau:.2e}, r rel err {e_r:.2e}, bound {bound:.2e}");
+        assert!(e_tau < bound && e_r < bound);
+    }
+
+    /// Counts heap allocations made by the current thread (test binary only).
+    struct CountingAlloc;
+    std::thread_local! {
+        static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
+    // SAFETY: forwards to the system allocator; the counter is a const-initialized thread-local Cell.
+    unsafe impl std::alloc::GlobalAlloc for CountingAlloc {
+        unsafe fn alloc(&self, l: std::alloc::Layout) -> *mut u8 {
+            let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+            unsafe { std::alloc::System.alloc(l) }
+        }
+        unsafe fn dealloc(&self, p: *mut u8, l: std::alloc::Layout) {
+            unsafe { std::alloc::System.dealloc(p, l) }
+        }
+        unsafe fn realloc(&self, p: *mut u8, l: std::alloc::Layout, n: usize) -> *mut u8 {
+            let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+            unsafe { std::alloc::System.realloc(p, l, n) }
+        }
+    }
+    #[global_allocator]
+    static GLOBAL: CountingAlloc = CountingAlloc;
+
+    #[test]
+    fn workspace_solve_does_not_allocate() {
+        let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+        let pr = Problem::random(&mut rng, 10);
+        let inp = pr.inputs();
+        let mut ws = pr.workspace(10);
+        ws.solve(&inp, 1.1).unwrap(); // first call: faer's per-thread matmul scratch
+        let before = ALLOCS.with(|c| c.get());
+        for _ in 0..3 {
+            ws.solve(&inp, 1.1).unwrap();
+        }
+        let after = ALLOCS.with(|c| c.get());
+        // The counter is live: one Vec is one allocation.
+        let probe = std::hint::black_box(vec![0u8; 16]);
+        assert_eq!(ALLOCS.with(|c| c.get()), after + 1);
+        drop(probe);
+        assert_eq!(after - before, 0, "HinfWorkspace::solve allocated {} times", after - before);
+    }
+
+    #[test]
+    fn saddle_inertia_around_gamma_min() {
+        let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+        for i in 3..=5 {
+            for _ in 0..3 {
+                let pr = Problem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let mut ws = pr.workspace(i);
+                let (gmin, smax) = ws.prepare(&inp).unwrap();
+                let (p, b) = p_and_b(&inp);
+                let q2 = inp.hw2.q.as_ref();
+                // gamma_min^2 = lambda_max(P - P B A3^-1 B^T P) <= lambda_max(P): 1e-12 covers rounding of both SVDs.
+                assert!(gmin <= smax * (1.0 + 1e-12), "gamma_min {gmin} > sqrt(lambda_max P) {smax}");
+                let g2 = gmin * gmin;
+                // At gamma = (1 +- 0.01) gamma_min the largest eigenvalue of the Schur complement is exactly
+                // gamma_min^2 - gamma^2 = -0.0201 / +0.0199 gamma_min^2; eigenvalue rounding
+                // (~ eps ||P|| cond(A3)) is far below the 0.01 gamma_min^2 margin asserted.
+                let above = saddle_inertia(p.as_ref(), b.as_ref(), q2, 1.01 * gmin);
+                assert!(above.schur_max < -0.01 * g2, "(3.40) fails above gamma_min: {above:?}");
+                assert!(above.a3_min > 0.0, "(3.41) fails: {above:?}");
+                assert!(((above.schur_max / g2) + 0.0201).abs() < 1e-6, "Schur max {above:?}");
+                let below = saddle_inertia(p.as_ref(), b.as_ref(), q2, 0.99 * gmin);
+                assert!(below.schur_max > 0.01 * g2, "(3.40) holds below gamma_min: {below:?}");
+                // gamma^2 > lambda_max(P): the disturbance block alone is concave and the torque
+                // Hessian after eliminating r is positive definite (true min-max saddle).
+                let gamma = 1.1 * gmin.max(smax);
+                let mm = saddle_inertia(p.as_ref(), b.as_ref(), q2, gamma);
+                assert!(mm.disturbance_max < 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0, "{mm:?}");
+                assert!(mm.torque_min > 0.0, "{mm:?}");
+                // Just above gamma_min but below sqrt(lambda_max P): only the max-min point, so the
+                // workspace refuses it (gamma^2 I - P not positive definite).
+                if 1.01 * gmin < smax * (1.0 - 1e-9) {
+                    assert!(above.disturbance_max > 0.0);
+                    assert!(matches!(ws.solve_at(&inp, 1.01 * gmin), Err(HinfError::NotPositiveDefinite { .. })));
+                }
+                println!(
+                    "i = {i}: gamma_min = {gmin:.4e}, sqrt(lmax P) = {smax:.4e}, schur@1.01 = {:.3e} gmin^2, \
+                     schur@0.99 = {:.3e} gmin^2, torque Hessian min eig @1.01 gmin = {:.3e}",
+                    above.schur_max / g2,
+                    below.schur_max / g2,
+                    above.torque_min
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn gamma_min_safe_form_equals_3_29() {
+        let mut rng = Rng(0x0123_4567_89AB_CDEF);
+        let mut worst = 0.0f64;
+        for i in 3..=5 {
+            for _ in 0..4 {
+                let pr = Problem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let mut ws = pr.workspace(i);
+                let (gmin, smax) = ws.prepare(&inp).unwrap();
+                let (p, b) = p_and_b(&inp);
+                let cp = cond(p.as_ref());
+                // (3.29) inverts P: its rounding error is ~ cond(P) eps; with cond(P) < 1e6 (asserted)
+                // that is < 1e-9, so 1e-8 relative is a safe bound that still catches a wrong formula.
+                assert!(cp < 1e6, "cond(P) = {cp:e}");
+                let lit = gamma_min_literal(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref());
+                let e = (gmin - lit).abs() / lit;
+                assert!(e < 1e-8, "gamma_min safe {gmin} vs (3.29) {lit}: rel {e:e}");
+                // sqrt(lambda_max P) from sigma_max(H1 M2) against the eigenvalues of P formed directly.
+                let lmax = *sym_eigs(p.as_ref()).last().unwrap();
+                assert!((smax * smax - lmax).abs() / lmax < 1e-10, "{smax} vs {lmax}");
+                worst = worst.max(e);
+            }
+        }
+        println!("gamma_min safe form vs (3.29): worst rel diff {worst:.2e}");
+    }
+}
