@@ -309,13 +309,7 @@ impl Identifier {
     /// Computes a predictor from the current window with the configured method and offers it
     /// to the rank gate; the current predictor changes only if the outcome is `Accepted`.
     pub fn refresh(&mut self) -> Result<RefreshOutcome, IdentificationError> {
-        let method = self.config.method;
-        self.solver.solve(
-            &self.window,
-            method,
-            self.config.rank_tolerance,
-            &mut self.candidate,
-        )?;
+        self.compute_candidate(self.config.method)?;
         Ok(self.gated.offer(&mut self.candidate))
     }
 

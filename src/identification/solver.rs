@@ -501,19 +501,7 @@ impl SolverWorkspace {
             w.cg.col_as_slice_mut(c)
                 .copy_from_slice(&w.ca[c * ld..c * ld + m]);
         }
-        let stack = MemStack::new(&mut self.mem);
-        svd::svd(
-            w.cg.as_ref(),
-            w.s.as_diagonal_mut(),
-            Some(w.u.as_mut()),
-            Some(w.vv.as_mut()),
-            Par::Seq,
-            stack,
-            Default::default(),
-        )
-        .map_err(|_| IdentificationError::NumericalFailure {
-            stage: "SVD of the Cholesky factor",
-        })?;
+        thin_svd(w.cg.as_ref(), &mut w.s, w.u.as_mut(), w.vv.as_mut(), &mut self.mem, "SVD of the Cholesky factor")?;
         let tol = gram_pivot_tolerance(rtol, m).sqrt();
         let r = svd_rank(sing(&w.s), tol);
         if r == 0 {
@@ -584,19 +572,7 @@ impl SolverWorkspace {
             dst[..top].copy_from_slice(&src[..top]);
             dst[top..].fill(0.0);
         }
-        let stack = MemStack::new(&mut self.mem);
-        svd::svd(
-            w.rg.as_ref(),
-            w.s.as_diagonal_mut(),
-            Some(w.u.as_mut()),
-            Some(w.v.as_mut()),
-            Par::Seq,
-            stack,
-            Default::default(),
-        )
-        .map_err(|_| IdentificationError::NumericalFailure {
-            stage: "SVD of R (QR/SVD)",
-        })?;
+        thin_svd(w.rg.as_ref(), &mut w.s, w.u.as_mut(), w.v.as_mut(), &mut self.mem, "SVD of R (QR/SVD)")?;
         let r = svd_rank(sing(&w.s), rtol);
         if r == 0 {
             self.theta.fill(0.0);
@@ -645,19 +621,7 @@ impl SolverWorkspace {
                 }
             }
         }
-        let stack = MemStack::new(&mut self.mem);
-        svd::svd(
-            w.g.as_ref(),
-            w.s.as_diagonal_mut(),
-            Some(w.u.as_mut()),
-            Some(w.v.as_mut()),
-            Par::Seq,
-            stack,
-            Default::default(),
-        )
-        .map_err(|_| IdentificationError::NumericalFailure {
-            stage: "SVD of G (pseudo-inverse)",
-        })?;
+        thin_svd(w.g.as_ref(), &mut w.s, w.u.as_mut(), w.v.as_mut(), &mut self.mem, "SVD of G (pseudo-inverse)")?;
         let r = svd_rank(sing(&w.s), rtol);
         if r == 0 {
             self.theta.fill(0.0);
@@ -717,6 +681,19 @@ pub(crate) fn gram_pivot_tolerance(rtol: f64, m: usize) -> f64 {
 }
 
 /// Number of singular values `> rtol * s[0]` (`s` sorted nonincreasing).
+/// Thin SVD `a = U S V^T` into the preallocated `s`, `u`, `v`, on the solver's stack buffer.
+fn thin_svd(
+    a: MatRef<'_, f64>,
+    s: &mut Col<f64>,
+    u: MatMut<'_, f64>,
+    v: MatMut<'_, f64>,
+    mem: &mut MemBuffer,
+    stage: &'static str,
+) -> Result<(), IdentificationError> {
+    svd::svd(a, s.as_diagonal_mut(), Some(u), Some(v), Par::Seq, MemStack::new(mem), Default::default())
+        .map_err(|_| IdentificationError::NumericalFailure { stage })
+}
+
 fn svd_rank(s: &[f64], rtol: f64) -> usize {
     match s.first() {
         Some(&s0) if s0 > 0.0 && s0.is_finite() => s.iter().take_while(|&&x| x > rtol * s0).count(),
