@@ -510,23 +510,13 @@ impl SolverWorkspace {
         }
         // Theta_s = R_Y C_G^+ = R_Y V_r S_r^-1 U_r^T.
         let ry = MatRef::from_column_major_slice_with_stride(&w.ca[m..], p, m, ld);
-        let mut t1 = w.t1.as_mut().submatrix_mut(0, 0, p, r);
-        matmul(
-            t1.rb_mut(),
-            Accum::Replace,
+        theta_from_svd(
+            self.theta.as_mut(),
+            w.t1.as_mut().submatrix_mut(0, 0, p, r),
             ry,
             w.vv.as_ref().submatrix(0, 0, m, r),
-            1.0,
-            Par::Seq,
-        );
-        scale_cols(t1.rb_mut(), sing(&w.s));
-        matmul(
-            self.theta.as_mut(),
-            Accum::Replace,
-            t1.rb(),
-            w.u.as_ref().submatrix(0, 0, m, r).transpose(),
-            1.0,
-            Par::Seq,
+            sing(&w.s),
+            w.u.as_ref().submatrix(0, 0, m, r),
         );
         Ok(r)
     }
@@ -581,23 +571,13 @@ impl SolverWorkspace {
         // R_Y = R[0..kk, m..m+p] (all in the upper trapezoid, as its columns are >= m >= kk).
         // Theta_s = R_Y^T (Rg^T)^+ = R_Y^T U_r S_r^-1 V_r^T.
         let ry = w.a.as_ref().submatrix(0, m, kk, p);
-        let mut t1 = w.t1.as_mut().submatrix_mut(0, 0, p, r);
-        matmul(
-            t1.rb_mut(),
-            Accum::Replace,
+        theta_from_svd(
+            self.theta.as_mut(),
+            w.t1.as_mut().submatrix_mut(0, 0, p, r),
             ry.transpose(),
             w.u.as_ref().submatrix(0, 0, kk, r),
-            1.0,
-            Par::Seq,
-        );
-        scale_cols(t1.rb_mut(), sing(&w.s));
-        matmul(
-            self.theta.as_mut(),
-            Accum::Replace,
-            t1.rb(),
-            w.v.as_ref().submatrix(0, 0, m, r).transpose(),
-            1.0,
-            Par::Seq,
+            sing(&w.s),
+            w.v.as_ref().submatrix(0, 0, m, r),
         );
         Ok(r)
     }
@@ -628,23 +608,13 @@ impl SolverWorkspace {
             return Ok(0);
         }
         // Theta_s = Yf V_r S_r^-1 U_r^T.
-        let mut t1 = w.t1.as_mut().submatrix_mut(0, 0, p, r);
-        matmul(
-            t1.rb_mut(),
-            Accum::Replace,
+        theta_from_svd(
+            self.theta.as_mut(),
+            w.t1.as_mut().submatrix_mut(0, 0, p, r),
             h.yf,
             w.v.as_ref().submatrix(0, 0, j, r),
-            1.0,
-            Par::Seq,
-        );
-        scale_cols(t1.rb_mut(), sing(&w.s));
-        matmul(
-            self.theta.as_mut(),
-            Accum::Replace,
-            t1.rb(),
-            w.u.as_ref().submatrix(0, 0, m, r).transpose(),
-            1.0,
-            Par::Seq,
+            sing(&w.s),
+            w.u.as_ref().submatrix(0, 0, m, r),
         );
         Ok(r)
     }
@@ -699,6 +669,21 @@ fn svd_rank(s: &[f64], rtol: f64) -> usize {
         Some(&s0) if s0 > 0.0 && s0.is_finite() => s.iter().take_while(|&&x| x > rtol * s0).count(),
         _ => 0,
     }
+}
+
+/// `theta = (x right) diag(s)^-1 left^T`, the truncated-SVD solution shared by the SVD
+/// solvers; `t1` (rows of x by r) is scratch.
+fn theta_from_svd(
+    theta: MatMut<'_, f64>,
+    mut t1: MatMut<'_, f64>,
+    x: MatRef<'_, f64>,
+    right: MatRef<'_, f64>,
+    s: &[f64],
+    left: MatRef<'_, f64>,
+) {
+    matmul(t1.rb_mut(), Accum::Replace, x, right, 1.0, Par::Seq);
+    scale_cols(t1.rb_mut(), s);
+    matmul(theta, Accum::Replace, t1.rb(), left.transpose(), 1.0, Par::Seq);
 }
 
 /// Column k of `t` divided by `s[k]`.
