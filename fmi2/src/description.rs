@@ -58,7 +58,7 @@ impl ModelInfo {
                 s.name, s.vr, s.decl.causality, s.decl.variability, s.kind()
             ));
         }
-        let a = fnv1a64(canon.as_bytes(), 0xcbf2_9ce4_8422_2325);
+        let a = fnv1a64(canon.as_bytes(), FNV_OFFSET);
         let b = fnv1a64(canon.as_bytes(), 0x8422_2325_cbf2_9ce4);
         format!(
             "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
@@ -71,7 +71,11 @@ impl ModelInfo {
     }
 }
 
-fn fnv1a64(bytes: &[u8], offset: u64) -> u64 {
+/// The standard FNV-1a 64-bit offset basis.
+pub(crate) const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// 64-bit FNV-1a from a given offset basis (the standard one is `FNV_OFFSET`).
+pub(crate) fn fnv1a64(bytes: &[u8], offset: u64) -> u64 {
     bytes.iter().fold(offset, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
 }
 

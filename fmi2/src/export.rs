@@ -21,7 +21,7 @@ fn state_magic<M: Model>() -> u64 {
 }
 
 fn model_hash<M: Model>() -> u64 {
-    M::info().model_identifier.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+    crate::description::fnv1a64(M::info().model_identifier.as_bytes(), crate::description::FNV_OFFSET)
 }
 
 #[repr(C)]

@@ -526,5 +526,5 @@ impl<M: Model> Instance<M> {
 }
 
 fn checksum(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3))
+    crate::description::fnv1a64(bytes, crate::description::FNV_OFFSET)
 }
