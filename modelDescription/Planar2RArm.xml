@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planar2RArm" guid="{72429fd0-1e80-f28d-7fa0-a2c79584f160}" description="Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planar2RArm" guid="{85739b83-f655-cd5a-6f79-9d4fd5775d8f}" description="Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planar2RArm" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -234,6 +234,14 @@
     <!-- index 45 -->
     <ScalarVariable name="wall_damping" valueReference="44" description="Wall damping" causality="parameter" variability="fixed">
       <Real unit="N.s/m" start="50.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 46 -->
+    <ScalarVariable name="load_time" valueReference="45" description="Time from which link 2 is heavier by load_factor (a load change during the run)" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 47 -->
+    <ScalarVariable name="load_factor" valueReference="46" description="From load_time on, link 2&apos;s mass and inertia are multiplied by this (1: no change; &gt; 0); its centre of mass stays" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -36,6 +36,9 @@ pub struct Planar2RArm {
     state: ArmState,
     /// Communication steps taken: the index of the noise sample.
     steps: u64,
+    /// The load change (load_time, load_factor) has been applied to `params`.
+    #[serde(default)]
+    loaded: bool,
 }
 
 impl Planar2RArm {
@@ -59,6 +62,13 @@ impl Planar2RArm {
             wall,
         };
         p.validate().map_err(|e| ModelError::error(e.to_string()))?;
+        let factor = v.r(LOAD_FACTOR);
+        if !(factor > 0.0 && factor.is_finite()) || !v.r(LOAD_TIME).is_finite() {
+            return Err(ModelError::error(format!(
+                "parameters load_factor = {factor} must be finite and > 0 and load_time = {} finite",
+                v.r(LOAD_TIME)
+            )));
+        }
         if !(v.r(MAX_SUBSTEP) > 0.0) {
             return Err(ModelError::error(format!("parameter max_substep must be > 0, got {}", v.r(MAX_SUBSTEP))));
         }
@@ -83,11 +93,24 @@ impl Planar2RArm {
         v.set_r(ENERGY, dynamics::kinetic_energy(p, q, qd) + dynamics::potential_energy(p, q));
     }
 
-    fn start(&mut self, v: &Values) -> Result<(), ModelError> {
+    fn start(&mut self, v: &Values, time: f64) -> Result<(), ModelError> {
         self.params = Self::read_parameters(v)?;
         self.state = ArmState { q: v.real2(Q_START).into(), qdot: v.real2(QDOT_START).into() };
         self.steps = 0;
+        self.loaded = false;
+        self.apply_load(v, time);
         Ok(())
+    }
+
+    /// From load_time on, link 2 is load_factor times heavier (mass and inertia about its
+    /// centre of mass): a load change during the run, with q and qdot continuous.
+    fn apply_load(&mut self, v: &Values, time: f64) {
+        let factor = v.r(LOAD_FACTOR);
+        if !self.loaded && factor != 1.0 && time >= v.r(LOAD_TIME) - 1e-9 {
+            self.params.link_mass[1] *= factor;
+            self.params.link_inertia[1] *= factor;
+            self.loaded = true;
+        }
     }
 }
 
@@ -123,12 +146,13 @@ impl Model for Planar2RArm {
             params: ArmParameters::default(),
             state: ArmState { q: Vector2::zeros(), qdot: Vector2::zeros() },
             steps: 0,
+            loaded: false,
         }
     }
 
-    fn compute_outputs(&mut self, v: &mut Values, _time: f64, _ctx: &Context) -> ModelResult {
+    fn compute_outputs(&mut self, v: &mut Values, time: f64, _ctx: &Context) -> ModelResult {
         // Only initialization mode reaches here with changed values (no feedthrough).
-        self.start(v)?;
+        self.start(v, time)?;
         let tau = Vector2::from(v.real2(TAU));
         self.publish(v, &tau);
         Ok(StepStatus::Ok)
@@ -153,6 +177,7 @@ impl Model for Planar2RArm {
                 "fmi2DoStep: a step of {step} s needs more than {MAX_SUBSTEPS_PER_STEP:e} substeps of max_substep = {max_substep} s"
             )));
         }
+        self.apply_load(v, time);
         let tau = Vector2::from(v.real2(TAU));
         let next = dynamics::integrate(&self.params, &self.state, &tau, step, max_substep);
         if !(next.q.iter().chain(next.qdot.iter()).all(|x| x.is_finite())) {
@@ -174,7 +199,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(Planar2RArm::variables().len(), 45);
+        assert_eq!(Planar2RArm::variables().len(), 47);
     }
 
     #[test]

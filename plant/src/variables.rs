@@ -30,6 +30,8 @@ pub const WALL_NORMAL: Block = Block::array(40, 2);
 pub const WALL_OFFSET: Block = Block::scalar(42);
 pub const WALL_STIFFNESS: Block = Block::scalar(43);
 pub const WALL_DAMPING: Block = Block::scalar(44);
+pub const LOAD_TIME: Block = Block::scalar(45);
+pub const LOAD_FACTOR: Block = Block::scalar(46);
 
 const fn real(start: Option<&'static [f64]>, min: Option<f64>, unit: &'static str) -> Type {
     Type::Real { start, min, max: None, unit: if unit.is_empty() { None } else { Some(unit) } }
@@ -92,4 +94,6 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("wall_offset", WALL_OFFSET, &[1.0], None, "m", "Wall plane: normal . x = offset"),
     par("wall_stiffness", WALL_STIFFNESS, &[1e4], Some(0.0), "N/m", "Wall stiffness"),
     par("wall_damping", WALL_DAMPING, &[50.0], Some(0.0), "N.s/m", "Wall damping"),
+    par("load_time", LOAD_TIME, &[0.0], Some(0.0), "s", "Time from which link 2 is heavier by load_factor (a load change during the run)"),
+    par("load_factor", LOAD_FACTOR, &[1.0], Some(0.0), "", "From load_time on, link 2's mass and inertia are multiplied by this (1: no change; > 0); its centre of mass stays"),
 ];
