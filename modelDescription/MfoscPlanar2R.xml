@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{76021dbb-c78b-e647-f56e-332707e71a10}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{fb6e7f6f-03c2-863f-d025-8e7432e19d5c}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -34,6 +34,25 @@
         <Item name="rank_deficient_cholesky" value="4" description="Pivoted Cholesky and Courrieu&apos;s pseudo-inverse (Theorem 2.1, 2.27)"/>
       </Enumeration>
     </SimpleType>
+    <SimpleType name="N1Form" description="Forward kinematics matrix N1 of the law (3.6)">
+      <Enumeration>
+        <Item name="affine" value="1" description="First-order Taylor form F(q_k) + J(q_k) (q - q_k): N1 = [J 0 0; 0 J 0; 0 Jdot J] plus an offset (not in the thesis; tracks)"/>
+        <Item name="thesis" value="2" description="F(q)/q_1 in the position block with the q_1 &gt;= 0.1 clamp, as the thesis writes it (3.6), (6.2) (diverges on the 2R arm)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="ReferencePreview" description="Where the law&apos;s known reference over the horizon comes from">
+      <Enumeration>
+        <Item name="none" value="1" description="None: the reference enters only through the state of W1, as the thesis writes it (3.58)"/>
+        <Item name="hold" value="2" description="The current clamped reference (6.7) held over the horizon"/>
+        <Item name="extrapolate" value="3" description="Second-order Taylor extrapolation of [x_r; xdot_r; xddot_r] over the horizon, clamped (6.7)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="GammaRule" description="Choice of the H-infinity bound gamma">
+      <Enumeration>
+        <Item name="saddle" value="1" description="gamma_factor x max(gamma_min, sqrt(lambda_max(P))): a true min-max saddle (not in the thesis)"/>
+        <Item name="thesis" value="2" description="gamma_factor x gamma_min (3.29): the max-min point, as the thesis writes it"/>
+      </Enumeration>
+    </SimpleType>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Lifecycle: instantiation, initialization, mode changes, termination"/>
@@ -44,6 +63,7 @@
     <Category name="logAll" description="Everything, including per-step debug messages"/>
     <Category name="logSample" description="Per-sample diagnostics of the controller"/>
     <Category name="logIdentification" description="Predictor refreshes and the rank gate; the identification window at each accepted refresh"/>
+    <Category name="logControl" description="Phase changes: the control law taking over from the excitation"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.01"/>
   <ModelVariables>
@@ -124,7 +144,7 @@
       <Real/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="mode" valueReference="19" description="0: excitation, 1: control" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="mode" valueReference="19" description="0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
     <!-- index 21 -->
@@ -335,6 +355,38 @@
     <ScalarVariable name="gram_rebuild_period" valueReference="71" description="Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update" causality="parameter" variability="fixed">
       <Integer start="1000" min="0"/>
     </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="tracking_error" valueReference="72" description="Distance |x_r - x| between the reference position and the end-effector position computed from y" causality="output" variability="discrete" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 74 -->
+    <ScalarVariable name="alarm" valueReference="73" description="Divergence alarm in control: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (0: none)" causality="output" variability="discrete" initial="calculated">
+      <Integer/>
+    </ScalarVariable>
+    <!-- index 75 -->
+    <ScalarVariable name="n1_form" valueReference="74" description="Forward kinematics matrix N1 of the law" causality="parameter" variability="fixed">
+      <Enumeration declaredType="N1Form" start="1"/>
+    </ScalarVariable>
+    <!-- index 76 -->
+    <ScalarVariable name="reference_preview" valueReference="75" description="Known reference over the horizon in the law&apos;s cost" causality="parameter" variability="fixed">
+      <Enumeration declaredType="ReferencePreview" start="3"/>
+    </ScalarVariable>
+    <!-- index 77 -->
+    <ScalarVariable name="gamma_rule" valueReference="76" description="Choice of gamma for the H-infinity law" causality="parameter" variability="fixed">
+      <Enumeration declaredType="GammaRule" start="1"/>
+    </ScalarVariable>
+    <!-- index 78 -->
+    <ScalarVariable name="alarm_saturation_time" valueReference="77" description="Raise alarm +1 when the torque has been saturated for longer than this" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 79 -->
+    <ScalarVariable name="alarm_error" valueReference="78" description="Raise alarm +2 when tracking_error exceeds this" causality="parameter" variability="fixed">
+      <Real unit="m" start="0.3" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 80 -->
+    <ScalarVariable name="w1_sample_time_scaling" valueReference="79" description="Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -358,6 +410,8 @@
       <Unknown index="34"/>
       <Unknown index="35"/>
       <Unknown index="36"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="17"/>
@@ -380,6 +434,8 @@
       <Unknown index="34"/>
       <Unknown index="35"/>
       <Unknown index="36"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

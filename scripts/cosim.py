@@ -15,6 +15,7 @@ from pathlib import Path
 
 import fmpy
 import numpy as np
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,8 +132,8 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
         vr_tau_c, vr_tau_p = controller.vrs("tau_opt", 2), plant.vrs("tau", 2)
         vr_xee = plant.vrs("x_ee", 2)
         vr_diag = controller.vrs("x", 6) + controller.vrs("y_pred", 6) + [
-            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error")]
-        vr_int = [controller.vr["mode"], controller.vr["rank"]]
+            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error")]
+        vr_int = [controller.vr["mode"], controller.vr["rank"], controller.vr["alarm"]]
 
         x0 = plant.fmu.getReal(vr_xee)
         reference = reference or hold_reference(x0)
@@ -154,6 +155,7 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
 
         n = int(round(duration / dt))
         rec = {k: [] for k in ("t", "y", "r", "tau", "x_ee", "diag", "mode_rank", "status")}
+        plant_failure = None
         for k in range(n):
             t = k * dt
             y, r, tau = exchange(t)
@@ -170,14 +172,21 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
             if status > FMI_WARNING:
                 raise RuntimeError(f"controller doStep at t = {t} returned {status}: {controller.messages[-3:]}")
             rec["status"].append(status)
-            plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+            try:
+                plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
+            except FMICallException:
+                # The plant refuses to continue (its state became non-finite): the loop diverged.
+                plant_failure = (t, list(plant.messages))
+                break
         out = {k: np.asarray(v) for k, v in rec.items()}
         d = out.pop("diag")
         out["x"], out["y_pred"] = d[:, :6], d[:, 6:12]
         out["lambda"], out["gamma"], out["gamma_min"], out["prediction_error"] = d[:, 12], d[:, 13], d[:, 14], d[:, 15]
+        out["tracking_error"] = d[:, 16]
         mr = out.pop("mode_rank")
-        out["mode"], out["rank"] = mr[:, 0], mr[:, 1]
+        out["mode"], out["rank"], out["alarm"] = mr[:, 0], mr[:, 1], mr[:, 2]
         out["messages"] = list(controller.messages)
+        out["plant_failure"] = plant_failure
         return out
     finally:
         controller.close()

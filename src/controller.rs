@@ -11,9 +11,10 @@
 
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
-use crate::kinematics::{Kinematics, Planar2R};
-use crate::weights::{ChannelWeight, WeightDesign};
-use crate::variables::MODE_EXCITATION;
+use crate::kinematics::{Kinematics, N1Form, Planar2R};
+use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
+use crate::weights::{ChannelWeight, StateSpace, WeightDesign, Weights};
+use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
 use serde::{Deserialize, Serialize};
 
 /// The control laws of the `law` parameter.
@@ -57,6 +58,16 @@ pub struct ControllerConfig {
     pub d_max: f64,
     /// The s-domain weights W1, W2 (discretized by Tustin at sample_time).
     pub weights: WeightDesign,
+    /// N1 of the law: the affine Taylor form (default) or the thesis' F(q)/q_1 (3.6).
+    pub n1_form: N1Form,
+    /// Where the law's known reference over the horizon comes from.
+    pub reference_preview: ReferencePreview,
+    /// gamma = gamma_factor max(gamma_min, sqrt(lambda_max P)) (default) or gamma_factor gamma_min (3.29).
+    pub gamma_rule: GammaRule,
+    /// The `alarm` output flags the torque saturated for longer than this (s).
+    pub alarm_saturation_time: f64,
+    /// The `alarm` output flags a tracking error |x_r - x| above this (m).
+    pub alarm_error: f64,
 }
 
 /// A parameter the controller cannot work with.
@@ -68,6 +79,8 @@ pub enum ConfigError {
     UnknownLaw(i32),
     #[error("parameter predictor_method = {0} is not one of pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4")]
     UnknownPredictorMethod(i32),
+    #[error("parameter {name} = {value} is not one of {items}")]
+    UnknownItem { name: &'static str, value: i32, items: &'static str },
     #[error("identification parameters: {0}")]
     Identification(String),
 }
@@ -156,7 +169,32 @@ impl ControllerConfig {
         self.weights
             .build(2, self.sample_time, self.horizon)
             .map_err(|e| ConfigError::Invalid { name: "w1_position, w2", value: e.to_string(), requirement: "valid weights" })?;
+        require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
+        require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
         Ok(())
+    }
+
+    /// The synthesis of the configured law, if this build has it.
+    pub fn synthesis(&self) -> Option<Synthesis> {
+        match self.law {
+            Law::Hinf => Some(Synthesis::Hinf),
+            Law::H2 => Some(Synthesis::H2),
+            _ => None,
+        }
+    }
+
+    fn problem_setup(&self, synthesis: Synthesis) -> ProblemSetup {
+        ProblemSetup {
+            synthesis,
+            n1_form: self.n1_form,
+            preview: self.reference_preview,
+            gamma_rule: self.gamma_rule,
+            gamma_factor: self.gamma_factor,
+            lambda: self.lambda_fixed,
+            d_max: self.d_max,
+            sample_time: self.sample_time,
+            horizon: self.horizon,
+        }
     }
 }
 
@@ -183,6 +221,10 @@ pub struct SampleOutput {
     pub y_pred: [f64; 6],
     pub x: [f64; 6],
     pub prediction_error: f64,
+    /// |x_r - x| of the position rows (m).
+    pub tracking_error: f64,
+    /// Bit flags ALARM_SATURATION, ALARM_TRACKING (control mode only).
+    pub alarm: i32,
     /// The torque hit tau_max on some joint.
     pub saturated: bool,
 }
@@ -203,12 +245,19 @@ pub enum Event {
     LawUnavailable(Law),
     /// The excitation phase ended without a predictor that passed the rank gate.
     NoPredictor { rank: usize, min_rank: usize },
+    /// The law took over from the excitation (first control sample).
+    ControlStarted { rank: usize },
+    /// The law could not be synthesized at this sample; the joint hold held the arm instead.
+    SynthesisFailed(String),
+    /// An alarm flag rose (ALARM_SATURATION or ALARM_TRACKING).
+    Alarm { flag: i32, tracking_error: f64, saturated_time: f64 },
 }
 
 /// What a committed sample did.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CommitReport {
-    pub event: Option<Event>,
+    /// At most a few per sample: the phase change and alarms.
+    pub events: Vec<Event>,
     /// The predictor refresh of this sample, if one was due.
     pub refresh: Option<RefreshOutcome>,
 }
@@ -230,6 +279,76 @@ pub struct Controller {
     /// Scratch for w_p (4in): no allocation per sample.
     w_p: Vec<f64>,
     law_unavailable_reported: bool,
+    /// The law runs (mode 1 or 2) from the first sample after the excitation with a predictor.
+    in_control: bool,
+    /// State of W1, fed the error from the first control sample on (6.1).
+    x_w1: Vec<f64>,
+    /// State of W2, fed the torque actually applied, from the first sample on (6.2).
+    x_w2: Vec<f64>,
+    /// Time the torque has been saturated without a break, in control (s).
+    saturated_time: f64,
+    /// The alarm flags of the last committed sample.
+    alarm: i32,
+    /// Weights, law workspace and per-sample scratch: rebuilt from the configuration (not
+    /// part of the FMU state), allocated at construction and after a state is restored.
+    #[serde(skip)]
+    scratch: Scratch,
+}
+
+/// The controller's derived, preallocated data (see [`Controller`]).
+#[derive(Default)]
+struct Scratch(Option<Box<LawScratch>>);
+
+struct LawScratch {
+    weights: Weights,
+    problem: ProblemWorkspace,
+    /// e_k (3n) and x_w1 after e_k.
+    e: Vec<f64>,
+    x_w1_next: Vec<f64>,
+    x_w2_next: Vec<f64>,
+    /// The synthesis failure of the last `sample`, reported at commit.
+    failure: Option<String>,
+}
+
+impl Clone for Scratch {
+    /// A clone rebuilds its scratch on first use (workspaces are not cloneable).
+    fn clone(&self) -> Self {
+        Scratch(None)
+    }
+}
+
+impl std::fmt::Debug for Scratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() { "Scratch(built)" } else { "Scratch(empty)" })
+    }
+}
+
+impl LawScratch {
+    fn new(config: &ControllerConfig, kinematics: &Planar2R) -> Self {
+        let weights = config
+            .weights
+            .build(2, config.sample_time, config.horizon)
+            .expect("weights were validated with the configuration");
+        let setup = config.problem_setup(config.synthesis().unwrap_or(Synthesis::Hinf));
+        let problem = ProblemWorkspace::new(kinematics, &weights, setup);
+        LawScratch {
+            e: vec![0.0; weights.w1.inputs()],
+            x_w1_next: vec![0.0; weights.w1.states()],
+            x_w2_next: vec![0.0; weights.w2.states()],
+            weights,
+            problem,
+            failure: None,
+        }
+    }
+}
+
+/// x_next = A x + B u of a discrete weight (6.1), (6.2), without allocating.
+fn advance(w: &StateSpace, x: &[f64], u: &[f64], next: &mut [f64]) {
+    for (r, nx) in next.iter_mut().enumerate() {
+        let ax: f64 = x.iter().enumerate().map(|(c, xc)| w.a[(r, c)] * xc).sum();
+        let bu: f64 = u.iter().enumerate().map(|(c, uc)| w.b[(r, c)] * uc).sum();
+        *nx = ax + bu;
+    }
 }
 
 impl Controller {
@@ -237,8 +356,16 @@ impl Controller {
         config.validate()?;
         let identifier =
             Identifier::new(config.identification.clone()).map_err(|e| ConfigError::Identification(e.to_string()))?;
+        let kinematics = Planar2R::new(config.link_length[0], config.link_length[1]);
+        let scratch = LawScratch::new(&config, &kinematics);
         Ok(Controller {
-            kinematics: Planar2R::new(config.link_length[0], config.link_length[1]),
+            x_w1: vec![0.0; scratch.x_w1_next.len()],
+            x_w2: vec![0.0; scratch.x_w2_next.len()],
+            scratch: Scratch(Some(Box::new(scratch))),
+            in_control: false,
+            saturated_time: 0.0,
+            alarm: 0,
+            kinematics,
             excitation: Excitation::new(config.excitation.clone()),
             k: 0,
             last_tau: None,
@@ -262,13 +389,13 @@ impl Controller {
         t < self.config.excitation.prbs_end || t >= self.config.excitation_time
     }
 
-    /// One-step-ahead prediction (2.14) of y_{k+1} under tau_k: w_p is the window's newest
-    /// i - 1 pairs and the pair (tau_{k-1}, y_k) that this sample will commit.
-    fn predict(&mut self, y: &[f64], tau: &[f64; 2], out: &mut [f64; 6]) -> Result<bool, IdentificationError> {
-        let (Some(p), Some(last_tau)) = (self.identifier.predictor(), self.last_tau) else {
+    /// Fill w_p (2.14) for this sample: the window's newest i - 1 pairs and the pair
+    /// (tau_{k-1}, y_k) that this sample will commit. False before the first committed sample.
+    fn fill_past(&mut self, y: &[f64]) -> Result<bool, IdentificationError> {
+        let (n, i) = (2, self.config.horizon);
+        let Some(last_tau) = self.last_tau.filter(|_| self.identifier.window().len() >= i) else {
             return Ok(false);
         };
-        let (n, i) = (2, self.config.horizon);
         let ni = n * i;
         let w = &mut self.w_p;
         self.identifier.window().past_vector(w)?;
@@ -276,8 +403,42 @@ impl Controller {
         w[ni - n..ni].copy_from_slice(&last_tau);
         w.copy_within(ni + 3 * n..4 * ni, ni);
         w[4 * ni - 3 * n..].copy_from_slice(y);
-        p.predict_next(w, tau, out)?;
         Ok(true)
+    }
+
+    /// Whether the law runs at this sample: after the excitation, with a predictor, for a law this build has.
+    fn control_due(&self) -> bool {
+        self.in_control
+            || (self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time
+                && self.identifier.predictor().is_some()
+                && self.config.synthesis().is_some())
+    }
+
+    fn scratch(&mut self) -> &mut LawScratch {
+        let (config, kinematics) = (&self.config, &self.kinematics);
+        self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(config, kinematics)))
+    }
+
+    /// The law's torque for this sample into `tau` (first n of tau_opt), or why it failed.
+    fn law_torque(&mut self, inputs: &Inputs, tau: &mut [f64; 2], out: &mut SampleOutput) -> Result<(), String> {
+        self.scratch();
+        let sc = self.scratch.0.as_mut().expect("built above");
+        let predictor = self.identifier.predictor().expect("control_due checked the predictor");
+        sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| e.to_string())?;
+        sc.problem.error_input(inputs.r, &mut sc.e);
+        advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
+        let s = sc
+            .problem
+            .synthesize(predictor, &sc.weights, inputs.r, &self.w_p, &sc.x_w1_next, &self.x_w2)
+            .map_err(|e| e.to_string())?;
+        let t = &sc.problem.tau()[..2];
+        if t.iter().any(|v| !v.is_finite()) {
+            return Err(format!("the synthesized torque {t:?} is not finite"));
+        }
+        tau.copy_from_slice(t);
+        out.gamma = s.gamma;
+        out.gamma_min = s.gamma_min;
+        Ok(())
     }
 
     /// Check the internal state against the configuration (a deserialized FMU state).
@@ -288,6 +449,13 @@ impl Controller {
         }
         if self.identifier.config() != &self.config.identification {
             return Err("controller state: identifier disagrees with the configuration".into());
+        }
+        let w = self.config.weights.build(2, self.config.sample_time, self.config.horizon).map_err(|e| e.to_string())?;
+        if self.x_w1.len() != w.w1.states() || self.x_w2.len() != w.w2.states() {
+            return Err("controller state: weight states have the wrong size".into());
+        }
+        if self.x_w1.iter().chain(&self.x_w2).any(|x| !x.is_finite()) || !self.saturated_time.is_finite() {
+            return Err("controller state: weight states are not finite".into());
         }
         self.excitation.validate(n)
     }
@@ -310,10 +478,27 @@ impl Controller {
             }
         }
         self.kinematics.operational_state(inputs.y, &mut out.x);
-        // The excitation torque, also after excitation_time until a control law exists: the
-        // PRBS is off by then and the settle gains hold the arm at rest.
+        out.tracking_error = ((inputs.r[0] - out.x[0]).powi(2) + (inputs.r[1] - out.x[1]).powi(2)).sqrt();
+        let has_past = self.fill_past(inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+        out.mode = MODE_EXCITATION;
+        out.gamma = 0.0;
+        out.gamma_min = 0.0;
         let mut tau = [0.0; 2];
-        self.excitation.torque(self.time(), inputs.y, &mut tau);
+        let control = self.control_due() && has_past;
+        if control {
+            out.mode = MODE_CONTROL;
+            let failure = self.law_torque(inputs, &mut tau, out).err();
+            if failure.is_some() {
+                out.mode = MODE_FALLBACK;
+            }
+            self.scratch().failure = failure;
+        }
+        if out.mode != MODE_CONTROL {
+            // The excitation torque, also after excitation_time until a control law exists (the
+            // PRBS is off by then and the settle gains hold the arm at rest), and the fallback
+            // when the law fails at a sample.
+            self.excitation.torque(self.time(), inputs.y, &mut tau);
+        }
         out.saturated = false;
         for (t, max) in tau.iter_mut().zip(self.config.tau_max) {
             if t.abs() > max {
@@ -322,29 +507,66 @@ impl Controller {
             }
         }
         out.tau = tau;
-        out.mode = MODE_EXCITATION;
         out.lambda = self.config.lambda_fixed;
-        out.gamma = 0.0;
-        out.gamma_min = 0.0;
+        out.alarm = 0;
+        if control {
+            let sat = if out.saturated { self.saturated_time + self.config.sample_time } else { 0.0 };
+            if sat > self.config.alarm_saturation_time {
+                out.alarm |= ALARM_SATURATION;
+            }
+            if out.tracking_error > self.config.alarm_error {
+                out.alarm |= ALARM_TRACKING;
+            }
+        }
         out.rank = self.identifier.last_rank() as i32;
         out.prediction_error = match self.last_prediction {
             Some(p) => p.iter().zip(inputs.y).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt(),
             None => 0.0,
         };
-        let mut y_pred = [0.0; 6];
-        match self.predict(inputs.y, &tau, &mut y_pred) {
-            Ok(_) => out.y_pred = y_pred,
-            Err(e) => return Err(SampleError::Identification(e.to_string())),
+        out.y_pred = [0.0; 6];
+        if let (true, Some(p)) = (has_past, self.identifier.predictor()) {
+            p.predict_next(&self.w_p, &tau, &mut out.y_pred).map_err(|e| SampleError::Identification(e.to_string()))?;
         }
         Ok(())
     }
 
     /// Commit the sample computed by [`Controller::sample`] for these inputs: record the
-    /// identification data, refresh the predictor when due, advance the excitation and the
-    /// sample counter.
+    /// identification data, refresh the predictor when due, advance the weight states, the
+    /// excitation and the sample counter.
     pub fn commit(&mut self, inputs: &Inputs, out: &SampleOutput) -> Result<CommitReport, SampleError> {
         let mut report = CommitReport::default();
         let t = self.time();
+        let control = out.mode != MODE_EXCITATION;
+        if control {
+            // x_w1 <- A1 x_w1 + B1 e_k (6.1), recomputed from the inputs: the scratch of `sample`
+            // is not part of the FMU state.
+            let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
+            sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+            sc.problem.error_input(inputs.r, &mut sc.e);
+            advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
+            self.x_w1.copy_from_slice(&sc.x_w1_next);
+            if let Some(f) = sc.failure.take() {
+                report.events.push(Event::SynthesisFailed(f));
+            }
+            if !self.in_control {
+                self.in_control = true;
+                report.events.push(Event::ControlStarted { rank: self.identifier.predictor().map_or(0, |p| p.rank) });
+            }
+            self.saturated_time = if out.saturated { self.saturated_time + self.config.sample_time } else { 0.0 };
+            let risen = out.alarm & !self.alarm;
+            for flag in [ALARM_SATURATION, ALARM_TRACKING] {
+                if risen & flag != 0 {
+                    report.events.push(Event::Alarm { flag, tracking_error: out.tracking_error, saturated_time: self.saturated_time });
+                }
+            }
+            self.alarm = out.alarm;
+        }
+        // x_w2 <- A2 x_w2 + B2 tau_applied (6.2), from the first sample on (bumpless switch).
+        {
+            let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
+            advance(&sc.weights.w2, &self.x_w2, &out.tau, &mut sc.x_w2_next);
+            self.x_w2.copy_from_slice(&sc.x_w2_next);
+        }
         if let Some(tau) = self.last_tau {
             self.identifier.push(&tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
             let due = self.k % self.config.predictor_period as u64 == 0;
@@ -357,13 +579,30 @@ impl Controller {
         self.last_tau = Some(out.tau);
         self.excitation.commit(inputs.y);
         self.k += 1;
-        if self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time && !self.law_unavailable_reported {
-            self.law_unavailable_reported = true;
-            report.event = Some(match self.identifier.predictor() {
-                None => Event::NoPredictor { rank: self.identifier.last_rank(), min_rank: self.config.identification.min_rank },
-                Some(_) => Event::LawUnavailable(self.config.law),
-            });
+        if !self.in_control
+            && self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time
+            && !self.law_unavailable_reported
+        {
+            match (self.identifier.predictor(), self.config.synthesis()) {
+                (None, _) => {
+                    self.law_unavailable_reported = true;
+                    report.events.push(Event::NoPredictor {
+                        rank: self.identifier.last_rank(),
+                        min_rank: self.config.identification.min_rank,
+                    });
+                }
+                (Some(_), None) => {
+                    self.law_unavailable_reported = true;
+                    report.events.push(Event::LawUnavailable(self.config.law));
+                }
+                (Some(_), Some(_)) => {}
+            }
         }
         Ok(report)
+    }
+
+    /// Whether the law has taken over from the excitation.
+    pub fn in_control(&self) -> bool {
+        self.in_control
     }
 }

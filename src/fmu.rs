@@ -7,6 +7,8 @@
 //! loop uses a communication step equal to `sample_time`.
 
 use crate::controller::{ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput};
+use crate::kinematics::N1Form;
+use crate::synthesis::problem::{GammaRule, ReferencePreview};
 use crate::weights::{ChannelWeight, WeightDesign};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
@@ -23,10 +25,11 @@ pub static INFO: ModelInfo = ModelInfo {
     log_categories: &[
         ("logSample", "Per-sample diagnostics of the controller"),
         ("logIdentification", "Predictor refreshes and the rank gate; the identification window at each accepted refresh"),
+        ("logControl", "Phase changes: the control law taking over from the excitation"),
     ],
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 },
     direct_feedthrough: true,
-    enum_types: &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE],
+    enum_types: &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE],
 };
 
 /// Relative tolerance for "the step is a whole multiple of sample_time".
@@ -59,6 +62,21 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         4 => PredictorMethod::RankDeficientCholesky,
         other => return Err(ConfigError::UnknownPredictorMethod(other)),
     };
+    let n1_form = match v.i(N1_FORM) {
+        1 => N1Form::Affine,
+        2 => N1Form::Thesis,
+        other => return Err(ConfigError::UnknownItem { name: "n1_form", value: other, items: "affine=1, thesis=2" }),
+    };
+    let reference_preview = ReferencePreview::from_value(v.i(REFERENCE_PREVIEW)).ok_or(ConfigError::UnknownItem {
+        name: "reference_preview",
+        value: v.i(REFERENCE_PREVIEW),
+        items: "none=1, hold=2, extrapolate=3",
+    })?;
+    let gamma_rule = match v.i(GAMMA_RULE) {
+        1 => GammaRule::Saddle,
+        2 => GammaRule::Thesis,
+        other => return Err(ConfigError::UnknownItem { name: "gamma_rule", value: other, items: "saddle=1, thesis=2" }),
+    };
     let (horizon, window) = (v.i(HORIZON).max(1) as usize, v.i(WINDOW).max(1) as usize);
     let mut identification = IdentificationConfig::new(2, horizon, window);
     identification.method = method;
@@ -67,6 +85,9 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
     if v.i(MIN_RANK) > 0 {
         identification.min_rank = v.i(MIN_RANK) as usize;
     }
+    // The s-domain weights are designed at 10 ms; over the same horizon i a shorter sample
+    // covers a shorter time, and the error weight must grow to keep the loop as stiff (README).
+    let w1_scale = if v.b(W1_SAMPLE_TIME_SCALING) { W1_DESIGN_SAMPLE_TIME / sample_time } else { 1.0 };
     let config = ControllerConfig {
         link_length: v.real2(LINK_LENGTH),
         sample_time,
@@ -92,11 +113,19 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         lambda_fixed: v.r(LAMBDA_FIXED),
         d_max: v.r(D_MAX),
         weights: WeightDesign {
-            w1_position: first_order(v, W1_POSITION),
-            w1_velocity: ChannelWeight::Constant { gain: v.r(W1_VELOCITY_GAIN) },
+            w1_position: match first_order(v, W1_POSITION) {
+                ChannelWeight::FirstOrder { gain, zero, pole } => ChannelWeight::FirstOrder { gain: gain * w1_scale, zero, pole },
+                other => other,
+            },
+            w1_velocity: ChannelWeight::Constant { gain: v.r(W1_VELOCITY_GAIN) * w1_scale },
             w1_acceleration: ChannelWeight::Constant { gain: v.r(W1_ACCELERATION_GAIN) },
             w2: first_order(v, W2),
         },
+        n1_form,
+        reference_preview,
+        gamma_rule,
+        alarm_saturation_time: v.r(ALARM_SATURATION_TIME),
+        alarm_error: v.r(ALARM_ERROR),
     };
     config.validate()?;
     Ok(config)
@@ -116,6 +145,8 @@ fn publish(v: &mut Values, out: &SampleOutput) {
     v.real_mut(Y_PRED).copy_from_slice(&out.y_pred);
     v.real_mut(X).copy_from_slice(&out.x);
     v.set_r(PREDICTION_ERROR, out.prediction_error);
+    v.set_r(TRACKING_ERROR, out.tracking_error);
+    v.set_i(ALARM, out.alarm);
 }
 
 /// The number of sample times in a communication step, or why it is not a whole number.
@@ -164,6 +195,51 @@ fn log_refresh(ctx: &Context, controller: &Controller, outcome: &RefreshOutcome)
             "logIdentification",
             &format!("sample {k}: predictor rejected, rank {rank} < min_rank {min_rank}; previous kept: {kept_previous}"),
         ),
+    }
+}
+
+/// Log what the committed sample at time `t_sample` reports; true if it was a warning.
+fn log_event(ctx: &Context, controller: &Controller, event: &Event, t_sample: f64) -> bool {
+    // The end of the excitation is reported at the time it is over (after the last excitation
+    // sample); everything else at the time of the sample.
+    let t = match event {
+        Event::LawUnavailable(_) | Event::NoPredictor { .. } => controller.time(),
+        _ => t_sample,
+    };
+    match event {
+        Event::LawUnavailable(law) => {
+            ctx.warning(&format!(
+                "t = {t:.6} s: the excitation phase is over, but control law '{}' is not available in this build yet; \
+                 the controller keeps holding the arm with the settle gains (mode stays 0)",
+                law.name()
+            ));
+            true
+        }
+        Event::NoPredictor { rank, min_rank } => {
+            ctx.warning(&format!(
+                "t = {t:.6} s: the excitation phase is over, but no predictor passed the rank gate \
+                 (last rank {rank} < min_rank {min_rank}); the controller stays in excitation mode, holding the arm \
+                 (excite longer, or lower min_rank or rank_tolerance)"
+            ));
+            true
+        }
+        Event::ControlStarted { rank } => {
+            ctx.debug("logControl", &format!("t = {t:.6} s: control law '{}' takes over (predictor rank {rank})", controller.config.law.name()));
+            false
+        }
+        Event::SynthesisFailed(why) => {
+            ctx.warning(&format!("t = {t:.6} s: the control law failed at this sample ({why}); the joint hold held the arm (mode 2)"));
+            true
+        }
+        Event::Alarm { flag, tracking_error, saturated_time } => {
+            let what = if *flag == ALARM_SATURATION {
+                format!("the torque has been saturated at tau_max for {saturated_time:.3} s")
+            } else {
+                format!("the tracking error {tracking_error:.4} m exceeds alarm_error")
+            };
+            ctx.warning(&format!("t = {t:.6} s: divergence alarm: {what} (output alarm = {flag})"));
+            true
+        }
     }
 }
 
@@ -217,27 +293,12 @@ impl Model for MfoscPlanar2R {
                     out
                 }
             };
+            let t_sample = controller.time();
             let report = controller.commit(&inputs(v), &out).map_err(|e| ModelError::error(e.to_string()))?;
-            match report.event {
-                Some(Event::LawUnavailable(law)) => {
-                    ctx.warning(&format!(
-                        "t = {:.6} s: the excitation phase is over, but control law '{}' is not available in this build yet; \
-                         the controller keeps holding the arm with the settle gains (mode stays 0)",
-                        controller.time(),
-                        law.name()
-                    ));
+            for event in &report.events {
+                if log_event(ctx, controller, event, t_sample) {
                     status = StepStatus::Warning;
                 }
-                Some(Event::NoPredictor { rank, min_rank }) => {
-                    ctx.warning(&format!(
-                        "t = {:.6} s: the excitation phase is over, but no predictor passed the rank gate \
-                         (last rank {rank} < min_rank {min_rank}); the controller stays in excitation mode, holding the arm \
-                         (excite longer, or lower min_rank or rank_tolerance)",
-                        controller.time()
-                    ));
-                    status = StepStatus::Warning;
-                }
-                None => {}
             }
             if let Some(outcome) = report.refresh {
                 if ctx.is_enabled("logIdentification") {
@@ -259,7 +320,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 72);
+        assert_eq!(MfoscPlanar2R::variables().len(), 80);
     }
 
     #[test]

@@ -46,6 +46,18 @@ pub const PREDICTOR_PERIOD: Block = Block::scalar(68);
 pub const MIN_RANK: Block = Block::scalar(69);
 pub const RANK_TOLERANCE: Block = Block::scalar(70);
 pub const GRAM_REBUILD_PERIOD: Block = Block::scalar(71);
+// Control (issue 4)
+pub const TRACKING_ERROR: Block = Block::scalar(72);
+pub const ALARM: Block = Block::scalar(73);
+pub const N1_FORM: Block = Block::scalar(74);
+pub const REFERENCE_PREVIEW: Block = Block::scalar(75);
+pub const GAMMA_RULE: Block = Block::scalar(76);
+pub const ALARM_SATURATION_TIME: Block = Block::scalar(77);
+pub const ALARM_ERROR: Block = Block::scalar(78);
+pub const W1_SAMPLE_TIME_SCALING: Block = Block::scalar(79);
+
+/// The sample time the default weights were designed for (s).
+pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
 
 /// The predictor solvers (`predictor_method`), thesis chapter 2.
 pub static PREDICTOR_METHOD_TYPE: EnumType = EnumType {
@@ -73,9 +85,45 @@ pub static LAW_TYPE: EnumType = EnumType {
     ],
 };
 
+/// N1 of the law (`n1_form`).
+pub static N1_FORM_TYPE: EnumType = EnumType {
+    name: "N1Form",
+    description: "Forward kinematics matrix N1 of the law (3.6)",
+    items: &[
+        ("affine", 1, "First-order Taylor form F(q_k) + J(q_k) (q - q_k): N1 = [J 0 0; 0 J 0; 0 Jdot J] plus an offset (not in the thesis; tracks)"),
+        ("thesis", 2, "F(q)/q_1 in the position block with the q_1 >= 0.1 clamp, as the thesis writes it (3.6), (6.2) (diverges on the 2R arm)"),
+    ],
+};
+
+/// The law's known reference over the horizon (`reference_preview`).
+pub static REFERENCE_PREVIEW_TYPE: EnumType = EnumType {
+    name: "ReferencePreview",
+    description: "Where the law's known reference over the horizon comes from",
+    items: &[
+        ("none", 1, "None: the reference enters only through the state of W1, as the thesis writes it (3.58)"),
+        ("hold", 2, "The current clamped reference (6.7) held over the horizon"),
+        ("extrapolate", 3, "Second-order Taylor extrapolation of [x_r; xdot_r; xddot_r] over the horizon, clamped (6.7)"),
+    ],
+};
+
+/// How gamma is chosen (`gamma_rule`).
+pub static GAMMA_RULE_TYPE: EnumType = EnumType {
+    name: "GammaRule",
+    description: "Choice of the H-infinity bound gamma",
+    items: &[
+        ("saddle", 1, "gamma_factor x max(gamma_min, sqrt(lambda_max(P))): a true min-max saddle (not in the thesis)"),
+        ("thesis", 2, "gamma_factor x gamma_min (3.29): the max-min point, as the thesis writes it"),
+    ],
+};
+
 /// Values of `mode`.
 pub const MODE_EXCITATION: i32 = 0;
 pub const MODE_CONTROL: i32 = 1;
+pub const MODE_FALLBACK: i32 = 2;
+
+/// Flags of `alarm`.
+pub const ALARM_SATURATION: i32 = 1;
+pub const ALARM_TRACKING: i32 = 2;
 
 const fn unit(u: &'static str) -> Option<&'static str> {
     if u.is_empty() {
@@ -149,7 +197,7 @@ pub const DECLARATIONS: &[Declaration] = &[
     input("f", F, "N", "Measured end-effector force"),
     out("tau_opt", TAU_OPT, "N.m", "Torque command for this sample, saturated at tau_max"),
     out("lambda", LAMBDA, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
-    int_out("mode", MODE, "0: excitation, 1: control"),
+    int_out("mode", MODE, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm"),
     out("gamma", GAMMA, "", "H-infinity bound used at this sample (0 in excitation)"),
     out("gamma_min", GAMMA_MIN, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
     int_out("rank", RANK, "Numerical rank of the identification data (0 until the window is full)"),
@@ -204,4 +252,40 @@ pub const DECLARATIONS: &[Declaration] = &[
     int_par("min_rank", MIN_RANK, &[0], 0, "Rank gate: a new predictor replaces the current one only if the data's numerical rank is at least this (0: 2 horizon n + 2 n)"),
     par("rank_tolerance", RANK_TOLERANCE, &[1e-7], Some(0.0), "", "Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count"),
     int_par("gram_rebuild_period", GRAM_REBUILD_PERIOD, &[1000], 0, "Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update"),
+    out("tracking_error", TRACKING_ERROR, "m", "Distance |x_r - x| between the reference position and the end-effector position computed from y"),
+    int_out("alarm", ALARM, "Divergence alarm in control: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (0: none)"),
+    Declaration {
+        name: "n1_form",
+        block: N1_FORM,
+        ty: Type::Enumeration { ty: &N1_FORM_TYPE, start: Some(1) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Forward kinematics matrix N1 of the law",
+    },
+    Declaration {
+        name: "reference_preview",
+        block: REFERENCE_PREVIEW,
+        ty: Type::Enumeration { ty: &REFERENCE_PREVIEW_TYPE, start: Some(3) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Known reference over the horizon in the law's cost",
+    },
+    Declaration {
+        name: "gamma_rule",
+        block: GAMMA_RULE,
+        ty: Type::Enumeration { ty: &GAMMA_RULE_TYPE, start: Some(1) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Choice of gamma for the H-infinity law",
+    },
+    par("alarm_saturation_time", ALARM_SATURATION_TIME, &[0.5], Some(0.0), "s", "Raise alarm +1 when the torque has been saturated for longer than this"),
+    par("alarm_error", ALARM_ERROR, &[0.3], Some(0.0), "m", "Raise alarm +2 when tracking_error exceeds this"),
+    Declaration {
+        name: "w1_sample_time_scaling",
+        block: W1_SAMPLE_TIME_SCALING,
+        ty: Type::Boolean { start: Some(&[true]) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)",
+    },
 ];

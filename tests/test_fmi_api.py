@@ -14,6 +14,7 @@ run until the marker is removed. Calls that crash the process run in a subproces
 import ctypes
 import json
 import math
+import re
 import struct
 import subprocess
 import sys
@@ -836,7 +837,7 @@ def test_debug_logging_unknown_category(model, new, bad):
     msg = expect_error(inst, lambda: inst.set_debug_logging(True, ["logEvents", bad]),
                        f"fmi2SetDebugLogging: unknown log category {json.dumps(bad)} (declared: logEvents, "
                        "logStatusWarning, logStatusDiscard, logStatusError, logStatusFatal, logAll")
-    assert msg.endswith("logAll, logSample, logIdentification)" if spec["id"] == "MfoscPlanar2R" else "logAll)")
+    assert msg.endswith("logAll, logSample, logIdentification, logControl)" if spec["id"] == "MfoscPlanar2R" else "logAll)")
     # Nothing was switched: logEvents stays off.
     inst.clear_log()
     inst.initialize()
@@ -1723,7 +1724,42 @@ def test_controller_excitation_respects_tau_max(ctl, new):
     assert inst.integer("mode") == [0]
 
 
-@pytest.mark.parametrize("law, name", [(1, "hinf"), (2, "h2"), (6, "bias_removal")])
+def r_at(y):
+    """The reference at the end-effector position of y (unit links): no tracking error."""
+    q1, q12 = y[0], y[0] + y[1]
+    return [math.cos(q1) + math.cos(q12), math.sin(q1) + math.sin(q12), 0.0, 0.0, 0.0, 0.0]
+
+
+@pytest.mark.parametrize("law", [1, 2])
+def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
+    inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},
+                       integer={"law": law, "horizon": 2, "window": 10, "min_rank": 1})
+    assert inst.set_debug_logging(True, ["logControl"]) == OK
+    h = 0.01
+    statuses, modes = [], []
+    for k in range(100):
+        y = y_of(k * h)
+        assert inst.set_real(inst.vrs(*Y), y) == OK
+        assert inst.set_real(inst.vrs(*[f"r[{i}]" for i in range(1, 7)]), r_at(y)) == OK
+        inst.clear_log()
+        statuses.append(inst.do_step(k * h, h))
+        modes.append(inst.integer("mode")[0])
+        s, tau = inst.get_real(inst.vrs("tau_opt[1]", "tau_opt[2]"))
+        assert s == OK and all(math.isfinite(t) and abs(t) <= 200.0 for t in tau)
+        if k == 50:  # the predictor in use has the rank of the last accepted window, not the current one
+            [m] = inst.log
+            assert re.fullmatch(r"t = 0\.500000 s: control law '%s' takes over \(predictor rank \d+\)"
+                                % ("hinf", "h2")[law - 1], m.message), m.message
+        else:
+            assert inst.log == []
+    # After a doStep to t_k+1 the outputs are the sample at t_k+1 (on the held inputs): the first
+    # control sample is at t = 0.5 s, seen after the step from 0.49 s, and committed by the next.
+    assert modes == [0] * 49 + [1] * 51
+    assert statuses == [OK] * 100
+    assert inst.integer("alarm") == [0]
+
+
+@pytest.mark.parametrize("law, name", [(3, "robust"), (4, "hybrid"), (6, "bias_removal")])
 def test_controller_warns_once_when_the_excitation_ends(ctl, new, law, name):
     # A small identification problem (2i + j - 1 = 13 samples) that fits in the 0.3 s of PRBS.
     inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},

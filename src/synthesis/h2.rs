@@ -108,6 +108,22 @@ mod tests {
     }
 
     #[test]
+    fn workspace_h2_equals_the_closed_form() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        for i in 3..=5 {
+            let pr = Problem::random(&mut rng, i);
+            let inp = pr.inputs();
+            let mut ws = HinfWorkspace::new(2, 2, i, pr.w.w1.states(), pr.w.w2.states());
+            ws.prepare(&inp).unwrap();
+            ws.solve_h2(&inp).unwrap();
+            // Same formula, Cholesky in both: rounding times cond(A3) < 1e6 (checked above), 1e-9.
+            let e = rel_err(ws.tau(), &h2_closed_form(&inp));
+            assert!(e < 1e-9, "i = {i}: {e:e}");
+            assert!(ws.r_wc().iter().all(|&r| r == 0.0));
+        }
+    }
+
+    #[test]
     fn h2_as_written_is_the_preview_law_without_known_terms() {
         let mut rng = Rng(0x1405_7B7E_F767_814F);
         let mut pr = Problem::random(&mut rng, 4);

@@ -278,16 +278,8 @@ impl HinfWorkspace {
         self.sg.copy_from(inp.hw2.q.as_ref());
         matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
         chol(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q2")?;
-        // Known vectors: a = M1 Lw w_p, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2.
-        matmul(self.lw_wp.as_mut(), Accum::Replace, inp.lw, col(inp.w_p), 1.0, Par::Seq);
-        matmul(self.a.as_mut(), Accum::Replace, inp.m1, self.lw_wp.as_ref(), 1.0, Par::Seq);
-        matmul(self.h1g1x.as_mut(), Accum::Replace, inp.hw1.h_t_gamma.as_ref(), col(inp.x_w1), 1.0, Par::Seq);
-        matmul(self.gxv.as_mut(), Accum::Replace, inp.m2.transpose(), self.h1g1x.as_ref(), 1.0, Par::Seq);
-        matmul(self.h2g2x.as_mut(), Accum::Replace, inp.hw2.h_t_gamma.as_ref(), col(inp.x_w2), 1.0, Par::Seq);
-        // t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
-        for k in 0..self.t1.nrows() {
-            self.t1[(k, 0)] = self.a[(k, 0)] - inp.v[k];
-        }
+        // Known vectors a = M1 Lw w_p, gxv, h2g2x and t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
+        self.known_vectors(inp);
         matmul(self.u.as_mut(), Accum::Replace, self.qt.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
         matmul(self.u.as_mut(), Accum::Add, self.x.as_ref(), self.gxv.as_ref(), -1.0, Par::Seq);
         for k in 0..self.u.nrows() {
@@ -312,6 +304,39 @@ impl HinfWorkspace {
         let gamma = gamma_factor * gamma_min.max(sqrt_lambda_max_p);
         self.solve_at(inp, gamma)?;
         Ok(HinfScalars { gamma, gamma_min, sqrt_lambda_max_p })
+    }
+
+    /// The H2 law with the known reference (the gamma -> infinity limit of [`solve_at`](Self::solve_at)):
+    /// tau = -(B^T P B + Q2)^-1 [B^T (P (M1 Lw w_p - v) - M2^T H1^T Gamma1 x_w1) + H2^T Gamma2 x_w2]
+    /// (Theorem 3.2 extended as in [`super::h2::h2_closed_form`]); needs `prepare` first. r_wc is zero.
+    pub fn solve_h2(&mut self, inp: &HinfInputs<'_>) -> Result<(), HinfError> {
+        self.check(inp);
+        self.sg.copy_from(self.a3.as_ref());
+        chol(self.sg.as_mut(), &mut self.mem, "B^T P B + Q2")?;
+        self.known_vectors(inp);
+        // u = P t1 - gxv
+        matmul(self.u.as_mut(), Accum::Replace, self.p.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
+        for k in 0..self.u.nrows() {
+            self.u[(k, 0)] -= self.gxv[(k, 0)];
+        }
+        self.tau.copy_from(self.h2g2x.as_ref());
+        matmul(self.tau.as_mut(), Accum::Add, self.b.transpose(), self.u.as_ref(), 1.0, Par::Seq);
+        chol_solve(self.sg.as_ref(), self.tau.as_mut());
+        scale(self.tau.as_mut(), -1.0);
+        self.r.fill(0.0);
+        Ok(())
+    }
+
+    /// a = M1 Lw w_p, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2, t1 = a - v.
+    fn known_vectors(&mut self, inp: &HinfInputs<'_>) {
+        matmul(self.lw_wp.as_mut(), Accum::Replace, inp.lw, col(inp.w_p), 1.0, Par::Seq);
+        matmul(self.a.as_mut(), Accum::Replace, inp.m1, self.lw_wp.as_ref(), 1.0, Par::Seq);
+        matmul(self.h1g1x.as_mut(), Accum::Replace, inp.hw1.h_t_gamma.as_ref(), col(inp.x_w1), 1.0, Par::Seq);
+        matmul(self.gxv.as_mut(), Accum::Replace, inp.m2.transpose(), self.h1g1x.as_ref(), 1.0, Par::Seq);
+        matmul(self.h2g2x.as_mut(), Accum::Replace, inp.hw2.h_t_gamma.as_ref(), col(inp.x_w2), 1.0, Par::Seq);
+        for k in 0..self.t1.nrows() {
+            self.t1[(k, 0)] = self.a[(k, 0)] - inp.v[k];
+        }
     }
 
     /// tau_opt over the horizon (ni); the torque applied is its first n entries (6.3).

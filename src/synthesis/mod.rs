@@ -2,3 +2,4 @@
 
 pub mod h2;
 pub mod hinf;
+pub mod problem;
