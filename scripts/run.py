@@ -1,8 +1,8 @@
 """The main job: the default closed-loop co-simulation of MfoscPlanar2R with Planar2RArm.
 
 Writes out/closed_loop.csv and out/closed_loop.png and prints a summary. The controller
-excites the arm (PRBS with the joint hold), then switches to its control law; in this build
-no law exists yet, so after the excitation phase it keeps holding the arm and says so.
+excites the arm for 11 s (PRBS with the joint hold, then settling), identifies its predictor,
+and from t = 11 s on tracks a 0.1 m circle (period 8 s) with the H-infinity law (defaults).
 
 Usage: scripts/main.sh [--duration S] [--dt S] [--out DIR]
 """
@@ -59,7 +59,7 @@ def main():
     ax[2].plot(t, run["tau"])
     ax[2].set_ylabel("torque [N m]")
     ax[2].legend(["tau1", "tau2"], fontsize=8)
-    ax[3].step(t, run["mode"], where="post", label="mode (0 excitation, 1 control)")
+    ax[3].step(t, run["mode"], where="post", label="mode (0 excitation, 1 control, 2 fallback)")
     ax[3].set_ylabel("mode")
     ax[3].set_xlabel("time [s]")
     ax[3].legend(fontsize=8)
@@ -86,7 +86,9 @@ def main():
         print("  no predictor passed the rank gate")
     print(f"  samples in control mode: {control.sum()} of {len(t)}")
     if control.any():
-        print(f"  tracking error in control: RMS {1e3 * np.sqrt(np.mean(err[control] ** 2)):.3f} mm")
+        print(f"  tracking error in control: RMS {1e3 * np.sqrt(np.mean(err[control] ** 2)):.3f} mm, "
+              f"max {1e3 * err[control].max():.3f} mm; max |tau| {np.abs(run['tau'][control]).max():.2f} N m; "
+              f"alarm flags raised: {int(np.bitwise_or.reduce(run['alarm'][control]))}")
     else:
         print(f"  no control law ran; end-effector distance from the reference at the end: {1e3 * err[-1]:.1f} mm")
     for status, category, message in run["messages"]:

@@ -6,7 +6,9 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
 # fmi-sys runs bindgen at build time, which needs libclang.
-if ! ldconfig -p 2>/dev/null | grep -q 'libclang\(-[0-9.]*\)\?\.so'; then
+# (grep the captured list: `ldconfig -p | grep -q` fails under pipefail when grep exits early.)
+LIBS="$(ldconfig -p 2>/dev/null || true)"
+if ! grep -q 'libclang\(-[0-9.]*\)\?\.so' <<<"$LIBS"; then
     echo "== installing libclang-dev (bindgen of fmi-sys)"
     if [ "$(id -u)" = 0 ]; then SUDO=""; else SUDO="sudo"; fi
     $SUDO apt-get update -qq

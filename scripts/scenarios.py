@@ -1,0 +1,177 @@
+"""The closed-loop scenarios of issue 4: the controller FMU against the plant FMU, and the
+model-based baselines on the same plant, with the same references and metrics.
+
+Every controller run excites the arm for the default 11 s and then tracks for 12 s; the
+reference starts at t = 11 s, and the metrics cover t >= 11 s. The baselines start at rest at
+the same point and track the same reference from t = 0 for 12 s (scripts/baselines.py).
+Metrics (scripts/baselines.metrics): RMS and max of |x_r - x_ee| (harness timing: rows at t_k
+before the step), settled RMS on the bang-bang reference (1.0 s after a jump to 0.15 s before
+the next), max |tau|, diverged (|q - q_start| > 1.5 rad or the plant failed), and the
+controller's alarm output.
+
+Usage: .venv/bin/python scripts/scenarios.py [--out DIR] [--only KEY,...] [--no-plots]
+writes DIR/scenarios.md (the table of the README) and DIR/scenario_<key>.png; default DIR out/.
+"""
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baselines import (XC, bang_sine_reference, circle_reference, heavy_link2,  # noqa: E402
+                       metrics, run_baseline)
+from cosim import ROOT, cosimulate  # noqa: E402
+
+T_EXC = 11.0     # the controller's default excitation_time
+T_CTRL = 12.0    # tracking time after it
+THESIS = {"n1_form": 2, "reference_preview": 1, "gamma_rule": 2}   # the thesis' law as written
+LOADS = {"load_time": T_EXC}
+
+
+def reference(kind, t_start):
+    return {"circle": circle_reference, "bang": bang_sine_reference}[kind](XC, t_start=t_start)
+
+
+# (key, label, reference kind, dt, controller parameters, plant parameters)
+CONTROLLER_CASES = [
+    ("hinf_circle", "hinf, nominal", "circle", 0.01, {}, {}),
+    ("hinf_bang", "hinf, nominal", "bang", 0.01, {}, {}),
+    ("h2_circle", "h2 with preview, nominal", "circle", 0.01, {"law": 2}, {}),
+    ("h2_bang", "h2 with preview, nominal", "bang", 0.01, {"law": 2}, {}),
+    ("hinf_circle_heavy2", "hinf, excited and run on m2 = 2", "circle", 0.01, {}, heavy_link2(2.0)),
+    ("hinf_bang_heavy2", "hinf, excited and run on m2 = 2", "bang", 0.01, {}, heavy_link2(2.0)),
+    ("hinf_circle_heavy3", "hinf, excited and run on m2 = 3", "circle", 0.01, {}, heavy_link2(3.0)),
+    ("hinf_bang_heavy3", "hinf, excited and run on m2 = 3", "bang", 0.01, {}, heavy_link2(3.0)),
+    ("hinf_circle_load2", "hinf, m2 x2 at the switch to control", "circle", 0.01, {}, {**LOADS, "load_factor": 2.0}),
+    ("hinf_bang_load2", "hinf, m2 x2 at the switch to control", "bang", 0.01, {}, {**LOADS, "load_factor": 2.0}),
+    ("hinf_circle_load3", "hinf, m2 x3 at the switch to control", "circle", 0.01, {}, {**LOADS, "load_factor": 3.0}),
+    ("hinf_bang_load3", "hinf, m2 x3 at the switch to control", "bang", 0.01, {}, {**LOADS, "load_factor": 3.0}),
+    ("thesis_circle", "hinf as the thesis writes it", "circle", 0.01, THESIS, {}),
+    ("hinf_circle_1ms", "hinf, nominal, dt = 1 ms (defaults)", "circle", 0.001, {}, {}),
+    ("hinf_bang_1ms", "hinf, nominal, dt = 1 ms (defaults)", "bang", 0.001, {}, {}),
+]
+
+# (key, label, baseline, reference kind, plant parameters, model)
+BASELINE_CASES = [
+    ("osc_circle", "OSC computed torque, exact model", "osc", "circle", {}, "exact"),
+    ("osc_bang", "OSC computed torque, exact model", "osc", "bang", {}, "exact"),
+    ("jpd_circle", "joint PD + DLS IK", "jpd", "circle", {}, "nominal"),
+    ("jpd_bang", "joint PD + DLS IK", "jpd", "bang", {}, "nominal"),
+    ("osc_nominal_circle_heavy2", "OSC, nominal model on m2 = 2", "osc", "circle", heavy_link2(2.0), "nominal"),
+    ("osc_nominal_bang_heavy2", "OSC, nominal model on m2 = 2", "osc", "bang", heavy_link2(2.0), "nominal"),
+    ("osc_nominal_circle_heavy3", "OSC, nominal model on m2 = 3", "osc", "circle", heavy_link2(3.0), "nominal"),
+    ("osc_nominal_bang_heavy3", "OSC, nominal model on m2 = 3", "osc", "bang", heavy_link2(3.0), "nominal"),
+    ("osc_circle_1ms", "OSC computed torque, exact model, dt = 1 ms", "osc", "circle", {}, "exact"),
+    ("osc_bang_1ms", "OSC computed torque, exact model, dt = 1 ms", "osc", "bang", {}, "exact"),
+]
+
+
+def run_controller_case(case):
+    key, label, kind, dt, cparams, pparams = case
+    run = cosimulate(T_EXC + T_CTRL, dt, controller_params=cparams, plant_params=pparams,
+                     reference=reference(kind, T_EXC))
+    m = metrics(run, t0=T_EXC, settled=2.0 if kind == "bang" else None)
+    control = run["t"] >= T_EXC - 1e-9
+    if run["plant_failure"] is not None:
+        m["diverged"], m["t_diverged"] = True, run["plant_failure"][0]
+    m["alarm"] = int(np.bitwise_or.reduce(run["alarm"][control])) if control.any() else 0
+    m["mode_control"] = bool(np.all(run["mode"][control] == 1)) if control.any() else False
+    # error after the first 2 s of control (the recovery window of a load change)
+    late = run["t"] >= T_EXC + 2.0
+    e = np.linalg.norm(run["r"][late, :2] - run["x_ee"][late], axis=1)
+    m["rms_after_2s"] = float(np.sqrt(np.mean(e ** 2))) if late.any() else float("nan")
+    m.update(key=key, label=label, kind=kind, dt=dt, source="controller")
+    return m, run
+
+
+def run_baseline_case(case, dt_override=None):
+    key, label, name, kind, pparams, model = case
+    dt = 0.001 if key.endswith("_1ms") else 0.01
+    run = run_baseline(name, reference(kind, 0.0), T_CTRL, dt, pparams, model)
+    m = metrics(run, t0=0.0, settled=2.0 if kind == "bang" else None)
+    late = run["t"] >= 2.0
+    e = np.linalg.norm(run["r"][late, :2] - run["x_ee"][late], axis=1)
+    m["rms_after_2s"] = float(np.sqrt(np.mean(e ** 2)))
+    m.update(key=key, label=label, kind=kind, dt=dt, source="baseline", alarm=0)
+    return m, run
+
+
+def run_all(only=None):
+    results, runs = [], {}
+    for case in CONTROLLER_CASES:
+        if only is None or case[0] in only:
+            m, run = run_controller_case(case)
+            results.append(m)
+            runs[case[0]] = run
+    for case in BASELINE_CASES:
+        if only is None or case[0] in only:
+            m, run = run_baseline_case(case)
+            results.append(m)
+            runs[case[0]] = run
+    return results, runs
+
+
+def fmt_mm(x):
+    return "" if x is None or not np.isfinite(x) else f"{1e3 * x:.3g}"
+
+
+def table(results):
+    head = ("| reference | controller | dt [ms] | RMS [mm] | max [mm] | settled RMS [mm] | RMS after 2 s [mm] "
+            "| max torque [N m] | diverged | alarm |\n|---|---|---|---|---|---|---|---|---|---|\n")
+    rows = []
+    for kind in ("circle", "bang"):
+        for m in results:
+            if m["kind"] != kind:
+                continue
+            div = f"yes ({m['t_diverged']:.2f} s)" if m["diverged"] else "no"
+            rows.append(f"| {kind} | {m['label']} | {1e3 * m['dt']:g} | {fmt_mm(m['rms'])} | {fmt_mm(m['max'])} "
+                        f"| {fmt_mm(m.get('rms_settled'))} | {fmt_mm(m['rms_after_2s'])} | {m['tau_max']:.3g} "
+                        f"| {div} | {m['alarm'] or ''} |")
+    return head + "\n".join(rows) + "\n"
+
+
+def plot(key, run, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    t = run["t"]
+    e = np.linalg.norm(run["r"][:, :2] - run["x_ee"], axis=1)
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for j, name in enumerate(("x", "y")):
+        ax[0].plot(t, run["x_ee"][:, j], label=f"{name}")
+        ax[0].plot(t, run["r"][:, j], "--", label=f"{name} reference")
+    ax[0].set_ylabel("position [m]")
+    ax[0].legend(ncol=4, fontsize=8)
+    ax[1].semilogy(t, np.maximum(e, 1e-9))
+    ax[1].set_ylabel("|x_r - x| [m]")
+    ax[2].plot(t, run["tau"])
+    ax[2].set_ylabel("torque [N m]")
+    ax[2].set_xlabel("time [s]")
+    fig.suptitle(key)
+    fig.tight_layout()
+    fig.savefig(out / f"scenario_{key}.png", dpi=90)
+    plt.close(fig)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=ROOT / "out")
+    ap.add_argument("--only", type=lambda s: set(s.split(",")), default=None)
+    ap.add_argument("--no-plots", action="store_true")
+    args = ap.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    results, runs = run_all(args.only)
+    md = table(results)
+    (args.out / "scenarios.md").write_text(md)
+    if not args.no_plots:
+        for key, run in runs.items():
+            plot(key, run, args.out)
+    print(md)
+    print(f"{len(results)} runs in {time.time() - t0:.0f} s; table in {args.out / 'scenarios.md'}")
+
+
+if __name__ == "__main__":
+    main()
