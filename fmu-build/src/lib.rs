@@ -1,5 +1,7 @@
 //! The library side of `fmu-build`: what its binary and its tests share.
 
+pub mod bode;
+
 use std::path::{Path, PathBuf};
 
 /// The workspace root (the directory of the top-level Cargo.toml).

@@ -13,7 +13,7 @@
 use std::ffi::{c_char, CStr};
 use std::fs;
 use std::io::Write;
-use fmu_build::{c_header, workspace_root};
+use fmu_build::{bode, c_header, workspace_root};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
@@ -61,9 +61,15 @@ fn documentation(fmu: &Fmu, xml: &str) -> String {
     format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{id}</title></head><body>\n<h1>{id}</h1>\n<p>{summary}</p>\n\
          <p>FMI 2.0 Co-Simulation, built by mfosc fmu-build. The variables, their units and start values are in the model description below; \
-         the project README explains the use.</p>\n<h2>modelDescription.xml</h2>\n<pre>{xml}</pre>\n</body></html>\n",
+         the project README explains the use.</p>\n{bode}<h2>modelDescription.xml</h2>\n<pre>{xml}</pre>\n</body></html>\n",
         id = fmu.identifier,
         summary = fmu.summary,
+        bode = if fmu.identifier == "MfoscPlanar2R" {
+            "<h2>Default weights</h2>\n<p>Magnitude of the default error weight W1 (per row block) and torque weight W2, s-domain and Tustin at 10 ms \
+             (parameters w1_position, w1_velocity_gain, w1_acceleration_gain, w2).</p>\n<img src=\"weights_bode.svg\" alt=\"Bode plot of the default weights\">\n"
+        } else {
+            ""
+        },
         xml = xml.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
     )
 }
@@ -80,6 +86,9 @@ fn zip_fmu(path: &Path, fmu: &Fmu, xml: &str, binary: &[u8]) -> Result<(), Strin
     add("modelDescription.xml", xml.as_bytes())?;
     add(&format!("binaries/linux64/{}.so", fmu.identifier), binary)?;
     add("documentation/index.html", documentation(fmu, xml).as_bytes())?;
+    if fmu.identifier == "MfoscPlanar2R" {
+        add("documentation/weights_bode.svg", bode::default_weights_svg().as_bytes())?;
+    }
     zip.finish().map_err(|e| e.to_string())?;
     Ok(())
 }
