@@ -10,6 +10,10 @@
 //! L1 [r; tau] = -L2 [w_p; x_w1; x_w2; v] with L1 exactly (3.49) and L2 (3.50) plus the column
 //! [P; -(P B)^T] for v.
 //!
+//! [`HinfWorkspace::solve_at`] is the closed form (3.64) and needs the min-max saddle
+//! gamma^2 I - P > 0; [`HinfWorkspace::solve_stationary`] LU-solves (3.58) itself and works at any gamma
+//! with L1 nonsingular, e.g. the thesis rule gamma = factor gamma_min (3.29) (then the max-min point).
+//!
 //! Thesis disagreements (what was chosen):
 //! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol(I + K K^T)^-1 R), R = H1 M2,
 //!   K K^T = R B Q2^-1 B^T R^T (reading notes, item 3); equal to (3.29) where P is invertible (tested).
@@ -25,6 +29,7 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
+use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
 use faer::linalg::matmul::matmul;
 use faer::linalg::svd::{self, ComputeSvdVectors};
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
@@ -47,6 +52,15 @@ pub enum HinfError {
     Svd {
         /// Which matrix.
         stage: &'static str,
+    },
+    /// A matrix that must be invertible was singular to working precision: an LU pivot was zero or
+    /// non-finite, or the solution was not finite (gamma at an eigenvalue of A1 - A2 A3^-1 A2^T).
+    #[error("H-infinity synthesis: {stage} is singular (zero or non-finite LU pivot, or non-finite solution) at gamma = {gamma}")]
+    Singular {
+        /// Which matrix.
+        stage: &'static str,
+        /// The gamma it was assembled at.
+        gamma: f64,
     },
 }
 
@@ -150,6 +164,10 @@ pub struct HinfWorkspace {
     u: Mat<f64>,
     tau: Mat<f64>,
     r: Mat<f64>,
+    l1: Mat<f64>,
+    rhs: Mat<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
     mem: MemBuffer,
 }
 
@@ -170,9 +188,12 @@ impl HinfWorkspace {
     pub fn new(n: usize, l: usize, i: usize, nw1: usize, nw2: usize) -> Self {
         let (ni, li) = (n * i, l * i);
         let (y3, x3) = (3 * ni, 3 * li);
+        let nl1 = x3 + ni;
         let req = StackReq::any_of(&[
             llt::cholesky_in_place_scratch::<f64>(y3.max(x3).max(ni), Par::Seq, Default::default()),
             svd::svd_scratch::<f64>(y3, x3, ComputeSvdVectors::No, ComputeSvdVectors::No, Par::Seq, Default::default()),
+            plu::lu_in_place_scratch::<usize, f64>(nl1, nl1, Par::Seq, Default::default()),
+            plu_solve::solve_in_place_scratch::<usize, f64>(nl1, 1, Par::Seq),
         ]);
         Self {
             n,
@@ -205,6 +226,10 @@ impl HinfWorkspace {
             u: Mat::zeros(x3, 1),
             tau: Mat::zeros(ni, 1),
             r: Mat::zeros(x3, 1),
+            l1: Mat::zeros(nl1, nl1),
+            rhs: Mat::zeros(nl1, 1),
+            perm: vec![0; nl1],
+            perm_inv: vec![0; nl1],
             mem: MemBuffer::new(req),
         }
     }
@@ -295,6 +320,82 @@ impl HinfWorkspace {
         matmul(self.r.as_mut(), Accum::Add, self.p.as_ref(), self.t1.as_ref(), -1.0, Par::Seq);
         matmul(self.r.as_mut(), Accum::Add, self.pb.as_ref(), self.tau.as_ref(), -1.0, Par::Seq);
         chol_solve(self.am.as_ref(), self.r.as_mut());
+        Ok(())
+    }
+
+    /// The stationary point of J at a given gamma: LU solve of the full system (3.58)
+    /// L1 [r; tau] = -L2 [w_p; x_w1; x_w2; v]; needs `prepare` first. Allocation-free.
+    ///
+    /// Unlike [`solve_at`](Self::solve_at) it needs no sign condition, only L1 nonsingular (A3 > 0, so
+    /// gamma^2 not an eigenvalue of P - P B A3^-1 B^T P): for gamma^2 I - P > 0 it is the min-max saddle
+    /// of `solve_at`; for gamma_min < gamma < sqrt(lambda_max P), e.g. the thesis rule
+    /// gamma = factor gamma_min (3.29), it is the max-min point of (3.40)-(3.41). On
+    /// [`HinfError::Singular`] (zero/non-finite pivot or non-finite solution) `tau()` and `r_wc()`
+    /// keep their previous values.
+    pub fn solve_stationary(&mut self, inp: &HinfInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+        const STAGE: &str = "stationarity matrix L1 (3.49)";
+        self.check(inp);
+        let (nr, nt) = (self.p.nrows(), self.b.ncols());
+        // L1 = [P - gamma^2 I, -P B; -(P B)^T, A3] (3.49), from the blocks of `prepare`.
+        let g2 = gamma * gamma;
+        {
+            let (l1_top, l1_bot) = self.l1.as_mut().split_at_row_mut(nr);
+            let (mut a1, mut a2) = l1_top.split_at_col_mut(nr);
+            let (mut a2t, mut a3) = l1_bot.split_at_col_mut(nr);
+            a1.copy_from(self.p.as_ref());
+            for k in 0..nr {
+                a1[(k, k)] -= g2;
+            }
+            a2.copy_from(self.pb.as_ref());
+            scale(a2.rb_mut(), -1.0);
+            a2t.copy_from(self.pb.transpose());
+            scale(a2t.rb_mut(), -1.0);
+            a3.copy_from(self.a3.as_ref());
+        }
+        // -L2 [w_p; x_w1; x_w2; v] = [P t1 - gxv; -(P B)^T t1 + B^T gxv - H2^T Gamma2 x_w2] (assemble_l2).
+        self.known_vectors(inp);
+        {
+            let (mut top, mut bot) = self.rhs.as_mut().split_at_row_mut(nr);
+            matmul(top.rb_mut(), Accum::Replace, self.p.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
+            matmul(bot.rb_mut(), Accum::Replace, self.pb.transpose(), self.t1.as_ref(), -1.0, Par::Seq);
+            matmul(bot.rb_mut(), Accum::Add, self.b.transpose(), self.gxv.as_ref(), 1.0, Par::Seq);
+            for k in 0..nr {
+                top[(k, 0)] -= self.gxv[(k, 0)];
+            }
+            for k in 0..nt {
+                bot[(k, 0)] -= self.h2g2x[(k, 0)];
+            }
+        }
+        let singular = HinfError::Singular { stage: STAGE, gamma };
+        let (_, perm) = plu::lu_in_place(
+            self.l1.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        // Exact singularity shows as a zero pivot (faer does not stop on it); NaN/inf as non-finite ones.
+        if (0..nr + nt).any(|k| {
+            let u = self.l1[(k, k)];
+            u == 0.0 || !u.is_finite()
+        }) {
+            return Err(singular);
+        }
+        // L is the unit lower triangle, U the upper triangle of the same in-place factor.
+        plu_solve::solve_in_place(
+            self.l1.as_ref(),
+            self.l1.as_ref(),
+            perm,
+            self.rhs.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+        if !self.rhs.col_as_slice(0).iter().all(|x| x.is_finite()) {
+            return Err(singular);
+        }
+        self.r.copy_from(self.rhs.as_ref().subrows(0, nr));
+        self.tau.copy_from(self.rhs.as_ref().subrows(nr, nt));
         Ok(())
     }
 
@@ -678,17 +779,192 @@ pub(crate) mod tests {
         let pr = Problem::random(&mut rng, 10);
         let inp = pr.inputs();
         let mut ws = pr.workspace(10);
-        ws.solve(&inp, 1.1).unwrap(); // first call: faer's per-thread matmul scratch
+        // First calls: faer's per-thread matmul scratch (the LU's updates are matmuls too).
+        ws.solve(&inp, 1.1).unwrap();
+        let (gmin, smax) = ws.prepare(&inp).unwrap();
+        // Strictly between gamma_min and sqrt(lambda_max P): gamma^2 I - P indefinite, L1 nonsingular.
+        let g_mid = 0.5 * (gmin + smax);
+        assert!(gmin < g_mid && g_mid < smax, "gamma_min {gmin}, sqrt(lmax P) {smax}");
+        ws.solve_stationary(&inp, g_mid).unwrap();
         let before = ALLOCS.with(|c| c.get());
         for _ in 0..3 {
             ws.solve(&inp, 1.1).unwrap();
+        }
+        let after_solve = ALLOCS.with(|c| c.get());
+        for _ in 0..3 {
+            ws.prepare(&inp).unwrap();
+            ws.solve_stationary(&inp, g_mid).unwrap();
+            // Above the saddle bound too (same code path, different pivots).
+            ws.solve_stationary(&inp, 1.1 * smax).unwrap();
         }
         let after = ALLOCS.with(|c| c.get());
         // The counter is live: one Vec is one allocation.
         let probe = std::hint::black_box(vec![0u8; 16]);
         assert_eq!(ALLOCS.with(|c| c.get()), after + 1);
         drop(probe);
-        assert_eq!(after - before, 0, "HinfWorkspace::solve allocated {} times", after - before);
+        assert_eq!(after_solve - before, 0, "HinfWorkspace::solve allocated {} times", after_solve - before);
+        assert_eq!(after - after_solve, 0, "prepare + solve_stationary allocated {} times", after - after_solve);
+    }
+
+    /// Normwise (max-norm) relative error of the stacked [r; tau] against [r_ref; tau_ref].
+    fn stacked_rel_err(r: &[f64], tau: &[f64], r_ref: &[f64], tau_ref: &[f64]) -> f64 {
+        let a: Vec<f64> = r.iter().chain(tau).copied().collect();
+        let b: Vec<f64> = r_ref.iter().chain(tau_ref).copied().collect();
+        rel_err(&a, &b)
+    }
+
+    /// Random problems for i = 3..=5 plus one with the (ill-conditioned) prototype weights at i = 10.
+    fn stationary_problems(seed: u64) -> Vec<(usize, Problem)> {
+        let mut rng = Rng(seed);
+        let mut out = Vec::new();
+        for i in 3..=5 {
+            for _ in 0..4 {
+                out.push((i, Problem::random(&mut rng, i)));
+            }
+        }
+        let mut pr = Problem::random(&mut rng, 10);
+        pr.w = WeightDesign::default().build(2, 0.01, 10).unwrap();
+        pr.x_w1 = rng.vec(pr.w.w1.states());
+        pr.x_w2 = rng.vec(pr.w.w2.states());
+        out.push((10, pr));
+        out
+    }
+
+    // Error bounds below: an LU solve with partial pivoting (and, as the two closed-form tests above
+    // assert, the closed form) has normwise forward error <= c * size * eps * cond(L1) with c = 10 as
+    // there; two such solutions differ by at most twice that. The bound is on the stacked [r; tau]
+    // (the quantity it is a theorem about); the per-block errors are printed.
+
+    #[test]
+    fn stationary_equals_solve_at_above_saddle_bound() {
+        let mut worst = (0.0f64, 0.0f64, 0.0f64); // (stacked err, tau err, r err)
+        let mut worst_ratio = 0.0f64; // err / (size eps cond)
+        for (i, pr) in stationary_problems(0xA076_1D64_78BD_642F) {
+            let inp = pr.inputs();
+            let mut ws = pr.workspace(i);
+            let sc = ws.solve(&inp, 1.1).unwrap();
+            assert!(sc.gamma * sc.gamma > sc.sqrt_lambda_max_p * sc.sqrt_lambda_max_p, "not above the saddle bound");
+            let (tau_c, r_c) = (ws.tau().to_vec(), ws.r_wc().to_vec());
+            ws.solve_stationary(&inp, sc.gamma).unwrap();
+            let (p, b) = p_and_b(&inp);
+            let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), sc.gamma);
+            let c1 = cond(l1.as_ref());
+            let unit = l1.nrows() as f64 * f64::EPSILON * c1;
+            let e = stacked_rel_err(ws.r_wc(), ws.tau(), &r_c, &tau_c);
+            let (e_tau, e_r) = (rel_err(ws.tau(), &tau_c), rel_err(ws.r_wc(), &r_c));
+            println!("above: i = {i}: cond(L1) {c1:.2e}, [r; tau] rel err {e:.2e} (tau {e_tau:.2e}, r {e_r:.2e}), bound {:.2e}", 20.0 * unit);
+            assert!(e < 20.0 * unit, "i = {i}: solve_stationary vs solve_at rel err {e:e}, cond(L1) {c1:e}");
+            worst = (worst.0.max(e), worst.1.max(e_tau), worst.2.max(e_r));
+            worst_ratio = worst_ratio.max(e / unit);
+        }
+        println!(
+            "solve_stationary vs solve_at above the saddle bound: worst [r; tau] rel err {:.2e} (tau {:.2e}, r {:.2e}), \
+             worst err / (size eps cond) {worst_ratio:.2e}",
+            worst.0, worst.1, worst.2
+        );
+    }
+
+    /// Problems on which the thesis rule gamma = 1.1 gamma_min lies below sqrt(lambda_max P):
+    /// random ones (with random weights gamma_min / sqrt(lambda_max P) is mostly 0.94-0.99, so they
+    /// are drawn until 6 qualify) and the prototype weights at i = 3, 5, 10 (ratio ~ 0.3).
+    fn indefinite_problems(seed: u64) -> Vec<(usize, Problem)> {
+        let mut rng = Rng(seed);
+        let below = |pr: &Problem, i: usize| {
+            let (gmin, smax) = pr.workspace(i).prepare(&pr.inputs()).unwrap();
+            1.1 * gmin < smax * (1.0 - 1e-9)
+        };
+        let mut out = Vec::new();
+        let mut draws = 0;
+        while out.len() < 6 {
+            let i = 3 + draws % 3;
+            draws += 1;
+            assert!(draws <= 2000, "only {} of {draws} random problems have 1.1 gamma_min < sqrt(lmax P)", out.len());
+            let pr = Problem::random(&mut rng, i);
+            if below(&pr, i) {
+                out.push((i, pr));
+            }
+        }
+        println!("indefinite regime: 6 of {draws} random problems");
+        for i in [3, 5, 10] {
+            let mut pr = Problem::random(&mut rng, i);
+            pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
+            pr.x_w1 = rng.vec(pr.w.w1.states());
+            pr.x_w2 = rng.vec(pr.w.w2.states());
+            assert!(below(&pr, i), "prototype weights, i = {i}: 1.1 gamma_min not below sqrt(lmax P)");
+            out.push((i, pr));
+        }
+        out
+    }
+
+    #[test]
+    fn stationary_equals_direct_solve_at_thesis_gamma() {
+        let mut worst = (0.0f64, 0.0f64, 0.0f64);
+        let mut worst_ratio = 0.0f64;
+        let mut worst_cond = 0.0f64;
+        for (i, pr) in indefinite_problems(0xE703_7ED1_A0B4_28DB) {
+            let inp = pr.inputs();
+            let mut ws = pr.workspace(i);
+            let (gmin, smax) = ws.prepare(&inp).unwrap();
+            let gamma = 1.1 * gmin;
+            // The thesis rule (3.29), below sqrt(lambda_max P): gamma^2 I - P is indefinite and the
+            // closed form refuses it, but (3.40)-(3.41) hold and L1 is nonsingular.
+            assert!(gamma < smax * (1.0 - 1e-9));
+            assert!(matches!(ws.solve_at(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+            let (p, b) = p_and_b(&inp);
+            let mm = saddle_inertia(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), gamma);
+            assert!(mm.disturbance_max > 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0, "{mm:?}");
+            ws.solve_stationary(&inp, gamma).unwrap();
+            let (r_d, tau_d) = direct_solve(&inp, gamma);
+            let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), gamma);
+            let c1 = cond(l1.as_ref());
+            let unit = l1.nrows() as f64 * f64::EPSILON * c1;
+            let e = stacked_rel_err(ws.r_wc(), ws.tau(), &r_d, &tau_d);
+            let (e_tau, e_r) = (rel_err(ws.tau(), &tau_d), rel_err(ws.r_wc(), &r_d));
+            println!(
+                "thesis gamma: i = {i}: gamma^2 / lmax P = {:.3}, cond(L1) {c1:.2e}, [r; tau] rel err {e:.2e} \
+                 (tau {e_tau:.2e}, r {e_r:.2e}), bound {:.2e}",
+                (gamma / smax).powi(2),
+                20.0 * unit
+            );
+            assert!(e < 20.0 * unit, "i = {i}: solve_stationary vs direct_solve rel err {e:e}, cond(L1) {c1:e}");
+            // Reuse gives the same numbers (no stale state from the failed solve_at or the previous call).
+            let (tau_s, r_s) = (ws.tau().to_vec(), ws.r_wc().to_vec());
+            ws.prepare(&inp).unwrap();
+            ws.solve_stationary(&inp, gamma).unwrap();
+            assert_eq!((ws.tau(), ws.r_wc()), (tau_s.as_slice(), r_s.as_slice()));
+            worst = (worst.0.max(e), worst.1.max(e_tau), worst.2.max(e_r));
+            worst_ratio = worst_ratio.max(e / unit);
+            worst_cond = worst_cond.max(c1);
+        }
+        println!(
+            "solve_stationary vs direct_solve at 1.1 gamma_min: worst [r; tau] rel err {:.2e} (tau {:.2e}, r {:.2e}), \
+             worst err / (size eps cond) {worst_ratio:.2e}, worst cond(L1) {worst_cond:.2e}",
+            worst.0, worst.1, worst.2
+        );
+    }
+
+    #[test]
+    fn stationary_reports_singular_l1() {
+        // M2 = 0: P = 0, gamma_min = 0 and L1 = diag(-gamma^2 I, Q2), exactly singular at gamma = 0.
+        let mut rng = Rng(0xBF58_476D_1CE4_E5B9);
+        let mut pr = Problem::random(&mut rng, 3);
+        pr.m2.fill(0.0);
+        let inp = pr.inputs();
+        let mut ws = pr.workspace(3);
+        let (gmin, _) = ws.prepare(&inp).unwrap();
+        assert_eq!(gmin, 0.0);
+        ws.solve_stationary(&inp, 1.0).unwrap(); // nonsingular: r = 0 (P = 0), tau = -Q2^-1 H2^T Gamma2 x_w2
+        assert!(ws.r_wc().iter().all(|x| *x == 0.0));
+        let (tau_ok, r_ok) = (ws.tau().to_vec(), ws.r_wc().to_vec());
+        for gamma in [0.0, f64::NAN, f64::INFINITY] {
+            let err = ws.solve_stationary(&inp, gamma).unwrap_err();
+            assert!(matches!(err, HinfError::Singular { .. }), "gamma = {gamma}: {err:?}");
+            let msg = err.to_string();
+            assert!(msg.contains("L1") && msg.contains("singular"), "{msg}");
+            // A failed call leaves the previous solution in place.
+            assert_eq!((ws.tau(), ws.r_wc()), (tau_ok.as_slice(), r_ok.as_slice()));
+        }
+        println!("{}", ws.solve_stationary(&inp, 0.0).unwrap_err());
     }
 
     #[test]
