@@ -228,12 +228,21 @@ impl ProblemWorkspace {
             }
             Synthesis::Hinf => {
                 let s = HinfScalars { gamma: 0.0, gamma_min, sqrt_lambda_max_p: sqrt_lmax_p };
-                let gamma = match self.setup.gamma_rule {
-                    GammaRule::Saddle => self.setup.gamma_factor * s.gamma_min.max(s.sqrt_lambda_max_p),
-                    GammaRule::Thesis => self.setup.gamma_factor * s.gamma_min,
-                };
-                self.law.solve_at(&inputs, gamma)?;
-                gamma
+                match self.setup.gamma_rule {
+                    GammaRule::Saddle => {
+                        let gamma = self.setup.gamma_factor * s.gamma_min.max(s.sqrt_lambda_max_p);
+                        self.law.solve_at(&inputs, gamma)?;
+                        gamma
+                    }
+                    GammaRule::Thesis => {
+                        // Below sqrt(lambda_max P) the disturbance block is indefinite: the
+                        // closed form's Cholesky does not apply, the stationary point (the
+                        // max-min point) is solved from the full system (3.58).
+                        let gamma = self.setup.gamma_factor * s.gamma_min;
+                        self.law.solve_stationary(&inputs, gamma)?;
+                        gamma
+                    }
+                }
             }
         };
         Ok(SampleSynthesis { gamma, gamma_min })
