@@ -3,3 +3,4 @@
 pub mod h2;
 pub mod hinf;
 pub mod problem;
+pub mod robust;

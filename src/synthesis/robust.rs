@@ -1,0 +1,946 @@
+//! Robust operational-space H-infinity law of Theorem 3.3 (gamma_Delta-level, additive
+//! uncertainty), in the working formulation of the reading notes (same conventions as
+//! [`super::hinf`]); dense, allocating faer code.
+//!
+//! # The game (one horizon, sample k)
+//!
+//! Players: the torque tau (ni, minimizer); two maximizers, the disturbance r on the reference
+//! (3li, as in Theorem 3.1) and the additive uncertainty s (ns = nu4 i, nu4 = inputs of W4).
+//! The uncertain predicted output is (3.82)
+//! `y = Lw w_p + Ltau tau + H4 s + Gamma4 x_w4`, the error `e = M2 (r + v - M1 y)` with the known
+//! column `v = r_known - tile(c)` of hinf.rs, and (3.81)
+//! `z1 = H1 e + Gamma1 x_w1`, `z2 = H2 tau + Gamma2 x_w2`, `z3 = H3 tau + Gamma3 x_w3`,
+//! `J = |z1|^2 + |z2|^2 + |z3|^2 - gamma^2 (|r|^2 + |s|^2)`, min over tau, max over (r, s).
+//! With `x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v]` this is `z = E x` ((3.85) plus the v
+//! column, [`game_matrix`]) and `J = x^T (E^T E - gamma^2 diag(I, I, 0, ..)) x`; the
+//! stationarity conditions (half gradient in [r; s; tau]) are
+//! `L1D [r; s; tau] = -L2D [w_p; x_w1; x_w2; x_w3; x_w4; v]`, where, with P = M2^T Q1 M2,
+//! B = M1 Ltau, G = M1 H4, Q23 = Q2 + Q3, Q3 = H3^T H3:
+//!
+//! ```text
+//! L1D = [ P - g^2 I    -P G               -P B
+//!         -G^T P       G^T P G - g^2 I    G^T P B
+//!         -B^T P       B^T P G            B^T P B + Q23 ]                       (3.87)
+//! L2D = [ -P M1 Lw      M2^T H1^T Gamma1     0              0              -P M1 Gamma4      P
+//!         G^T P M1 Lw   -G^T M2^T H1^T G1    0              0              G^T P M1 Gamma4   -G^T P
+//!         B^T P M1 Lw   -B^T M2^T H1^T G1    H2^T Gamma2    H3^T Gamma3    B^T P M1 Gamma4   -B^T P ]
+//! ```
+//!
+//! L2D is (3.88) plus the column of v. Both are taken from `E^T E` in [`robust_direct_solve`] and
+//! checked against these block formulas in the tests. The torque is the last block of
+//! `-L1D^-1 L2D [known]` (3.95); the first n entries are applied.
+//!
+//! # Closed form (extends (3.59)-(3.64))
+//!
+//! The disturbances enter only through `W [r; s]` with `W = [I, -G]`, so eliminating them
+//! (Lemma 3.2 with the disturbance pair as one block) gives
+//! `Q~D = (P^-1 - g^-2 S)^-1`, `S = I + M1 H4 H4^T M1^T` (Q~1 of (3.62) when H4 = 0), and
+//!
+//! ```text
+//! tau = -(B^T Q~D B + Q2 + Q3)^-1 [ B^T Q~D M1 Lw w_p - B^T (g^-2 Q~D S + I) M2^T H1^T Gamma1 x_w1
+//!        + H2^T Gamma2 x_w2 + H3^T Gamma3 x_w3 + B^T Q~D M1 Gamma4 x_w4 - B^T Q~D v ]
+//! [r; s] = (g^2 I - W^T P W)^-1 W^T (M2^T H1^T Gamma1 x_w1 - P t1 - P B tau),  t1 = M1 Lw w_p + M1 Gamma4 x_w4 - v.
+//! ```
+//!
+//! Q~D is evaluated without P^-1 as `P + P W (g^2 I - W^T P W)^-1 W^T P` (Woodbury), with a
+//! Cholesky factor of `g^2 I - W^T P W` that exists iff the disturbance block is concave (the
+//! min-max saddle); `g^-2 Q~D S + I` equals `I + P W (g^2 I - W^T P W)^-1 W^T`. With W3 = W4 = 0
+//! this is exactly [`super::hinf::closed_form`] (tested).
+//!
+//! # gamma_min_Delta (3.73)/(3.94)
+//!
+//! Eliminating tau (A_f = B^T P B + Q23 > 0, (3.78)) leaves the disturbance block
+//! `W^T X W - g^2 I`, `X = P - P B (B^T P B + Q23)^-1 B^T P = (P^-1 + B Q23^-1 B^T)^-1` (3.92);
+//! (3.79) and (3.80) together say it is negative definite, i.e.
+//! `gamma^2 > lambda_max(W^T X W) = lambda_max((I + M1 H4 H4^T M1^T) X) = gamma_min_Delta^2`.
+//! Safe form (as hinf.rs for gamma_min): with R = H1 M2, K K^T = R B Q23^-1 B^T R^T and
+//! I + K K^T = Lx Lx^T, `X = (Lx^-1 R)^T (Lx^-1 R)`, so
+//! `gamma_min_Delta = sigma_max(Lx^-1 H1 M2 [I, -M1 H4])` (no P^-1), and the min-max bound is
+//! `sigma_max(H1 M2 [I, -M1 H4]) = sqrt(lambda_max(W^T P W))`.
+//!
+//! # Departures from the text (and why)
+//!
+//! - (3.83) has no `-gamma^2 s^T s`, but (3.72)/(3.87)/(3.90) put `-gamma^2 I` in the s block,
+//!   which only that term produces; without it the s block is `G^T P G >= 0` and max over s is
+//!   unbounded. The cost above includes it.
+//! - W3 weighs the torque: (3.81), (3.85), (3.87) (`H3 tau`, `Q2 + Q3`), not the tracking error
+//!   of the bullet under (3.73); x_w3 must be driven by the applied torque.
+//! - The W4 bullet under (3.73) is garbled ("s_k = C x_w4 + D s_k"); read with (3.82): W4 maps s
+//!   to the 3n rows of y, its output `H4 s + Gamma4 x_w4` adds to the prediction.
+//! - (3.71), (3.89), (3.95) multiply L2D by [w_p; x_w1; x_w2; x_w3], but (3.88) has a fifth
+//!   column for x_w4 (the x_Delta list under (3.85) drops it too): x_w4 is included. (3.71) writes
+//!   the whole `-L1D^-1 L2D [..]` as tau: tau is its last block.
+//! - (3.73) omits the inverse on M2^T Q1 M2 that (3.94) has; (3.73), (3.92) and the X under
+//!   (3.91) write `Ltau M1^T` for `Ltau^T M1^T`, and that X writes `H4^T M1^T P M1 Ltau + Q2 + Q3`
+//!   for `Ltau^T M1^T P M1 Ltau + Q2 + Q3`. (3.91) lacks the trailing X of
+//!   `X G (G^T X G - g^2 I)^-1 G^T X`. (3.94) is used, with these corrected.
+//! - Q4: (3.93)-(3.94) write `M1 Q4 M1^T` with Q4 = H4^T H4, but the Woodbury step of (3.93)
+//!   (B := H4^T M1^T, i.e. U = M1 H4) gives `M1 H4 H4^T M1^T`. The two agree only when H4 is
+//!   normal (e.g. a static W4 with symmetric D4); for a dynamic W4 the thesis' value is not where
+//!   the saddle conditions change (tested). Here "Q4" means H4 H4^T; Q4 appears nowhere else in
+//!   the law (L1D and L2D use H4 itself).
+//! - (3.78)-(3.80) give the max-min point only (reading notes, item 3): the min-max saddle also
+//!   needs `W^T P W - gamma^2 I < 0`; since X <= P, `gamma_min_Delta <= sqrt(lambda_max(W^T P W))`,
+//!   and [`robust_gamma`] takes `gamma_factor * max(gamma_min_Delta, sqrt(lambda_max(W^T P W)))`.
+//!   [`robust_closed_form`] refuses a gamma below the min-max bound; [`robust_direct_solve`]
+//!   returns the stationary point for any gamma where L1D is invertible.
+//! - Theorem 3.4: its proof inverts the non-square `Ltau^T M1^T` and orders products of
+//!   non-commuting matrices. What holds is `gamma_min_Delta >= gamma_min`:
+//!   `lambda_max(W^T X W) >= lambda_max(X)` (W W^T = S >= I) and `X >= X0` (Q23 >= Q2), with
+//!   equality when W3 = W4 = 0, and strict generically otherwise (tested, including the limit).
+//! - The thesis calls L1D the Hessian (3.90); the Hessian of J is 2 L1D (same inertia).
+
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::prelude::*;
+use faer::{Mat, MatRef, Par, Side};
+
+use super::hinf::{HinfError, HinfInputs};
+use crate::weights::HorizonWeight;
+
+/// Everything the robust law needs at one sample: the H-infinity inputs plus W3, W4 and their states.
+#[derive(Clone, Copy, Debug)]
+pub struct RobustInputs<'a> {
+    /// M1, M2, Lw, Ltau, W1, W2, w_p, x_w1, x_w2, v as for Theorem 3.1.
+    pub base: HinfInputs<'a>,
+    /// W3 on the torque (3.74), (3.76): H3 (n3 i x ni), Gamma3, Q3 = H3^T H3, H3^T Gamma3.
+    pub hw3: &'a HorizonWeight,
+    /// W4 from the uncertainty s to the output y (3.75), (3.77): H4 (3ni x ns), Gamma4 (3ni x nw4).
+    pub hw4: &'a HorizonWeight,
+    /// State of W3 (nw3).
+    pub x_w3: &'a [f64],
+    /// State of W4 (nw4).
+    pub x_w4: &'a [f64],
+}
+
+/// The saddle point: worst-case reference disturbance, worst-case uncertainty, optimal torque.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobustSolution {
+    /// r_wc (3li).
+    pub r: Vec<f64>,
+    /// s_wc (ns).
+    pub s: Vec<f64>,
+    /// tau_opt_Delta over the horizon (ni); the first n are applied.
+    pub tau: Vec<f64>,
+}
+
+/// The two gamma bounds of the robust game.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobustGammas {
+    /// gamma_min_Delta (3.94), safe form: where (3.79)-(3.80) change sign.
+    pub gamma_min_delta: f64,
+    /// sqrt(lambda_max(W^T P W)) = sigma_max(H1 M2 [I, -M1 H4]): the min-max bound.
+    pub sqrt_lambda_max_pw: f64,
+}
+
+/// Sizes of the blocks of x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GameLayout {
+    /// 3li (r and v).
+    pub nr: usize,
+    /// ns (s).
+    pub ns: usize,
+    /// ni (tau).
+    pub nt: usize,
+    /// 4ni (w_p).
+    pub nwp: usize,
+    /// States of W1..W4.
+    pub nw: [usize; 4],
+}
+
+impl GameLayout {
+    /// Players' length nr + ns + nt.
+    pub fn players(&self) -> usize {
+        self.nr + self.ns + self.nt
+    }
+    /// Known vector's length.
+    pub fn known(&self) -> usize {
+        self.nwp + self.nw.iter().sum::<usize>() + self.nr
+    }
+}
+
+fn col(s: &[f64]) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(s, s.len(), 1)
+}
+
+fn to_vec(m: MatRef<'_, f64>) -> Vec<f64> {
+    (0..m.nrows()).map(|k| m[(k, 0)]).collect()
+}
+
+fn sym_eigs(m: MatRef<'_, f64>) -> Vec<f64> {
+    let s = (m + m.transpose()) * 0.5;
+    let mut e = s.self_adjoint_eigenvalues(Side::Lower).expect("symmetric eigenvalues");
+    e.sort_by(|a, b| a.total_cmp(b));
+    e
+}
+
+fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
+    let s = a.singular_values().map_err(|_| HinfError::Svd { stage })?;
+    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+}
+
+fn identity(n: usize) -> Mat<f64> {
+    Mat::identity(n, n)
+}
+
+/// Check every size against (n i, l i) taken from Ltau and M1; returns the layout.
+pub fn layout(inp: &RobustInputs<'_>) -> GameLayout {
+    let b = &inp.base;
+    let nt = b.ltau.ncols();
+    let ny = b.ltau.nrows(); // 3ni
+    let nr = b.m1.nrows(); // 3li
+    assert_eq!(b.m1.shape(), (nr, ny), "M1 size");
+    assert_eq!(b.m2.shape(), (ny, nr), "M2 size");
+    assert_eq!(b.lw.shape(), (ny, 4 * nt), "Lw size");
+    assert_eq!(b.hw1.h.shape(), (ny, ny), "H1 size");
+    assert_eq!(b.hw1.gamma.shape(), (ny, b.x_w1.len()), "Gamma1 size");
+    assert_eq!(b.hw1.h_t_gamma.shape(), (ny, b.x_w1.len()), "H1^T Gamma1 size");
+    assert_eq!(b.hw2.h.ncols(), nt, "H2 size");
+    assert_eq!(b.hw2.q.shape(), (nt, nt), "Q2 size");
+    assert_eq!(b.hw2.gamma.shape(), (b.hw2.h.nrows(), b.x_w2.len()), "Gamma2 size");
+    assert_eq!(b.hw2.h_t_gamma.shape(), (nt, b.x_w2.len()), "H2^T Gamma2 size");
+    assert_eq!(inp.hw3.h.ncols(), nt, "H3 size");
+    assert_eq!(inp.hw3.q.shape(), (nt, nt), "Q3 size");
+    assert_eq!(inp.hw3.gamma.shape(), (inp.hw3.h.nrows(), inp.x_w3.len()), "Gamma3 size");
+    assert_eq!(inp.hw3.h_t_gamma.shape(), (nt, inp.x_w3.len()), "H3^T Gamma3 size");
+    assert_eq!(inp.hw4.h.nrows(), ny, "H4 size (rows: 3ni, the output space)");
+    assert_eq!(inp.hw4.gamma.shape(), (ny, inp.x_w4.len()), "Gamma4 size");
+    assert_eq!(b.w_p.len(), 4 * nt, "w_p length");
+    assert_eq!(b.v.len(), nr, "v length");
+    GameLayout {
+        nr,
+        ns: inp.hw4.h.ncols(),
+        nt,
+        nwp: 4 * nt,
+        nw: [b.x_w1.len(), b.x_w2.len(), inp.x_w3.len(), inp.x_w4.len()],
+    }
+}
+
+/// The known vector [w_p; x_w1; x_w2; x_w3; x_w4; v].
+pub fn known_vector(inp: &RobustInputs<'_>) -> Vec<f64> {
+    let b = &inp.base;
+    b.w_p.iter().chain(b.x_w1).chain(b.x_w2).chain(inp.x_w3).chain(inp.x_w4).chain(b.v).copied().collect()
+}
+
+/// E of z = [z1; z2; z3] = E x, x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v] ((3.85) + v column).
+pub fn game_matrix(inp: &RobustInputs<'_>) -> (Mat<f64>, GameLayout) {
+    let lay = layout(inp);
+    let b = &inp.base;
+    let (n1, n2, n3) = (b.hw1.h.nrows(), b.hw2.h.nrows(), inp.hw3.h.nrows());
+    let [nw1, nw2, nw3, nw4] = lay.nw;
+    let (nr, ns, nt, nwp) = (lay.nr, lay.ns, lay.nt, lay.nwp);
+    let (c_s, c_t, c_wp) = (nr, nr + ns, nr + ns + nt);
+    let (c_x1, c_x2) = (c_wp + nwp, c_wp + nwp + nw1);
+    let (c_x3, c_x4) = (c_x2 + nw2, c_x2 + nw2 + nw3);
+    let c_v = c_x4 + nw4;
+    let r1 = b.hw1.h.as_ref() * b.m2; // R = H1 M2
+    let r1m1 = &r1 * b.m1;
+    let mut e = Mat::zeros(n1 + n2 + n3, lay.players() + lay.known());
+    let mut z1 = e.as_mut().subrows_mut(0, n1);
+    z1.rb_mut().submatrix_mut(0, 0, n1, nr).copy_from(&r1);
+    z1.rb_mut().submatrix_mut(0, c_s, n1, ns).copy_from(-(&r1m1 * inp.hw4.h.as_ref()));
+    z1.rb_mut().submatrix_mut(0, c_t, n1, nt).copy_from(-(&r1m1 * b.ltau));
+    z1.rb_mut().submatrix_mut(0, c_wp, n1, nwp).copy_from(-(&r1m1 * b.lw));
+    z1.rb_mut().submatrix_mut(0, c_x1, n1, nw1).copy_from(b.hw1.gamma.as_ref());
+    z1.rb_mut().submatrix_mut(0, c_x4, n1, nw4).copy_from(-(&r1m1 * inp.hw4.gamma.as_ref()));
+    z1.rb_mut().submatrix_mut(0, c_v, n1, nr).copy_from(&r1);
+    let mut z2 = e.as_mut().subrows_mut(n1, n2);
+    z2.rb_mut().submatrix_mut(0, c_t, n2, nt).copy_from(b.hw2.h.as_ref());
+    z2.rb_mut().submatrix_mut(0, c_x2, n2, nw2).copy_from(b.hw2.gamma.as_ref());
+    let mut z3 = e.as_mut().subrows_mut(n1 + n2, n3);
+    z3.rb_mut().submatrix_mut(0, c_t, n3, nt).copy_from(inp.hw3.h.as_ref());
+    z3.rb_mut().submatrix_mut(0, c_x3, n3, nw3).copy_from(inp.hw3.gamma.as_ref());
+    (e, lay)
+}
+
+/// (L1D, L2D) from the quadratic form E^T E - gamma^2 diag(I_r, I_s, 0): the block rows of the players.
+pub fn stationarity_system(inp: &RobustInputs<'_>, gamma: f64) -> (Mat<f64>, Mat<f64>, GameLayout) {
+    let (e, lay) = game_matrix(inp);
+    let mut m = e.transpose() * &e;
+    for k in 0..lay.nr + lay.ns {
+        m[(k, k)] -= gamma * gamma;
+    }
+    let np = lay.players();
+    let l1 = m.as_ref().submatrix(0, 0, np, np).to_owned();
+    let l2 = m.as_ref().submatrix(0, np, np, lay.known()).to_owned();
+    (l1, l2, lay)
+}
+
+/// Direct solve of the saddle system from the cost: `[r; s; tau] = -L1D^-1 L2D [known]` (dense LU).
+pub fn robust_direct_solve(inp: &RobustInputs<'_>, gamma: f64) -> RobustSolution {
+    let (l1, l2, lay) = stationarity_system(inp, gamma);
+    let rhs = -(&l2 * col(&known_vector(inp)));
+    let sol = l1.partial_piv_lu().solve(&rhs);
+    let (nr, ns, nt) = (lay.nr, lay.ns, lay.nt);
+    RobustSolution {
+        r: to_vec(sol.as_ref().subrows(0, nr)),
+        s: to_vec(sol.as_ref().subrows(nr, ns)),
+        tau: to_vec(sol.as_ref().subrows(nr + ns, nt)),
+    }
+}
+
+/// P = M2^T Q1 M2, B = M1 Ltau, G = M1 H4, Q23 = Q2 + Q3, formed directly.
+pub fn p_b_g_q23(inp: &RobustInputs<'_>) -> (Mat<f64>, Mat<f64>, Mat<f64>, Mat<f64>) {
+    let b = &inp.base;
+    let p = b.m2.transpose() * b.hw1.q.as_ref() * b.m2;
+    (p, b.m1 * b.ltau, b.m1 * inp.hw4.h.as_ref(), b.hw2.q.as_ref() + inp.hw3.q.as_ref())
+}
+
+/// L1D (3.87) from its block formula.
+pub fn assemble_l1_delta(
+    p: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    g: MatRef<'_, f64>,
+    q23: MatRef<'_, f64>,
+    gamma: f64,
+) -> Mat<f64> {
+    let (nr, ns, nt) = (p.nrows(), g.ncols(), b.ncols());
+    let (pb, pg) = (p * b, p * g);
+    let mut l1 = Mat::zeros(nr + ns + nt, nr + ns + nt);
+    let mut put = |r0: usize, c0: usize, m: Mat<f64>| {
+        let (nrow, ncol) = m.shape();
+        l1.as_mut().submatrix_mut(r0, c0, nrow, ncol).copy_from(&m);
+    };
+    put(0, 0, p - gamma * gamma * identity(nr));
+    put(0, nr, -&pg);
+    put(0, nr + ns, -&pb);
+    put(nr, 0, -pg.transpose());
+    put(nr, nr, g.transpose() * &pg - gamma * gamma * identity(ns));
+    put(nr, nr + ns, g.transpose() * &pb);
+    put(nr + ns, 0, -pb.transpose());
+    put(nr + ns, nr, b.transpose() * &pg);
+    put(nr + ns, nr + ns, b.transpose() * &pb + q23);
+    l1
+}
+
+/// L2D (3.88) with the column of v: columns [w_p | x_w1 | x_w2 | x_w3 | x_w4 | v].
+pub fn assemble_l2_delta(inp: &RobustInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f64>, g: MatRef<'_, f64>) -> Mat<f64> {
+    let lay = layout(inp);
+    let bi = &inp.base;
+    let (nr, ns, nt, nwp) = (lay.nr, lay.ns, lay.nt, lay.nwp);
+    let [nw1, nw2, nw3, nw4] = lay.nw;
+    let pm1lw = p * (bi.m1 * bi.lw);
+    let g1 = bi.m2.transpose() * bi.hw1.h_t_gamma.as_ref();
+    let pm1g4 = p * (bi.m1 * inp.hw4.gamma.as_ref());
+    let cols = [0, nwp, nwp + nw1, nwp + nw1 + nw2, nwp + nw1 + nw2 + nw3, nwp + nw1 + nw2 + nw3 + nw4];
+    let mut l2 = Mat::zeros(nr + ns + nt, lay.known());
+    let mut put = |r0: usize, c: usize, m: Mat<f64>| {
+        let (nrow, ncol) = m.shape();
+        l2.as_mut().submatrix_mut(r0, cols[c], nrow, ncol).copy_from(&m);
+    };
+    // r rows
+    put(0, 0, -&pm1lw);
+    put(0, 1, g1.clone());
+    put(0, 4, -&pm1g4);
+    put(0, 5, p.to_owned());
+    // s rows
+    put(nr, 0, g.transpose() * &pm1lw);
+    put(nr, 1, -(g.transpose() * &g1));
+    put(nr, 4, g.transpose() * &pm1g4);
+    put(nr, 5, -(g.transpose() * p));
+    // tau rows
+    put(nr + ns, 0, b.transpose() * &pm1lw);
+    put(nr + ns, 1, -(b.transpose() * &g1));
+    put(nr + ns, 2, bi.hw2.h_t_gamma.to_owned());
+    put(nr + ns, 3, inp.hw3.h_t_gamma.to_owned());
+    put(nr + ns, 4, b.transpose() * &pm1g4);
+    put(nr + ns, 5, -(b.transpose() * p));
+    l2
+}
+
+/// The closed form (module doc) at a given gamma: (3.64) with Q~1 -> Q~D, Q2 -> Q2 + Q3, and the
+/// known terms of x_w3, x_w4, v. Fails unless gamma^2 I - W^T P W > 0 (min-max saddle) and
+/// B^T Q~D B + Q2 + Q3 > 0.
+pub fn robust_closed_form(inp: &RobustInputs<'_>, gamma: f64) -> Result<RobustSolution, HinfError> {
+    let lay = layout(inp);
+    let bi = &inp.base;
+    let (nr, ns) = (lay.nr, lay.ns);
+    let g2 = gamma * gamma;
+    let (p, b, g, q23) = p_b_g_q23(inp);
+    // W = [I, -G]; Aw = g^2 I - W^T P W.
+    let mut w = Mat::zeros(nr, nr + ns);
+    w.as_mut().submatrix_mut(0, 0, nr, nr).copy_from(identity(nr));
+    w.as_mut().submatrix_mut(0, nr, nr, ns).copy_from(-&g);
+    let pw = &p * &w;
+    let aw = g2 * identity(nr + ns) - w.transpose() * &pw;
+    let aw = aw.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - W^T P W" })?;
+    // Q~D = P + P W Aw^-1 W^T P = (P^-1 - g^-2 S)^-1; F = g^-2 Q~D S + I = I + P W Aw^-1 W^T.
+    let aw_wt = aw.solve(w.transpose()); // Aw^-1 W^T
+    let pz = &pw * &aw_wt; // P W Aw^-1 W^T
+    let qt = &p + &pz * &p;
+    let s = identity(nr) + &g * g.transpose();
+    let f = (1.0 / g2) * (&qt * &s) + identity(nr);
+    let sg = b.transpose() * &qt * &b + &q23;
+    let sg = sg.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "B^T Q~D B + Q2 + Q3" })?;
+    // Known vectors.
+    let t1 = bi.m1 * (bi.lw * col(bi.w_p)) + bi.m1 * (inp.hw4.gamma.as_ref() * col(inp.x_w4)) - col(bi.v);
+    let gxv = bi.m2.transpose() * (bi.hw1.h_t_gamma.as_ref() * col(bi.x_w1));
+    let h23 = bi.hw2.h_t_gamma.as_ref() * col(bi.x_w2) + inp.hw3.h_t_gamma.as_ref() * col(inp.x_w3);
+    let u = &qt * &t1 - &f * &gxv;
+    let tau = -sg.solve(b.transpose() * &u + &h23);
+    let wd = aw.solve(w.transpose() * (&gxv - &p * &t1 - &p * (&b * &tau)));
+    Ok(RobustSolution {
+        r: to_vec(wd.as_ref().subrows(0, nr)),
+        s: to_vec(wd.as_ref().subrows(nr, ns)),
+        tau: to_vec(tau.as_ref()),
+    })
+}
+
+/// gamma_min_Delta (3.94) without P^-1, and the min-max bound sqrt(lambda_max(W^T P W)).
+pub fn gamma_min_delta(inp: &RobustInputs<'_>) -> Result<RobustGammas, HinfError> {
+    let lay = layout(inp);
+    let bi = &inp.base;
+    let (nr, ns) = (lay.nr, lay.ns);
+    let r1 = bi.hw1.h.as_ref() * bi.m2; // R = H1 M2
+    let b = bi.m1 * bi.ltau;
+    let g = bi.m1 * inp.hw4.h.as_ref();
+    let mut rw = Mat::zeros(r1.nrows(), nr + ns); // R W = [R, -R G]
+    rw.as_mut().submatrix_mut(0, 0, r1.nrows(), nr).copy_from(&r1);
+    rw.as_mut().submatrix_mut(0, nr, r1.nrows(), ns).copy_from(-(&r1 * &g));
+    let q23 = bi.hw2.q.as_ref() + inp.hw3.q.as_ref();
+    let l23 = q23.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "Q2 + Q3" })?;
+    // K^T = L23^-1 (R B)^T, K K^T = R B Q23^-1 B^T R^T.
+    let mut kt = (&r1 * &b).transpose().to_owned();
+    solve_lower_triangular_in_place(l23.L(), kt.as_mut(), Par::Seq);
+    let gx = identity(r1.nrows()) + kt.transpose() * &kt;
+    let lx = gx.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "I + K K^T" })?;
+    let mut y = rw.clone();
+    solve_lower_triangular_in_place(lx.L(), y.as_mut(), Par::Seq);
+    Ok(RobustGammas {
+        gamma_min_delta: sigma_max(y.as_ref(), "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?,
+        sqrt_lambda_max_pw: sigma_max(rw.as_ref(), "H1 M2 [I, -M1 H4]")?,
+    })
+}
+
+/// gamma = gamma_factor * max(gamma_min_Delta, sqrt(lambda_max(W^T P W))): a true min-max saddle.
+pub fn robust_gamma(g: &RobustGammas, gamma_factor: f64) -> f64 {
+    gamma_factor * g.gamma_min_delta.max(g.sqrt_lambda_max_pw)
+}
+
+/// (3.94) literally (with Ltau^T): sqrt(lambda_max[(I + N4) (P^-1 + B Q23^-1 B^T)^-1]),
+/// N4 = M1 Q4 M1^T supplied by the caller (the thesis' Q4 = H4^T H4, or H4 H4^T); needs P
+/// invertible and I + N4 positive definite (then the product has real eigenvalues, those of
+/// C^T X C with I + N4 = C C^T).
+pub fn gamma_min_delta_literal(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q23: MatRef<'_, f64>, n4: MatRef<'_, f64>) -> f64 {
+    let ip = identity(p.nrows());
+    let pinv = p.partial_piv_lu().solve(&ip);
+    let inner = &pinv + b * q23.partial_piv_lu().solve(b.transpose().to_owned());
+    let x = inner.partial_piv_lu().solve(&ip);
+    let s = (&ip + n4 + (&ip + n4).transpose()) * 0.5;
+    let c = s.llt(Side::Lower).expect("I + M1 Q4 M1^T > 0");
+    let cl = c.L();
+    sym_eigs((cl.transpose() * &x * cl).as_ref()).last().copied().unwrap_or(0.0).sqrt()
+}
+
+/// Saddle conditions of L1D at gamma (eigenvalue extremes), Lemma 3.5 with a = r, b = s, c = tau.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobustInertia {
+    /// lambda_min(A_f), A_f = B^T P B + Q2 + Q3: (3.78) holds iff > 0.
+    pub a3_min: f64,
+    /// lambda_max(A_c - A_e A_f^-1 A_e^T): (3.79) holds iff < 0 (-inf without s).
+    pub s_schur_max: f64,
+    /// lambda_max of the left side of (3.80): holds iff < 0 (given (3.79)).
+    pub r_schur_max: f64,
+    /// lambda_max of the [r; s] block after eliminating tau, W^T X W - gamma^2 I: (3.79) and (3.80)
+    /// together iff < 0; equals gamma_min_Delta^2 - gamma^2.
+    pub schur_max: f64,
+    /// lambda_max(W^T P W - gamma^2 I): the disturbance block alone is concave iff < 0 (min-max saddle).
+    pub disturbance_max: f64,
+    /// lambda_min of the torque block after eliminating [r; s] (meaningful when disturbance_max < 0).
+    pub torque_min: f64,
+    /// Positive eigenvalues of L1D: ni at a saddle (Haynsworth: In(L1D) = In(A_f) + In(Schur)).
+    pub l1_positive: usize,
+    /// Negative eigenvalues of L1D: 3li + ns at a saddle.
+    pub l1_negative: usize,
+    /// min |lambda(L1D)| / max |lambda(L1D)|: how clearly the counts are determined.
+    pub l1_min_rel: f64,
+}
+
+/// Evaluate (3.78)-(3.80), the min-max condition and the inertia of L1D (3.87) at gamma (allocating, for checks).
+pub fn robust_saddle_inertia(inp: &RobustInputs<'_>, gamma: f64) -> RobustInertia {
+    let (p, b, g, q23) = p_b_g_q23(inp);
+    let (nr, ns, nt) = (p.nrows(), g.ncols(), b.ncols());
+    let nd = nr + ns;
+    let l1 = assemble_l1_delta(p.as_ref(), b.as_ref(), g.as_ref(), q23.as_ref(), gamma);
+    let blk = |r0, c0, nrow, ncol| l1.as_ref().submatrix(r0, c0, nrow, ncol).to_owned();
+    let add = blk(0, 0, nd, nd);
+    let a2 = blk(0, nd, nd, nt);
+    let af = blk(nd, nd, nt, nt);
+    let schur = &add - &a2 * af.partial_piv_lu().solve(a2.transpose().to_owned());
+    let tors = &af - a2.transpose() * add.partial_piv_lu().solve(&a2);
+    let (s_schur_max, r_schur_max) = if ns == 0 {
+        (f64::NEG_INFINITY, *sym_eigs(schur.as_ref()).last().unwrap())
+    } else {
+        let srr = schur.as_ref().submatrix(0, 0, nr, nr);
+        let srs = schur.as_ref().submatrix(0, nr, nr, ns);
+        let sss = schur.as_ref().submatrix(nr, nr, ns, ns);
+        let nested = srr - srs * sss.partial_piv_lu().solve(srs.transpose().to_owned());
+        (*sym_eigs(sss).last().unwrap(), *sym_eigs(nested.as_ref()).last().unwrap())
+    };
+    let e_l1 = sym_eigs(l1.as_ref());
+    let amax = e_l1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let amin = e_l1.iter().fold(f64::INFINITY, |m, x| m.min(x.abs()));
+    RobustInertia {
+        a3_min: sym_eigs(af.as_ref())[0],
+        s_schur_max,
+        r_schur_max,
+        schur_max: *sym_eigs(schur.as_ref()).last().unwrap(),
+        disturbance_max: *sym_eigs(add.as_ref()).last().unwrap(),
+        torque_min: sym_eigs(tors.as_ref())[0],
+        l1_positive: e_l1.iter().filter(|&&x| x > 0.0).count(),
+        l1_negative: e_l1.iter().filter(|&&x| x < 0.0).count(),
+        l1_min_rel: amin / amax,
+    }
+}
+
+/// A weight that is identically zero (H = 0, Gamma = 0) with ny outputs, nu inputs and nx states over horizon i:
+/// "no W3" or "no W4".
+pub fn zero_horizon_weight(ny: usize, nu: usize, nx: usize, horizon: usize) -> HorizonWeight {
+    HorizonWeight {
+        horizon,
+        h: Mat::zeros(ny * horizon, nu * horizon),
+        gamma: Mat::zeros(ny * horizon, nx),
+        q: Mat::zeros(nu * horizon, nu * horizon),
+        h_t_gamma: Mat::zeros(nu * horizon, nx),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
+    use crate::synthesis::hinf::{self, HinfWorkspace};
+    use crate::weights::{diagonal_weight, torque_weight, ChannelWeight, WeightDesign};
+
+    fn uniform(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * 0.5 * (rng.vec(1)[0] + 1.0)
+    }
+
+    fn first_order(rng: &mut Rng) -> ChannelWeight {
+        ChannelWeight::FirstOrder {
+            gain: uniform(rng, 0.5, 2.0),
+            zero: Some(uniform(rng, 1.0, 10.0)),
+            pole: uniform(rng, 0.5, 20.0),
+        }
+    }
+
+    /// H, Gamma scaled by eps (Q and H^T Gamma by eps^2).
+    fn scaled(hw: &HorizonWeight, eps: f64) -> HorizonWeight {
+        HorizonWeight {
+            horizon: hw.horizon,
+            h: &hw.h * eps,
+            gamma: &hw.gamma * eps,
+            q: &hw.q * (eps * eps),
+            h_t_gamma: &hw.h_t_gamma * (eps * eps),
+        }
+    }
+
+    /// A random hinf problem (2R arm) plus random W3 (n -> n on tau) and W4 (3n -> 3n, s to y).
+    struct RobustProblem {
+        base: Problem,
+        hw3: HorizonWeight,
+        hw4: HorizonWeight,
+        x_w3: Vec<f64>,
+        x_w4: Vec<f64>,
+    }
+
+    impl RobustProblem {
+        fn random(rng: &mut Rng, i: usize) -> Self {
+            let n = 2;
+            let base = Problem::random(rng, i);
+            let w3 = torque_weight(n, first_order(rng), 0.01).unwrap();
+            let ch4: Vec<ChannelWeight> = (0..3 * n).map(|_| first_order(rng)).collect();
+            let w4 = diagonal_weight(&ch4, 0.01).unwrap();
+            let hw3 = HorizonWeight::new(&w3, i);
+            let hw4 = HorizonWeight::new(&w4, i);
+            let x_w3 = rng.vec(w3.states());
+            let x_w4 = rng.vec(w4.states());
+            Self { base, hw3, hw4, x_w3, x_w4 }
+        }
+
+        fn inputs(&self) -> RobustInputs<'_> {
+            RobustInputs { base: self.base.inputs(), hw3: &self.hw3, hw4: &self.hw4, x_w3: &self.x_w3, x_w4: &self.x_w4 }
+        }
+
+        fn with_scaled_w3_w4(&self, e3: f64, e4: f64) -> Self {
+            Self {
+                base: Problem {
+                    m1: self.base.m1.clone(),
+                    m2: self.base.m2.clone(),
+                    lw: self.base.lw.clone(),
+                    ltau: self.base.ltau.clone(),
+                    w: self.base.w.clone(),
+                    w_p: self.base.w_p.clone(),
+                    x_w1: self.base.x_w1.clone(),
+                    x_w2: self.base.x_w2.clone(),
+                    v: self.base.v.clone(),
+                },
+                hw3: scaled(&self.hw3, e3),
+                hw4: scaled(&self.hw4, e4),
+                x_w3: self.x_w3.clone(),
+                x_w4: self.x_w4.clone(),
+            }
+        }
+    }
+
+    fn max_abs(m: MatRef<'_, f64>) -> f64 {
+        let mut a = 0.0f64;
+        for c in 0..m.ncols() {
+            for r in 0..m.nrows() {
+                a = a.max(m[(r, c)].abs());
+            }
+        }
+        a
+    }
+
+    /// cond(A_f), A_f = B^T P B + Q2 + Q3: what the Schur complements' rounding scales with.
+    fn cond_af(inp: &RobustInputs<'_>) -> f64 {
+        let (p, b, _, q23) = p_b_g_q23(inp);
+        cond((b.transpose() * &p * &b + &q23).as_ref())
+    }
+
+    fn all(sol: &RobustSolution) -> Vec<f64> {
+        sol.r.iter().chain(&sol.s).chain(&sol.tau).copied().collect()
+    }
+
+    /// J = |E x|^2 - gamma^2 (|r|^2 + |s|^2) at x = [players; known].
+    fn cost(e: &Mat<f64>, lay: &GameLayout, players: &[f64], known: &[f64], gamma: f64) -> f64 {
+        let x: Vec<f64> = players.iter().chain(known).copied().collect();
+        let z = e * col(&x);
+        let zz: f64 = (0..z.nrows()).map(|k| z[(k, 0)] * z[(k, 0)]).sum();
+        let dd: f64 = players[..lay.nr + lay.ns].iter().map(|x| x * x).sum();
+        zz - gamma * gamma * dd
+    }
+
+    #[test]
+    fn stationarity_system_from_the_cost_equals_3_87_and_3_88() {
+        let mut rng = Rng(0xA076_1D64_78BD_642F);
+        let mut worst = 0.0f64;
+        for i in 3..=5 {
+            let pr = RobustProblem::random(&mut rng, i);
+            let inp = pr.inputs();
+            let gamma = 1.7;
+            let (l1, l2, _) = stationarity_system(&inp, gamma);
+            let (p, b, g, q23) = p_b_g_q23(&inp);
+            let l1b = assemble_l1_delta(p.as_ref(), b.as_ref(), g.as_ref(), q23.as_ref(), gamma);
+            let l2b = assemble_l2_delta(&inp, p.as_ref(), b.as_ref(), g.as_ref());
+            // The same products summed in another order: entrywise rounding <= (inner size) eps
+            // |A||B|, far below 1e-12 of the largest entry for these sizes (< 200 terms).
+            let e1 = max_abs((&l1 - &l1b).as_ref()) / max_abs(l1.as_ref());
+            let e2 = max_abs((&l2 - &l2b).as_ref()) / max_abs(l2.as_ref());
+            assert!(e1 < 1e-12 && e2 < 1e-12, "i = {i}: L1D {e1:e}, L2D {e2:e}");
+            worst = worst.max(e1).max(e2);
+        }
+        println!("E^T E blocks vs (3.87)/(3.88): worst rel diff {worst:.2e}");
+    }
+
+    #[test]
+    fn closed_form_equals_direct_solve_and_is_a_min_max_saddle() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut worst, mut worst_cond) = (0.0f64, 0.0f64);
+        for i in 3..=6 {
+            for _ in 0..4 {
+                let pr = RobustProblem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let gs = gamma_min_delta(&inp).unwrap();
+                let gamma = robust_gamma(&gs, 1.1);
+                let cf = robust_closed_form(&inp, gamma).unwrap();
+                let ds = robust_direct_solve(&inp, gamma);
+                let (l1, _, lay) = stationarity_system(&inp, gamma);
+                let c1 = cond(l1.as_ref());
+                // Both solves are backward stable: forward errors ~ size * cond(L1D) * eps; with
+                // cond(L1D) < 1e5 (asserted) and size < 250 that is < 6e-9 in the worst case and
+                // ~1e-11 typically; 1e-9 on the max-norm relative error of each block.
+                assert!(c1 < 1e5, "cond(L1D) = {c1:e}");
+                let e_tau = rel_err(&cf.tau, &ds.tau);
+                let e_r = rel_err(&cf.r, &ds.r);
+                let e_s = rel_err(&cf.s, &ds.s);
+                assert!(e_tau < 1e-9 && e_r < 1e-9 && e_s < 1e-9, "i = {i}: tau {e_tau:e}, r {e_r:e}, s {e_s:e}");
+                worst = worst.max(e_tau).max(e_r).max(e_s);
+                worst_cond = worst_cond.max(c1);
+                // Saddle of the cost itself: J(w + dw, tau*) < J* < J(w*, tau* + dtau) for random
+                // unit perturbations (the differences are dw^T A dw and dtau^T A dtau exactly, far
+                // above the rounding of J, ~eps |z|^2).
+                let (e, _) = game_matrix(&inp);
+                let known = known_vector(&inp);
+                let x0 = all(&ds);
+                let j0 = cost(&e, &lay, &x0, &known, gamma);
+                for _ in 0..3 {
+                    let mut xd = x0.clone();
+                    for (x, d) in xd[..lay.nr + lay.ns].iter_mut().zip(rng.vec(lay.nr + lay.ns)) {
+                        *x += d;
+                    }
+                    assert!(cost(&e, &lay, &xd, &known, gamma) < j0, "not a maximum in (r, s)");
+                    let mut xt = x0.clone();
+                    for (x, d) in xt[lay.nr + lay.ns..].iter_mut().zip(rng.vec(lay.nt)) {
+                        *x += d;
+                    }
+                    assert!(cost(&e, &lay, &xt, &known, gamma) > j0, "not a minimum in tau");
+                }
+            }
+        }
+        println!("robust closed form vs direct solve: worst rel err {worst:.2e}, worst cond(L1D) {worst_cond:.2e}");
+    }
+
+    #[test]
+    fn closed_form_equals_direct_solve_with_prototype_weights() {
+        // Prototype W1 (1e4 on the position rows): P is ill-conditioned; bound from cond(L1D).
+        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
+        let mut pr = RobustProblem::random(&mut rng, 10);
+        pr.base.w = WeightDesign::default().build(2, 0.01, 10).unwrap();
+        pr.base.x_w1 = rng.vec(pr.base.w.w1.states());
+        pr.base.x_w2 = rng.vec(pr.base.w.w2.states());
+        let inp = pr.inputs();
+        let gamma = robust_gamma(&gamma_min_delta(&inp).unwrap(), 1.1);
+        let cf = robust_closed_form(&inp, gamma).unwrap();
+        let ds = robust_direct_solve(&inp, gamma);
+        let (l1, _, _) = stationarity_system(&inp, gamma);
+        let c1 = cond(l1.as_ref());
+        let e = rel_err(&all(&cf), &all(&ds));
+        let e_tau = rel_err(&cf.tau, &ds.tau);
+        // Normwise forward error of a backward-stable solve <= c size eps cond(L1D), c = 10 for the max norm.
+        let bound = 10.0 * l1.nrows() as f64 * f64::EPSILON * c1;
+        println!("prototype weights, i = 10: cond(L1D) {c1:.2e}, rel err all {e:.2e}, tau {e_tau:.2e}, bound {bound:.2e}");
+        assert!(e < bound && e_tau < bound);
+    }
+
+    #[test]
+    fn saddle_inertia_around_gamma_min_delta() {
+        let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+        for i in 3..=5 {
+            for _ in 0..3 {
+                let pr = RobustProblem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let gs = gamma_min_delta(&inp).unwrap();
+                let (gmin, smax) = (gs.gamma_min_delta, gs.sqrt_lambda_max_pw);
+                let lay = layout(&inp);
+                let (nd, nt) = (lay.nr + lay.ns, lay.nt);
+                // X <= P, so gamma_min_Delta <= the min-max bound; 1e-12 covers both SVDs' rounding.
+                assert!(gmin <= smax * (1.0 + 1e-12), "{gmin} > {smax}");
+                let g2 = gmin * gmin;
+                let caf = cond_af(&inp);
+                assert!(caf < 1e4, "cond(A_f) = {caf:e}");
+                let above = robust_saddle_inertia(&inp, 1.01 * gmin);
+                let below = robust_saddle_inertia(&inp, 0.99 * gmin);
+                // schur_max = gamma_min_Delta^2 - gamma^2 exactly: -0.0201 / +0.0199 gamma_min_Delta^2.
+                // Its rounding (~ eps ||P|| cond(A_f), cond(A_f) < 1e4 here) is below 1e-6 of g2.
+                assert!(((above.schur_max / g2) + 0.0201).abs() < 1e-6, "{above:?}");
+                assert!(((below.schur_max / g2) - 0.0199).abs() < 1e-6, "{below:?}");
+                assert!(above.a3_min > 0.0 && below.a3_min > 0.0);
+                // Lemma 3.5 one block at a time: (3.79) and (3.80) both hold above.
+                assert!(above.s_schur_max < 0.0 && above.r_schur_max < 0.0, "{above:?}");
+                // Below, (3.79)-(3.80) fail: the Schur complement has a positive eigenvalue.
+                assert!(below.s_schur_max > 0.0 || below.r_schur_max > 0.0, "{below:?}");
+                // Inertia of L1D (Haynsworth): exactly nt positive, nd negative above; one more
+                // positive below. l1_min_rel > 1e-10 means no count is decided by rounding (~1e-14).
+                assert_eq!((above.l1_positive, above.l1_negative), (nt, nd), "{above:?}");
+                assert!(below.l1_positive > nt, "{below:?}");
+                assert!(above.l1_min_rel > 1e-10 && below.l1_min_rel > 1e-10, "{above:?} {below:?}");
+                // The true min-max saddle at robust_gamma: every condition.
+                let gamma = robust_gamma(&gs, 1.1);
+                let mm = robust_saddle_inertia(&inp, gamma);
+                assert!(mm.disturbance_max < 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0 && mm.torque_min > 0.0, "{mm:?}");
+                assert_eq!((mm.l1_positive, mm.l1_negative), (nt, nd));
+                // Between gamma_min_Delta and the min-max bound: only the max-min point; the closed
+                // form refuses it.
+                if 1.01 * gmin < smax * (1.0 - 1e-9) {
+                    assert!(above.disturbance_max > 0.0);
+                    assert!(matches!(robust_closed_form(&inp, 1.01 * gmin), Err(HinfError::NotPositiveDefinite { .. })));
+                }
+                println!(
+                    "i = {i}: gamma_min_D {gmin:.4e}, min-max bound {smax:.4e}, schur@1.01 {:.4e} g2, schur@0.99 {:.4e} g2, \
+                     L1D inertia above ({}, {}), below ({}, {}), min |eig|/max {:.1e}/{:.1e}",
+                    above.schur_max / g2,
+                    below.schur_max / g2,
+                    above.l1_positive,
+                    above.l1_negative,
+                    below.l1_positive,
+                    below.l1_negative,
+                    above.l1_min_rel,
+                    below.l1_min_rel
+                );
+            }
+        }
+    }
+
+    /// gamma_min (3.29) and sqrt(lambda_max P) of the hinf law on the same problem.
+    fn hinf_gammas(pr: &RobustProblem, i: usize) -> (f64, f64) {
+        let mut ws = HinfWorkspace::new(2, 2, i, pr.base.w.w1.states(), pr.base.w.w2.states());
+        ws.prepare(&pr.base.inputs()).unwrap()
+    }
+
+    #[test]
+    fn theorem_3_4_gamma_min_delta_exceeds_gamma_min_and_meets_it_in_the_limit() {
+        let mut rng = Rng(0x0123_4567_89AB_CDEF);
+        let mut min_gap = f64::INFINITY;
+        for i in 3..=5 {
+            for _ in 0..4 {
+                let pr = RobustProblem::random(&mut rng, i);
+                let (gmin, smax_p) = hinf_gammas(&pr, i);
+                let gs = gamma_min_delta(&pr.inputs()).unwrap();
+                // Theorem 3.4 on random problems, and the same for the min-max bounds (S >= I).
+                let gap = gs.gamma_min_delta / gmin - 1.0;
+                assert!(gap > 1e-6, "i = {i}: gamma_min_D {} vs gamma_min {gmin}", gs.gamma_min_delta);
+                assert!(gs.sqrt_lambda_max_pw > smax_p);
+                min_gap = min_gap.min(gap);
+                // Each term alone raises it (strict generically): W3 only, W4 only.
+                let w3 = gamma_min_delta(&pr.with_scaled_w3_w4(1.0, 0.0).inputs()).unwrap().gamma_min_delta;
+                let w4 = gamma_min_delta(&pr.with_scaled_w3_w4(0.0, 1.0).inputs()).unwrap().gamma_min_delta;
+                assert!(w3 > gmin * (1.0 + 1e-9) && w4 > gmin * (1.0 + 1e-9), "{gmin} {w3} {w4}");
+                // The limit: W3 = W4 = 0 gives gamma_min exactly (same factorizations up to a zero
+                // block; SVD rounding is eps-relative for sigma_max, Cholesky solves ~ cond(Lx) eps).
+                let g0 = gamma_min_delta(&pr.with_scaled_w3_w4(0.0, 0.0).inputs()).unwrap();
+                assert!((g0.gamma_min_delta - gmin).abs() < 1e-12 * gmin, "{} vs {gmin}", g0.gamma_min_delta);
+                assert!((g0.sqrt_lambda_max_pw - smax_p).abs() < 1e-12 * smax_p);
+                // ... approached quadratically: Q3 and G G^T scale with eps^2.
+                let gaps: Vec<f64> = [1e-1, 1e-2, 1e-3]
+                    .iter()
+                    .map(|&eps| {
+                        let g = gamma_min_delta(&pr.with_scaled_w3_w4(eps, eps).inputs()).unwrap().gamma_min_delta;
+                        g / gmin - 1.0
+                    })
+                    .collect();
+                let (q1, q2) = (gaps[0] / gaps[1], gaps[1] / gaps[2]);
+                // At eps = 1e-3 the gap is ~1e-7 relative, 1e8 times the rounding: ratios are
+                // 100 (1 + O(eps^2)); 1e-1 still carries an O(1e-2) correction.
+                assert!((q2 - 100.0).abs() < 1.0 && (q1 - 100.0).abs() < 20.0, "gaps {gaps:?}");
+                println!("i = {i}: gamma_min {gmin:.5e}, gamma_min_D {:.5e} (+{:.2}%), W3 only {w3:.5e}, W4 only {w4:.5e}, gap at eps = 1e-1/-2/-3: {gaps:?}", gs.gamma_min_delta, 100.0 * gap);
+            }
+        }
+        println!("smallest relative gap gamma_min_D / gamma_min - 1 over the problems: {min_gap:.3e}");
+    }
+
+    #[test]
+    fn gamma_min_delta_safe_form_equals_3_94_with_h4_h4t_not_the_thesis_q4() {
+        let mut rng = Rng(0x6C62_272E_07BB_0142);
+        let (mut worst, mut min_thesis_off, mut worst_at_safe) = (0.0f64, f64::INFINITY, 0.0f64);
+        for i in 3..=5 {
+            for _ in 0..3 {
+                let pr = RobustProblem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let gs = gamma_min_delta(&inp).unwrap();
+                let (p, b, g, q23) = p_b_g_q23(&inp);
+                let cp = cond(p.as_ref());
+                // (3.94) inverts P: rounding ~ cond(P) eps < 1e-10 with cond(P) < 1e6 (asserted); 1e-8.
+                assert!(cp < 1e6, "cond(P) = {cp:e}");
+                let h4 = pr.hw4.h.as_ref();
+                let m1 = inp.base.m1;
+                let n4_right = &g * g.transpose(); // M1 H4 H4^T M1^T
+                let n4_thesis = m1 * (h4.transpose() * h4) * m1.transpose(); // M1 Q4 M1^T, Q4 = H4^T H4
+                let lit = gamma_min_delta_literal(p.as_ref(), b.as_ref(), q23.as_ref(), n4_right.as_ref());
+                let e = (gs.gamma_min_delta - lit).abs() / lit;
+                assert!(e < 1e-8, "safe {} vs (3.94) {lit}: {e:e}", gs.gamma_min_delta);
+                worst = worst.max(e);
+                // The thesis' Q4 = H4^T H4 for a dynamic W4 (H4 lower-triangular Toeplitz, not normal):
+                // its value is not where the saddle conditions change (schur_max != 0 there), while
+                // at the safe value schur_max = 0 to rounding.
+                let th = gamma_min_delta_literal(p.as_ref(), b.as_ref(), q23.as_ref(), n4_thesis.as_ref());
+                let off = (th - gs.gamma_min_delta).abs() / gs.gamma_min_delta;
+                let caf = cond_af(&inp);
+                assert!(caf < 1e4, "cond(A_f) = {caf:e}");
+                let at_safe = robust_saddle_inertia(&inp, gs.gamma_min_delta).schur_max / gs.gamma_min_delta.powi(2);
+                let at_thesis = robust_saddle_inertia(&inp, th).schur_max / (th * th);
+                // at_safe is rounding: eigenvalues of a Schur complement formed with an LU of A_f,
+                // ~ eps cond(A_f) (cond(A_f) < 1e4 here), so < 1e-11 (measured below 1e-14); the
+                // thesis' point must be 100 times further from the crossing than that bound.
+                assert!(at_safe.abs() < 1e-11, "{at_safe:e}");
+                assert!(off > 1e-9 && at_thesis.abs() > 1e-9, "thesis Q4: off {off:e}, schur {at_thesis:e}");
+                worst_at_safe = worst_at_safe.max(at_safe.abs());
+                min_thesis_off = min_thesis_off.min(off);
+                // A W4 dominated by its dynamics (strictly proper low pass, feedthrough ~ dt/2): the
+                // thesis' Q4 is far off.
+                let ch: Vec<ChannelWeight> = (0..6)
+                    .map(|_| ChannelWeight::FirstOrder { gain: uniform(&mut rng, 10.0, 100.0), zero: None, pole: uniform(&mut rng, 5.0, 50.0) })
+                    .collect();
+                let mut lp = pr.with_scaled_w3_w4(1.0, 1.0);
+                let w4 = diagonal_weight(&ch, 0.01).unwrap();
+                lp.hw4 = HorizonWeight::new(&w4, i);
+                lp.x_w4 = rng.vec(w4.states());
+                let lpi = lp.inputs();
+                let gl = gamma_min_delta(&lpi).unwrap().gamma_min_delta;
+                let (p, b, g, q23) = p_b_g_q23(&lpi);
+                let h4 = lp.hw4.h.as_ref();
+                let n4r = &g * g.transpose();
+                let n4t = m1 * (h4.transpose() * h4) * m1.transpose();
+                let lr = gamma_min_delta_literal(p.as_ref(), b.as_ref(), q23.as_ref(), n4r.as_ref());
+                let lt = gamma_min_delta_literal(p.as_ref(), b.as_ref(), q23.as_ref(), n4t.as_ref());
+                let sch = robust_saddle_inertia(&lpi, lt).schur_max / (lt * lt);
+                assert!((gl - lr).abs() < 1e-8 * lr, "low-pass W4: safe {gl} vs (3.94) {lr}");
+                assert!(sch.abs() > 1e-9, "{sch:e}");
+                println!("i = {i}: low-pass W4: safe {gl:.6e} = (3.94) H4 H4^T {lr:.6e}; thesis Q4 {lt:.6e} ({:+.2e} rel, schur there {sch:+.2e} g^2)", (lt - gl) / gl);
+                // (3.73) as printed, without the inverse on P: another number again.
+                let ip = Mat::<f64>::identity(p.nrows(), p.nrows());
+                let x73 = (&p + &b * q23.partial_piv_lu().solve(b.transpose().to_owned())).partial_piv_lu().solve(&ip);
+                let g73 = sym_eigs((((&ip + &n4_thesis) * &x73 + ((&ip + &n4_thesis) * &x73).transpose()) * 0.5).as_ref());
+                println!(
+                    "i = {i}: safe {:.6e}, (3.94) H4 H4^T {lit:.6e}, (3.94) thesis Q4 {th:.6e} ({:+.2e} rel, schur there {at_thesis:+.2e} g^2), \
+                     (3.73) as printed ~{:.3e} (symmetrized)",
+                    gs.gamma_min_delta,
+                    (th - gs.gamma_min_delta) / gs.gamma_min_delta,
+                    g73.last().unwrap().max(0.0).sqrt()
+                );
+            }
+        }
+        println!(
+            "safe vs (3.94): worst rel diff {worst:.2e}; schur at the safe value <= {worst_at_safe:.2e} g^2; \
+             thesis Q4 (random W4) off by at least {min_thesis_off:.2e}"
+        );
+    }
+
+    #[test]
+    fn static_symmetric_w4_makes_the_thesis_q4_right() {
+        // W4 = diag(constant gains): H4 = I (x) D4 is symmetric block diagonal, H4 H4^T = H4^T H4.
+        let mut rng = Rng(0x1405_7B7E_F767_814F);
+        let i = 4;
+        let mut pr = RobustProblem::random(&mut rng, i);
+        let ch: Vec<ChannelWeight> = (0..6).map(|_| ChannelWeight::Constant { gain: uniform(&mut rng, 0.5, 2.0) }).collect();
+        pr.hw4 = HorizonWeight::new(&diagonal_weight(&ch, 0.01).unwrap(), i);
+        pr.x_w4 = vec![];
+        let inp = pr.inputs();
+        let gs = gamma_min_delta(&inp).unwrap();
+        let (p, b, _, q23) = p_b_g_q23(&inp);
+        let h4 = pr.hw4.h.as_ref();
+        let n4_thesis = inp.base.m1 * (h4.transpose() * h4) * inp.base.m1.transpose();
+        let th = gamma_min_delta_literal(p.as_ref(), b.as_ref(), q23.as_ref(), n4_thesis.as_ref());
+        // As above: cond(P) eps rounding of (3.94), 1e-8.
+        assert!((th - gs.gamma_min_delta).abs() < 1e-8 * th, "{th} vs {}", gs.gamma_min_delta);
+    }
+
+    #[test]
+    fn without_w3_and_w4_the_robust_law_is_the_hinf_law() {
+        let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+        let mut worst = 0.0f64;
+        for i in 3..=5 {
+            for _ in 0..3 {
+                let full = RobustProblem::random(&mut rng, i);
+                // W3 = W4 = 0 with their states kept (and nonzero): they must drop out.
+                let pr = full.with_scaled_w3_w4(0.0, 0.0);
+                let inp = pr.inputs();
+                let gs = gamma_min_delta(&inp).unwrap();
+                let gamma = robust_gamma(&gs, 1.1);
+                let (r_h, tau_h) = hinf::closed_form(&inp.base, gamma).unwrap();
+                let (r_hd, tau_hd) = hinf::direct_solve(&inp.base, gamma);
+                let cf = robust_closed_form(&inp, gamma).unwrap();
+                let ds = robust_direct_solve(&inp, gamma);
+                let (p, b) = hinf::p_and_b(&inp.base);
+                let c1 = cond(hinf::assemble_l1(p.as_ref(), b.as_ref(), inp.base.hw2.q.as_ref(), gamma).as_ref());
+                // Same mathematics, different operation order: size cond(L1) eps < 1e-9 for cond < 1e5.
+                assert!(c1 < 1e5, "cond(L1) = {c1:e}");
+                let errs = [
+                    rel_err(&cf.tau, &tau_h),
+                    rel_err(&cf.r, &r_h),
+                    rel_err(&ds.tau, &tau_hd),
+                    rel_err(&ds.r, &r_hd),
+                ];
+                assert!(errs.iter().all(|&e| e < 1e-9), "i = {i}: {errs:?}");
+                // s is decoupled (its block is -gamma^2 I, its right-hand side G^T (..) = 0): exactly zero
+                // in the closed form, rounding-level in the LU solve.
+                assert!(cf.s.iter().all(|&x| x == 0.0), "{:?}", cf.s);
+                let smax = ds.s.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let tmax = ds.tau.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                assert!(smax <= 1e-12 * tmax, "s = {smax:e}");
+                worst = errs.iter().fold(worst, |m, &e| m.max(e));
+            }
+        }
+        println!("robust with W3 = W4 = 0 vs hinf: worst rel err {worst:.2e}");
+    }
+}
