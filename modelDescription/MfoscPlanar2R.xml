@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{fb6e7f6f-03c2-863f-d025-8e7432e19d5c}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{60a81688-674e-b5a5-0770-c2bdefae290c}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -228,8 +228,8 @@
       <Integer start="10" min="1"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="window" valueReference="40" description="Identification window j (columns of the Hankel matrices)" causality="parameter" variability="fixed">
-      <Integer start="500" min="1"/>
+    <ScalarVariable name="window" valueReference="40" description="Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (README)" causality="parameter" variability="fixed">
+      <Integer start="200" min="1"/>
     </ScalarVariable>
     <!-- index 42 -->
     <ScalarVariable name="excitation_time" valueReference="41" description="Length of the excitation phase (PRBS, then settling)" causality="parameter" variability="fixed">
@@ -386,6 +386,10 @@
     <!-- index 80 -->
     <ScalarVariable name="w1_sample_time_scaling" valueReference="79" description="Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 81 -->
+    <ScalarVariable name="dither" valueReference="80" description="Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law&apos;s torque (0: off)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

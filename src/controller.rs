@@ -64,6 +64,8 @@ pub struct ControllerConfig {
     pub reference_preview: ReferencePreview,
     /// gamma = gamma_factor max(gamma_min, sqrt(lambda_max P)) (default) or gamma_factor gamma_min (3.29).
     pub gamma_rule: GammaRule,
+    /// Dither in control: this fraction of the excitation amplitude, as a PRBS, added to the law's torque.
+    pub dither: f64,
     /// The `alarm` output flags the torque saturated for longer than this (s).
     pub alarm_saturation_time: f64,
     /// The `alarm` output flags a tracking error |x_r - x| above this (m).
@@ -169,6 +171,7 @@ impl ControllerConfig {
         self.weights
             .build(2, self.sample_time, self.horizon)
             .map_err(|e| ConfigError::Invalid { name: "w1_position, w2", value: e.to_string(), requirement: "valid weights" })?;
+        require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
         require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
         require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
         Ok(())
@@ -490,6 +493,8 @@ impl Controller {
             let failure = self.law_torque(inputs, &mut tau, out).err();
             if failure.is_some() {
                 out.mode = MODE_FALLBACK;
+            } else if self.config.dither > 0.0 {
+                self.excitation.dither(self.config.dither, &mut tau);
             }
             self.scratch().failure = failure;
         }

@@ -136,6 +136,14 @@ impl Excitation {
         }
     }
 
+    /// The dither of the control phase: `fraction` of the PRBS amplitude, same sequence (the
+    /// registers keep running after the excitation), added to the law's torque.
+    pub fn dither(&self, fraction: f64, tau: &mut [f64]) {
+        for (j, t) in tau.iter_mut().enumerate() {
+            *t += fraction * self.config.amplitude[j] * self.registers[j].level();
+        }
+    }
+
     /// Commit the sample: remember q0 on the first one, advance the PRBS.
     pub fn commit(&mut self, y: &[f64]) {
         let n = self.registers.len();

@@ -124,6 +124,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         n1_form,
         reference_preview,
         gamma_rule,
+        dither: v.r(DITHER),
         alarm_saturation_time: v.r(ALARM_SATURATION_TIME),
         alarm_error: v.r(ALARM_ERROR),
     };
@@ -320,7 +321,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 80);
+        assert_eq!(MfoscPlanar2R::variables().len(), 81);
     }
 
     #[test]

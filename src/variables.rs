@@ -55,6 +55,7 @@ pub const GAMMA_RULE: Block = Block::scalar(76);
 pub const ALARM_SATURATION_TIME: Block = Block::scalar(77);
 pub const ALARM_ERROR: Block = Block::scalar(78);
 pub const W1_SAMPLE_TIME_SCALING: Block = Block::scalar(79);
+pub const DITHER: Block = Block::scalar(80);
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -207,7 +208,7 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("link_length", LINK_LENGTH, &[1.0], Some(0.0), "m", "Link lengths of the planar 2R kinematics (6.8)"),
     par("sample_time", SAMPLE_TIME, &[0.01], Some(0.0), "s", "Controller sample time; communication steps must be whole multiples of it"),
     int_par("horizon", HORIZON, &[10], 1, "Prediction horizon i (block rows of the Hankel matrices)"),
-    int_par("window", WINDOW, &[500], 1, "Identification window j (columns of the Hankel matrices)"),
+    int_par("window", WINDOW, &[200], 1, "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (README)"),
     par("excitation_time", EXCITATION_TIME, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
     par("excitation_amplitude", EXCITATION_AMPLITUDE, &[8.0, 3.0], Some(0.0), "N.m", "PRBS amplitude per joint"),
     int_par("excitation_seed", EXCITATION_SEED, &[1], 0, "Seed of the PRBS"),
@@ -288,4 +289,5 @@ pub const DECLARATIONS: &[Declaration] = &[
         variability: V::Fixed,
         description: "Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)",
     },
+    par("dither", DITHER, &[0.0], Some(0.0), "", "Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law's torque (0: off)"),
 ];

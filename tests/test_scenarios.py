@@ -13,8 +13,8 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import scenarios  # noqa: E402
 
-KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load2", "hinf_bang_load2", "hinf_bang_load3", "thesis_circle",
-        "hinf_circle_1ms", "osc_bang"]
+KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load2", "hinf_bang_load2", "hinf_circle_load3", "hinf_bang_load3",
+        "thesis_circle", "hinf_circle_1ms", "osc_bang"]
 
 
 @pytest.fixture(scope="module")
@@ -43,31 +43,35 @@ def test_bang_bang_settles_and_beats_computed_torque_in_the_same_harness(results
     # Without a preview of the jumps (the FMU sees r(t_k) only) the issue's 21 mm is out of
     # reach; the same reference with the exact model's computed torque is the yardstick.
     assert m["rms"] <= osc["rms"], (m, osc)
-    assert m["tau_max"] <= 200.0
+    assert m["tau_max"] <= 60.0, m      # issue target (the prototype's saddle-gamma run: 41 N m)
 
 
-def test_load_doubled_at_the_switch_stays_stable(results):
-    nominal_circle = results[0]["hinf_circle"]
-    circle, bang = results[0]["hinf_circle_load2"], results[0]["hinf_bang_load2"]
+@pytest.mark.parametrize("factor", [2, 3])
+def test_a_load_change_at_the_switch_is_absorbed(results, factor):
+    """Excited on the nominal arm, link 2 made 2x / 3x heavier when control starts (the
+    prototype diverged within 0.3 s at 2x): stable, no alarm, and 2 s after the change back to
+    at most twice the nominal error (issue 4 target) on the circle."""
+    nominal = results[0]["hinf_circle"]
+    circle, bang = results[0][f"hinf_circle_load{factor}"], results[0][f"hinf_bang_load{factor}"]
     ok_run(circle)
     ok_run(bang)
-    assert circle["rms"] <= 2 * nominal_circle["rms"], (circle, nominal_circle)
-    assert bang["rms_settled"] <= 1e-4, bang
+    assert circle["rms_after_2s"] <= 2 * nominal["rms_after_2s"], (circle, nominal)
+    assert bang["rms_settled"] <= 1e-4, bang   # the settled target of the nominal bang-bang run
+    assert bang["tau_max"] < 200.0, bang       # never saturated
 
 
 def test_divergence_is_reported(results):
-    """m2 x3 at the switch breaks the bang-bang run; the FMU must say so through `alarm`."""
-    m = results[0]["hinf_bang_load3"]
-    assert m["diverged"] or m["rms"] > 0.1, m
-    assert m["alarm"] != 0, m
-    run = results[1]["hinf_bang_load3"]
+    """The thesis' law diverges; the FMU must say so through `alarm` and a warning."""
+    m = results[0]["thesis_circle"]
+    assert m["diverged"], m
+    assert m["alarm"] & 2, m
+    run = results[1]["thesis_circle"]
     assert any("divergence alarm" in msg for _, _, msg in run["messages"])
 
 
 def test_the_law_as_the_thesis_writes_it_does_not_track(results):
     m, good = results[0]["thesis_circle"], results[0]["hinf_circle"]
-    assert m["diverged"] or m["rms"] > 100 * good["rms"], m
-    assert m["alarm"] != 0, m
+    assert m["rms"] > 100 * good["rms"], m
 
 
 def test_one_millisecond_with_the_default_weights(results):
