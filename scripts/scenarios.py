@@ -50,10 +50,15 @@ CONTROLLER_CASES = [
     ("hinf_bang_load3", "hinf, m2 x3 at the switch to control", "bang", 0.01, {}, {**LOADS, "load_factor": 3.0}),
     ("thesis_circle", "hinf as the thesis writes it", "circle", 0.01, THESIS, {}),
     ("thesis_bang", "hinf as the thesis writes it", "bang", 0.01, THESIS, {}),
+    ("h2_thesis_circle", "h2 as the thesis writes it (3.65)", "circle", 0.01, {**THESIS, "law": 2}, {}),
     ("gamma_thesis_circle", "hinf, gamma_rule = thesis (3.29)", "circle", 0.01, {"gamma_rule": 2}, {}),
     ("gamma_thesis_bang", "hinf, gamma_rule = thesis (3.29)", "bang", 0.01, {"gamma_rule": 2}, {}),
     ("hinf_circle_1ms", "hinf, nominal, dt = 1 ms (defaults)", "circle", 0.001, {}, {}),
     ("hinf_bang_1ms", "hinf, nominal, dt = 1 ms (defaults)", "bang", 0.001, {}, {}),
+    ("hinf_circle_load2_1ms", "hinf, m2 x2 at the switch, dt = 1 ms", "circle", 0.001, {}, {**LOADS, "load_factor": 2.0}),
+    ("hinf_bang_load2_1ms", "hinf, m2 x2 at the switch, dt = 1 ms", "bang", 0.001, {}, {**LOADS, "load_factor": 2.0}),
+    ("hinf_circle_load3_1ms", "hinf, m2 x3 at the switch, dt = 1 ms", "circle", 0.001, {}, {**LOADS, "load_factor": 3.0}),
+    ("hinf_bang_load3_1ms", "hinf, m2 x3 at the switch, dt = 1 ms", "bang", 0.001, {}, {**LOADS, "load_factor": 3.0}),
 ]
 
 # (key, label, baseline, reference kind, plant parameters, model)

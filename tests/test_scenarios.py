@@ -14,7 +14,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import scenarios  # noqa: E402
 
 KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load2", "hinf_bang_load2", "hinf_circle_load3", "hinf_bang_load3",
-        "thesis_circle", "hinf_circle_1ms", "osc_bang"]
+        "thesis_circle", "hinf_circle_1ms", "hinf_circle_load2_1ms", "osc_bang"]
 
 
 @pytest.fixture(scope="module")
@@ -78,3 +78,5 @@ def test_one_millisecond_with_the_default_weights(results):
     m = results[0]["hinf_circle_1ms"]
     ok_run(m)
     assert m["rms"] <= 5e-5, m          # issue target 0.05 mm at dt = 1 ms
+    load = results[0]["hinf_circle_load2_1ms"]
+    ok_run(load)                        # issue: the same scenarios stable at 1 ms

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use super::hinf::{HinfError, HinfInputs, HinfScalars, HinfWorkspace};
 use crate::identification::Predictor;
 use crate::kinematics::{clamped_reference, fill_block_diag, tile, Kinematics, KinematicMaps, KinematicsError, N1Form};
-use crate::weights::Weights;
+use crate::weights::{HorizonWeight, StateSpace, Weights};
 
 /// Where the law's known reference over the horizon comes from (`reference_preview`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -46,7 +46,9 @@ impl ReferencePreview {
 pub enum Synthesis {
     /// Theorem 3.1 (closed form 3.64 with the known term).
     Hinf,
-    /// Theorem 3.2 with the known reference and the weight states (gamma -> infinity limit).
+    /// Theorem 3.2 with the known reference and the weight states (gamma -> infinity limit);
+    /// with `ReferencePreview::None` exactly (3.65): Q1, Q2 from the weights' feedthrough
+    /// only (3.66)-(3.69), no weight states, no reference.
     H2,
 }
 
@@ -106,6 +108,20 @@ pub struct ProblemWorkspace {
     c_tiled: Vec<f64>,
     v: Vec<f64>,
     law: HinfWorkspace,
+    /// (3.65): H1 = blkdiag(D_w1), H2 = blkdiag(D_w2), no states; only for H2 as written.
+    feedthrough: Option<(HorizonWeight, HorizonWeight)>,
+}
+
+/// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
+fn feedthrough_only(w: &StateSpace) -> StateSpace {
+    StateSpace::new(
+        Mat::zeros(0, 0),
+        Mat::zeros(0, w.inputs()),
+        Mat::zeros(w.outputs(), 0),
+        w.d.clone(),
+        w.dt,
+    )
+    .expect("a static gain is a valid system")
 }
 
 impl std::fmt::Debug for ProblemWorkspace {
@@ -118,6 +134,11 @@ impl ProblemWorkspace {
     /// Allocate for the arm `kin`, the weights (their states size the law) and the setup.
     pub fn new<K: Kinematics + ?Sized>(kin: &K, weights: &Weights, setup: ProblemSetup) -> Self {
         let (n, l, i) = (kin.joints(), kin.dof(), setup.horizon);
+        let as_written = setup.synthesis == Synthesis::H2 && setup.preview == ReferencePreview::None;
+        let feedthrough = as_written.then(|| {
+            (HorizonWeight::new(&feedthrough_only(&weights.w1), i), HorizonWeight::new(&feedthrough_only(&weights.w2), i))
+        });
+        let (nw1, nw2) = if as_written { (0, 0) } else { (weights.w1.states(), weights.w2.states()) };
         Self {
             setup,
             maps: KinematicMaps::for_kinematics(kin),
@@ -128,7 +149,8 @@ impl ProblemWorkspace {
             r_known: vec![0.0; 3 * l * i],
             c_tiled: vec![0.0; 3 * l * i],
             v: vec![0.0; 3 * l * i],
-            law: HinfWorkspace::new(n, l, i, weights.w1.states(), weights.w2.states()),
+            law: HinfWorkspace::new(n, l, i, nw1, nw2),
+            feedthrough,
         }
     }
 
@@ -208,13 +230,17 @@ impl ProblemWorkspace {
         for ((v, rk), c) in self.v.iter_mut().zip(&self.r_known).zip(&self.c_tiled) {
             *v = rk - c;
         }
+        let (hw1, hw2, x_w1, x_w2) = match &self.feedthrough {
+            Some((h1, h2)) => (h1, h2, &[][..], &[][..]),
+            None => (&weights.hw1, &weights.hw2, x_w1, x_w2),
+        };
         let inputs = HinfInputs {
             m1: self.m1.as_ref(),
             m2: self.m2.as_ref(),
             lw: predictor.lw.as_ref(),
             ltau: predictor.ltau.as_ref(),
-            hw1: &weights.hw1,
-            hw2: &weights.hw2,
+            hw1,
+            hw2,
             w_p,
             x_w1,
             x_w2,
@@ -251,5 +277,140 @@ impl ProblemWorkspace {
     /// tau_opt over the horizon of the last synthesis (n i); the first n are applied (6.3).
     pub fn tau(&self) -> &[f64] {
         self.law.tau()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::Planar2R;
+    use crate::synthesis::h2::h2_as_written;
+    use crate::synthesis::hinf::closed_form;
+    use crate::weights::WeightDesign;
+    use faer::Mat;
+
+    fn setup(synthesis: Synthesis, n1_form: N1Form, preview: ReferencePreview) -> ProblemSetup {
+        ProblemSetup {
+            synthesis,
+            n1_form,
+            preview,
+            gamma_rule: GammaRule::Saddle,
+            gamma_factor: 1.1,
+            lambda: 5.0,
+            d_max: 0.05,
+            sample_time: 0.01,
+            horizon: 4,
+        }
+    }
+
+    /// Deterministic pseudo-random numbers in [-1, 1).
+    fn numbers(len: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..len)
+            .map(|_| {
+                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    fn predictor(i: usize) -> Predictor {
+        let mut p = Predictor::zeros(2, i);
+        let ni = 2 * i;
+        let a = numbers(3 * ni * 5 * ni, 7);
+        p.lw = Mat::from_fn(3 * ni, 4 * ni, |r, c| a[r * 4 * ni + c]);
+        p.ltau = Mat::from_fn(3 * ni, ni, |r, c| a[3 * ni * 4 * ni + r * ni + c]);
+        p
+    }
+
+    const Y: [f64; 6] = [0.7, 1.5, 0.1, -0.2, 0.3, 0.05];
+
+    fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+        let d = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+        d / b.iter().map(|y| y * y).sum::<f64>().sqrt()
+    }
+
+    #[test]
+    fn h2_without_preview_is_equation_3_65() {
+        let arm = Planar2R::new(1.0, 1.0);
+        let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
+        let mut ws = ProblemWorkspace::new(&arm, &weights, setup(Synthesis::H2, N1Form::Thesis, ReferencePreview::None));
+        let p = predictor(4);
+        let w_p = numbers(32, 3);
+        ws.update_maps(&arm, &Y).unwrap();
+        let r = [0.3, 1.2, 0.0, 0.1, 0.0, 0.0];
+        let x_w1 = vec![1.0; weights.w1.states()];
+        let x_w2 = vec![1.0; weights.w2.states()];
+        ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2).unwrap();
+        // (3.65) with Q1 = blkdiag(D1^T D1), Q2 = blkdiag(D2^T D2) (3.66)-(3.69): no reference, no states.
+        let (q1, q2) = {
+            let (h1, h2) = ws.feedthrough.as_ref().unwrap();
+            (h1.q.clone(), h2.q.clone())
+        };
+        let expect = h2_as_written(ws.m1.as_ref(), ws.m2.as_ref(), p.lw.as_ref(), p.ltau.as_ref(), q1.as_ref(), q2.as_ref(), &w_p);
+        // Same formula in another operation order; the system is small and well scaled: 1e-10.
+        let e = rel_err(ws.tau(), &expect);
+        assert!(e < 1e-10, "{e:e}");
+        assert_eq!(q1.nrows(), 24);
+        assert!((q1[(0, 0)] - weights.w1.d[(0, 0)].powi(2)).abs() < 1e-9 * q1[(0, 0)]);
+    }
+
+    #[test]
+    fn hinf_sample_is_the_closed_form_with_the_known_column() {
+        let arm = Planar2R::new(1.0, 1.0);
+        let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
+        let mut ws = ProblemWorkspace::new(&arm, &weights, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Hold));
+        let p = predictor(4);
+        let w_p = numbers(32, 5);
+        let x_w1 = numbers(weights.w1.states(), 9);
+        let x_w2 = numbers(weights.w2.states(), 11);
+        ws.update_maps(&arm, &Y).unwrap();
+        let r = [0.3, 1.2, 0.0, 0.1, 0.0, 0.0];
+        let s = ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2).unwrap();
+        let tau = ws.tau().to_vec();
+        // v = tile(clamped r) - tile(c), formed here independently.
+        let mut rc = [0.0; 6];
+        clamped_reference(&r, &ws.x_now, 0.05, &mut rc);
+        let v: Vec<f64> = (0..24).map(|k| rc[k % 6] - ws.maps.c[k % 6]).collect();
+        let inputs = HinfInputs {
+            m1: ws.m1.as_ref(),
+            m2: ws.m2.as_ref(),
+            lw: p.lw.as_ref(),
+            ltau: p.ltau.as_ref(),
+            hw1: &weights.hw1,
+            hw2: &weights.hw2,
+            w_p: &w_p,
+            x_w1: &x_w1,
+            x_w2: &x_w2,
+            v: &v,
+        };
+        let (_, expect) = closed_form(&inputs, s.gamma).unwrap();
+        let e = rel_err(&tau, &expect);
+        assert!(e < 1e-9, "{e:e}");
+    }
+
+    #[test]
+    fn extrapolated_preview_is_the_clamped_taylor_series() {
+        let arm = Planar2R::new(1.0, 1.0);
+        let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
+        let mut ws = ProblemWorkspace::new(&arm, &weights, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Extrapolate));
+        ws.update_maps(&arm, &Y).unwrap();
+        let x = ws.x_now.clone();
+        // 1 cm away, 2 m/s along x, 10 m/s^2 along y: block m at h = m dt.
+        let r = [x[0] + 0.01, x[1], 2.0, 0.0, 0.0, 10.0];
+        ws.known_reference(&r);
+        for m in 0..4 {
+            let h = (m + 1) as f64 * 0.01;
+            let raw = [r[0] + 2.0 * h, r[1] + 5.0 * h * h, 2.0, 10.0 * h, 0.0, 10.0];
+            let d = ((raw[0] - x[0]).powi(2) + (raw[1] - x[1]).powi(2)).sqrt();
+            let s = if d > 0.05 { 0.05 / d } else { 1.0 };
+            let block = &ws.r_known[6 * m..6 * m + 6];
+            assert!((block[0] - (x[0] + s * (raw[0] - x[0]))).abs() < 1e-15, "m = {m}");
+            assert!((block[1] - (x[1] + s * (raw[1] - x[1]))).abs() < 1e-15, "m = {m}");
+            assert_eq!(&block[2..], &raw[2..], "velocity and acceleration rows are not clamped");
+        }
+        // The clamp did act on the far blocks: 1 cm + 2 m/s x 40 ms = 9 cm > d_max.
+        let far = ((ws.r_known[18] - x[0]).powi(2) + (ws.r_known[19] - x[1]).powi(2)).sqrt();
+        assert!((far - 0.05).abs() < 1e-12, "{far}");
     }
 }
