@@ -635,7 +635,10 @@ mod tests {
             let w = w1.abs() + w2.abs();
             let (ej, ejd) = fd_errors(&arm, &[q1, q2], &[w1, w2], h);
             let tol_j = h * h / 6.0 * big_l + 4.0 * f64::EPSILON * big_l / h;
-            let tol_jd = h * h / 6.0 * big_l * w.powi(3) + 4.0 * f64::EPSILON * big_l * w / h + 1e-14;
+            // Rounding of Jdot's difference quotient: each J entry is computed to ~eps L whatever
+            // the step h |qdot| in q, and the quotient divides by 2h, so eps L / h, not times |qdot|
+            // (the earlier `* w` failed for small |qdot|: proptest case in proptest-regressions/).
+            let tol_jd = h * h / 6.0 * big_l * w.powi(3) + 4.0 * f64::EPSILON * big_l / h + 1e-14;
             prop_assert!(ej <= 2.0 * tol_j, "J error {ej} > {}", 2.0 * tol_j);
             prop_assert!(ejd <= 2.0 * tol_jd, "Jdot error {ejd} > {}", 2.0 * tol_jd);
         }
