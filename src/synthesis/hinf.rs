@@ -754,7 +754,7 @@ pub(crate) mod tests {
     /// Counts heap allocations made by the current thread (test binary only).
     struct CountingAlloc;
     std::thread_local! {
-        static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+        pub(crate) static ALLOCS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
     }
     // SAFETY: forwards to the system allocator; the counter is a const-initialized thread-local Cell.
     unsafe impl std::alloc::GlobalAlloc for CountingAlloc {

@@ -89,13 +89,24 @@
 //!   `lambda_max(W^T X W) >= lambda_max(X)` (W W^T = S >= I) and `X >= X0` (Q23 >= Q2), with
 //!   equality when W3 = W4 = 0, and strict generically otherwise (tested, including the limit).
 //! - The thesis calls L1D the Hessian (3.90); the Hessian of J is 2 L1D (same inertia).
+//!
+//! # Per sample
+//!
+//! [`RobustWorkspace`] is the allocation-free form of [`gamma_min_delta`] + [`robust_closed_form`]
+//! (same formulas, tested equal) for the controller's sample loop; [`advance_robust_weight_states`]
+//! is how x_w3 (fed the applied torque) and x_w4 (fed zero: s_wc is not fed back) move on after
+//! the torque is applied. The functions above it allocate and are the references for the tests.
 
-use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
+use faer::linalg::matmul::matmul;
+use faer::linalg::svd::{self, ComputeSvdVectors};
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::prelude::*;
-use faer::{Mat, MatRef, Par, Side};
+use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
 
 use super::hinf::{HinfError, HinfInputs};
-use crate::weights::HorizonWeight;
+use crate::weights::{HorizonWeight, StateSpace};
 
 /// Everything the robust law needs at one sample: the H-infinity inputs plus W3, W4 and their states.
 #[derive(Clone, Copy, Debug)]
@@ -414,6 +425,383 @@ pub fn gamma_min_delta(inp: &RobustInputs<'_>) -> Result<RobustGammas, HinfError
 /// gamma = gamma_factor * max(gamma_min_Delta, sqrt(lambda_max(W^T P W))): a true min-max saddle.
 pub fn robust_gamma(g: &RobustGammas, gamma_factor: f64) -> f64 {
     gamma_factor * g.gamma_min_delta.max(g.sqrt_lambda_max_pw)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Per-sample workspace (allocation-free after construction).
+// ---------------------------------------------------------------------------------------------
+
+fn chol_ws(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<(), HinfError> {
+    llt::cholesky_in_place(m, LltRegularization::default(), Par::Seq, MemStack::new(mem), Default::default())
+        .map(|_| ())
+        .map_err(|_| HinfError::NotPositiveDefinite { stage })
+}
+
+/// rhs <- (L L^T)^-1 rhs with L the lower triangle of `l`.
+fn chol_solve_ws(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
+    solve_lower_triangular_in_place(l, rhs.rb_mut(), Par::Seq);
+    solve_upper_triangular_in_place(l.transpose(), rhs.rb_mut(), Par::Seq);
+}
+
+fn sigma_max_ws(a: MatRef<'_, f64>, s: &mut Col<f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<f64, HinfError> {
+    svd::svd(a, s.as_diagonal_mut(), None, None, Par::Seq, MemStack::new(mem), Default::default())
+        .map_err(|_| HinfError::Svd { stage })?;
+    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+}
+
+fn add_identity(mut m: MatMut<'_, f64>, f: f64) {
+    for k in 0..m.nrows().min(m.ncols()) {
+        m[(k, k)] += f;
+    }
+}
+
+/// Workspace of the robust law for fixed sizes: [`prepare`](Self::prepare) and
+/// [`solve_at`](Self::solve_at) do not allocate (after faer's per-thread matmul scratch exists,
+/// i.e. after the first call on a thread), in the style of [`super::hinf::HinfWorkspace`].
+///
+/// It computes exactly what [`gamma_min_delta`] and [`robust_closed_form`] compute (same formulas,
+/// module doc), with preallocated matrices and one `MemBuffer` holding the scratch of every
+/// Cholesky factorization and SVD. Only Q3 = H3^T H3 and H3^T Gamma3 of W3 enter the law, so the
+/// number of W3 outputs is not a size of the workspace (H3 and Gamma3 are not read).
+pub struct RobustWorkspace {
+    n: usize,
+    l: usize,
+    i: usize,
+    nw: [usize; 4],
+    nu4: usize,
+    prepared: bool,
+    // prepare
+    r1: Mat<f64>,
+    p: Mat<f64>,
+    b: Mat<f64>,
+    g: Mat<f64>,
+    pb: Mat<f64>,
+    pg: Mat<f64>,
+    q23: Mat<f64>,
+    l23: Mat<f64>,
+    rb: Mat<f64>,
+    kt: Mat<f64>,
+    gx: Mat<f64>,
+    rw: Mat<f64>,
+    y: Mat<f64>,
+    sv: Col<f64>,
+    // solve_at
+    aw: Mat<f64>,
+    awwt: Mat<f64>,
+    pz: Mat<f64>,
+    qt: Mat<f64>,
+    qtb: Mat<f64>,
+    sg: Mat<f64>,
+    yk: Mat<f64>,
+    t1: Mat<f64>,
+    h1g1x: Mat<f64>,
+    gxv: Mat<f64>,
+    h23: Mat<f64>,
+    u: Mat<f64>,
+    c: Mat<f64>,
+    wtc: Mat<f64>,
+    tau_new: Mat<f64>,
+    tau: Mat<f64>,
+    wd: Mat<f64>,
+    mem: MemBuffer,
+}
+
+impl std::fmt::Debug for RobustWorkspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RobustWorkspace")
+            .field("n", &self.n)
+            .field("l", &self.l)
+            .field("i", &self.i)
+            .field("nw", &self.nw)
+            .field("nu4", &self.nu4)
+            .finish_non_exhaustive()
+    }
+}
+
+impl RobustWorkspace {
+    /// Allocate for n joints, l operational DOF, horizon i, the state dimensions
+    /// `nw = [nw1, nw2, nw3, nw4]` of W1..W4, and `nu4` = inputs of W4 per sample (so s has nu4 i
+    /// entries; W4 has 3n outputs per sample, the rows of y).
+    ///
+    /// Sizes: r 3li, s nu4 i, tau ni, y 3ni. The outputs of W3 per sample are not needed (see the
+    /// type's doc); W3 must have n inputs (Q3 is ni x ni).
+    pub fn new(n: usize, l: usize, i: usize, nw: [usize; 4], nu4: usize) -> Self {
+        let (nt, ny, nr, ns) = (n * i, 3 * n * i, 3 * l * i, nu4 * i);
+        let nd = nr + ns;
+        let req = StackReq::any_of(&[
+            llt::cholesky_in_place_scratch::<f64>(ny.max(nd).max(nt), Par::Seq, Default::default()),
+            svd::svd_scratch::<f64>(ny, nd, ComputeSvdVectors::No, ComputeSvdVectors::No, Par::Seq, Default::default()),
+        ]);
+        Self {
+            n,
+            l,
+            i,
+            nw,
+            nu4,
+            prepared: false,
+            r1: Mat::zeros(ny, nr),
+            p: Mat::zeros(nr, nr),
+            b: Mat::zeros(nr, nt),
+            g: Mat::zeros(nr, ns),
+            pb: Mat::zeros(nr, nt),
+            pg: Mat::zeros(nr, ns),
+            q23: Mat::zeros(nt, nt),
+            l23: Mat::zeros(nt, nt),
+            rb: Mat::zeros(ny, nt),
+            kt: Mat::zeros(nt, ny),
+            gx: Mat::zeros(ny, ny),
+            rw: Mat::zeros(ny, nd),
+            y: Mat::zeros(ny, nd),
+            sv: Col::zeros(ny.min(nd)),
+            aw: Mat::zeros(nd, nd),
+            awwt: Mat::zeros(nd, nr),
+            pz: Mat::zeros(nr, nr),
+            qt: Mat::zeros(nr, nr),
+            qtb: Mat::zeros(nr, nt),
+            sg: Mat::zeros(nt, nt),
+            yk: Mat::zeros(ny, 1),
+            t1: Mat::zeros(nr, 1),
+            h1g1x: Mat::zeros(ny, 1),
+            gxv: Mat::zeros(nr, 1),
+            h23: Mat::zeros(nt, 1),
+            u: Mat::zeros(nr, 1),
+            c: Mat::zeros(nr, 1),
+            wtc: Mat::zeros(nd, 1),
+            tau_new: Mat::zeros(nt, 1),
+            tau: Mat::zeros(nt, 1),
+            wd: Mat::zeros(nd, 1),
+            mem: MemBuffer::new(req),
+        }
+    }
+
+    /// A workspace sized for `inp` (allocating; checks the sizes as [`layout`] does). The horizon
+    /// is taken from W2's horizon matrices.
+    pub fn for_inputs(inp: &RobustInputs<'_>) -> Self {
+        let lay = layout(inp);
+        let i = inp.base.hw2.horizon;
+        assert!(i > 0 && lay.nt.is_multiple_of(i) && lay.nr.is_multiple_of(3 * i) && lay.ns.is_multiple_of(i), "sizes not multiples of the horizon {i}");
+        Self::new(lay.nt / i, lay.nr / (3 * i), i, lay.nw, lay.ns / i)
+    }
+
+    fn check(&self, inp: &RobustInputs<'_>) {
+        let (nt, ny, nr, ns) = (self.n * self.i, 3 * self.n * self.i, 3 * self.l * self.i, self.nu4 * self.i);
+        let [nw1, nw2, nw3, nw4] = self.nw;
+        let b = &inp.base;
+        assert_eq!(b.m1.shape(), (nr, ny), "M1 size");
+        assert_eq!(b.m2.shape(), (ny, nr), "M2 size");
+        assert_eq!(b.lw.shape(), (ny, 4 * nt), "Lw size");
+        assert_eq!(b.ltau.shape(), (ny, nt), "Ltau size");
+        assert_eq!(b.hw1.h.shape(), (ny, ny), "H1 size");
+        assert_eq!(b.hw1.h_t_gamma.shape(), (ny, nw1), "H1^T Gamma1 size");
+        assert_eq!(b.hw2.q.shape(), (nt, nt), "Q2 size");
+        assert_eq!(b.hw2.h_t_gamma.shape(), (nt, nw2), "H2^T Gamma2 size");
+        assert_eq!(inp.hw3.q.shape(), (nt, nt), "Q3 size");
+        assert_eq!(inp.hw3.h_t_gamma.shape(), (nt, nw3), "H3^T Gamma3 size");
+        assert_eq!(inp.hw4.h.shape(), (ny, ns), "H4 size");
+        assert_eq!(inp.hw4.gamma.shape(), (ny, nw4), "Gamma4 size");
+        assert_eq!(b.w_p.len(), 4 * nt, "w_p length");
+        assert_eq!(b.x_w1.len(), nw1, "x_w1 length");
+        assert_eq!(b.x_w2.len(), nw2, "x_w2 length");
+        assert_eq!(inp.x_w3.len(), nw3, "x_w3 length");
+        assert_eq!(inp.x_w4.len(), nw4, "x_w4 length");
+        assert_eq!(b.v.len(), nr, "v length");
+    }
+
+    /// P = M2^T Q1 M2 (as R^T R, R = H1 M2), B = M1 Ltau, G = M1 H4, Q2 + Q3, and the two gamma
+    /// bounds of [`gamma_min_delta`]: gamma_min_Delta in the safe form
+    /// sigma_max(chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]) and the min-max bound
+    /// sigma_max(H1 M2 [I, -M1 H4]). Independent of gamma and of the known vectors.
+    pub fn prepare(&mut self, inp: &RobustInputs<'_>) -> Result<RobustGammas, HinfError> {
+        self.check(inp);
+        self.prepared = false;
+        let bi = &inp.base;
+        let (nr, ny) = (self.p.nrows(), self.r1.nrows());
+        let ns = self.g.ncols();
+        matmul(self.r1.as_mut(), Accum::Replace, bi.hw1.h.as_ref(), bi.m2, 1.0, Par::Seq); // R = H1 M2
+        matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq); // P = R^T R
+        matmul(self.b.as_mut(), Accum::Replace, bi.m1, bi.ltau, 1.0, Par::Seq); // B = M1 Ltau
+        matmul(self.g.as_mut(), Accum::Replace, bi.m1, inp.hw4.h.as_ref(), 1.0, Par::Seq); // G = M1 H4
+        matmul(self.pb.as_mut(), Accum::Replace, self.p.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
+        matmul(self.pg.as_mut(), Accum::Replace, self.p.as_ref(), self.g.as_ref(), 1.0, Par::Seq);
+        // R W = [R, -R G].
+        self.rw.as_mut().submatrix_mut(0, 0, ny, nr).copy_from(self.r1.as_ref());
+        matmul(self.rw.as_mut().submatrix_mut(0, nr, ny, ns), Accum::Replace, self.r1.as_ref(), self.g.as_ref(), -1.0, Par::Seq);
+        // Q23 = Q2 + Q3 = L23 L23^T; K^T = L23^-1 (R B)^T.
+        self.q23.copy_from(bi.hw2.q.as_ref());
+        self.q23 += inp.hw3.q.as_ref();
+        self.l23.copy_from(self.q23.as_ref());
+        chol_ws(self.l23.as_mut(), &mut self.mem, "Q2 + Q3")?;
+        matmul(self.rb.as_mut(), Accum::Replace, self.r1.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
+        self.kt.copy_from(self.rb.transpose());
+        solve_lower_triangular_in_place(self.l23.as_ref(), self.kt.as_mut(), Par::Seq);
+        // I + K K^T = Lx Lx^T; gamma_min_Delta = sigma_max(Lx^-1 R W).
+        self.gx.fill(0.0);
+        add_identity(self.gx.as_mut(), 1.0);
+        matmul(self.gx.as_mut(), Accum::Add, self.kt.transpose(), self.kt.as_ref(), 1.0, Par::Seq);
+        chol_ws(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
+        self.y.copy_from(self.rw.as_ref());
+        solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
+        let gamma_min_delta = sigma_max_ws(self.y.as_ref(), &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
+        let sqrt_lambda_max_pw = sigma_max_ws(self.rw.as_ref(), &mut self.sv, &mut self.mem, "H1 M2 [I, -M1 H4]")?;
+        self.prepared = true;
+        Ok(RobustGammas { gamma_min_delta, sqrt_lambda_max_pw })
+    }
+
+    /// tau, r, s of the closed form (module doc; [`robust_closed_form`]) at a given gamma, with the
+    /// inputs given to the last successful [`prepare`](Self::prepare) (panics if there was none).
+    ///
+    /// Fails unless gamma^2 I - W^T P W > 0 (gamma above the min-max bound, Cholesky) and
+    /// B^T Q~D B + Q2 + Q3 > 0; on failure the previous tau, r, s are kept.
+    pub fn solve_at(&mut self, inp: &RobustInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+        self.check(inp);
+        assert!(self.prepared, "RobustWorkspace::solve_at needs a successful prepare first");
+        let bi = &inp.base;
+        let (nr, ns) = (self.p.nrows(), self.g.ncols());
+        let g2 = gamma * gamma;
+        // Aw = g^2 I - W^T P W = g^2 I - (R W)^T (R W), Cholesky.
+        matmul(self.aw.as_mut(), Accum::Replace, self.rw.transpose(), self.rw.as_ref(), -1.0, Par::Seq);
+        add_identity(self.aw.as_mut(), g2);
+        chol_ws(self.aw.as_mut(), &mut self.mem, "gamma^2 I - W^T P W")?;
+        // Aw^-1 W^T, W^T = [I; -G^T].
+        self.awwt.fill(0.0);
+        add_identity(self.awwt.as_mut().submatrix_mut(0, 0, nr, nr), 1.0);
+        {
+            let mut bot = self.awwt.as_mut().submatrix_mut(nr, 0, ns, nr);
+            bot.copy_from(self.g.transpose());
+            bot *= faer::Scale(-1.0);
+        }
+        chol_solve_ws(self.aw.as_ref(), self.awwt.as_mut());
+        // pz = P W Aw^-1 W^T = P [Aw^-1 W^T]_r - P G [Aw^-1 W^T]_s; Q~D = P + pz P; F = I + pz.
+        matmul(self.pz.as_mut(), Accum::Replace, self.p.as_ref(), self.awwt.as_ref().subrows(0, nr), 1.0, Par::Seq);
+        matmul(self.pz.as_mut(), Accum::Add, self.pg.as_ref(), self.awwt.as_ref().subrows(nr, ns), -1.0, Par::Seq);
+        self.qt.copy_from(self.p.as_ref());
+        matmul(self.qt.as_mut(), Accum::Add, self.pz.as_ref(), self.p.as_ref(), 1.0, Par::Seq);
+        // Sg = B^T Q~D B + Q2 + Q3, Cholesky.
+        matmul(self.qtb.as_mut(), Accum::Replace, self.qt.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
+        self.sg.copy_from(self.q23.as_ref());
+        matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
+        chol_ws(self.sg.as_mut(), &mut self.mem, "B^T Q~D B + Q2 + Q3")?;
+        // Known vectors: t1 = M1 (Lw w_p + Gamma4 x_w4) - v, gxv = M2^T H1^T Gamma1 x_w1,
+        // h23 = H2^T Gamma2 x_w2 + H3^T Gamma3 x_w3.
+        matmul(self.yk.as_mut(), Accum::Replace, bi.lw, col(bi.w_p), 1.0, Par::Seq);
+        matmul(self.yk.as_mut(), Accum::Add, inp.hw4.gamma.as_ref(), col(inp.x_w4), 1.0, Par::Seq);
+        matmul(self.t1.as_mut(), Accum::Replace, bi.m1, self.yk.as_ref(), 1.0, Par::Seq);
+        for k in 0..nr {
+            self.t1[(k, 0)] -= bi.v[k];
+        }
+        matmul(self.h1g1x.as_mut(), Accum::Replace, bi.hw1.h_t_gamma.as_ref(), col(bi.x_w1), 1.0, Par::Seq);
+        matmul(self.gxv.as_mut(), Accum::Replace, bi.m2.transpose(), self.h1g1x.as_ref(), 1.0, Par::Seq);
+        matmul(self.h23.as_mut(), Accum::Replace, bi.hw2.h_t_gamma.as_ref(), col(bi.x_w2), 1.0, Par::Seq);
+        matmul(self.h23.as_mut(), Accum::Add, inp.hw3.h_t_gamma.as_ref(), col(inp.x_w3), 1.0, Par::Seq);
+        // u = Q~D t1 - F gxv = Q~D t1 - gxv - pz gxv.
+        matmul(self.u.as_mut(), Accum::Replace, self.qt.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
+        matmul(self.u.as_mut(), Accum::Add, self.pz.as_ref(), self.gxv.as_ref(), -1.0, Par::Seq);
+        self.u -= self.gxv.as_ref();
+        // tau = -Sg^-1 (B^T u + h23).
+        self.tau_new.copy_from(self.h23.as_ref());
+        matmul(self.tau_new.as_mut(), Accum::Add, self.b.transpose(), self.u.as_ref(), 1.0, Par::Seq);
+        chol_solve_ws(self.sg.as_ref(), self.tau_new.as_mut());
+        self.tau_new *= faer::Scale(-1.0);
+        // [r; s] = Aw^-1 W^T c, c = gxv - P t1 - P B tau; W^T c = [c; -G^T c].
+        self.c.copy_from(self.gxv.as_ref());
+        matmul(self.c.as_mut(), Accum::Add, self.p.as_ref(), self.t1.as_ref(), -1.0, Par::Seq);
+        matmul(self.c.as_mut(), Accum::Add, self.pb.as_ref(), self.tau_new.as_ref(), -1.0, Par::Seq);
+        self.wtc.as_mut().subrows_mut(0, nr).copy_from(self.c.as_ref());
+        matmul(self.wtc.as_mut().subrows_mut(nr, ns), Accum::Replace, self.g.transpose(), self.c.as_ref(), -1.0, Par::Seq);
+        chol_solve_ws(self.aw.as_ref(), self.wtc.as_mut());
+        self.tau.copy_from(self.tau_new.as_ref());
+        self.wd.copy_from(self.wtc.as_ref());
+        Ok(())
+    }
+
+    /// tau_opt_Delta over the horizon (ni); the torque applied is its first n entries.
+    pub fn tau(&self) -> &[f64] {
+        self.tau.col_as_slice(0)
+    }
+
+    /// The worst-case reference disturbance r_wc (3li).
+    pub fn r_wc(&self) -> &[f64] {
+        &self.wd.col_as_slice(0)[..self.p.nrows()]
+    }
+
+    /// The worst-case additive uncertainty s_wc (nu4 i); not fed back (see [`advance_robust_weight_states`]).
+    pub fn s_wc(&self) -> &[f64] {
+        &self.wd.col_as_slice(0)[self.p.nrows()..]
+    }
+
+    /// P = M2^T Q1 M2 of the last `prepare`.
+    pub fn p(&self) -> MatRef<'_, f64> {
+        self.p.as_ref()
+    }
+
+    /// B = M1 Ltau of the last `prepare`.
+    pub fn b(&self) -> MatRef<'_, f64> {
+        self.b.as_ref()
+    }
+
+    /// G = M1 H4 of the last `prepare`.
+    pub fn g(&self) -> MatRef<'_, f64> {
+        self.g.as_ref()
+    }
+}
+
+/// One sample of the robust law's weight states, after the torque has been applied (allocation-free):
+///
+/// - `x_w3_next = A3 x_w3 + B3 tau_applied` (W3 fed the applied torque, exactly like W2 in (6.2));
+/// - `x_w4_next = A4 x_w4` (W4 fed zero: the worst-case s is not fed back).
+///
+/// `tau_applied` is the torque actually applied at sample k (n entries, after saturation).
+///
+/// **W3.** The bullet under (3.73) drives x_w3 with the tracking error M2 (r_k - M1 y_k), but in
+/// the game itself W3 weighs the torque: z_w3 = H3 tau + Gamma3 x_w3 (3.81), (3.82), (3.85), and
+/// Q2 + Q3 sits in the torque block of (3.72)/(3.87). H3 and Gamma3 predict W3's output over the
+/// horizon from its state only if that state has been driven by the same signal, the torque; as
+/// for W2 in (6.2) that is the torque actually applied (reading notes: the weight states see the
+/// applied torque).
+///
+/// **W4 (zero input; the choice and why).** The bullet under (3.73) writes
+/// `(x_w4)_{k+1} = A_w4 (x_w4)_k + B_w4 s_k`, without saying which s. In the game s is a
+/// maximizing player of the same kind as r: "min over tau, max over r, s" of (3.83)-(3.84), and
+/// (3.82) adds W4's output H4 s + Gamma4 x_w4 to the predicted output as a hypothetical additive
+/// uncertainty. Section 6.1, which the Chapter 6 introduction says carries over to the robust law
+/// ("implementation details for the robust control ... are similar"), drives every weight state
+/// with a signal that actually occurred at sample k: x_w1 with the measured error
+/// N2 (r_k - N1 y_k) (6.1), built from the actual reference r_k and never from the worst-case r
+/// the same game computes at every sample (that one is discarded), and x_w2 with the applied
+/// torque tau_k (6.2). By the same rule s_wc, the adversary's hypothesis, is discarded too; the
+/// uncertainty that actually entered is not measured, and under the nominal (least-squares)
+/// predictor its expected value is zero, so W4 is fed zero. Section 6.1's "if previous states of
+/// W1 and W2 are unknown then x_w1 and x_w2 can initially be assigned the value of 0" gives the
+/// initial value; from x_w4 = 0 the state stays 0 and the Gamma4 x_w4 terms of the law vanish,
+/// while W4's dynamics still shape the uncertainty within the horizon through H4 (and so enter
+/// gamma_min_Delta and tau). A nonzero initial x_w4 decays with A4 (W4 stable).
+///
+/// Feeding the first block of s_wc instead (receding horizon, like tau) would put an uncertainty
+/// the plant never produced into later predictions, y = yhat + Gamma4 x_w4: for a slowly varying
+/// s_wc, x_w4 tends to (I - A4)^-1 B4 s_wc and the controller compensates a phantom output offset;
+/// and it closes a loop x_w4 -> s_wc -> x_w4 inside the controller that nothing in Theorem 3.3
+/// keeps stable. (An estimate of the realized s from the one-step prediction error through
+/// D4^-1 would follow (6.1) more closely still; it is not done here.)
+pub fn advance_robust_weight_states(
+    w3: &StateSpace,
+    w4: &StateSpace,
+    tau_applied: &[f64],
+    x_w3: &[f64],
+    x_w4: &[f64],
+    x_w3_next: &mut [f64],
+    x_w4_next: &mut [f64],
+) {
+    assert_eq!(tau_applied.len(), w3.inputs(), "W3 inputs: the n applied torques");
+    assert_eq!((x_w3.len(), x_w3_next.len()), (w3.states(), w3.states()), "x_w3 length");
+    assert_eq!((x_w4.len(), x_w4_next.len()), (w4.states(), w4.states()), "x_w4 length");
+    for (r, nx) in x_w3_next.iter_mut().enumerate() {
+        let ax: f64 = x_w3.iter().enumerate().map(|(c, x)| w3.a[(r, c)] * x).sum();
+        let bu: f64 = tau_applied.iter().enumerate().map(|(c, u)| w3.b[(r, c)] * u).sum();
+        *nx = ax + bu;
+    }
+    for (r, nx) in x_w4_next.iter_mut().enumerate() {
+        *nx = x_w4.iter().enumerate().map(|(c, x)| w4.a[(r, c)] * x).sum();
+    }
 }
 
 /// (3.94) literally (with Ltau^T): sqrt(lambda_max[(I + N4) (P^-1 + B Q23^-1 B^T)^-1]),
@@ -942,5 +1330,169 @@ mod tests {
             }
         }
         println!("robust with W3 = W4 = 0 vs hinf: worst rel err {worst:.2e}");
+    }
+
+    /// Problems for the workspace tests: random ones for i = 3..=6 and the prototype W1, W2 at i = 10.
+    fn workspace_problems(seed: u64) -> Vec<(usize, RobustProblem)> {
+        let mut rng = Rng(seed);
+        let mut out = Vec::new();
+        for i in 3..=6 {
+            for _ in 0..3 {
+                out.push((i, RobustProblem::random(&mut rng, i)));
+            }
+        }
+        let mut pr = RobustProblem::random(&mut rng, 10);
+        pr.base.w = WeightDesign::default().build(2, 0.01, 10).unwrap();
+        pr.base.x_w1 = rng.vec(pr.base.w.w1.states());
+        pr.base.x_w2 = rng.vec(pr.base.w.w2.states());
+        out.push((10, pr));
+        out
+    }
+
+    fn ws_all(ws: &RobustWorkspace) -> Vec<f64> {
+        ws.r_wc().iter().chain(ws.s_wc()).chain(ws.tau()).copied().collect()
+    }
+
+    #[test]
+    fn workspace_equals_closed_form_and_direct_solve() {
+        // Tolerances: the workspace and robust_closed_form evaluate the same formulas in another
+        // operation order (and F as I + P W Aw^-1 W^T instead of g^-2 Q~D S + I), robust_direct_solve
+        // is an LU of L1D; all are backward stable, so the normwise forward errors are
+        // <= c size eps cond(L1D), c = 10 for the max norm (as the prototype test above). For the
+        // random problems cond(L1D) < 1e5 (asserted) also gives the fixed 1e-9 of the tests above.
+        let mut worst = [0.0f64; 3]; // vs closed form, vs direct solve, gammas
+        let mut worst_ratio = 0.0f64;
+        for (i, pr) in workspace_problems(0x2545_F491_4F6C_DD1D) {
+            let inp = pr.inputs();
+            let mut ws = RobustWorkspace::for_inputs(&inp);
+            let gs = ws.prepare(&inp).unwrap();
+            // gamma bounds: the same matrices through matmul instead of the operators; sigma_max is
+            // eps-relative, the triangular solve with Lx adds ~ cond(Lx) eps (cond(Lx) = sqrt(cond(I + K K^T))).
+            let gr = gamma_min_delta(&inp).unwrap();
+            let eg = ((gs.gamma_min_delta - gr.gamma_min_delta) / gr.gamma_min_delta)
+                .abs()
+                .max(((gs.sqrt_lambda_max_pw - gr.sqrt_lambda_max_pw) / gr.sqrt_lambda_max_pw).abs());
+            assert!(eg < 1e-12, "i = {i}: gammas {gs:?} vs {gr:?}");
+            let gamma = robust_gamma(&gs, 1.1);
+            ws.solve_at(&inp, gamma).unwrap();
+            let cf = robust_closed_form(&inp, gamma).unwrap();
+            let ds = robust_direct_solve(&inp, gamma);
+            let (l1, _, _) = stationarity_system(&inp, gamma);
+            let c1 = cond(l1.as_ref());
+            let unit = l1.nrows() as f64 * f64::EPSILON * c1;
+            let bound = 10.0 * unit;
+            if i < 10 {
+                assert!(c1 < 1e5, "i = {i}: cond(L1D) = {c1:e}");
+            }
+            let got = ws_all(&ws);
+            let e_cf = rel_err(&got, &all(&cf));
+            let e_ds = rel_err(&got, &all(&ds));
+            let blocks = [
+                rel_err(ws.tau(), &ds.tau),
+                rel_err(ws.r_wc(), &ds.r),
+                rel_err(ws.s_wc(), &ds.s),
+                rel_err(ws.tau(), &cf.tau),
+            ];
+            println!(
+                "i = {i}: cond(L1D) {c1:.2e}, [r; s; tau] vs closed form {e_cf:.2e}, vs direct {e_ds:.2e} \
+                 (tau {:.2e}, r {:.2e}, s {:.2e}), bound {bound:.2e}; gammas {eg:.1e}",
+                blocks[0], blocks[1], blocks[2]
+            );
+            assert!(e_cf < bound && e_ds < bound, "i = {i}: {e_cf:e} {e_ds:e}, bound {bound:e}");
+            assert!(blocks[0] < bound && blocks[3] < bound, "i = {i}: tau {blocks:?}");
+            // Reuse gives the same numbers (no stale state).
+            ws.prepare(&inp).unwrap();
+            ws.solve_at(&inp, gamma).unwrap();
+            assert_eq!(ws_all(&ws), got);
+            worst = [worst[0].max(e_cf), worst[1].max(e_ds), worst[2].max(eg)];
+            worst_ratio = worst_ratio.max(e_cf / unit).max(e_ds / unit);
+        }
+        println!(
+            "RobustWorkspace: worst rel err vs closed form {:.2e}, vs direct solve {:.2e}, gammas {:.2e}; \
+             worst err / (size eps cond(L1D)) {worst_ratio:.2e}",
+            worst[0], worst[1], worst[2]
+        );
+    }
+
+    #[test]
+    fn workspace_refuses_gamma_below_the_min_max_bound_and_keeps_its_solution() {
+        let mut rng = Rng(0x9FB2_1C65_1E98_DF25);
+        let pr = RobustProblem::random(&mut rng, 4);
+        let inp = pr.inputs();
+        let mut ws = RobustWorkspace::for_inputs(&inp);
+        let gs = ws.prepare(&inp).unwrap();
+        ws.solve_at(&inp, robust_gamma(&gs, 1.1)).unwrap();
+        let good = ws_all(&ws);
+        // Just below the min-max bound gamma^2 I - W^T P W is indefinite; so is it at NaN.
+        for gamma in [0.999 * gs.sqrt_lambda_max_pw, 0.0, f64::NAN] {
+            let err = ws.solve_at(&inp, gamma).unwrap_err();
+            assert!(matches!(err, HinfError::NotPositiveDefinite { stage: "gamma^2 I - W^T P W" }), "{gamma}: {err:?}");
+            assert!(matches!(robust_closed_form(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+            assert_eq!(ws_all(&ws), good);
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "needs a successful prepare first")]
+    fn workspace_solve_at_before_prepare_panics() {
+        let mut rng = Rng(0x94D0_49BB_1331_11EB);
+        let pr = RobustProblem::random(&mut rng, 3);
+        let inp = pr.inputs();
+        let _ = RobustWorkspace::for_inputs(&inp).solve_at(&inp, 1e3);
+    }
+
+    /// Allocations counted by `count` (the current thread's allocation counter of the test binary's
+    /// global allocator) during three rounds of `prepare` + `solve_at` (plus a refused `solve_at`),
+    /// after one warm-up round (faer's per-thread matmul scratch), on the prototype weights at
+    /// i = 10; the probe Vec shows that the counter is live.
+    /// The counter is `hinf::tests::ALLOCS`, of the lib test binary's only `#[global_allocator]`
+    /// (measured 0; 3 with one deliberate `to_owned()` in `solve_at`).
+    pub(crate) fn workspace_allocations(count: &dyn Fn() -> usize) -> usize {
+        let (_, pr) = workspace_problems(0x3C6E_F372_FE94_F82B).pop().unwrap();
+        let inp = pr.inputs();
+        let mut ws = RobustWorkspace::for_inputs(&inp);
+        let gs = ws.prepare(&inp).unwrap();
+        let gamma = robust_gamma(&gs, 1.1);
+        ws.solve_at(&inp, gamma).unwrap();
+        let before = count();
+        for _ in 0..3 {
+            let gs = ws.prepare(&inp).unwrap();
+            ws.solve_at(&inp, robust_gamma(&gs, 1.1)).unwrap();
+            // The failing path too (Cholesky refusal).
+            assert!(ws.solve_at(&inp, 0.5 * gs.sqrt_lambda_max_pw).is_err());
+        }
+        let after = count();
+        let probe = std::hint::black_box(vec![0u8; 16]);
+        assert_eq!(count(), after + 1, "the allocation counter is not live");
+        drop(probe);
+        after - before
+    }
+
+    #[test]
+    fn workspace_prepare_and_solve_at_do_not_allocate() {
+        assert_eq!(workspace_allocations(&|| crate::synthesis::hinf::tests::ALLOCS.with(|c| c.get())), 0);
+    }
+
+    #[test]
+    fn advance_feeds_w3_the_applied_torque_and_w4_zero() {
+        let mut rng = Rng(0xBF58_476D_1CE4_E5B9);
+        let w3 = torque_weight(2, first_order(&mut rng), 0.01).unwrap();
+        let ch4: Vec<ChannelWeight> = (0..6).map(|_| first_order(&mut rng)).collect();
+        let w4 = diagonal_weight(&ch4, 0.01).unwrap();
+        let (x3, x4, tau) = (rng.vec(w3.states()), rng.vec(w4.states()), rng.vec(2));
+        let (mut n3, mut n4) = (vec![0.0; x3.len()], vec![0.0; x4.len()]);
+        advance_robust_weight_states(&w3, &w4, &tau, &x3, &x4, &mut n3, &mut n4);
+        // The same as one step of each weight, W3 with input tau, W4 with input 0 (same sums, same order).
+        let mut s3 = w3.zero_state();
+        s3.x.copy_from_slice(&x3);
+        w3.step(&mut s3, &tau, &mut vec![0.0; w3.outputs()]);
+        let mut s4 = w4.zero_state();
+        s4.x.copy_from_slice(&x4);
+        w4.step(&mut s4, &[0.0; 6], &mut vec![0.0; w4.outputs()]);
+        assert!(rel_err(&n3, &s3.x) < 1e-15 && rel_err(&n4, &s4.x) < 1e-15, "{n3:?} {:?} / {n4:?} {:?}", s3.x, s4.x);
+        // From zero, x_w4 stays zero whatever the torque.
+        let z4 = vec![0.0; x4.len()];
+        advance_robust_weight_states(&w3, &w4, &tau, &x3, &z4, &mut n3, &mut n4);
+        assert!(n4.iter().all(|&x| x == 0.0));
     }
 }
