@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{60a81688-674e-b5a5-0770-c2bdefae290c}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{32a58dc5-5c03-4b3a-4237-454ed57cd9df}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -390,6 +390,30 @@
     <!-- index 81 -->
     <ScalarVariable name="dither" valueReference="80" description="Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law&apos;s torque (0: off)" causality="parameter" variability="fixed">
       <Real start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 82 -->
+    <ScalarVariable name="w3[1]" valueReference="81" description="Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)" causality="parameter" variability="fixed">
+      <Real start="0.1" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 83 -->
+    <ScalarVariable name="w3[2]" valueReference="82" description="Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)" causality="parameter" variability="fixed">
+      <Real start="6.283185307179586" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 84 -->
+    <ScalarVariable name="w3[3]" valueReference="83" description="Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)" causality="parameter" variability="fixed">
+      <Real start="6.283185307179586" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 85 -->
+    <ScalarVariable name="w4_gains[1]" valueReference="84" description="Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)" causality="parameter" variability="fixed">
+      <Real start="1e-5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 86 -->
+    <ScalarVariable name="w4_gains[2]" valueReference="85" description="Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)" causality="parameter" variability="fixed">
+      <Real start="0.001" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 87 -->
+    <ScalarVariable name="w4_gains[3]" valueReference="86" description="Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)" causality="parameter" variability="fixed">
+      <Real start="0.1" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

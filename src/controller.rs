@@ -13,7 +13,8 @@ use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::kinematics::{Kinematics, N1Form, Planar2R};
 use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
-use crate::weights::{ChannelWeight, StateSpace, WeightDesign, Weights};
+use crate::synthesis::robust::advance_robust_weight_states;
+use crate::weights::{ChannelWeight, StateSpace, UncertaintyDesign, UncertaintyWeights, WeightDesign, Weights};
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
 use serde::{Deserialize, Serialize};
 
@@ -58,6 +59,8 @@ pub struct ControllerConfig {
     pub d_max: f64,
     /// The s-domain weights W1, W2 (discretized by Tustin at sample_time).
     pub weights: WeightDesign,
+    /// W3, W4 of the robust law (Theorem 3.3).
+    pub uncertainty: UncertaintyDesign,
     /// N1 of the law: the affine Taylor form (default) or the thesis' F(q)/q_1 (3.6).
     pub n1_form: N1Form,
     /// Where the law's known reference over the horizon comes from.
@@ -171,6 +174,9 @@ impl ControllerConfig {
         self.weights
             .build(2, self.sample_time, self.horizon)
             .map_err(|e| ConfigError::Invalid { name: "w1_position, w2", value: e.to_string(), requirement: "valid weights" })?;
+        self.uncertainty
+            .build(2, self.sample_time, self.horizon)
+            .map_err(|e| ConfigError::Invalid { name: "w3, w4", value: e.to_string(), requirement: "valid weights" })?;
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
         require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
         require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
@@ -182,6 +188,7 @@ impl ControllerConfig {
         match self.law {
             Law::Hinf => Some(Synthesis::Hinf),
             Law::H2 => Some(Synthesis::H2),
+            Law::Robust => Some(Synthesis::Robust),
             _ => None,
         }
     }
@@ -288,6 +295,11 @@ pub struct Controller {
     x_w1: Vec<f64>,
     /// State of W2, fed the torque actually applied, from the first sample on (6.2).
     x_w2: Vec<f64>,
+    /// States of W3 (fed the applied torque, like W2) and W4 (fed zero) of the robust law.
+    #[serde(default)]
+    x_w3: Vec<f64>,
+    #[serde(default)]
+    x_w4: Vec<f64>,
     /// Time the torque has been saturated without a break, in control (s).
     saturated_time: f64,
     /// The alarm flags of the last committed sample.
@@ -304,11 +316,14 @@ struct Scratch(Option<Box<LawScratch>>);
 
 struct LawScratch {
     weights: Weights,
+    uncertainty: UncertaintyWeights,
     problem: ProblemWorkspace,
     /// e_k (3n) and x_w1 after e_k.
     e: Vec<f64>,
     x_w1_next: Vec<f64>,
     x_w2_next: Vec<f64>,
+    x_w3_next: Vec<f64>,
+    x_w4_next: Vec<f64>,
     /// The synthesis failure of the last `sample`, reported at commit.
     failure: Option<String>,
 }
@@ -332,9 +347,16 @@ impl LawScratch {
             .weights
             .build(2, config.sample_time, config.horizon)
             .expect("weights were validated with the configuration");
+        let uncertainty = config
+            .uncertainty
+            .build(2, config.sample_time, config.horizon)
+            .expect("uncertainty weights were validated with the configuration");
         let setup = config.problem_setup(config.synthesis().unwrap_or(Synthesis::Hinf));
-        let problem = ProblemWorkspace::new(kinematics, &weights, setup);
+        let problem = ProblemWorkspace::new(kinematics, &weights, Some(&uncertainty), setup);
         LawScratch {
+            x_w3_next: vec![0.0; uncertainty.w3.states()],
+            x_w4_next: vec![0.0; uncertainty.w4.states()],
+            uncertainty,
             e: vec![0.0; weights.w1.inputs()],
             x_w1_next: vec![0.0; weights.w1.states()],
             x_w2_next: vec![0.0; weights.w2.states()],
@@ -364,6 +386,8 @@ impl Controller {
         Ok(Controller {
             x_w1: vec![0.0; scratch.x_w1_next.len()],
             x_w2: vec![0.0; scratch.x_w2_next.len()],
+            x_w3: vec![0.0; scratch.x_w3_next.len()],
+            x_w4: vec![0.0; scratch.x_w4_next.len()],
             scratch: Scratch(Some(Box::new(scratch))),
             in_control: false,
             saturated_time: 0.0,
@@ -432,7 +456,15 @@ impl Controller {
         advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
         let s = sc
             .problem
-            .synthesize(predictor, &sc.weights, inputs.r, &self.w_p, &sc.x_w1_next, &self.x_w2)
+            .synthesize(
+                predictor,
+                &sc.weights,
+                inputs.r,
+                &self.w_p,
+                &sc.x_w1_next,
+                &self.x_w2,
+                Some((&sc.uncertainty, &self.x_w3, &self.x_w4)),
+            )
             .map_err(|e| e.to_string())?;
         let t = &sc.problem.tau()[..2];
         if t.iter().any(|v| !v.is_finite()) {
@@ -454,10 +486,15 @@ impl Controller {
             return Err("controller state: identifier disagrees with the configuration".into());
         }
         let w = self.config.weights.build(2, self.config.sample_time, self.config.horizon).map_err(|e| e.to_string())?;
-        if self.x_w1.len() != w.w1.states() || self.x_w2.len() != w.w2.states() {
+        let u = self.config.uncertainty.build(2, self.config.sample_time, self.config.horizon).map_err(|e| e.to_string())?;
+        if self.x_w1.len() != w.w1.states()
+            || self.x_w2.len() != w.w2.states()
+            || self.x_w3.len() != u.w3.states()
+            || self.x_w4.len() != u.w4.states()
+        {
             return Err("controller state: weight states have the wrong size".into());
         }
-        if self.x_w1.iter().chain(&self.x_w2).any(|x| !x.is_finite()) || !self.saturated_time.is_finite() {
+        if self.x_w1.iter().chain(&self.x_w2).chain(&self.x_w3).chain(&self.x_w4).any(|x| !x.is_finite()) || !self.saturated_time.is_finite() {
             return Err("controller state: weight states are not finite".into());
         }
         self.excitation.validate(n)
@@ -571,6 +608,10 @@ impl Controller {
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             advance(&sc.weights.w2, &self.x_w2, &out.tau, &mut sc.x_w2_next);
             self.x_w2.copy_from_slice(&sc.x_w2_next);
+            let u = &sc.uncertainty;
+            advance_robust_weight_states(&u.w3, &u.w4, &out.tau, &self.x_w3, &self.x_w4, &mut sc.x_w3_next, &mut sc.x_w4_next);
+            self.x_w3.copy_from_slice(&sc.x_w3_next);
+            self.x_w4.copy_from_slice(&sc.x_w4_next);
         }
         if let Some(tau) = self.last_tau {
             self.identifier.push(&tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;

@@ -9,7 +9,7 @@
 use crate::controller::{ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput};
 use crate::kinematics::N1Form;
 use crate::synthesis::problem::{GammaRule, ReferencePreview};
-use crate::weights::{ChannelWeight, WeightDesign};
+use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::variables::*;
@@ -120,6 +120,10 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
             w1_velocity: ChannelWeight::Constant { gain: v.r(W1_VELOCITY_GAIN) * w1_scale },
             w1_acceleration: ChannelWeight::Constant { gain: v.r(W1_ACCELERATION_GAIN) },
             w2: first_order(v, W2),
+        },
+        uncertainty: UncertaintyDesign {
+            w3: first_order(v, W3),
+            w4: [0, 1, 2].map(|k| ChannelWeight::Constant { gain: v.real(W4_GAINS)[k] }),
         },
         n1_form,
         reference_preview,
@@ -321,7 +325,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 81);
+        assert_eq!(MfoscPlanar2R::variables().len(), 87);
     }
 
     #[test]

@@ -56,6 +56,8 @@ pub const ALARM_SATURATION_TIME: Block = Block::scalar(77);
 pub const ALARM_ERROR: Block = Block::scalar(78);
 pub const W1_SAMPLE_TIME_SCALING: Block = Block::scalar(79);
 pub const DITHER: Block = Block::scalar(80);
+pub const W3: Block = Block::array(81, 3);
+pub const W4_GAINS: Block = Block::array(84, 3);
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -289,5 +291,7 @@ pub const DECLARATIONS: &[Declaration] = &[
         variability: V::Fixed,
         description: "Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)",
     },
+    par("w3", W3, &[0.1, 6.283185307179586, 6.283185307179586], Some(0.0), "", "Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)"),
+    par("w4_gains", W4_GAINS, &[1e-5, 1e-3, 0.1], Some(0.0), "", "Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)"),
     par("dither", DITHER, &[0.0], Some(0.0), "", "Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law's torque (0: off)"),
 ];

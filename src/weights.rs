@@ -423,6 +423,49 @@ pub fn error_weight(
     diagonal_weight(&ch, dt)
 }
 
+/// The weights of the robust law (Theorem 3.3): W3 on the torque (n x n) and W4 from the
+/// uncertainty s to y = [q; qdot; qddot] (3n x 3n, one channel weight per block of y).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct UncertaintyDesign {
+    /// W3, every joint torque.
+    pub w3: ChannelWeight,
+    /// W4 on the q, qdot and qddot rows.
+    pub w4: [ChannelWeight; 3],
+}
+
+impl Default for UncertaintyDesign {
+    fn default() -> Self {
+        Self {
+            w3: ChannelWeight::Constant { gain: 0.1 },
+            w4: [
+                ChannelWeight::Constant { gain: 1e-5 },
+                ChannelWeight::Constant { gain: 1e-3 },
+                ChannelWeight::Constant { gain: 1e-1 },
+            ],
+        }
+    }
+}
+
+/// W3, W4 discretized, with their horizon matrices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UncertaintyWeights {
+    pub w3: StateSpace,
+    pub w4: StateSpace,
+    pub hw3: HorizonWeight,
+    pub hw4: HorizonWeight,
+}
+
+impl UncertaintyDesign {
+    /// Discretize for n joints at dt and build the horizon-i matrices.
+    pub fn build(&self, n: usize, dt: f64, horizon: usize) -> Result<UncertaintyWeights, WeightError> {
+        let w3 = torque_weight(n, self.w3, dt)?;
+        let w4 = error_weight(n, self.w4[0], self.w4[1], self.w4[2], dt)?;
+        let hw3 = HorizonWeight::new(&w3, horizon);
+        let hw4 = HorizonWeight::new(&w4, horizon);
+        Ok(UncertaintyWeights { w3, w4, hw3, hw4 })
+    }
+}
+
 /// The torque weight W2 (n x n), the same channel weight on every joint.
 pub fn torque_weight(n: usize, channel: ChannelWeight, dt: f64) -> Result<StateSpace, WeightError> {
     diagonal_weight(&vec![channel; n], dt)

@@ -1730,7 +1730,7 @@ def r_at(y):
     return [math.cos(q1) + math.cos(q12), math.sin(q1) + math.sin(q12), 0.0, 0.0, 0.0, 0.0]
 
 
-@pytest.mark.parametrize("law", [1, 2])
+@pytest.mark.parametrize("law", [1, 2, 3])
 def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
     inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},
                        integer={"law": law, "horizon": 2, "window": 10, "min_rank": 1})
@@ -1749,7 +1749,7 @@ def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
         if k == 50:  # the predictor in use has the rank of the last accepted window, not the current one
             [m] = inst.log
             assert re.fullmatch(r"t = 0\.500000 s: control law '%s' takes over \(predictor rank \d+\)"
-                                % ("hinf", "h2")[law - 1], m.message), m.message
+                                % ("hinf", "h2", "robust")[law - 1], m.message), m.message
         else:
             assert inst.log == []
     # After a doStep to t_k+1 the outputs are the sample at t_k+1 (on the held inputs): the first
@@ -1759,7 +1759,7 @@ def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
     assert inst.integer("alarm") == [0]
 
 
-@pytest.mark.parametrize("law, name", [(3, "robust"), (4, "hybrid"), (6, "bias_removal")])
+@pytest.mark.parametrize("law, name", [(4, "hybrid"), (5, "impedance"), (6, "bias_removal")])
 def test_controller_warns_once_when_the_excitation_ends(ctl, new, law, name):
     # A small identification problem (2i + j - 1 = 13 samples) that fits in the 0.3 s of PRBS.
     inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},

@@ -14,7 +14,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import scenarios  # noqa: E402
 
 KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load2", "hinf_bang_load2", "hinf_circle_load3", "hinf_bang_load3",
-        "thesis_circle", "hinf_circle_1ms", "hinf_circle_load2_1ms", "osc_bang"]
+        "thesis_circle", "hinf_circle_1ms", "hinf_circle_load2_1ms", "osc_bang", "robust_circle", "h2_circle"]
 
 
 @pytest.fixture(scope="module")
@@ -80,3 +80,10 @@ def test_one_millisecond_with_the_default_weights(results):
     assert m["rms"] <= 5e-5, m          # issue target 0.05 mm at dt = 1 ms
     load = results[0]["hinf_circle_load2_1ms"]
     ok_run(load)                        # issue: the same scenarios stable at 1 ms
+
+
+@pytest.mark.parametrize("key", ["h2_circle", "robust_circle"])
+def test_the_other_laws_track_the_circle(results, key):
+    m = results[0][key]
+    ok_run(m)
+    assert m["rms"] <= 1e-4, m          # the 0.1 mm target of the hinf law holds for h2 and robust

@@ -18,9 +18,10 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 
 use super::hinf::{HinfError, HinfInputs, HinfScalars, HinfWorkspace};
+use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use crate::identification::Predictor;
 use crate::kinematics::{clamped_reference, fill_block_diag, tile, Kinematics, KinematicMaps, KinematicsError, N1Form};
-use crate::weights::{HorizonWeight, StateSpace, Weights};
+use crate::weights::{HorizonWeight, StateSpace, UncertaintyWeights, Weights};
 
 /// Where the law's known reference over the horizon comes from (`reference_preview`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -50,6 +51,9 @@ pub enum Synthesis {
     /// with `ReferencePreview::None` exactly (3.65): Q1, Q2 from the weights' feedthrough
     /// only (3.66)-(3.69), no weight states, no reference.
     H2,
+    /// Theorem 3.3 (robust, W3 on the torque, W4 on the uncertainty), closed form; gamma from
+    /// gamma_factor max(gamma_min_Delta, min-max bound).
+    Robust,
 }
 
 /// How gamma is chosen for the H-infinity law.
@@ -110,6 +114,8 @@ pub struct ProblemWorkspace {
     law: HinfWorkspace,
     /// (3.65): H1 = blkdiag(D_w1), H2 = blkdiag(D_w2), no states; only for H2 as written.
     feedthrough: Option<(HorizonWeight, HorizonWeight)>,
+    /// The robust law's workspace, only for `Synthesis::Robust`.
+    robust: Option<RobustWorkspace>,
 }
 
 /// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
@@ -131,14 +137,31 @@ impl std::fmt::Debug for ProblemWorkspace {
 }
 
 impl ProblemWorkspace {
-    /// Allocate for the arm `kin`, the weights (their states size the law) and the setup.
-    pub fn new<K: Kinematics + ?Sized>(kin: &K, weights: &Weights, setup: ProblemSetup) -> Self {
+    /// Allocate for the arm `kin`, the weights (their states size the law) and the setup;
+    /// `uncertainty` sizes the robust law (needed for `Synthesis::Robust`).
+    pub fn new<K: Kinematics + ?Sized>(
+        kin: &K,
+        weights: &Weights,
+        uncertainty: Option<&UncertaintyWeights>,
+        setup: ProblemSetup,
+    ) -> Self {
         let (n, l, i) = (kin.joints(), kin.dof(), setup.horizon);
         let as_written = setup.synthesis == Synthesis::H2 && setup.preview == ReferencePreview::None;
         let feedthrough = as_written.then(|| {
             (HorizonWeight::new(&feedthrough_only(&weights.w1), i), HorizonWeight::new(&feedthrough_only(&weights.w2), i))
         });
         let (nw1, nw2) = if as_written { (0, 0) } else { (weights.w1.states(), weights.w2.states()) };
+        let robust = match (setup.synthesis, uncertainty) {
+            (Synthesis::Robust, Some(u)) => Some(RobustWorkspace::new(
+                n,
+                l,
+                i,
+                [nw1, nw2, u.w3.states(), u.w4.states()],
+                u.w4.inputs(),
+            )),
+            (Synthesis::Robust, None) => panic!("the robust law needs its uncertainty weights"),
+            _ => None,
+        };
         Self {
             setup,
             maps: KinematicMaps::for_kinematics(kin),
@@ -151,6 +174,7 @@ impl ProblemWorkspace {
             v: vec![0.0; 3 * l * i],
             law: HinfWorkspace::new(n, l, i, nw1, nw2),
             feedthrough,
+            robust,
         }
     }
 
@@ -212,7 +236,9 @@ impl ProblemWorkspace {
 
     /// Synthesize tau_opt over the horizon for this sample; needs `update_maps` first.
     ///
-    /// `w_p` is the past vector ending with (tau_{k-1}, y_k), `x_w1` already holds e_k.
+    /// `w_p` is the past vector ending with (tau_{k-1}, y_k), `x_w1` already holds e_k;
+    /// `robust` the robust law's weights and the states of W3, W4.
+    #[allow(clippy::too_many_arguments)]
     pub fn synthesize(
         &mut self,
         predictor: &Predictor,
@@ -221,6 +247,7 @@ impl ProblemWorkspace {
         w_p: &[f64],
         x_w1: &[f64],
         x_w2: &[f64],
+        robust: Option<(&UncertaintyWeights, &[f64], &[f64])>,
     ) -> Result<SampleSynthesis, ProblemError> {
         let i = self.setup.horizon;
         fill_block_diag(self.maps.n1.as_ref(), i, self.m1.as_mut());
@@ -246,8 +273,18 @@ impl ProblemWorkspace {
             x_w2,
             v: &self.v,
         };
+        if self.setup.synthesis == Synthesis::Robust {
+            let (u, x_w3, x_w4) = robust.expect("the robust law needs W3, W4 and their states");
+            let ws = self.robust.as_mut().expect("built for Synthesis::Robust");
+            let rin = RobustInputs { base: inputs, hw3: &u.hw3, hw4: &u.hw4, x_w3, x_w4 };
+            let g = ws.prepare(&rin)?;
+            let gamma = robust_gamma(&g, self.setup.gamma_factor);
+            ws.solve_at(&rin, gamma)?;
+            return Ok(SampleSynthesis { gamma, gamma_min: g.gamma_min_delta });
+        }
         let (gamma_min, sqrt_lmax_p) = self.law.prepare(&inputs)?;
         let gamma = match self.setup.synthesis {
+            Synthesis::Robust => unreachable!("handled above"),
             Synthesis::H2 => {
                 self.law.solve_h2(&inputs)?;
                 0.0
@@ -276,7 +313,10 @@ impl ProblemWorkspace {
 
     /// tau_opt over the horizon of the last synthesis (n i); the first n are applied (6.3).
     pub fn tau(&self) -> &[f64] {
-        self.law.tau()
+        match &self.robust {
+            Some(ws) => ws.tau(),
+            None => self.law.tau(),
+        }
     }
 }
 
@@ -334,14 +374,14 @@ mod tests {
     fn h2_without_preview_is_equation_3_65() {
         let arm = Planar2R::new(1.0, 1.0);
         let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
-        let mut ws = ProblemWorkspace::new(&arm, &weights, setup(Synthesis::H2, N1Form::Thesis, ReferencePreview::None));
+        let mut ws = ProblemWorkspace::new(&arm, &weights, None, setup(Synthesis::H2, N1Form::Thesis, ReferencePreview::None));
         let p = predictor(4);
         let w_p = numbers(32, 3);
         ws.update_maps(&arm, &Y).unwrap();
         let r = [0.3, 1.2, 0.0, 0.1, 0.0, 0.0];
         let x_w1 = vec![1.0; weights.w1.states()];
         let x_w2 = vec![1.0; weights.w2.states()];
-        ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2).unwrap();
+        ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2, None).unwrap();
         // (3.65) with Q1 = blkdiag(D1^T D1), Q2 = blkdiag(D2^T D2) (3.66)-(3.69): no reference, no states.
         let (q1, q2) = {
             let (h1, h2) = ws.feedthrough.as_ref().unwrap();
@@ -359,14 +399,14 @@ mod tests {
     fn hinf_sample_is_the_closed_form_with_the_known_column() {
         let arm = Planar2R::new(1.0, 1.0);
         let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
-        let mut ws = ProblemWorkspace::new(&arm, &weights, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Hold));
+        let mut ws = ProblemWorkspace::new(&arm, &weights, None, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Hold));
         let p = predictor(4);
         let w_p = numbers(32, 5);
         let x_w1 = numbers(weights.w1.states(), 9);
         let x_w2 = numbers(weights.w2.states(), 11);
         ws.update_maps(&arm, &Y).unwrap();
         let r = [0.3, 1.2, 0.0, 0.1, 0.0, 0.0];
-        let s = ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2).unwrap();
+        let s = ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2, None).unwrap();
         let tau = ws.tau().to_vec();
         // v = tile(clamped r) - tile(c), formed here independently.
         let mut rc = [0.0; 6];
@@ -393,7 +433,7 @@ mod tests {
     fn extrapolated_preview_is_the_clamped_taylor_series() {
         let arm = Planar2R::new(1.0, 1.0);
         let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
-        let mut ws = ProblemWorkspace::new(&arm, &weights, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Extrapolate));
+        let mut ws = ProblemWorkspace::new(&arm, &weights, None, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Extrapolate));
         ws.update_maps(&arm, &Y).unwrap();
         let x = ws.x_now.clone();
         // 1 cm away, 2 m/s along x, 10 m/s^2 along y: block m at h = m dt.
