@@ -2,5 +2,7 @@
 
 pub mod h2;
 pub mod hinf;
+pub mod hybrid;
+pub mod impedance;
 pub mod problem;
 pub mod robust;

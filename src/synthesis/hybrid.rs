@@ -1,0 +1,1195 @@
+//! Hybrid force/position H-infinity law of Theorem 4.1 (gamma_f-level, the contact force as a
+//! second worst-case disturbance), in the working formulation of the reading notes (same
+//! conventions as [`super::hinf`]); dense, allocating faer code.
+//!
+//! # The game (one horizon, sample k)
+//!
+//! Players: the torque tau (ni, minimizer); two maximizers, the disturbance r on the reference
+//! (3li, as in Theorem 3.1) and the operational force f (li) (4.7)-(4.9). The force reaches the
+//! joints through M3 = blockdiag(J^T, ..., J^T) (4.4), and only through the torque weight (4.10):
+//! W2 sees the joint torque tau + M3 f. With the known reference column v = r_known - tile(c) of
+//! hinf.rs and a known force over the horizon f_m (the working formulation's analogue of v; zero
+//! gives the thesis law), (4.11)-(4.12) become
+//!
+//! ```text
+//! z1 = H1 M2 (r + v - M1 (Lw w_p + Ltau tau)) + Gamma1 x_w1
+//! z2 = H2 (tau + M3 (f + f_m)) + Gamma2 x_w2
+//! J  = |z1|^2 + |z2|^2 - gamma^2 (|r|^2 + |f|^2),   min over tau, max over (r, f).
+//! ```
+//!
+//! With x = [r; f; tau; w_p; x_w1; x_w2; v; f_m] this is z = E x ((4.14) plus the columns of v
+//! and f_m, [`hybrid_game_matrix`]). With P = M2^T Q1 M2, B = M1 Ltau the stationarity conditions
+//! (half gradient in [r; f; tau], (4.19)) are `L1f [r; f; tau] = -L2f [w_p; x_w1; x_w2; v; f_m]`:
+//!
+//! ```text
+//! L1f = [ P - g^2 I    0                   -P B
+//!         0            M3^T Q2 M3 - g^2 I  M3^T Q2
+//!         -B^T P       Q2 M3               B^T P B + Q2 ]                       (4.17)
+//! L2f = [ -P M1 Lw      M2^T H1^T Gamma1    0                  P       0
+//!         0             0                   M3^T H2^T Gamma2   0       M3^T Q2 M3
+//!         B^T P M1 Lw   -B^T M2^T H1^T G1   H2^T Gamma2        -B^T P  Q2 M3 ]  (4.18)
+//! ```
+//!
+//! L2f is (4.18) plus the columns of v and f_m. Both are taken from `E^T E` in
+//! [`hybrid_direct_solve`] and checked against these block formulas in the tests. The torque is
+//! the last block of `-L1f^-1 L2f [known]` (4.25)-(4.26); the first n entries are applied.
+//!
+//! # Closed form (4.2) / (4.34), extended with the known columns
+//!
+//! Eliminating r and f (their blocks are decoupled, Lemma 4.2 (4.6)):
+//!
+//! ```text
+//! Q~1  = (P^-1 - g^-2 I)^-1              = g^2 (g^2 I - P)^-1 P                     (4.29)
+//! Q~2f = (Q2^-1 - g^-2 M3 M3^T)^-1       = Q2 + Q2 M3 D^-1 M3^T Q2,  D = g^2 I - M3^T Q2 M3   (4.30)
+//! I + g^-2 Q~2f M3 M3^T                  = I + Q2 M3 D^-1 M3^T                      (4.32)
+//! tau = -(B^T Q~1 B + Q~2f)^-1 [ B^T Q~1 M1 Lw w_p - B^T (g^-2 Q~1 + I) M2^T H1^T Gamma1 x_w1
+//!        + (I + g^-2 Q~2f M3 M3^T) H2^T Gamma2 x_w2 - B^T Q~1 v + Q~2f M3 f_m ]      (4.2)
+//! r   = (g^2 I - P)^-1 (M2^T H1^T Gamma1 x_w1 - P (M1 Lw w_p - v) - P B tau)
+//! f   = D^-1 M3^T (Q2 (tau + M3 f_m) + H2^T Gamma2 x_w2)
+//! ```
+//!
+//! The right-hand forms need neither P^-1 nor Q2^-1; they need the Cholesky factors of
+//! g^2 I - P and D, which exist iff the disturbance block is concave (the min-max saddle).
+//! With v = 0 and f_m = 0 this is (4.2) term by term (tested against the literal (4.2)).
+//!
+//! # gamma_min_f (4.3)
+//!
+//! With R = H1 M2, G_d = [R, 0; 0, H2 M3] (disturbances to z) and G_t = [-R B; H2] (torque to
+//! z), G_t^T G_t = B^T P B + Q2 and eliminating tau leaves the disturbance block
+//! `G_d^T (I - Pi_t) G_d - g^2 I`, Pi_t the orthogonal projector onto range(G_t). (4.21) together
+//! with the f-block condition it presupposes says this is negative definite, i.e.
+//! `gamma_f > gamma_min_f = sigma_max((I - Pi_t) G_d)`, computed from a thin QR of G_t
+//! ([`hybrid_gammas`]): no P^-1, no Q2^-1. It equals (4.3) where P is invertible (tested), and it
+//! equals gamma_min_Delta (3.94) of the robust law with W3 = 0 and H4 = Ltau M3 (tested): the
+//! substitution tau' = tau + M3 f turns the hybrid game into the robust one with s = f.
+//! The min-max bound is `sigma_max(G_d) = max(sqrt(lambda_max P), sigma_max(H2 M3))`, and
+//! [`hybrid_gamma`] takes `gamma_factor * max(gamma_min_f, sigma_max(G_d))`.
+//!
+//! # Scaling (Theorem 4.3, Corollary 4.1)
+//!
+//! Scaling the force by alpha (Figure 4.2: alpha is not part of the plant) makes z2 =
+//! H2 (tau + alpha M3 f) + .. with the penalty alpha^2 gamma^2 |f|^2 (4.53)-(4.54): with
+//! f' = alpha f it is the same game, so gamma_min_f, tau and r_wc do not change and f_wc scales
+//! by 1/alpha (tested). What changes is the measured force fed to the law: the W2 state is driven
+//! by tau + alpha J^T f_k ([`w2_input`]), and, in the working formulation, the known force
+//! column becomes alpha f_m (the torque depends on alpha through it; tested). The same holds for
+//! the reference (Corollary 4.1): the r-player part is invariant, the W1 state is driven by
+//! N2 (alpha r_k - N1 y_k - c) and the known column becomes v = alpha r_known - tile(c).
+//! Without the alpha^2 of (4.53) (penalty gamma^2 |f|^2 on the unscaled force) gamma_min_f does
+//! change (it is then gamma_min_f of alpha M3; tested): the claim rests on that alpha^2.
+//!
+//! # Departures from the text (and why)
+//!
+//! - Theorem 4.1 lists the force among the measurements, but (4.2) has no f term: the measured
+//!   force reaches the thesis law only through the state of W2, driven by tau + M3 f (4.10)
+//!   (reading notes). The known force column f_m is the working formulation's addition (as v is
+//!   for the reference); f_m = 0 is the thesis law.
+//! - (4.8) "z_{z1}^T z_{w1}" is z_{w1}^T z_{w1}; (4.12) "T^T r" is r^T r; (4.13) "max_{tau, f}"
+//!   is max_{r, f}; the objective after (4.12) writes L(gamma_f) for L_f(gamma_f); (4.22) "C = gamma_f^2 - M3^T Q2 M3"
+//!   lacks the identity (C = gamma_f^2 I - M3^T Q2 M3, as (4.23) uses it).
+//! - (4.21) is only the r-block condition (3.80) after eliminating f and tau; it presupposes the
+//!   f-block condition (the analogue of (3.79)). The safe form above is both at once; (4.3) gives
+//!   the same number on every problem tested, as it must since it is (3.94) with Q4 = H4 H4^T.
+//! - Proposition 4.1's proof sets "Q3 = I and Q4 = Ltau M3 M3^T Ltau^T in (3.73)": Q3 = 0 is
+//!   meant (with Q3 = I, (3.73) adds I to Q2), and (3.73) needs the inverse on M2^T Q1 M2 that
+//!   (3.94) has (see robust.rs). With those, (4.3) is (3.94) with H4 = Ltau M3 and Theorem 3.4's
+//!   conclusion carries over; here it follows directly: (I - Pi_t) [R; 0] is a column block of
+//!   (I - Pi_t) G_d, so gamma_min_f >= gamma_min, strict generically (tested).
+//! - (3.40)-(3.41) and (4.21) give the max-min point only (reading notes, item 3): the min-max
+//!   saddle also needs diag(P, M3^T Q2 M3) - gamma^2 I < 0; [`hybrid_closed_form`] refuses a
+//!   gamma below that bound, [`hybrid_direct_solve`] returns the stationary point at any gamma
+//!   where L1f is invertible (e.g. the thesis rule gamma_f = factor gamma_min_f).
+//! - (4.52), (4.68), (4.74), (4.76) write the update of x_w1 with A_w1, B_w1 and "alpha f + tau":
+//!   the state of the torque weight W2 is meant (its input is the joint torque), and the force
+//!   reaches the joints as alpha J^T f (sizes: f has l entries, tau n). (4.71) scales the
+//!   reference in the update of the error weight W1 although it writes x_w2.
+//! - (4.1) is taken component by component: f = f_e - f_d where f_e > f_d, else 0 ([`force_disturbance`]).
+//! - The thesis calls L1f the Hessian (4.20); the Hessian of J is 2 L1f (same inertia).
+//! - Not in the thesis: the force does not enter the predicted output (the subspace predictor
+//!   (2.13) has no force input; the thesis identifies none). A contact force during
+//!   identification therefore shows up as unexplained output; that is left as it is.
+
+use faer::prelude::*;
+use faer::{Mat, MatRef, Side};
+
+use super::hinf::{HinfError, HinfInputs};
+
+/// Everything the hybrid law needs at one sample: the H-infinity inputs plus M3 and the known force.
+#[derive(Clone, Copy, Debug)]
+pub struct HybridInputs<'a> {
+    /// M1, M2, Lw, Ltau, W1, W2, w_p, x_w1, x_w2 (x_w2 driven by tau + alpha J^T f), v as for Theorem 3.1.
+    pub base: HinfInputs<'a>,
+    /// M3 = blockdiag(J^T) (4.4), ni x li ([`m3_from_jacobian`]).
+    pub m3: MatRef<'a, f64>,
+    /// Known force over the horizon f_m (li); zeros for (4.2) as written.
+    pub f_known: &'a [f64],
+}
+
+/// The saddle point: worst-case reference disturbance, worst-case force, optimal torque.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HybridSolution {
+    /// r_wc (3li).
+    pub r: Vec<f64>,
+    /// f_wc (li).
+    pub f: Vec<f64>,
+    /// tau_opt_f over the horizon (ni); the first n are applied.
+    pub tau: Vec<f64>,
+}
+
+/// The gamma bounds of the hybrid game.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HybridGammas {
+    /// gamma_min_f (4.3), safe form: sigma_max((I - Pi_t) G_d).
+    pub gamma_min_f: f64,
+    /// sqrt(lambda_max P) = sigma_max(H1 M2).
+    pub sqrt_lambda_max_p: f64,
+    /// sqrt(lambda_max(M3^T Q2 M3)) = sigma_max(H2 M3).
+    pub sigma_max_h2m3: f64,
+}
+
+impl HybridGammas {
+    /// The min-max bound sigma_max(G_d) = max(sqrt(lambda_max P), sigma_max(H2 M3)).
+    pub fn min_max_bound(&self) -> f64 {
+        self.sqrt_lambda_max_p.max(self.sigma_max_h2m3)
+    }
+}
+
+/// gamma = gamma_factor * max(gamma_min_f, min-max bound): a true min-max saddle.
+pub fn hybrid_gamma(g: &HybridGammas, gamma_factor: f64) -> f64 {
+    gamma_factor * g.gamma_min_f.max(g.min_max_bound())
+}
+
+/// Sizes of the blocks of x = [r; f; tau; w_p; x_w1; x_w2; v; f_m].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct HybridLayout {
+    /// 3li (r and v).
+    pub nr: usize,
+    /// li (f and f_m).
+    pub nf: usize,
+    /// ni (tau).
+    pub nt: usize,
+    /// 4ni (w_p).
+    pub nwp: usize,
+    /// States of W1, W2.
+    pub nw: [usize; 2],
+}
+
+impl HybridLayout {
+    /// Players' length nr + nf + nt.
+    pub fn players(&self) -> usize {
+        self.nr + self.nf + self.nt
+    }
+    /// Known vector's length.
+    pub fn known(&self) -> usize {
+        self.nwp + self.nw[0] + self.nw[1] + self.nr + self.nf
+    }
+}
+
+fn col(s: &[f64]) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(s, s.len(), 1)
+}
+
+fn to_vec(m: MatRef<'_, f64>) -> Vec<f64> {
+    (0..m.nrows()).map(|k| m[(k, 0)]).collect()
+}
+
+fn identity(n: usize) -> Mat<f64> {
+    Mat::identity(n, n)
+}
+
+pub(crate) fn sym_eigs(m: MatRef<'_, f64>) -> Vec<f64> {
+    let s = (m + m.transpose()) * 0.5;
+    let mut e = s.self_adjoint_eigenvalues(Side::Lower).expect("symmetric eigenvalues");
+    e.sort_by(|a, b| a.total_cmp(b));
+    e
+}
+
+fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
+    if a.nrows() == 0 || a.ncols() == 0 {
+        return Ok(0.0);
+    }
+    let s = a.singular_values().map_err(|_| HinfError::Svd { stage })?;
+    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+}
+
+/// Check the sizes of the base inputs against (ni, 3li) from Ltau and M1; returns (nr, nt, ny).
+pub(crate) fn check_base(b: &HinfInputs<'_>) -> (usize, usize, usize) {
+    let nt = b.ltau.ncols();
+    let ny = b.ltau.nrows(); // 3ni
+    let nr = b.m1.nrows(); // 3li
+    assert_eq!(b.m1.shape(), (nr, ny), "M1 size");
+    assert_eq!(b.m2.shape(), (ny, nr), "M2 size");
+    assert_eq!(b.lw.shape(), (ny, 4 * nt), "Lw size");
+    assert_eq!(b.hw1.h.shape(), (ny, ny), "H1 size");
+    assert_eq!(b.hw1.gamma.shape(), (ny, b.x_w1.len()), "Gamma1 size");
+    assert_eq!(b.hw1.h_t_gamma.shape(), (ny, b.x_w1.len()), "H1^T Gamma1 size");
+    assert_eq!(b.hw2.h.ncols(), nt, "H2 size");
+    assert_eq!(b.hw2.q.shape(), (nt, nt), "Q2 size");
+    assert_eq!(b.hw2.gamma.shape(), (b.hw2.h.nrows(), b.x_w2.len()), "Gamma2 size");
+    assert_eq!(b.hw2.h_t_gamma.shape(), (nt, b.x_w2.len()), "H2^T Gamma2 size");
+    assert_eq!(b.w_p.len(), 4 * nt, "w_p length");
+    assert_eq!(b.v.len(), nr, "v length");
+    (nr, nt, ny)
+}
+
+/// Check every size; returns the layout.
+pub fn hybrid_layout(inp: &HybridInputs<'_>) -> HybridLayout {
+    let (nr, nt, _) = check_base(&inp.base);
+    let nf = inp.m3.ncols();
+    assert_eq!(inp.m3.nrows(), nt, "M3 size (rows: ni)");
+    assert_eq!(3 * nf, nr, "M3 size (columns: li)");
+    assert_eq!(inp.f_known.len(), nf, "f_known length");
+    HybridLayout { nr, nf, nt, nwp: 4 * nt, nw: [inp.base.x_w1.len(), inp.base.x_w2.len()] }
+}
+
+/// The known vector [w_p; x_w1; x_w2; v; f_m].
+pub fn hybrid_known_vector(inp: &HybridInputs<'_>) -> Vec<f64> {
+    let b = &inp.base;
+    b.w_p.iter().chain(b.x_w1).chain(b.x_w2).chain(b.v).chain(inp.f_known).copied().collect()
+}
+
+/// E of z = [z1; z2] = E x, x = [r; f; tau; w_p; x_w1; x_w2; v; f_m] ((4.14) plus the v and f_m columns).
+pub fn hybrid_game_matrix(inp: &HybridInputs<'_>) -> (Mat<f64>, HybridLayout) {
+    let lay = hybrid_layout(inp);
+    let b = &inp.base;
+    let (n1, n2) = (b.hw1.h.nrows(), b.hw2.h.nrows());
+    let (nr, nf, nt, nwp) = (lay.nr, lay.nf, lay.nt, lay.nwp);
+    let [nw1, nw2] = lay.nw;
+    let (c_f, c_t, c_wp) = (nr, nr + nf, nr + nf + nt);
+    let (c_x1, c_x2) = (c_wp + nwp, c_wp + nwp + nw1);
+    let (c_v, c_fm) = (c_x2 + nw2, c_x2 + nw2 + nr);
+    let r1 = b.hw1.h.as_ref() * b.m2; // R = H1 M2
+    let r1m1 = &r1 * b.m1;
+    let h2m3 = b.hw2.h.as_ref() * inp.m3;
+    let mut e = Mat::zeros(n1 + n2, lay.players() + lay.known());
+    let mut z1 = e.as_mut().subrows_mut(0, n1);
+    z1.rb_mut().submatrix_mut(0, 0, n1, nr).copy_from(&r1);
+    z1.rb_mut().submatrix_mut(0, c_t, n1, nt).copy_from(-(&r1m1 * b.ltau));
+    z1.rb_mut().submatrix_mut(0, c_wp, n1, nwp).copy_from(-(&r1m1 * b.lw));
+    z1.rb_mut().submatrix_mut(0, c_x1, n1, nw1).copy_from(b.hw1.gamma.as_ref());
+    z1.rb_mut().submatrix_mut(0, c_v, n1, nr).copy_from(&r1);
+    let mut z2 = e.as_mut().subrows_mut(n1, n2);
+    z2.rb_mut().submatrix_mut(0, c_f, n2, nf).copy_from(&h2m3);
+    z2.rb_mut().submatrix_mut(0, c_t, n2, nt).copy_from(b.hw2.h.as_ref());
+    z2.rb_mut().submatrix_mut(0, c_x2, n2, nw2).copy_from(b.hw2.gamma.as_ref());
+    z2.rb_mut().submatrix_mut(0, c_fm, n2, nf).copy_from(&h2m3);
+    (e, lay)
+}
+
+/// (L1f, L2f) from the quadratic form E^T E - gamma^2 diag(I_r, I_f, 0): the block rows of the players.
+pub fn hybrid_stationarity_system(inp: &HybridInputs<'_>, gamma: f64) -> (Mat<f64>, Mat<f64>, HybridLayout) {
+    let (e, lay) = hybrid_game_matrix(inp);
+    let mut m = e.transpose() * &e;
+    for k in 0..lay.nr + lay.nf {
+        m[(k, k)] -= gamma * gamma;
+    }
+    let np = lay.players();
+    let l1 = m.as_ref().submatrix(0, 0, np, np).to_owned();
+    let l2 = m.as_ref().submatrix(0, np, np, lay.known()).to_owned();
+    (l1, l2, lay)
+}
+
+/// Direct solve of the saddle system from the cost: `[r; f; tau] = -L1f^-1 L2f [known]` (4.25), dense LU.
+///
+/// Any gamma with L1f invertible: above the min-max bound the min-max saddle, between
+/// gamma_min_f and that bound the max-min point of (4.21) (the thesis rule). Fails with
+/// [`HinfError::Singular`] when the solution is not finite.
+pub fn hybrid_direct_solve(inp: &HybridInputs<'_>, gamma: f64) -> Result<HybridSolution, HinfError> {
+    let (l1, l2, lay) = hybrid_stationarity_system(inp, gamma);
+    let rhs = -(&l2 * col(&hybrid_known_vector(inp)));
+    let sol = l1.partial_piv_lu().solve(&rhs);
+    if !(0..sol.nrows()).all(|k| sol[(k, 0)].is_finite()) {
+        return Err(HinfError::Singular { stage: "hybrid stationarity matrix L1f (4.17)", gamma });
+    }
+    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
+    Ok(HybridSolution {
+        r: to_vec(sol.as_ref().subrows(0, nr)),
+        f: to_vec(sol.as_ref().subrows(nr, nf)),
+        tau: to_vec(sol.as_ref().subrows(nr + nf, nt)),
+    })
+}
+
+/// L1f (4.17) from its block formula.
+pub fn assemble_l1_f(p: MatRef<'_, f64>, b: MatRef<'_, f64>, m3: MatRef<'_, f64>, q2: MatRef<'_, f64>, gamma: f64) -> Mat<f64> {
+    let (nr, nf, nt) = (p.nrows(), m3.ncols(), b.ncols());
+    let g2 = gamma * gamma;
+    let pb = p * b;
+    let q2m3 = q2 * m3;
+    let mut l1 = Mat::zeros(nr + nf + nt, nr + nf + nt);
+    let mut put = |r0: usize, c0: usize, m: Mat<f64>| {
+        let (nrow, ncol) = m.shape();
+        l1.as_mut().submatrix_mut(r0, c0, nrow, ncol).copy_from(&m);
+    };
+    put(0, 0, p - g2 * identity(nr));
+    put(0, nr + nf, -&pb);
+    put(nr, nr, m3.transpose() * &q2m3 - g2 * identity(nf));
+    put(nr, nr + nf, q2m3.transpose().to_owned());
+    put(nr + nf, 0, -pb.transpose());
+    put(nr + nf, nr, q2m3.clone());
+    put(nr + nf, nr + nf, b.transpose() * &pb + q2);
+    l1
+}
+
+/// L2f (4.18) with the columns of v and f_m: columns [w_p | x_w1 | x_w2 | v | f_m].
+pub fn assemble_l2_f(inp: &HybridInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
+    let lay = hybrid_layout(inp);
+    let bi = &inp.base;
+    let (nr, nf, nt, nwp) = (lay.nr, lay.nf, lay.nt, lay.nwp);
+    let [nw1, nw2] = lay.nw;
+    let pm1lw = p * (bi.m1 * bi.lw);
+    let g1 = bi.m2.transpose() * bi.hw1.h_t_gamma.as_ref();
+    let q2m3 = bi.hw2.q.as_ref() * inp.m3;
+    let cols = [0, nwp, nwp + nw1, nwp + nw1 + nw2, nwp + nw1 + nw2 + nr];
+    let mut l2 = Mat::zeros(nr + nf + nt, lay.known());
+    let mut put = |r0: usize, c: usize, m: Mat<f64>| {
+        let (nrow, ncol) = m.shape();
+        l2.as_mut().submatrix_mut(r0, cols[c], nrow, ncol).copy_from(&m);
+    };
+    // r rows
+    put(0, 0, -&pm1lw);
+    put(0, 1, g1.clone());
+    put(0, 3, p.to_owned());
+    // f rows
+    put(nr, 2, inp.m3.transpose() * bi.hw2.h_t_gamma.as_ref());
+    put(nr, 4, inp.m3.transpose() * &q2m3);
+    // tau rows
+    put(nr + nf, 0, b.transpose() * &pm1lw);
+    put(nr + nf, 1, -(b.transpose() * &g1));
+    put(nr + nf, 2, bi.hw2.h_t_gamma.to_owned());
+    put(nr + nf, 3, -(b.transpose() * p));
+    put(nr + nf, 4, q2m3);
+    l2
+}
+
+/// The closed form (4.2) with the known terms of v and f_m at a given gamma (module doc).
+///
+/// Fails unless gamma^2 I - P > 0 and gamma^2 I - M3^T Q2 M3 > 0 (min-max saddle), and
+/// B^T Q~1 B + Q~2f > 0.
+pub fn hybrid_closed_form(inp: &HybridInputs<'_>, gamma: f64) -> Result<HybridSolution, HinfError> {
+    let lay = hybrid_layout(inp);
+    let bi = &inp.base;
+    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
+    let g2 = gamma * gamma;
+    let q2 = bi.hw2.q.as_ref();
+    let m3 = inp.m3;
+    let p = bi.m2.transpose() * bi.hw1.q.as_ref() * bi.m2;
+    let b = bi.m1 * bi.ltau;
+    // Q~1 = g^2 (g^2 I - P)^-1 P (4.29); X = g^-2 Q~1.
+    let am = (g2 * identity(nr) - &p).llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - P" })?;
+    let x = am.solve(&p);
+    let qt1 = g2 * &x;
+    // D = g^2 I - M3^T Q2 M3; Q~2f = Q2 + Q2 M3 D^-1 M3^T Q2 (4.30); F2 = I + Q2 M3 D^-1 M3^T (4.32).
+    let m3tq2 = m3.transpose() * q2; // nf x nt
+    let d = (g2 * identity(nf) - &m3tq2 * m3)
+        .llt(Side::Lower)
+        .map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - M3^T Q2 M3" })?;
+    let dinv_m3tq2 = d.solve(&m3tq2);
+    let qt2f = q2 + m3tq2.transpose() * &dinv_m3tq2;
+    let f2 = identity(nt) + m3tq2.transpose() * d.solve(m3.transpose());
+    let sg = (b.transpose() * &qt1 * &b + &qt2f)
+        .llt(Side::Lower)
+        .map_err(|_| HinfError::NotPositiveDefinite { stage: "B^T Q~1 B + Q~2f" })?;
+    // Known vectors: t1 = M1 Lw w_p - v, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2.
+    let t1 = bi.m1 * (bi.lw * col(bi.w_p)) - col(bi.v);
+    let gxv = bi.m2.transpose() * (bi.hw1.h_t_gamma.as_ref() * col(bi.x_w1));
+    let h2g2x = bi.hw2.h_t_gamma.as_ref() * col(bi.x_w2);
+    let m3fm = m3 * col(inp.f_known);
+    // u = Q~1 t1 - (I + g^-2 Q~1) gxv (3.63).
+    let u = &qt1 * &t1 - &x * &gxv - &gxv;
+    let tau = -sg.solve(b.transpose() * &u + &f2 * &h2g2x + &qt2f * &m3fm);
+    let r = am.solve(&gxv - &p * &t1 - &p * (&b * &tau));
+    let f = d.solve(m3.transpose() * (q2 * (&tau + &m3fm) + &h2g2x));
+    debug_assert_eq!((r.nrows(), f.nrows(), tau.nrows()), (nr, nf, nt));
+    Ok(HybridSolution { r: to_vec(r.as_ref()), f: to_vec(f.as_ref()), tau: to_vec(tau.as_ref()) })
+}
+
+/// gamma_min_f (4.3) without P^-1 or Q2^-1, and the two parts of the min-max bound.
+pub fn hybrid_gammas(inp: &HybridInputs<'_>) -> Result<HybridGammas, HinfError> {
+    let lay = hybrid_layout(inp);
+    let bi = &inp.base;
+    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
+    let (n1, n2) = (bi.hw1.h.nrows(), bi.hw2.h.nrows());
+    let r1 = bi.hw1.h.as_ref() * bi.m2; // R = H1 M2
+    let h2m3 = bi.hw2.h.as_ref() * inp.m3;
+    let mut gd = Mat::zeros(n1 + n2, nr + nf);
+    gd.as_mut().submatrix_mut(0, 0, n1, nr).copy_from(&r1);
+    gd.as_mut().submatrix_mut(n1, nr, n2, nf).copy_from(&h2m3);
+    let mut gt = Mat::zeros(n1 + n2, nt);
+    gt.as_mut().submatrix_mut(0, 0, n1, nt).copy_from(-(&r1 * (bi.m1 * bi.ltau)));
+    gt.as_mut().submatrix_mut(n1, 0, n2, nt).copy_from(bi.hw2.h.as_ref());
+    // (I - Pi_t) G_d with Pi_t = U U^T, U the thin Q of G_t (full column rank: G_t^T G_t = A3 > 0).
+    let u = gt.qr().compute_thin_Q();
+    let proj = &gd - &u * (u.transpose() * &gd);
+    Ok(HybridGammas {
+        gamma_min_f: sigma_max(proj.as_ref(), "(I - Pi_t) [H1 M2, 0; 0, H2 M3]")?,
+        sqrt_lambda_max_p: sigma_max(r1.as_ref(), "H1 M2")?,
+        sigma_max_h2m3: sigma_max(h2m3.as_ref(), "H2 M3")?,
+    })
+}
+
+/// (4.3) literally: sqrt(lambda_max[(I + B M3 M3^T B^T) (P^-1 + B Q2^-1 B^T)^-1]); needs P invertible.
+///
+/// Evaluated as lambda_max(C^T X C) with I + B M3 M3^T B^T = C C^T (same eigenvalues, symmetric).
+pub fn gamma_min_f_literal(p: MatRef<'_, f64>, b: MatRef<'_, f64>, m3: MatRef<'_, f64>, q2: MatRef<'_, f64>) -> f64 {
+    let ip = identity(p.nrows());
+    let pinv = p.partial_piv_lu().solve(&ip);
+    let inner = &pinv + b * q2.partial_piv_lu().solve(b.transpose().to_owned());
+    let x = inner.partial_piv_lu().solve(&ip);
+    let bm3 = b * m3;
+    let s = &ip + &bm3 * bm3.transpose();
+    let s = (&s + s.transpose()) * 0.5;
+    let c = s.llt(Side::Lower).expect("I + B M3 M3^T B^T > 0");
+    let cl = c.L();
+    sym_eigs((cl.transpose() * &x * cl).as_ref()).last().copied().unwrap_or(0.0).sqrt()
+}
+
+/// Saddle conditions of L1f at gamma (eigenvalue extremes): Lemma 3.5 with a = f, b = r, c = tau.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HybridInertia {
+    /// lambda_min(B^T P B + Q2): the minimum condition for tau (3.78) holds iff > 0.
+    pub a3_min: f64,
+    /// lambda_max of the f block after eliminating tau: the f-block condition holds iff < 0.
+    pub f_schur_max: f64,
+    /// lambda_max of the r block after eliminating tau and f, the left side of (4.21): holds iff < 0 (given the f-block condition).
+    pub r_schur_max: f64,
+    /// lambda_max of the [r; f] block after eliminating tau: both conditions iff < 0; equals gamma_min_f^2 - gamma^2.
+    pub schur_max: f64,
+    /// lambda_max(diag(P, M3^T Q2 M3) - gamma^2 I): the disturbance block alone is concave iff < 0 (min-max saddle).
+    pub disturbance_max: f64,
+    /// lambda_min of the torque block after eliminating [r; f] (meaningful when disturbance_max < 0).
+    pub torque_min: f64,
+    /// Positive eigenvalues of L1f: ni at a saddle (Haynsworth).
+    pub l1_positive: usize,
+    /// Negative eigenvalues of L1f: 3li + li at a saddle.
+    pub l1_negative: usize,
+    /// min |lambda(L1f)| / max |lambda(L1f)|: how clearly the counts are determined.
+    pub l1_min_rel: f64,
+}
+
+/// Evaluate the saddle conditions of the hybrid game and the inertia of L1f (4.17) at gamma (allocating, for checks).
+pub fn hybrid_saddle_inertia(inp: &HybridInputs<'_>, gamma: f64) -> HybridInertia {
+    let lay = hybrid_layout(inp);
+    let bi = &inp.base;
+    let p = bi.m2.transpose() * bi.hw1.q.as_ref() * bi.m2;
+    let b = bi.m1 * bi.ltau;
+    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
+    let nd = nr + nf;
+    let l1 = assemble_l1_f(p.as_ref(), b.as_ref(), inp.m3, bi.hw2.q.as_ref(), gamma);
+    let blk = |r0, c0, nrow, ncol| l1.as_ref().submatrix(r0, c0, nrow, ncol).to_owned();
+    let add = blk(0, 0, nd, nd);
+    let a2 = blk(0, nd, nd, nt);
+    let af = blk(nd, nd, nt, nt);
+    let schur = &add - &a2 * af.partial_piv_lu().solve(a2.transpose().to_owned());
+    let tors = &af - a2.transpose() * add.partial_piv_lu().solve(&a2);
+    let srr = schur.as_ref().submatrix(0, 0, nr, nr);
+    let srf = schur.as_ref().submatrix(0, nr, nr, nf);
+    let sff = schur.as_ref().submatrix(nr, nr, nf, nf);
+    let nested = srr - srf * sff.partial_piv_lu().solve(srf.transpose().to_owned());
+    let e_l1 = sym_eigs(l1.as_ref());
+    let amax = e_l1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let amin = e_l1.iter().fold(f64::INFINITY, |m, x| m.min(x.abs()));
+    HybridInertia {
+        a3_min: sym_eigs(af.as_ref())[0],
+        f_schur_max: *sym_eigs(sff).last().unwrap(),
+        r_schur_max: *sym_eigs(nested.as_ref()).last().unwrap(),
+        schur_max: *sym_eigs(schur.as_ref()).last().unwrap(),
+        disturbance_max: *sym_eigs(add.as_ref()).last().unwrap(),
+        torque_min: sym_eigs(tors.as_ref())[0],
+        l1_positive: e_l1.iter().filter(|&&x| x > 0.0).count(),
+        l1_negative: e_l1.iter().filter(|&&x| x < 0.0).count(),
+        l1_min_rel: amin / amax,
+    }
+}
+
+/// M3 = blockdiag(J^T, ..., J^T) (4.4), ni x li, from J (l x n) at the sample (the same q_k as M1, M2).
+pub fn m3_from_jacobian(j: MatRef<'_, f64>, horizon: usize) -> Mat<f64> {
+    let (l, n) = j.shape();
+    let mut m3 = Mat::zeros(n * horizon, l * horizon);
+    for k in 0..horizon {
+        m3.as_mut().submatrix_mut(k * n, k * l, n, l).copy_from(j.transpose());
+    }
+    m3
+}
+
+/// The force disturbance (4.1), component by component: f = f_e - f_d where f_e > f_d, else 0.
+pub fn force_disturbance(f_e: &[f64], f_d: &[f64], f: &mut [f64]) {
+    assert!(f_e.len() == f_d.len() && f.len() == f_e.len(), "force lengths");
+    for ((o, e), d) in f.iter_mut().zip(f_e).zip(f_d) {
+        *o = if e > d { e - d } else { 0.0 };
+    }
+}
+
+/// The input of the torque weight W2 at sample k: tau_k + alpha J^T f_k ((4.10), (4.52) read as the
+/// W2 update; see the module doc). `tau` is the applied (saturated) torque (n), `j` is J(q_k)
+/// (l x n), `f` the force of sample k (l). No allocation.
+pub fn w2_input(tau: &[f64], j: MatRef<'_, f64>, f: &[f64], alpha: f64, out: &mut [f64]) {
+    let (l, n) = j.shape();
+    assert!(tau.len() == n && out.len() == n && f.len() == l, "w2_input sizes");
+    for (c, o) in out.iter_mut().enumerate() {
+        let mut s = 0.0;
+        for (r, fr) in f.iter().enumerate() {
+            s += j[(r, c)] * fr;
+        }
+        *o = tau[c] + alpha * s;
+    }
+}
+
+/// Tiled copy of the force f_k over the horizon (li): the known force when no preview exists.
+pub fn hold_force(f_k: &[f64], horizon: usize) -> Vec<f64> {
+    (0..horizon).flat_map(|_| f_k.iter().copied()).collect()
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
+    use crate::synthesis::hinf::{self, HinfWorkspace};
+    use crate::synthesis::impedance::{impedance_closed_form, ImpedanceInputs};
+    use crate::synthesis::robust::{self, zero_horizon_weight, RobustInputs};
+    use crate::weights::{HorizonWeight, WeightDesign};
+
+    /// A random hinf problem (2R arm) plus M3 from the same arm's J and a random known force.
+    pub(crate) struct HybridProblem {
+        pub(crate) base: Problem,
+        pub(crate) m3: Mat<f64>,
+        pub(crate) f_known: Vec<f64>,
+        pub(crate) i: usize,
+    }
+
+    /// J (l x n) from M1: the affine N1 = [J 0 0; 0 J 0; Jdot J] has J in its top-left block.
+    pub(crate) fn jacobian_of(pr: &Problem) -> Mat<f64> {
+        pr.m1.as_ref().submatrix(0, 0, 2, 2).to_owned()
+    }
+
+    impl HybridProblem {
+        pub(crate) fn random(rng: &mut Rng, i: usize) -> Self {
+            let base = Problem::random(rng, i);
+            Self::from_base(rng, base, i)
+        }
+
+        pub(crate) fn from_base(rng: &mut Rng, base: Problem, i: usize) -> Self {
+            let m3 = m3_from_jacobian(jacobian_of(&base).as_ref(), i);
+            let f_known = rng.vec(2 * i);
+            Self { base, m3, f_known, i }
+        }
+
+        /// With the prototype (default) weights: 1e4 on the position rows, P ill-conditioned.
+        pub(crate) fn prototype(rng: &mut Rng, i: usize) -> Self {
+            let mut pr = Self::random(rng, i);
+            pr.base.w = WeightDesign::default().build(2, 0.01, i).unwrap();
+            pr.base.x_w1 = rng.vec(pr.base.w.w1.states());
+            pr.base.x_w2 = rng.vec(pr.base.w.w2.states());
+            pr
+        }
+
+        pub(crate) fn inputs(&self) -> HybridInputs<'_> {
+            HybridInputs { base: self.base.inputs(), m3: self.m3.as_ref(), f_known: &self.f_known }
+        }
+
+        pub(crate) fn clone_base(&self) -> Problem {
+            let b = &self.base;
+            Problem {
+                m1: b.m1.clone(),
+                m2: b.m2.clone(),
+                lw: b.lw.clone(),
+                ltau: b.ltau.clone(),
+                w: b.w.clone(),
+                w_p: b.w_p.clone(),
+                x_w1: b.x_w1.clone(),
+                x_w2: b.x_w2.clone(),
+                v: b.v.clone(),
+            }
+        }
+
+        /// The same problem with M3 scaled by eps.
+        fn with_m3_scaled(&self, eps: f64) -> Self {
+            Self { base: self.clone_base(), m3: &self.m3 * eps, f_known: self.f_known.clone(), i: self.i }
+        }
+    }
+
+    fn max_abs(m: MatRef<'_, f64>) -> f64 {
+        let mut a = 0.0f64;
+        for c in 0..m.ncols() {
+            for r in 0..m.nrows() {
+                a = a.max(m[(r, c)].abs());
+            }
+        }
+        a
+    }
+
+    fn all(s: &HybridSolution) -> Vec<f64> {
+        s.r.iter().chain(&s.f).chain(&s.tau).copied().collect()
+    }
+
+    fn p_b(inp: &HybridInputs<'_>) -> (Mat<f64>, Mat<f64>) {
+        hinf::p_and_b(&inp.base)
+    }
+
+    /// J = |E x|^2 - gamma^2 (|r|^2 + |f|^2) at x = [players; known].
+    fn cost(e: &Mat<f64>, lay: &HybridLayout, players: &[f64], known: &[f64], gamma: f64) -> f64 {
+        let x: Vec<f64> = players.iter().chain(known).copied().collect();
+        let z = e * col(&x);
+        let zz: f64 = (0..z.nrows()).map(|k| z[(k, 0)] * z[(k, 0)]).sum();
+        let dd: f64 = players[..lay.nr + lay.nf].iter().map(|x| x * x).sum();
+        zz - gamma * gamma * dd
+    }
+
+    fn hinf_gammas(pr: &HybridProblem) -> (f64, f64) {
+        let mut ws = HinfWorkspace::new(2, 2, pr.i, pr.base.w.w1.states(), pr.base.w.w2.states());
+        ws.prepare(&pr.base.inputs()).unwrap()
+    }
+
+    #[test]
+    fn stationarity_system_from_the_cost_equals_4_17_and_4_18() {
+        let mut rng = Rng(0xA076_1D64_78BD_642F);
+        let mut worst = 0.0f64;
+        for i in 3..=5 {
+            let pr = HybridProblem::random(&mut rng, i);
+            let inp = pr.inputs();
+            let gamma = 1.7;
+            let (l1, l2, _) = hybrid_stationarity_system(&inp, gamma);
+            let (p, b) = p_b(&inp);
+            let l1b = assemble_l1_f(p.as_ref(), b.as_ref(), inp.m3, inp.base.hw2.q.as_ref(), gamma);
+            let l2b = assemble_l2_f(&inp, p.as_ref(), b.as_ref());
+            // The same products summed in another order: entrywise rounding <= (inner size) eps |A||B|,
+            // far below 1e-12 of the largest entry for these sizes.
+            let e1 = max_abs((&l1 - &l1b).as_ref()) / max_abs(l1.as_ref());
+            let e2 = max_abs((&l2 - &l2b).as_ref()) / max_abs(l2.as_ref());
+            assert!(e1 < 1e-12 && e2 < 1e-12, "i = {i}: L1f {e1:e}, L2f {e2:e}");
+            worst = worst.max(e1).max(e2);
+        }
+        println!("hybrid: E^T E blocks vs (4.17)/(4.18): worst rel diff {worst:.2e}");
+    }
+
+    #[test]
+    fn closed_form_equals_direct_solve_and_is_a_min_max_saddle() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let (mut worst, mut worst_cond) = (0.0f64, 0.0f64);
+        for i in 3..=6 {
+            for _ in 0..4 {
+                let pr = HybridProblem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let gs = hybrid_gammas(&inp).unwrap();
+                let gamma = hybrid_gamma(&gs, 1.1);
+                let cf = hybrid_closed_form(&inp, gamma).unwrap();
+                let ds = hybrid_direct_solve(&inp, gamma).unwrap();
+                let (l1, _, lay) = hybrid_stationarity_system(&inp, gamma);
+                let c1 = cond(l1.as_ref());
+                // Both solves are backward stable: forward errors ~ size cond(L1f) eps; cond < 1e5
+                // (asserted) and size < 120 give < 3e-9 worst case, ~1e-11 typically; 1e-9 per block.
+                assert!(c1 < 1e5, "cond(L1f) = {c1:e}");
+                let e_tau = rel_err(&cf.tau, &ds.tau);
+                let e_r = rel_err(&cf.r, &ds.r);
+                let e_f = rel_err(&cf.f, &ds.f);
+                assert!(e_tau < 1e-9 && e_r < 1e-9 && e_f < 1e-9, "i = {i}: tau {e_tau:e}, r {e_r:e}, f {e_f:e}");
+                worst = worst.max(e_tau).max(e_r).max(e_f);
+                worst_cond = worst_cond.max(c1);
+                // Saddle of the cost itself: J(d + dd, tau*) < J* < J(d*, tau* + dtau) for random
+                // unit perturbations (the differences are quadratic forms of size O(1) >> rounding).
+                let (e, _) = hybrid_game_matrix(&inp);
+                let known = hybrid_known_vector(&inp);
+                let x0 = all(&ds);
+                let j0 = cost(&e, &lay, &x0, &known, gamma);
+                for _ in 0..3 {
+                    let mut xd = x0.clone();
+                    for (x, d) in xd[..lay.nr + lay.nf].iter_mut().zip(rng.vec(lay.nr + lay.nf)) {
+                        *x += d;
+                    }
+                    assert!(cost(&e, &lay, &xd, &known, gamma) < j0, "not a maximum in (r, f)");
+                    let mut xt = x0.clone();
+                    for (x, d) in xt[lay.nr + lay.nf..].iter_mut().zip(rng.vec(lay.nt)) {
+                        *x += d;
+                    }
+                    assert!(cost(&e, &lay, &xt, &known, gamma) > j0, "not a minimum in tau");
+                }
+            }
+        }
+        println!("hybrid closed form vs direct solve: worst rel err {worst:.2e}, worst cond(L1f) {worst_cond:.2e}");
+    }
+
+    #[test]
+    fn closed_form_equals_direct_solve_with_prototype_weights() {
+        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
+        for i in [5, 10] {
+            let pr = HybridProblem::prototype(&mut rng, i);
+            let inp = pr.inputs();
+            let gs = hybrid_gammas(&inp).unwrap();
+            let gamma = hybrid_gamma(&gs, 1.1);
+            let cf = hybrid_closed_form(&inp, gamma).unwrap();
+            let ds = hybrid_direct_solve(&inp, gamma).unwrap();
+            let (l1, _, _) = hybrid_stationarity_system(&inp, gamma);
+            let c1 = cond(l1.as_ref());
+            let e = rel_err(&all(&cf), &all(&ds));
+            let e_tau = rel_err(&cf.tau, &ds.tau);
+            // Normwise forward error of a backward-stable solve <= c size eps cond(L1f), c = 10 for the max norm.
+            let bound = 10.0 * l1.nrows() as f64 * f64::EPSILON * c1;
+            println!(
+                "hybrid, prototype weights, i = {i}: gamma_min_f {:.4e}, sqrt(lmax P) {:.4e}, sigma(H2 M3) {:.4e}, \
+                 cond(L1f) {c1:.2e}, rel err all {e:.2e}, tau {e_tau:.2e}, bound {bound:.2e}",
+                gs.gamma_min_f, gs.sqrt_lambda_max_p, gs.sigma_max_h2m3
+            );
+            assert!(e < bound && e_tau < bound);
+            // How much the worst-case force changes the law with these weights: sigma_max(H2 M3) is
+            // ~1e-4 of gamma, so Q~2f = Q2 (1 + O(sigma^2 / gamma^2)). Against the impedance law with
+            // the same known force (no force player) and against hinf with no force at all.
+            let imp = ImpedanceInputs { base: inp.base, m3: inp.m3, f: inp.f_known };
+            let t_imp = impedance_closed_form(&imp, gamma).unwrap().tau;
+            let d_imp = rel_err(&cf.tau, &t_imp);
+            let mut th = HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
+            th.base.v = pr.base.v.clone();
+            let t0 = hybrid_closed_form(&th.inputs(), gamma).unwrap().tau;
+            let (_, t_h) = hinf::closed_form(&th.inputs().base, gamma).unwrap();
+            let d_h = rel_err(&t0, &t_h);
+            let ratio = (gs.sigma_max_h2m3 / gamma).powi(2);
+            println!(
+                "  hybrid vs impedance (same f_known): {d_imp:.2e}; hybrid (f_known = 0) vs hinf: {d_h:.2e}; (sigma(H2 M3)/gamma)^2 = {ratio:.2e}"
+            );
+            assert!(d_imp < 1e3 * ratio && d_h < 1e3 * ratio);
+        }
+    }
+
+    /// (4.2) exactly as printed (v = 0, f_m = 0), with P^-1 and Q2^-1: needs well-conditioned P.
+    fn tau_4_2_literal(inp: &HybridInputs<'_>, gamma: f64) -> Vec<f64> {
+        let bi = &inp.base;
+        let (p, b) = p_b(inp);
+        let g2 = gamma * gamma;
+        let (nr, nt) = (p.nrows(), b.ncols());
+        let ir = identity(nr);
+        let it = identity(nt);
+        let q2 = bi.hw2.q.as_ref();
+        let m3 = inp.m3;
+        let pinv = p.partial_piv_lu().solve(&ir);
+        let qt1 = (&pinv - (1.0 / g2) * &ir).partial_piv_lu().solve(&ir);
+        let q2inv = q2.partial_piv_lu().solve(&it);
+        let qt2f = (&q2inv - (1.0 / g2) * (m3 * m3.transpose())).partial_piv_lu().solve(&it);
+        let lhs = b.transpose() * &qt1 * &b + &qt2f;
+        let k_wp = b.transpose() * &qt1 * bi.m1 * bi.lw;
+        let k_x1 = -(b.transpose() * ((1.0 / g2) * &qt1 + &ir) * bi.m2.transpose() * bi.hw1.h_t_gamma.as_ref());
+        let k_x2 = (&it + (1.0 / g2) * &qt2f * m3 * m3.transpose()) * bi.hw2.h_t_gamma.as_ref();
+        let rhs = &k_wp * col(bi.w_p) + &k_x1 * col(bi.x_w1) + &k_x2 * col(bi.x_w2);
+        to_vec((-lhs.partial_piv_lu().solve(&rhs)).as_ref())
+    }
+
+    #[test]
+    fn closed_form_is_4_2_as_printed_without_the_known_columns() {
+        let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+        let mut worst = 0.0f64;
+        for i in 3..=5 {
+            for _ in 0..3 {
+                let mut pr = HybridProblem::random(&mut rng, i);
+                pr.base.v.fill(0.0);
+                pr.f_known.fill(0.0);
+                let inp = pr.inputs();
+                let gamma = hybrid_gamma(&hybrid_gammas(&inp).unwrap(), 1.1);
+                let (p, _) = p_b(&inp);
+                let cp = cond(p.as_ref());
+                // (4.2) inverts P, Q2 and (P^-1 - g^-2 I): rounding ~ cond(P)^2 eps at worst;
+                // cond(P) < 1e4 (asserted) keeps that below 2e-8; 1e-7.
+                assert!(cp < 1e4, "cond(P) = {cp:e}");
+                let lit = tau_4_2_literal(&inp, gamma);
+                let cf = hybrid_closed_form(&inp, gamma).unwrap();
+                let e = rel_err(&cf.tau, &lit);
+                assert!(e < 1e-7, "i = {i}: (4.2) literal vs closed form {e:e}");
+                worst = worst.max(e);
+            }
+        }
+        println!("hybrid closed form vs (4.2) as printed: worst rel diff {worst:.2e}");
+    }
+
+    #[test]
+    fn saddle_inertia_around_gamma_min_f() {
+        let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+        let mut proto = Vec::new();
+        for i in [3, 5] {
+            proto.push((i, HybridProblem::prototype(&mut rng, i)));
+        }
+        let mut problems: Vec<(usize, HybridProblem)> = Vec::new();
+        for i in 3..=5 {
+            for _ in 0..3 {
+                problems.push((i, HybridProblem::random(&mut rng, i)));
+            }
+        }
+        problems.extend(proto);
+        for (i, pr) in problems {
+            let inp = pr.inputs();
+            let gs = hybrid_gammas(&inp).unwrap();
+            let (gmin, bound) = (gs.gamma_min_f, gs.min_max_bound());
+            let lay = hybrid_layout(&inp);
+            let (nd, nt) = (lay.nr + lay.nf, lay.nt);
+            // (I - Pi_t) is a projector: gamma_min_f <= sigma_max(G_d); 1e-12 covers both SVDs.
+            assert!(gmin <= bound * (1.0 + 1e-12), "{gmin} > {bound}");
+            let g2 = gmin * gmin;
+            let above = hybrid_saddle_inertia(&inp, 1.01 * gmin);
+            let below = hybrid_saddle_inertia(&inp, 0.99 * gmin);
+            // schur_max = gamma_min_f^2 - gamma^2 exactly: -0.0201 / +0.0199 gamma_min_f^2. Its rounding
+            // is ~ eps ||P|| cond(A3) relative to g2; 1e-6 with cond(A3) printed (< 1e8 here).
+            let (p, b) = p_b(&inp);
+            let ca3 = cond((b.transpose() * &p * &b + inp.base.hw2.q.as_ref()).as_ref());
+            let tol = (1e-6f64).max(1e2 * f64::EPSILON * ca3);
+            assert!(((above.schur_max / g2) + 0.0201).abs() < tol, "i = {i}: {above:?}, cond(A3) {ca3:e}");
+            assert!(((below.schur_max / g2) - 0.0199).abs() < tol, "i = {i}: {below:?}, cond(A3) {ca3:e}");
+            assert!(above.a3_min > 0.0 && below.a3_min > 0.0);
+            // Lemma 3.5 one block at a time: the f-block condition and (4.21) hold above ...
+            assert!(above.f_schur_max < 0.0 && above.r_schur_max < 0.0, "{above:?}");
+            // ... and one of them fails below.
+            assert!(below.f_schur_max > 0.0 || below.r_schur_max > 0.0, "{below:?}");
+            // Inertia of L1f (Haynsworth): nt positive, nd negative above; one more positive below.
+            assert_eq!((above.l1_positive, above.l1_negative), (nt, nd), "{above:?}");
+            assert!(below.l1_positive > nt, "{below:?}");
+            assert!(above.l1_min_rel > 1e-14 && below.l1_min_rel > 1e-14, "{above:?} {below:?}");
+            // The true min-max saddle at hybrid_gamma: every condition.
+            let gamma = hybrid_gamma(&gs, 1.1);
+            let mm = hybrid_saddle_inertia(&inp, gamma);
+            assert!(mm.disturbance_max < 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0 && mm.torque_min > 0.0, "{mm:?}");
+            assert_eq!((mm.l1_positive, mm.l1_negative), (nt, nd));
+            // Between gamma_min_f and the min-max bound only the max-min point: the closed form refuses it,
+            // the direct solve returns it.
+            if 1.01 * gmin < bound * (1.0 - 1e-9) {
+                assert!(above.disturbance_max > 0.0);
+                assert!(matches!(hybrid_closed_form(&inp, 1.01 * gmin), Err(HinfError::NotPositiveDefinite { .. })));
+                hybrid_direct_solve(&inp, 1.01 * gmin).unwrap();
+            }
+            // The hinf bound gamma_min is not enough for the hybrid game: just above it, below gamma_min_f,
+            // the [r; f] block after eliminating tau is indefinite.
+            let (gmin_h, _) = hinf_gammas(&pr);
+            if gmin > gmin_h * (1.0 + 1e-6) {
+                let mid = (gmin * gmin_h).sqrt();
+                let at = hybrid_saddle_inertia(&inp, mid);
+                assert!(at.schur_max > 0.0 && at.l1_positive > nt, "{at:?}");
+            }
+            println!(
+                "i = {i}: gamma_min {gmin_h:.5e}, gamma_min_f {gmin:.5e}, min-max bound {bound:.4e}, schur@1.01 {:.4e} g2, \
+                 schur@0.99 {:.4e} g2, L1f inertia above ({}, {}), below ({}, {}), cond(A3) {ca3:.1e}",
+                above.schur_max / g2,
+                below.schur_max / g2,
+                above.l1_positive,
+                above.l1_negative,
+                below.l1_positive,
+                below.l1_negative
+            );
+        }
+    }
+
+    /// The robust problem with W3 = 0 and W4 with H4 = Ltau M3, Gamma4 = 0 (tau' = tau + M3 f).
+    fn as_robust(pr: &HybridProblem) -> (HorizonWeight, HorizonWeight) {
+        let nt = pr.base.ltau.ncols();
+        let hw3 = zero_horizon_weight(2, 2, 0, pr.i);
+        let h4 = &pr.base.ltau * &pr.m3;
+        let hw4 = HorizonWeight {
+            horizon: pr.i,
+            q: h4.transpose() * &h4,
+            h: h4,
+            gamma: Mat::zeros(3 * nt, 0),
+            h_t_gamma: Mat::zeros(pr.m3.ncols(), 0),
+        };
+        (hw3, hw4)
+    }
+
+    #[test]
+    fn proposition_4_1_gamma_min_f_exceeds_gamma_min_and_equals_4_3() {
+        let mut rng = Rng(0x0123_4567_89AB_CDEF);
+        let (mut min_gap, mut worst_lit, mut worst_rob) = (f64::INFINITY, 0.0f64, 0.0f64);
+        for i in 3..=5 {
+            for _ in 0..4 {
+                let pr = HybridProblem::random(&mut rng, i);
+                let inp = pr.inputs();
+                let gs = hybrid_gammas(&inp).unwrap();
+                let (gmin, smax_p) = hinf_gammas(&pr);
+                // Proposition 4.1 (4.35), strictly.
+                let gap = gs.gamma_min_f / gmin - 1.0;
+                assert!(gap > 1e-6, "i = {i}: gamma_min_f {} vs gamma_min {gmin}", gs.gamma_min_f);
+                min_gap = min_gap.min(gap);
+                // The same sqrt(lambda_max P) as hinf.rs (both sigma_max(H1 M2)).
+                assert!((gs.sqrt_lambda_max_p - smax_p).abs() < 1e-13 * smax_p);
+                // (4.3) as printed (with P^-1): rounding ~ cond(P) eps; cond(P) < 1e6 asserted, 1e-8.
+                let (p, b) = p_b(&inp);
+                let cp = cond(p.as_ref());
+                assert!(cp < 1e6, "cond(P) = {cp:e}");
+                let lit = gamma_min_f_literal(p.as_ref(), b.as_ref(), inp.m3, inp.base.hw2.q.as_ref());
+                let el = (lit - gs.gamma_min_f).abs() / lit;
+                assert!(el < 1e-8, "i = {i}: safe {} vs (4.3) {lit}: {el:e}", gs.gamma_min_f);
+                worst_lit = worst_lit.max(el);
+                // = gamma_min_Delta (3.94) of the robust law with W3 = 0, H4 = Ltau M3 (another factorization:
+                // Cholesky of I + K K^T instead of QR; both ~ cond eps, 1e-9).
+                let (hw3, hw4) = as_robust(&pr);
+                let rin = RobustInputs { base: pr.base.inputs(), hw3: &hw3, hw4: &hw4, x_w3: &[], x_w4: &[] };
+                let gd = robust::gamma_min_delta(&rin).unwrap();
+                let er = (gd.gamma_min_delta - gs.gamma_min_f).abs() / gs.gamma_min_f;
+                assert!(er < 1e-9, "i = {i}: robust {} vs hybrid {}: {er:e}", gd.gamma_min_delta, gs.gamma_min_f);
+                worst_rob = worst_rob.max(er);
+                // The limit: M3 -> 0 gives gamma_min, approached quadratically (M3 M3^T ~ eps^2).
+                let g0 = hybrid_gammas(&pr.with_m3_scaled(0.0).inputs()).unwrap();
+                assert!((g0.gamma_min_f - gmin).abs() < 1e-10 * gmin, "{} vs {gmin}", g0.gamma_min_f);
+                assert_eq!(g0.sigma_max_h2m3, 0.0);
+                let gaps: Vec<f64> = [1e-1, 1e-2]
+                    .iter()
+                    .map(|&eps| hybrid_gammas(&pr.with_m3_scaled(eps).inputs()).unwrap().gamma_min_f / gmin - 1.0)
+                    .collect();
+                let q = gaps[0] / gaps[1];
+                assert!(gaps[1] > 0.0 && (q - 100.0).abs() < 20.0, "gaps {gaps:?}");
+                println!(
+                    "i = {i}: gamma_min {gmin:.6e}, gamma_min_f {:.6e} (+{:.3}%), (4.3) rel diff {el:.1e}, robust (3.94) rel diff {er:.1e}, \
+                     gap at eps = 1e-1/1e-2: {gaps:?}",
+                    gs.gamma_min_f,
+                    100.0 * gap
+                );
+            }
+        }
+        for i in [5, 10] {
+            let pr = HybridProblem::prototype(&mut rng, i);
+            let gs = hybrid_gammas(&pr.inputs()).unwrap();
+            let (gmin, _) = hinf_gammas(&pr);
+            assert!(gs.gamma_min_f >= gmin * (1.0 - 1e-12));
+            println!(
+                "prototype weights, i = {i}: gamma_min {gmin:.8e}, gamma_min_f {:.8e} (rel gap {:.2e})",
+                gs.gamma_min_f,
+                gs.gamma_min_f / gmin - 1.0
+            );
+        }
+        println!(
+            "Proposition 4.1: smallest relative gap {min_gap:.3e}; safe vs (4.3) worst {worst_lit:.2e}; vs robust (3.94) worst {worst_rob:.2e}"
+        );
+    }
+
+    #[test]
+    fn without_force_terms_the_hybrid_law_is_the_hinf_law() {
+        let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+        let mut worst = 0.0f64;
+        for i in 3..=5 {
+            for _ in 0..3 {
+                // M3 = 0 (f_known kept nonzero: it must drop out too).
+                let pr = HybridProblem::random(&mut rng, i).with_m3_scaled(0.0);
+                let inp = pr.inputs();
+                let gs = hybrid_gammas(&inp).unwrap();
+                let gamma = hybrid_gamma(&gs, 1.1);
+                let (r_h, tau_h) = hinf::closed_form(&inp.base, gamma).unwrap();
+                let (r_hd, tau_hd) = hinf::direct_solve(&inp.base, gamma);
+                let cf = hybrid_closed_form(&inp, gamma).unwrap();
+                let ds = hybrid_direct_solve(&inp, gamma).unwrap();
+                let (p, b) = p_b(&inp);
+                let c1 = cond(hinf::assemble_l1(p.as_ref(), b.as_ref(), inp.base.hw2.q.as_ref(), gamma).as_ref());
+                assert!(c1 < 1e5, "cond(L1) = {c1:e}");
+                let errs = [rel_err(&cf.tau, &tau_h), rel_err(&cf.r, &r_h), rel_err(&ds.tau, &tau_hd), rel_err(&ds.r, &r_hd)];
+                assert!(errs.iter().all(|&e| e < 1e-9), "i = {i}: {errs:?}");
+                // f decouples: its block is -gamma^2 I with a zero right-hand side.
+                assert!(cf.f.iter().all(|&x| x == 0.0), "{:?}", cf.f);
+                let fmax = ds.f.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                assert!(fmax == 0.0, "f = {fmax:e}");
+                worst = errs.iter().fold(worst, |m, &e| m.max(e));
+            }
+        }
+        println!("hybrid with M3 = 0 vs hinf: worst rel err {worst:.2e}");
+    }
+
+    /// E of the alpha-scaled game (4.53)-(4.54): z2 = H2 (tau + alpha M3 (f + f_m)) + Gamma2 x_w2, z1 with
+    /// the reference scaled by beta (Corollary 4.1): R (beta r + v_beta - M1 yhat); the penalty is
+    /// gamma^2 (beta^2 |r|^2 + alpha^2 |f|^2) when `penalize_scaled`, else gamma^2 (|r|^2 + |f|^2).
+    fn scaled_direct_solve(inp: &HybridInputs<'_>, alpha: f64, beta: f64, gamma: f64, penalize_scaled: bool) -> HybridSolution {
+        let (mut e, lay) = hybrid_game_matrix(inp);
+        let (nr, nf) = (lay.nr, lay.nf);
+        let c_fm = lay.players() + lay.known() - nf;
+        for c in (nr..nr + nf).chain(c_fm..c_fm + nf) {
+            for rr in 0..e.nrows() {
+                e[(rr, c)] *= alpha;
+            }
+        }
+        for c in 0..nr {
+            for rr in 0..e.nrows() {
+                e[(rr, c)] *= beta;
+            }
+        }
+        let mut m = e.transpose() * &e;
+        let (wr, wf) = if penalize_scaled { (beta * beta, alpha * alpha) } else { (1.0, 1.0) };
+        for k in 0..nr {
+            m[(k, k)] -= gamma * gamma * wr;
+        }
+        for k in nr..nr + nf {
+            m[(k, k)] -= gamma * gamma * wf;
+        }
+        let np = lay.players();
+        let l1 = m.as_ref().submatrix(0, 0, np, np).to_owned();
+        let l2 = m.as_ref().submatrix(0, np, np, lay.known()).to_owned();
+        let sol = l1.partial_piv_lu().solve(-(&l2 * col(&hybrid_known_vector(inp))));
+        HybridSolution {
+            r: to_vec(sol.as_ref().subrows(0, nr)),
+            f: to_vec(sol.as_ref().subrows(nr, nf)),
+            tau: to_vec(sol.as_ref().subrows(nr + nf, lay.nt)),
+        }
+    }
+
+    /// gamma_min of the scaled game from its Hessian: the largest gamma where the [r; f] block after
+    /// eliminating tau is singular, i.e. sqrt(lambda_max(W^-1 S W^-1)), S that block at gamma = 0 and
+    /// W = diag(beta I, alpha I) the penalty scaling (the generalized eigenproblem S x = g^2 W^2 x).
+    fn scaled_gamma_min(inp: &HybridInputs<'_>, alpha: f64, beta: f64, penalize_scaled: bool) -> f64 {
+        let (p, b) = p_b(inp);
+        let m3 = inp.m3 * alpha;
+        let l1 = assemble_l1_f(p.as_ref(), b.as_ref(), m3.as_ref(), inp.base.hw2.q.as_ref(), 0.0);
+        let (nr, nf) = (p.nrows(), inp.m3.ncols());
+        let nd = nr + nf;
+        let mut l1 = l1;
+        // Scale the r rows and columns by beta (the P blocks carry beta^2, the cross blocks beta).
+        for k in 0..nr {
+            for c in 0..l1.ncols() {
+                l1[(k, c)] *= beta;
+            }
+            for rr in 0..l1.nrows() {
+                l1[(rr, k)] *= beta;
+            }
+        }
+        let add = l1.as_ref().submatrix(0, 0, nd, nd).to_owned();
+        let a2 = l1.as_ref().submatrix(0, nd, nd, b.ncols()).to_owned();
+        let af = l1.as_ref().submatrix(nd, nd, b.ncols(), b.ncols()).to_owned();
+        let mut s = &add - &a2 * af.partial_piv_lu().solve(a2.transpose().to_owned());
+        if penalize_scaled {
+            for k in 0..nd {
+                let wk = if k < nr { beta } else { alpha };
+                for c in 0..nd {
+                    s[(k, c)] /= wk;
+                    s[(c, k)] /= wk;
+                }
+            }
+        }
+        sym_eigs(s.as_ref()).last().unwrap().sqrt()
+    }
+
+    #[test]
+    fn theorem_4_3_and_corollary_4_1_scaling() {
+        let mut rng = Rng(0x6C62_272E_07BB_0142);
+        let (mut worst_inv, mut worst_known, mut worst_g) = (0.0f64, 0.0f64, 0.0f64);
+        for i in [3, 4, 5] {
+            let pr = HybridProblem::random(&mut rng, i);
+            let gs = hybrid_gammas(&pr.inputs()).unwrap();
+            let gamma = hybrid_gamma(&gs, 1.1);
+            // The thesis' information pattern: no known force, and the reference only through x_w1
+            // (v = 0: thesis N1, no preview).
+            let mut th = HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
+            th.base.v.fill(0.0);
+            let inp = th.inputs();
+            let base = hybrid_direct_solve(&inp, gamma).unwrap();
+            let g_base = scaled_gamma_min(&inp, 1.0, 1.0, true);
+            // The Hessian-based gamma_min of the unscaled game is gamma_min_f (sanity of the helper).
+            assert!((g_base - gs.gamma_min_f).abs() < 1e-8 * gs.gamma_min_f, "{g_base} vs {}", gs.gamma_min_f);
+            for alpha in [0.1, 0.5, 2.0, 10.0] {
+                for beta in [1.0, 0.5, 3.0] {
+                    // Theorem 4.3 (beta = 1) and Corollary 4.1 (beta != 1): with the penalty of (4.53) on the
+                    // scaled signals, gamma_min, tau and r_wc are unchanged, the worst-case signals scale by
+                    // 1/alpha, 1/beta.
+                    let s = scaled_direct_solve(&inp, alpha, beta, gamma, true);
+                    let g_s = scaled_gamma_min(&inp, alpha, beta, true);
+                    let e_t = rel_err(&s.tau, &base.tau);
+                    let r_scaled: Vec<f64> = s.r.iter().map(|x| x * beta).collect();
+                    let f_scaled: Vec<f64> = s.f.iter().map(|x| x * alpha).collect();
+                    let e_r = rel_err(&r_scaled, &base.r);
+                    let e_f = rel_err(&f_scaled, &base.f);
+                    let e_g = (g_s - g_base).abs() / g_base;
+                    // Same linear system up to a diagonal scaling of rows and columns: ~ cond eps (cond < 1e5).
+                    assert!(e_t < 1e-9 && e_r < 1e-9 && e_f < 1e-9, "alpha {alpha} beta {beta}: tau {e_t:e} r {e_r:e} f {e_f:e}");
+                    assert!(e_g < 1e-8, "alpha {alpha} beta {beta}: gamma_min {g_s} vs {g_base}");
+                    worst_inv = worst_inv.max(e_t).max(e_r).max(e_f);
+                    worst_g = worst_g.max(e_g);
+                }
+                // Without the alpha^2 of (4.53) (penalty on the unscaled force) gamma_min_f does change:
+                // it is gamma_min_f of alpha M3.
+                let g_u = scaled_gamma_min(&inp, alpha, 1.0, false);
+                let g_alpha_m3 = hybrid_gammas(&th.with_m3_scaled(alpha).inputs()).unwrap().gamma_min_f;
+                assert!((g_u - g_alpha_m3).abs() < 1e-8 * g_alpha_m3, "{g_u} vs {g_alpha_m3}");
+                assert!((g_u - g_base).abs() > 1e-6 * g_base, "alpha = {alpha}: unscaled penalty left gamma_min_f at {g_u}");
+                println!(
+                    "i = {i}, alpha = {alpha}: gamma_min_f {g_base:.6e} unchanged with the (4.53) penalty; with gamma^2 |f|^2 instead: {g_u:.6e}"
+                );
+            }
+            // The working formulation: the known columns carry the scale. The alpha-game with known force
+            // f_m (entering as alpha f_m) and reference beta r_known has the law's torque at
+            // f_known = alpha f_m and v = beta r_known - c.
+            let (alpha, beta) = (2.5, 0.7);
+            let r_known = rng.vec(6 * i);
+            let c = rng.vec(6);
+            let c_t = hold_force(&c, i); // tile(c)
+            let mut wf = HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i };
+            // Scaled game: z1 = R(beta (r + r_known) - c - ..): its known column is beta r_known - c, entered unscaled.
+            wf.base.v = r_known.iter().zip(&c_t).map(|(r, c)| beta * r - c).collect();
+            let s = scaled_direct_solve(&wf.inputs(), alpha, beta, gamma, true);
+            let mut law = HybridProblem { base: wf.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.iter().map(|f| alpha * f).collect(), i };
+            law.base.v = wf.base.v.clone();
+            // scaled_direct_solve multiplies the f_m column by alpha; the law gets alpha f_m as its input.
+            let l = hybrid_closed_form(&law.inputs(), gamma).unwrap();
+            let e_k = rel_err(&s.tau, &l.tau);
+            assert!(e_k < 1e-9, "known columns: {e_k:e}");
+            // ... and that torque differs from the alpha = 1 one: the torque depends on alpha through f_m.
+            let one = hybrid_closed_form(&HybridProblem { base: wf.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i }.inputs(), gamma).unwrap();
+            let moved = rel_err(&l.tau, &one.tau);
+            assert!(moved > 1e-6, "alpha had no effect on the torque through f_m: {moved:e}");
+            worst_known = worst_known.max(e_k);
+            println!("i = {i}: working formulation, alpha = {alpha}: tau(alpha game) vs law(f_known = alpha f_m) {e_k:.2e}; vs law(f_m) {moved:.2e}");
+        }
+        println!(
+            "Theorem 4.3 / Corollary 4.1: worst rel diff of tau, beta r_wc, alpha f_wc {worst_inv:.2e}, of gamma_min {worst_g:.2e}; \
+             known columns carry the scale: worst {worst_known:.2e}"
+        );
+    }
+
+    #[test]
+    fn theorem_4_3_alpha_acts_only_through_the_weight_state_update() {
+        // A closed run of the law for a few samples with a constant measured force, thesis information
+        // pattern (f_known = 0): the W2 state is driven by tau + alpha J^T f (w2_input). Scaling by alpha
+        // is the same as feeding the force alpha f with alpha = 1 (identical torques), and differs from
+        // alpha = 1 with f (the weight-state update is what alpha changes).
+        let mut rng = Rng(0x1405_7B7E_F767_814F);
+        let i = 4;
+        let mut pr = HybridProblem::random(&mut rng, i);
+        pr.f_known.fill(0.0);
+        let j = jacobian_of(&pr.base);
+        let f = [3.0, -1.5];
+        let alpha = 0.4;
+        let w2 = pr.base.w.w2.clone();
+        let gamma = hybrid_gamma(&hybrid_gammas(&pr.inputs()).unwrap(), 1.1);
+        let run = |alpha: f64, f: [f64; 2]| -> Vec<Vec<f64>> {
+            let mut x_w2 = pr.base.x_w2.clone();
+            let mut taus = Vec::new();
+            for _ in 0..5 {
+                let mut base = pr.clone_base();
+                base.x_w2 = x_w2.clone();
+                let h = HybridProblem { base, m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
+                let sol = hybrid_closed_form(&h.inputs(), gamma).unwrap();
+                let tau = sol.tau[..2].to_vec();
+                let mut u = [0.0; 2];
+                w2_input(&tau, j.as_ref(), &f, alpha, &mut u);
+                let mut st = w2.zero_state();
+                st.x.copy_from_slice(&x_w2);
+                let mut z = [0.0; 2];
+                w2.step(&mut st, &u, &mut z);
+                x_w2 = st.x.clone();
+                taus.push(tau);
+            }
+            taus
+        };
+        let a = run(alpha, f);
+        let b = run(1.0, [alpha * f[0], alpha * f[1]]);
+        let c = run(1.0, f);
+        // Same floating-point operations up to alpha * (J^T f) vs J^T (alpha f): rounding only.
+        let d_ab = a.iter().zip(&b).map(|(x, y)| rel_err(x, y)).fold(0.0f64, f64::max);
+        let d_ac = a.iter().zip(&c).map(|(x, y)| rel_err(x, y)).fold(0.0f64, f64::max);
+        assert!(d_ab < 1e-12, "{d_ab:e}");
+        // The first sample is the same (x_w2 not yet affected), later ones differ.
+        assert_eq!(a[0], c[0]);
+        assert!(d_ac > 1e-6, "{d_ac:e}");
+        println!("alpha = {alpha}: torques of (alpha, f) vs (1, alpha f): {d_ab:.1e}; vs (1, f): {d_ac:.2e} (from sample 2 on)");
+    }
+
+    #[test]
+    fn force_helpers() {
+        let mut f = [0.0; 3];
+        force_disturbance(&[5.0, 1.0, -2.0], &[3.0, 2.0, -3.0], &mut f);
+        assert_eq!(f, [2.0, 0.0, 1.0]);
+        let j = Mat::from_fn(2, 3, |r, c| (r * 3 + c) as f64 + 1.0); // [1 2 3; 4 5 6]
+        let mut u = [0.0; 3];
+        w2_input(&[1.0, 1.0, 1.0], j.as_ref(), &[1.0, -1.0], 2.0, &mut u);
+        assert_eq!(u, [1.0 - 6.0, 1.0 - 6.0, 1.0 - 6.0]);
+        let m3 = m3_from_jacobian(j.as_ref(), 2);
+        assert_eq!(m3.shape(), (6, 4));
+        assert_eq!(m3[(1, 0)], 2.0);
+        assert_eq!(m3[(3 + 2, 2 + 1)], 6.0);
+        assert_eq!(m3[(0, 2)], 0.0);
+        assert_eq!(hold_force(&[1.0, 2.0], 3), vec![1.0, 2.0, 1.0, 2.0, 1.0, 2.0]);
+    }
+}
