@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{32a58dc5-5c03-4b3a-4237-454ed57cd9df}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{510f5a52-eec2-1a72-2f1b-3deeeb8d019b}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -124,11 +124,11 @@
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
     <!-- index 15 -->
-    <ScalarVariable name="f[1]" valueReference="14" description="Measured end-effector force" causality="input" variability="continuous">
+    <ScalarVariable name="f[1]" valueReference="14" description="Measured contact force: the force the environment exerts on the end-effector (the plant&apos;s f); the laws use f_e = -f" causality="input" variability="continuous">
       <Real unit="N" start="0.0"/>
     </ScalarVariable>
     <!-- index 16 -->
-    <ScalarVariable name="f[2]" valueReference="15" description="Measured end-effector force" causality="input" variability="continuous">
+    <ScalarVariable name="f[2]" valueReference="15" description="Measured contact force: the force the environment exerts on the end-effector (the plant&apos;s f); the laws use f_e = -f" causality="input" variability="continuous">
       <Real unit="N" start="0.0"/>
     </ScalarVariable>
     <!-- index 17 -->
@@ -414,6 +414,26 @@
     <!-- index 87 -->
     <ScalarVariable name="w4_gains[3]" valueReference="86" description="Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)" causality="parameter" variability="fixed">
       <Real start="0.1" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 88 -->
+    <ScalarVariable name="f_desired[1]" valueReference="87" description="Hybrid law: the force f_d the end-effector should exert on the environment (4.1)" causality="parameter" variability="fixed">
+      <Real unit="N" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 89 -->
+    <ScalarVariable name="f_desired[2]" valueReference="88" description="Hybrid law: the force f_d the end-effector should exert on the environment (4.1)" causality="parameter" variability="fixed">
+      <Real unit="N" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 90 -->
+    <ScalarVariable name="force_scale" valueReference="89" description="alpha of Theorem 4.3 / Corollary 4.2: scale of the measured force (hybrid, impedance); &gt; 0" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 91 -->
+    <ScalarVariable name="reference_scale" valueReference="90" description="beta of Corollary 4.1: scale of the reference before the law sees it; &gt; 0" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 92 -->
+    <ScalarVariable name="bias_removal" valueReference="91" description="Joint-torque feedback (Proposition 5.1) on top of hinf, h2, robust or hybrid: W2 fed tau_g (5.7); implied by law = bias_removal; refused with impedance" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

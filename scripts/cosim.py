@@ -154,7 +154,7 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
             s.fmu.exitInitializationMode()
 
         n = int(round(duration / dt))
-        rec = {k: [] for k in ("t", "y", "r", "tau", "x_ee", "diag", "mode_rank", "status")}
+        rec = {k: [] for k in ("t", "y", "r", "tau", "x_ee", "f", "diag", "mode_rank", "status")}
         plant_failure = None
         for k in range(n):
             t = k * dt
@@ -164,6 +164,7 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
             rec["r"].append(r)
             rec["tau"].append(tau)
             rec["x_ee"].append(plant.fmu.getReal(vr_xee))
+            rec["f"].append(plant.fmu.getReal(vr_f_p))
             rec["diag"].append(controller.fmu.getReal(vr_diag))
             rec["mode_rank"].append(controller.fmu.getInteger(vr_int))
             if before_step is not None:

@@ -30,8 +30,39 @@ THESIS = {"n1_form": 2, "reference_preview": 1, "gamma_rule": 2}   # the thesis'
 LOADS = {"load_time": T_EXC}
 
 
-def reference(kind, t_start):
-    return {"circle": circle_reference, "bang": bang_sine_reference}[kind](XC, t_start=t_start)
+GRAVITY = {"gravity": 9.81}
+WALL = {"wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0, "wall_offset": float(XC[0]) + 0.02,
+        "wall_stiffness": 1e3, "wall_damping": 50.0}
+
+
+def reference(kind, t_start, centre=XC):
+    if kind == "wall":
+        return wall_reference(centre, t_start)
+    return {"circle": circle_reference, "bang": bang_sine_reference}[kind](centre, t_start=t_start)
+
+
+def wall_reference(centre, t_start, depth=0.05, period=4.0, amplitude=0.05):
+    """x: a 2 s ramp of `depth` towards +x (the wall is 2 cm in front of the centre, so the
+    reference ends 3 cm behind it), y: a sine of `amplitude` along the wall from t_start + 2 s."""
+    c = np.asarray(centre, float)
+    w = 2 * np.pi / period
+
+    def r(t):
+        s = t - t_start
+        ramp = min(max(s / 2.0, 0.0), 1.0)
+        ty = max(s - 2.0, 0.0)
+        on = 1.0 if s > 2.0 else 0.0
+        return np.array([c[0] + depth * ramp, c[1] + amplitude * np.sin(w * ty),
+                         depth / 2.0 if 0.0 < s < 2.0 else 0.0, on * amplitude * w * np.cos(w * ty),
+                         0.0, -on * amplitude * w * w * np.sin(w * ty)])
+    return r
+
+
+def rest_position(dt, cparams, pparams):
+    """Where the excitation leaves the end-effector at t = 11 s (gravity makes the arm sag
+    under the joint hold): the centre of the references of the gravity scenarios."""
+    run = cosimulate(T_EXC, dt, controller_params=cparams, plant_params=pparams)
+    return run["x_ee"][-1]
 
 
 # (key, label, reference kind, dt, controller parameters, plant parameters)
@@ -51,6 +82,17 @@ CONTROLLER_CASES = [
     ("hinf_bang_load2", "hinf, m2 x2 at the switch to control", "bang", 0.01, {}, {**LOADS, "load_factor": 2.0}),
     ("hinf_circle_load3", "hinf, m2 x3 at the switch to control", "circle", 0.01, {}, {**LOADS, "load_factor": 3.0}),
     ("hinf_bang_load3", "hinf, m2 x3 at the switch to control", "bang", 0.01, {}, {**LOADS, "load_factor": 3.0}),
+    ("gravity_hinf_circle", "hinf, gravity on", "circle", 0.01, {}, GRAVITY),
+    ("gravity_bias_circle", "bias_removal, gravity on", "circle", 0.01, {"law": 6}, GRAVITY),
+    ("gravity_hinf_bang", "hinf, gravity on", "bang", 0.01, {}, GRAVITY),
+    ("gravity_bias_bang", "bias_removal, gravity on", "bang", 0.01, {"law": 6}, GRAVITY),
+    ("hybrid_circle", "hybrid, free space", "circle", 0.01, {"law": 4}, {}),
+    ("impedance_circle", "impedance, free space", "circle", 0.01, {"law": 5}, {}),
+    ("wall_hinf", "hinf, wall 1e3 N/m", "wall", 0.01, {}, WALL),
+    ("wall_hybrid", "hybrid, f_d = 10 N, wall 1e3 N/m", "wall", 0.01, {"law": 4, "f_desired[1]": 10.0}, WALL),
+    ("wall_impedance", "impedance, wall 1e3 N/m", "wall", 0.01, {"law": 5}, WALL),
+    ("wall_impedance_a100", "impedance, force_scale 100, wall 1e3 N/m", "wall", 0.01, {"law": 5, "force_scale": 100.0}, WALL),
+    ("wall_hinf_stiff", "hinf, wall 1e4 N/m", "wall", 0.01, {}, {**WALL, "wall_stiffness": 1e4}),
     ("thesis_circle", "hinf as the thesis writes it", "circle", 0.01, THESIS, {}),
     ("thesis_bang", "hinf as the thesis writes it", "bang", 0.01, THESIS, {}),
     ("h2_thesis_circle", "h2 as the thesis writes it (3.65)", "circle", 0.01, {**THESIS, "law": 2}, {}),
@@ -81,8 +123,9 @@ BASELINE_CASES = [
 
 def run_controller_case(case):
     key, label, kind, dt, cparams, pparams = case
+    centre = rest_position(dt, cparams, pparams) if pparams.get("gravity", 0.0) else XC
     run = cosimulate(T_EXC + T_CTRL, dt, controller_params=cparams, plant_params=pparams,
-                     reference=reference(kind, T_EXC))
+                     reference=reference(kind, T_EXC, centre))
     m = metrics(run, t0=T_EXC, settled=2.0 if kind == "bang" else None)
     control = run["t"] >= T_EXC - 1e-9
     if run["plant_failure"] is not None:
@@ -93,6 +136,15 @@ def run_controller_case(case):
     late = run["t"] >= T_EXC + 2.0
     e = np.linalg.norm(run["r"][late, :2] - run["x_ee"][late], axis=1)
     m["rms_after_2s"] = float(np.sqrt(np.mean(e ** 2))) if late.any() else float("nan")
+    if "wall_enabled" in pparams:
+        # contact force along the wall normal (the plant's f is the force of the wall on the
+        # end-effector, along -x here), after the 2 s approach
+        fx = -run["f"][:, 0]
+        after = run["t"] >= T_EXC + 2.0
+        m["force_mean"] = float(fx[after].mean()) if after.any() else float("nan")
+        m["force_max"] = float(fx.max())
+        e_tan = np.abs(run["r"][after, 1] - run["x_ee"][after, 1])
+        m["rms_tangential"] = float(np.sqrt(np.mean(e_tan ** 2))) if after.any() else float("nan")
     m.update(key=key, label=label, kind=kind, dt=dt, source="controller")
     return m, run
 
@@ -140,7 +192,16 @@ def table(results):
             rows.append(f"| {kind} | {m['label']} | {1e3 * m['dt']:g} | {fmt_mm(m['rms'])} | {fmt_mm(m['max'])} "
                         f"| {fmt_mm(m.get('rms_settled'))} | {fmt_mm(m['rms_after_2s'])} | {m['tau_max']:.3g} "
                         f"| {div} | {m['alarm'] or ''} |")
-    return head + "\n".join(rows) + "\n"
+    out = head + "\n".join(rows) + "\n"
+    walls = [m for m in results if m["kind"] == "wall"]
+    if walls:
+        out += ("\n| wall scenario | mean contact force after 2 s [N] | max contact force [N] | tangential RMS after 2 s [mm] "
+                "| max torque [N m] | diverged | alarm |\n|---|---|---|---|---|---|---|\n")
+        for m in walls:
+            div = f"yes ({m['t_diverged']:.2f} s)" if m["diverged"] else "no"
+            out += (f"| {m['label']} | {m['force_mean']:.3g} | {m['force_max']:.3g} | {fmt_mm(m['rms_tangential'])} "
+                    f"| {m['tau_max']:.3g} | {div} | {m['alarm'] or ''} |\n")
+    return out
 
 
 def plot(key, run, out):

@@ -69,6 +69,15 @@ pub struct ControllerConfig {
     pub gamma_rule: GammaRule,
     /// Dither in control: this fraction of the excitation amplitude, as a PRBS, added to the law's torque.
     pub dither: f64,
+    /// f_d of (4.1): the force the end-effector should exert (N), hybrid law.
+    pub f_desired: [f64; 2],
+    /// alpha of Theorem 4.3 / Corollary 4.2: the measured force is scaled by it (hybrid, impedance).
+    pub force_scale: f64,
+    /// beta of Corollary 4.1: the reference is scaled by it before the law sees it.
+    pub reference_scale: f64,
+    /// Joint-torque feedback (Proposition 5.1): W2 fed tau_g (5.7), tau_g - tau known in the
+    /// torque weight. Implied by law = bias_removal; refused with impedance (Section 5.1).
+    pub bias_removal: bool,
     /// The `alarm` output flags the torque saturated for longer than this (s).
     pub alarm_saturation_time: f64,
     /// The `alarm` output flags a tracking error |x_r - x| above this (m).
@@ -177,6 +186,16 @@ impl ControllerConfig {
         self.uncertainty
             .build(2, self.sample_time, self.horizon)
             .map_err(|e| ConfigError::Invalid { name: "w3, w4", value: e.to_string(), requirement: "valid weights" })?;
+        require(self.force_scale > 0.0 && self.force_scale.is_finite(), "force_scale", self.force_scale, "> 0")?;
+        require(self.reference_scale > 0.0 && self.reference_scale.is_finite(), "reference_scale", self.reference_scale, "> 0")?;
+        if self.law == Law::Impedance && self.bias_removal {
+            return Err(ConfigError::Invalid {
+                name: "bias_removal",
+                value: "true".into(),
+                requirement: "false with law = impedance: impedance control cannot be combined with bias removal \
+                              (thesis Section 5.1: the joint torques are mainly gravity, the arm would lose its stiffness and collapse)",
+            });
+        }
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
         require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
         require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
@@ -184,12 +203,14 @@ impl ControllerConfig {
     }
 
     /// The synthesis of the configured law, if this build has it.
-    pub fn synthesis(&self) -> Option<Synthesis> {
+    pub fn synthesis(&self) -> Synthesis {
         match self.law {
-            Law::Hinf => Some(Synthesis::Hinf),
-            Law::H2 => Some(Synthesis::H2),
-            Law::Robust => Some(Synthesis::Robust),
-            _ => None,
+            Law::Hinf => Synthesis::Hinf,
+            Law::H2 => Synthesis::H2,
+            Law::Robust => Synthesis::Robust,
+            Law::Hybrid => Synthesis::Hybrid,
+            // (4.48) and Proposition 5.1: the H-infinity game with a known torque offset.
+            Law::Impedance | Law::BiasRemoval => Synthesis::Hinf,
         }
     }
 
@@ -251,8 +272,6 @@ pub enum SampleError {
 /// What happened at a committed sample that the environment should hear about.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
-    /// The excitation phase ended but the configured law cannot run in this build.
-    LawUnavailable(Law),
     /// The excitation phase ended without a predictor that passed the rank gate.
     NoPredictor { rank: usize, min_rank: usize },
     /// The law took over from the excitation (first control sample).
@@ -288,7 +307,7 @@ pub struct Controller {
     last_prediction: Option<[f64; 6]>,
     /// Scratch for w_p (4in): no allocation per sample.
     w_p: Vec<f64>,
-    law_unavailable_reported: bool,
+    no_predictor_reported: bool,
     /// The law runs (mode 1 or 2) from the first sample after the excitation with a predictor.
     in_control: bool,
     /// State of W1, fed the error from the first control sample on (6.1).
@@ -324,6 +343,13 @@ struct LawScratch {
     x_w2_next: Vec<f64>,
     x_w3_next: Vec<f64>,
     x_w4_next: Vec<f64>,
+    /// Force over the horizon (l i), torque offset over the horizon (n i), W2's input (n),
+    /// the force of this sample (l), the reference the law sees (3l).
+    force: Vec<f64>,
+    offset: Vec<f64>,
+    w2_in: Vec<f64>,
+    f_k: Vec<f64>,
+    r_law: Vec<f64>,
     /// The synthesis failure of the last `sample`, reported at commit.
     failure: Option<String>,
 }
@@ -351,9 +377,15 @@ impl LawScratch {
             .uncertainty
             .build(2, config.sample_time, config.horizon)
             .expect("uncertainty weights were validated with the configuration");
-        let setup = config.problem_setup(config.synthesis().unwrap_or(Synthesis::Hinf));
+        let setup = config.problem_setup(config.synthesis());
         let problem = ProblemWorkspace::new(kinematics, &weights, Some(&uncertainty), setup);
+        let (ni, li) = (2 * config.horizon, 2 * config.horizon);
         LawScratch {
+            force: vec![0.0; li],
+            offset: vec![0.0; ni],
+            w2_in: vec![0.0; 2],
+            f_k: vec![0.0; 2],
+            r_law: vec![0.0; 6],
             x_w3_next: vec![0.0; uncertainty.w3.states()],
             x_w4_next: vec![0.0; uncertainty.w4.states()],
             uncertainty,
@@ -399,7 +431,7 @@ impl Controller {
             identifier,
             last_prediction: None,
             w_p: vec![0.0; 8 * config.horizon],
-            law_unavailable_reported: false,
+            no_predictor_reported: false,
             config,
         })
     }
@@ -437,8 +469,7 @@ impl Controller {
     fn control_due(&self) -> bool {
         self.in_control
             || (self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time
-                && self.identifier.predictor().is_some()
-                && self.config.synthesis().is_some())
+                && self.identifier.predictor().is_some())
     }
 
     fn scratch(&mut self) -> &mut LawScratch {
@@ -446,24 +477,78 @@ impl Controller {
         self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(config, kinematics)))
     }
 
+    /// Whether joint-torque feedback (bias removal, Proposition 5.1) is on.
+    fn bias_removal(&self) -> bool {
+        self.config.bias_removal || self.config.law == Law::BiasRemoval
+    }
+
+    /// The force of this sample for the interaction laws (l): the force the end-effector
+    /// exerts, f_e = -f (the input `f` is the force the environment exerts on it), as the
+    /// disturbance (4.1) for the hybrid law, raw for impedance; times force_scale.
+    fn sample_force(config: &ControllerConfig, f_input: &[f64], out: &mut [f64]) {
+        for (k, o) in out.iter_mut().enumerate() {
+            let f_e = -f_input[k];
+            let f = match config.law {
+                Law::Hybrid if f_e > config.f_desired[k] => f_e - config.f_desired[k],
+                Law::Hybrid => 0.0,
+                Law::Impedance => f_e,
+                _ => 0.0,
+            };
+            *o = config.force_scale * f;
+        }
+    }
+
+    /// The known torque offset over the horizon, held (n i): M3 f (impedance; the hybrid law
+    /// gets its force as the known force instead) plus tau_g - tau_{k-1} with bias removal (5.1).
+    fn fill_offset(config: &ControllerConfig, bias: bool, j: [[f64; 2]; 2], inputs: &Inputs, last_tau: [f64; 2], sc: &mut LawScratch) {
+        let mut d = [0.0; 2];
+        if config.law == Law::Impedance {
+            for (c, dc) in d.iter_mut().enumerate() {
+                *dc = (0..2).map(|r| j[r][c] * sc.f_k[r]).sum();
+            }
+        }
+        if bias {
+            for (c, dc) in d.iter_mut().enumerate() {
+                *dc += inputs.tau_g[c] - last_tau[c];
+            }
+        }
+        for chunk in sc.offset.chunks_exact_mut(2) {
+            chunk.copy_from_slice(&d);
+        }
+        for chunk in sc.force.chunks_exact_mut(2) {
+            chunk.copy_from_slice(&sc.f_k);
+        }
+    }
+
     /// The law's torque for this sample into `tau` (first n of tau_opt), or why it failed.
     fn law_torque(&mut self, inputs: &Inputs, tau: &mut [f64; 2], out: &mut SampleOutput) -> Result<(), String> {
         self.scratch();
+        let bias = self.bias_removal();
+        let last_tau = self.last_tau.unwrap_or([0.0; 2]);
         let sc = self.scratch.0.as_mut().expect("built above");
         let predictor = self.identifier.predictor().expect("control_due checked the predictor");
+        for (o, r) in sc.r_law.iter_mut().zip(inputs.r) {
+            *o = self.config.reference_scale * r;
+        }
         sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| e.to_string())?;
-        sc.problem.error_input(inputs.r, &mut sc.e);
+        sc.problem.error_input(&sc.r_law, &mut sc.e);
         advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
+        Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
+        let j = sc.problem.jacobian();
+        let j = [[j[(0, 0)], j[(0, 1)]], [j[(1, 0)], j[(1, 1)]]];
+        Self::fill_offset(&self.config, bias, j, inputs, last_tau, sc);
+        sc.problem.set_torque_offset(&sc.offset);
         let s = sc
             .problem
             .synthesize(
                 predictor,
                 &sc.weights,
-                inputs.r,
+                &sc.r_law,
                 &self.w_p,
                 &sc.x_w1_next,
                 &self.x_w2,
                 Some((&sc.uncertainty, &self.x_w3, &self.x_w4)),
+                Some(&sc.force),
             )
             .map_err(|e| e.to_string())?;
         let t = &sc.problem.tau()[..2];
@@ -584,7 +669,10 @@ impl Controller {
             // is not part of the FMU state.
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
-            sc.problem.error_input(inputs.r, &mut sc.e);
+            for (o, r) in sc.r_law.iter_mut().zip(inputs.r) {
+                *o = self.config.reference_scale * r;
+            }
+            sc.problem.error_input(&sc.r_law, &mut sc.e);
             advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
             self.x_w1.copy_from_slice(&sc.x_w1_next);
             if let Some(f) = sc.failure.take() {
@@ -603,10 +691,27 @@ impl Controller {
             }
             self.alarm = out.alarm;
         }
-        // x_w2 <- A2 x_w2 + B2 tau_applied (6.2), from the first sample on (bumpless switch).
+        // x_w2 <- A2 x_w2 + B2 u (6.2), from the first sample on (bumpless switch): u is the
+        // torque applied, plus alpha J^T f for the interaction laws (the notes on (4.52), (4.68));
+        // with bias removal the joint-torque sensor reading tau_g (5.7).
         {
+            let bias = self.bias_removal();
+            let interaction = control && matches!(self.config.law, Law::Hybrid | Law::Impedance);
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
-            advance(&sc.weights.w2, &self.x_w2, &out.tau, &mut sc.x_w2_next);
+            if bias && control {
+                sc.w2_in.copy_from_slice(inputs.tau_g);
+            } else {
+                sc.w2_in.copy_from_slice(&out.tau);
+            }
+            if interaction {
+                // J(q_k) is in the maps (updated above for this sample); f_k as the law used it.
+                Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
+                let j = sc.problem.jacobian();
+                for c in 0..2 {
+                    sc.w2_in[c] += (0..2).map(|r| j[(r, c)] * sc.f_k[r]).sum::<f64>();
+                }
+            }
+            advance(&sc.weights.w2, &self.x_w2, &sc.w2_in, &mut sc.x_w2_next);
             self.x_w2.copy_from_slice(&sc.x_w2_next);
             let u = &sc.uncertainty;
             advance_robust_weight_states(&u.w3, &u.w4, &out.tau, &self.x_w3, &self.x_w4, &mut sc.x_w3_next, &mut sc.x_w4_next);
@@ -627,22 +732,14 @@ impl Controller {
         self.k += 1;
         if !self.in_control
             && self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time
-            && !self.law_unavailable_reported
+            && !self.no_predictor_reported
+            && self.identifier.predictor().is_none()
         {
-            match (self.identifier.predictor(), self.config.synthesis()) {
-                (None, _) => {
-                    self.law_unavailable_reported = true;
-                    report.events.push(Event::NoPredictor {
-                        rank: self.identifier.last_rank(),
-                        min_rank: self.config.identification.min_rank,
-                    });
-                }
-                (Some(_), None) => {
-                    self.law_unavailable_reported = true;
-                    report.events.push(Event::LawUnavailable(self.config.law));
-                }
-                (Some(_), Some(_)) => {}
-            }
+            self.no_predictor_reported = true;
+            report.events.push(Event::NoPredictor {
+                rank: self.identifier.last_rank(),
+                min_rank: self.config.identification.min_rank,
+            });
         }
         Ok(report)
     }

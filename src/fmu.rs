@@ -129,6 +129,10 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         reference_preview,
         gamma_rule,
         dither: v.r(DITHER),
+        f_desired: v.real2(F_DESIRED),
+        force_scale: v.r(FORCE_SCALE),
+        reference_scale: v.r(REFERENCE_SCALE),
+        bias_removal: v.b(BIAS_REMOVAL),
         alarm_saturation_time: v.r(ALARM_SATURATION_TIME),
         alarm_error: v.r(ALARM_ERROR),
     };
@@ -208,18 +212,10 @@ fn log_event(ctx: &Context, controller: &Controller, event: &Event, t_sample: f6
     // The end of the excitation is reported at the time it is over (after the last excitation
     // sample); everything else at the time of the sample.
     let t = match event {
-        Event::LawUnavailable(_) | Event::NoPredictor { .. } => controller.time(),
+        Event::NoPredictor { .. } => controller.time(),
         _ => t_sample,
     };
     match event {
-        Event::LawUnavailable(law) => {
-            ctx.warning(&format!(
-                "t = {t:.6} s: the excitation phase is over, but control law '{}' is not available in this build yet; \
-                 the controller keeps holding the arm with the settle gains (mode stays 0)",
-                law.name()
-            ));
-            true
-        }
         Event::NoPredictor { rank, min_rank } => {
             ctx.warning(&format!(
                 "t = {t:.6} s: the excitation phase is over, but no predictor passed the rank gate \
@@ -325,7 +321,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 87);
+        assert_eq!(MfoscPlanar2R::variables().len(), 92);
     }
 
     #[test]
@@ -361,6 +357,12 @@ mod tests {
         let mut v = MfoscPlanar2R::variables().start_values();
         v.set_i(LAW, 9);
         assert!(matches!(read_config(&v), Err(ConfigError::UnknownLaw(9))));
+        // Section 5.1: impedance with bias removal is refused, and says why.
+        let mut v = MfoscPlanar2R::variables().start_values();
+        v.set_i(LAW, 5);
+        v.boolean[BIAS_REMOVAL.vr as usize] = true;
+        let e = read_config(&v).unwrap_err().to_string();
+        assert!(e.contains("bias_removal") && e.contains("impedance") && e.contains("Section 5.1"), "{e}");
     }
 }
 

@@ -58,6 +58,10 @@ pub const W1_SAMPLE_TIME_SCALING: Block = Block::scalar(79);
 pub const DITHER: Block = Block::scalar(80);
 pub const W3: Block = Block::array(81, 3);
 pub const W4_GAINS: Block = Block::array(84, 3);
+pub const F_DESIRED: Block = Block::array(87, 2);
+pub const FORCE_SCALE: Block = Block::scalar(89);
+pub const REFERENCE_SCALE: Block = Block::scalar(90);
+pub const BIAS_REMOVAL: Block = Block::scalar(91);
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -197,7 +201,7 @@ pub const DECLARATIONS: &[Declaration] = &[
     input("r", R, "", "Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)"),
     input("y", Y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)"),
     input("tau_g", TAU_G, "N.m", "Joint-torque sensor readings"),
-    input("f", F, "N", "Measured end-effector force"),
+    input("f", F, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f"),
     out("tau_opt", TAU_OPT, "N.m", "Torque command for this sample, saturated at tau_max"),
     out("lambda", LAMBDA, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
     int_out("mode", MODE, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm"),
@@ -293,5 +297,16 @@ pub const DECLARATIONS: &[Declaration] = &[
     },
     par("w3", W3, &[0.1, 6.283185307179586, 6.283185307179586], Some(0.0), "", "Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)"),
     par("w4_gains", W4_GAINS, &[1e-5, 1e-3, 0.1], Some(0.0), "", "Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)"),
+    par("f_desired", F_DESIRED, &[0.0], None, "N", "Hybrid law: the force f_d the end-effector should exert on the environment (4.1)"),
+    par("force_scale", FORCE_SCALE, &[1.0], Some(0.0), "", "alpha of Theorem 4.3 / Corollary 4.2: scale of the measured force (hybrid, impedance); > 0"),
+    par("reference_scale", REFERENCE_SCALE, &[1.0], Some(0.0), "", "beta of Corollary 4.1: scale of the reference before the law sees it; > 0"),
+    Declaration {
+        name: "bias_removal",
+        block: BIAS_REMOVAL,
+        ty: Type::Boolean { start: Some(&[false]) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Joint-torque feedback (Proposition 5.1) on top of hinf, h2, robust or hybrid: W2 fed tau_g (5.7); implied by law = bias_removal; refused with impedance",
+    },
     par("dither", DITHER, &[0.0], Some(0.0), "", "Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law's torque (0: off)"),
 ];

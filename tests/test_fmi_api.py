@@ -1730,7 +1730,7 @@ def r_at(y):
     return [math.cos(q1) + math.cos(q12), math.sin(q1) + math.sin(q12), 0.0, 0.0, 0.0, 0.0]
 
 
-@pytest.mark.parametrize("law", [1, 2, 3])
+@pytest.mark.parametrize("law", [1, 2, 3, 4, 5, 6])
 def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
     inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},
                        integer={"law": law, "horizon": 2, "window": 10, "min_rank": 1})
@@ -1749,7 +1749,7 @@ def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
         if k == 50:  # the predictor in use has the rank of the last accepted window, not the current one
             [m] = inst.log
             assert re.fullmatch(r"t = 0\.500000 s: control law '%s' takes over \(predictor rank \d+\)"
-                                % ("hinf", "h2", "robust")[law - 1], m.message), m.message
+                                % ("hinf", "h2", "robust", "hybrid", "impedance", "bias_removal")[law - 1], m.message), m.message
         else:
             assert inst.log == []
     # After a doStep to t_k+1 the outputs are the sample at t_k+1 (on the held inputs): the first
@@ -1757,29 +1757,6 @@ def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
     assert modes == [0] * 49 + [1] * 51
     assert statuses == [OK] * 100
     assert inst.integer("alarm") == [0]
-
-
-@pytest.mark.parametrize("law, name", [(4, "hybrid"), (5, "impedance"), (6, "bias_removal")])
-def test_controller_warns_once_when_the_excitation_ends(ctl, new, law, name):
-    # A small identification problem (2i + j - 1 = 13 samples) that fits in the 0.3 s of PRBS.
-    inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},
-                       integer={"law": law, "horizon": 2, "window": 10, "min_rank": 1})
-    h = 0.01
-    statuses, modes = [], []
-    for k in range(100):
-        assert inst.set_real(inst.vrs(*Y), y_of(k * h)) == OK
-        inst.clear_log()
-        statuses.append(inst.do_step(k * h, h))
-        modes.append(inst.integer("mode")[0])
-        if statuses[-1] == WARNING:
-            [m] = inst.log
-            assert (m.status, m.category) == (WARNING, "logStatusWarning")
-            assert m.message.startswith("t = 0.500000 s: the excitation phase is over, but control law "
-                                        f"'{name}' is not available in this build yet")
-            assert "(mode stays 0)" in m.message
-    assert [k for k, s in enumerate(statuses) if s != OK] == [49]
-    assert statuses[49] == WARNING
-    assert modes == [0] * 100
 
 
 def test_controller_warning_within_a_multi_sample_step(ctl, new):

@@ -160,6 +160,8 @@ pub struct HinfWorkspace {
     h1g1x: Mat<f64>,
     gxv: Mat<f64>,
     h2g2x: Mat<f64>,
+    /// Known torque offset d over the horizon (ni): z2 = H2 (tau + d) + Gamma2 x_w2; zero unless set.
+    offset: Mat<f64>,
     t1: Mat<f64>,
     u: Mat<f64>,
     tau: Mat<f64>,
@@ -222,6 +224,7 @@ impl HinfWorkspace {
             h1g1x: Mat::zeros(y3, 1),
             gxv: Mat::zeros(x3, 1),
             h2g2x: Mat::zeros(ni, 1),
+            offset: Mat::zeros(ni, 1),
             t1: Mat::zeros(x3, 1),
             u: Mat::zeros(x3, 1),
             tau: Mat::zeros(ni, 1),
@@ -428,13 +431,23 @@ impl HinfWorkspace {
         Ok(())
     }
 
-    /// a = M1 Lw w_p, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2, t1 = a - v.
+    /// A known torque offset d over the horizon (ni) inside the torque weight, z2 = H2 (tau + d)
+    /// + Gamma2 x_w2: the measured force of the impedance law (4.48), d = M3 f, and of bias
+    /// removal (Proposition 5.1), d = tau_g - tau. Its gradient adds Q2 d to H2^T Gamma2 x_w2 in
+    /// every solve; it stays until set again (zeros: the law of Theorem 3.1).
+    pub fn set_torque_offset(&mut self, d: &[f64]) {
+        assert_eq!(d.len(), self.offset.nrows(), "torque offset length (n i)");
+        self.offset.col_as_slice_mut(0).copy_from_slice(d);
+    }
+
+    /// a = M1 Lw w_p, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2 + Q2 d, t1 = a - v.
     fn known_vectors(&mut self, inp: &HinfInputs<'_>) {
         matmul(self.lw_wp.as_mut(), Accum::Replace, inp.lw, col(inp.w_p), 1.0, Par::Seq);
         matmul(self.a.as_mut(), Accum::Replace, inp.m1, self.lw_wp.as_ref(), 1.0, Par::Seq);
         matmul(self.h1g1x.as_mut(), Accum::Replace, inp.hw1.h_t_gamma.as_ref(), col(inp.x_w1), 1.0, Par::Seq);
         matmul(self.gxv.as_mut(), Accum::Replace, inp.m2.transpose(), self.h1g1x.as_ref(), 1.0, Par::Seq);
         matmul(self.h2g2x.as_mut(), Accum::Replace, inp.hw2.h_t_gamma.as_ref(), col(inp.x_w2), 1.0, Par::Seq);
+        matmul(self.h2g2x.as_mut(), Accum::Add, inp.hw2.q.as_ref(), self.offset.as_ref(), 1.0, Par::Seq);
         for k in 0..self.t1.nrows() {
             self.t1[(k, 0)] = self.a[(k, 0)] - inp.v[k];
         }

@@ -327,6 +327,27 @@ mod tests {
     }
 
     #[test]
+    fn hinf_workspace_with_the_torque_offset_is_the_impedance_law() {
+        // The FMU runs (4.48) through HinfWorkspace::set_torque_offset(M3 f): same law, no allocation.
+        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
+        for i in 3..=5 {
+            let pr = HybridProblem::random(&mut rng, i);
+            let inp = inputs(&pr);
+            let mut ws = hinf::HinfWorkspace::new(2, 2, i, inp.base.x_w1.len(), inp.base.x_w2.len());
+            let d = inp.m3 * col(inp.f);
+            ws.set_torque_offset(d.col_as_slice(0));
+            let s = ws.solve(&inp.base, 1.1).unwrap();
+            let expect = impedance_closed_form(&inp, s.gamma).unwrap();
+            // Same closed form, Cholesky in both: rounding times cond (< 1e3 here), 1e-10.
+            let e = rel_err(ws.tau(), &expect.tau);
+            assert!(e < 1e-10, "i = {i}: {e:e}");
+            ws.solve_stationary(&inp.base, s.gamma).unwrap();
+            let e = rel_err(ws.tau(), &impedance_direct_solve(&inp, s.gamma).unwrap().tau);
+            assert!(e < 1e-10, "i = {i}, stationary: {e:e}");
+        }
+    }
+
+    #[test]
     fn stationarity_system_from_the_cost_equals_4_41_and_4_42() {
         let mut rng = Rng(0xA076_1D64_78BD_642F);
         let mut worst = 0.0f64;

@@ -18,6 +18,7 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 
 use super::hinf::{HinfError, HinfInputs, HinfScalars, HinfWorkspace};
+use super::hybrid::{hybrid_closed_form, hybrid_gamma, hybrid_gammas, m3_from_jacobian, HybridInputs};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use crate::identification::Predictor;
 use crate::kinematics::{clamped_reference, fill_block_diag, tile, Kinematics, KinematicMaps, KinematicsError, N1Form};
@@ -54,6 +55,9 @@ pub enum Synthesis {
     /// Theorem 3.3 (robust, W3 on the torque, W4 on the uncertainty), closed form; gamma from
     /// gamma_factor max(gamma_min_Delta, min-max bound).
     Robust,
+    /// Theorem 4.1 (hybrid force/position: a worst-case force player besides r; the measured
+    /// force disturbance (4.1) known over the horizon), dense closed form: allocates per sample.
+    Hybrid,
 }
 
 /// How gamma is chosen for the H-infinity law.
@@ -116,6 +120,8 @@ pub struct ProblemWorkspace {
     feedthrough: Option<(HorizonWeight, HorizonWeight)>,
     /// The robust law's workspace, only for `Synthesis::Robust`.
     robust: Option<RobustWorkspace>,
+    /// tau_opt of the hybrid law (ni).
+    hybrid_tau: Vec<f64>,
 }
 
 /// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
@@ -175,6 +181,7 @@ impl ProblemWorkspace {
             law: HinfWorkspace::new(n, l, i, nw1, nw2),
             feedthrough,
             robust,
+            hybrid_tau: vec![0.0; n * i],
         }
     }
 
@@ -189,6 +196,17 @@ impl ProblemWorkspace {
         self.maps.update(kin, self.setup.n1_form, self.setup.lambda, &y[..n], &y[n..2 * n])?;
         self.maps.operational(y, &mut self.x_now);
         Ok(())
+    }
+
+    /// J(q_k) of the last [`update_maps`](Self::update_maps) (l x n).
+    pub fn jacobian(&self) -> faer::MatRef<'_, f64> {
+        self.maps.j.as_ref()
+    }
+
+    /// The known torque offset d over the horizon in the torque weight, z2 = H2 (tau + d) +
+    /// Gamma2 x_w2 (impedance (4.48): d = M3 f; bias removal (5.1): d = tau_g - tau).
+    pub fn set_torque_offset(&mut self, d: &[f64]) {
+        self.law.set_torque_offset(d);
     }
 
     /// The operational state N1 y_k + c of the last [`update_maps`](Self::update_maps).
@@ -248,6 +266,7 @@ impl ProblemWorkspace {
         x_w1: &[f64],
         x_w2: &[f64],
         robust: Option<(&UncertaintyWeights, &[f64], &[f64])>,
+        force: Option<&[f64]>,
     ) -> Result<SampleSynthesis, ProblemError> {
         let i = self.setup.horizon;
         fill_block_diag(self.maps.n1.as_ref(), i, self.m1.as_mut());
@@ -282,9 +301,19 @@ impl ProblemWorkspace {
             ws.solve_at(&rin, gamma)?;
             return Ok(SampleSynthesis { gamma, gamma_min: g.gamma_min_delta });
         }
+        if self.setup.synthesis == Synthesis::Hybrid {
+            let f_known = force.expect("the hybrid law needs the force over the horizon");
+            let m3 = m3_from_jacobian(self.maps.j.as_ref(), i);
+            let hin = HybridInputs { base: inputs, m3: m3.as_ref(), f_known };
+            let g = hybrid_gammas(&hin)?;
+            let gamma = hybrid_gamma(&g, self.setup.gamma_factor);
+            let sol = hybrid_closed_form(&hin, gamma)?;
+            self.hybrid_tau.copy_from_slice(&sol.tau);
+            return Ok(SampleSynthesis { gamma, gamma_min: g.gamma_min_f });
+        }
         let (gamma_min, sqrt_lmax_p) = self.law.prepare(&inputs)?;
         let gamma = match self.setup.synthesis {
-            Synthesis::Robust => unreachable!("handled above"),
+            Synthesis::Robust | Synthesis::Hybrid => unreachable!("handled above"),
             Synthesis::H2 => {
                 self.law.solve_h2(&inputs)?;
                 0.0
@@ -313,9 +342,10 @@ impl ProblemWorkspace {
 
     /// tau_opt over the horizon of the last synthesis (n i); the first n are applied (6.3).
     pub fn tau(&self) -> &[f64] {
-        match &self.robust {
-            Some(ws) => ws.tau(),
-            None => self.law.tau(),
+        match (&self.robust, self.setup.synthesis) {
+            (Some(ws), _) => ws.tau(),
+            (None, Synthesis::Hybrid) => &self.hybrid_tau,
+            (None, _) => self.law.tau(),
         }
     }
 }
@@ -381,7 +411,7 @@ mod tests {
         let r = [0.3, 1.2, 0.0, 0.1, 0.0, 0.0];
         let x_w1 = vec![1.0; weights.w1.states()];
         let x_w2 = vec![1.0; weights.w2.states()];
-        ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2, None).unwrap();
+        ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2, None, None).unwrap();
         // (3.65) with Q1 = blkdiag(D1^T D1), Q2 = blkdiag(D2^T D2) (3.66)-(3.69): no reference, no states.
         let (q1, q2) = {
             let (h1, h2) = ws.feedthrough.as_ref().unwrap();
@@ -406,7 +436,7 @@ mod tests {
         let x_w2 = numbers(weights.w2.states(), 11);
         ws.update_maps(&arm, &Y).unwrap();
         let r = [0.3, 1.2, 0.0, 0.1, 0.0, 0.0];
-        let s = ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2, None).unwrap();
+        let s = ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2, None, None).unwrap();
         let tau = ws.tau().to_vec();
         // v = tile(clamped r) - tile(c), formed here independently.
         let mut rc = [0.0; 6];
