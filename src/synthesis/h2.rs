@@ -6,18 +6,11 @@
 //! + H2^T Gamma2 x_w2]. Thesis disagreement: (3.65) drops the weight states and the reference
 //! (the text says so); kept as written in [`h2_as_written`], extended in [`h2_closed_form`].
 
+use super::{col, to_vec};
 use faer::prelude::*;
-use faer::{Mat, MatRef};
+use faer::MatRef;
 
 use super::hinf::{assemble_l1, assemble_l2, p_and_b, HinfInputs};
-
-fn col(s: &[f64]) -> MatRef<'_, f64> {
-    MatRef::from_column_major_slice(s, s.len(), 1)
-}
-
-fn to_vec(m: &Mat<f64>) -> Vec<f64> {
-    (0..m.nrows()).map(|k| m[(k, 0)]).collect()
-}
 
 /// (3.65) exactly: tau = -(B^T P B + Q2)^-1 B^T P M1 Lw w_p with P = M2^T Q1 M2, B = M1 Ltau.
 pub fn h2_as_written(
@@ -34,7 +27,7 @@ pub fn h2_as_written(
     let pb = &p * &b;
     let a3 = b.transpose() * &pb + q2;
     let rhs = -(pb.transpose() * (m1 * (lw * col(w_p))));
-    to_vec(&a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs))
+    to_vec(a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs).as_ref())
 }
 
 /// H2 with the reference preview and the weight states: closed form (3.65 extended), Cholesky of B^T P B + Q2.
@@ -45,7 +38,7 @@ pub fn h2_closed_form(inp: &HinfInputs<'_>) -> Vec<f64> {
     let gxv = inp.m2.transpose() * (inp.hw1.h_t_gamma.as_ref() * col(inp.x_w1));
     let u = &p * (&a - col(inp.v)) - &gxv;
     let rhs = -(b.transpose() * &u + inp.hw2.h_t_gamma.as_ref() * col(inp.x_w2));
-    to_vec(&a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs))
+    to_vec(a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs).as_ref())
 }
 
 /// Direct solve of the H2 stationarity condition: the tau block row of L1 [0; tau] = -L2 [known] (3.49), (3.50), dense LU.
@@ -58,7 +51,7 @@ pub fn h2_direct_solve(inp: &HinfInputs<'_>) -> Vec<f64> {
     let known: Vec<f64> = inp.w_p.iter().chain(inp.x_w1).chain(inp.x_w2).chain(inp.v).copied().collect();
     let rhs = -(l2.as_ref().submatrix(nr, 0, nt, l2.ncols()) * col(&known));
     let a3 = l1.as_ref().submatrix(nr, nr, nt, nt).to_owned();
-    to_vec(&a3.partial_piv_lu().solve(&rhs))
+    to_vec(a3.partial_piv_lu().solve(&rhs).as_ref())
 }
 
 #[cfg(test)]

@@ -27,6 +27,7 @@
 //! - (3.64) is extended with the known term: -B^T Q~1 v inside the bracket (reading notes, item 2).
 //! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
 
+use super::{col, sym_eigs};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
 use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
@@ -34,7 +35,7 @@ use faer::linalg::matmul::matmul;
 use faer::linalg::svd::{self, ComputeSvdVectors};
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::prelude::*;
-use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
 
 use crate::weights::HorizonWeight;
 
@@ -98,10 +99,6 @@ pub struct HinfScalars {
     pub gamma_min: f64,
     /// sqrt(lambda_max(P)) = sigma_max(H1 M2): the min-max bound.
     pub sqrt_lambda_max_p: f64,
-}
-
-fn col(s: &[f64]) -> MatRef<'_, f64> {
-    MatRef::from_column_major_slice(s, s.len(), 1)
 }
 
 fn chol(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<(), HinfError> {
@@ -538,13 +535,6 @@ pub fn closed_form(inp: &HinfInputs<'_>, gamma: f64) -> Result<(Vec<f64>, Vec<f6
     ws.prepare(inp)?;
     ws.solve_at(inp, gamma)?;
     Ok((ws.r_wc().to_vec(), ws.tau().to_vec()))
-}
-
-fn sym_eigs(m: MatRef<'_, f64>) -> Vec<f64> {
-    let s = (m + m.transpose()) * 0.5;
-    let mut e = s.self_adjoint_eigenvalues(Side::Lower).expect("symmetric eigenvalues");
-    e.sort_by(|a, b| a.total_cmp(b));
-    e
 }
 
 /// gamma_min exactly as (3.29) writes it: sqrt(lambda_max[(P^-1 + B Q2^-1 B^T)^-1]); needs P invertible.

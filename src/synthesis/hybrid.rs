@@ -109,6 +109,7 @@
 //!   (2.13) has no force input; the thesis identifies none). A contact force during
 //!   identification therefore shows up as unexplained output; that is left as it is.
 
+use super::{col, to_vec, sym_eigs};
 use faer::prelude::*;
 use faer::{Mat, MatRef, Side};
 
@@ -185,23 +186,8 @@ impl HybridLayout {
     }
 }
 
-fn col(s: &[f64]) -> MatRef<'_, f64> {
-    MatRef::from_column_major_slice(s, s.len(), 1)
-}
-
-fn to_vec(m: MatRef<'_, f64>) -> Vec<f64> {
-    (0..m.nrows()).map(|k| m[(k, 0)]).collect()
-}
-
 fn identity(n: usize) -> Mat<f64> {
     Mat::identity(n, n)
-}
-
-pub(crate) fn sym_eigs(m: MatRef<'_, f64>) -> Vec<f64> {
-    let s = (m + m.transpose()) * 0.5;
-    let mut e = s.self_adjoint_eigenvalues(Side::Lower).expect("symmetric eigenvalues");
-    e.sort_by(|a, b| a.total_cmp(b));
-    e
 }
 
 fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
@@ -542,6 +528,7 @@ pub fn hold_force(f_k: &[f64], horizon: usize) -> Vec<f64> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::synthesis::max_abs;
     use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
     use crate::synthesis::hinf::{self, HinfWorkspace};
     use crate::synthesis::impedance::{impedance_closed_form, ImpedanceInputs};
@@ -605,16 +592,6 @@ pub(crate) mod tests {
         fn with_m3_scaled(&self, eps: f64) -> Self {
             Self { base: self.clone_base(), m3: &self.m3 * eps, f_known: self.f_known.clone(), i: self.i }
         }
-    }
-
-    fn max_abs(m: MatRef<'_, f64>) -> f64 {
-        let mut a = 0.0f64;
-        for c in 0..m.ncols() {
-            for r in 0..m.nrows() {
-                a = a.max(m[(r, c)].abs());
-            }
-        }
-        a
     }
 
     fn all(s: &HybridSolution) -> Vec<f64> {

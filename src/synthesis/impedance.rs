@@ -77,6 +77,7 @@
 //! - Section 5.1: impedance control cannot be combined with bias removal (the arm would give way
 //!   under gravity); the controller must refuse that combination (not enforced here).
 
+use super::{col, to_vec};
 use faer::prelude::*;
 use faer::{Mat, MatRef, Side};
 
@@ -141,14 +142,6 @@ impl ImpedanceLayout {
     pub fn known(&self) -> usize {
         self.nf + self.nwp + self.nw[0] + self.nw[1] + self.nr
     }
-}
-
-fn col(s: &[f64]) -> MatRef<'_, f64> {
-    MatRef::from_column_major_slice(s, s.len(), 1)
-}
-
-fn to_vec(m: MatRef<'_, f64>) -> Vec<f64> {
-    (0..m.nrows()).map(|k| m[(k, 0)]).collect()
 }
 
 fn identity(n: usize) -> Mat<f64> {
@@ -289,10 +282,12 @@ pub fn impedance_gammas(inp: &ImpedanceInputs<'_>) -> Result<ImpedanceGammas, Hi
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::synthesis::max_abs;
     use crate::synthesis::hinf::tests::{cond, rel_err, Rng};
     use crate::synthesis::hinf::{self};
     use crate::synthesis::hybrid::tests::{jacobian_of, HybridProblem};
-    use crate::synthesis::hybrid::{sym_eigs, w2_input};
+    use crate::synthesis::hybrid::w2_input;
+    use crate::synthesis::sym_eigs;
 
     /// A hybrid test problem read as an impedance one: its f_known is the measured force f.
     fn inputs(pr: &HybridProblem) -> ImpedanceInputs<'_> {
@@ -301,16 +296,6 @@ mod tests {
 
     fn with_force(pr: &HybridProblem, f: Vec<f64>) -> HybridProblem {
         HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: f, i: pr.i }
-    }
-
-    fn max_abs(m: MatRef<'_, f64>) -> f64 {
-        let mut a = 0.0f64;
-        for c in 0..m.ncols() {
-            for r in 0..m.nrows() {
-                a = a.max(m[(r, c)].abs());
-            }
-        }
-        a
     }
 
     fn all(s: &ImpedanceSolution) -> Vec<f64> {

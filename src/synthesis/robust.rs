@@ -97,6 +97,7 @@
 //! is how x_w3 (fed the applied torque) and x_w4 (fed zero: s_wc is not fed back) move on after
 //! the torque is applied. The functions above it allocate and are the references for the tests.
 
+use super::{col, to_vec, sym_eigs};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
 use faer::linalg::matmul::matmul;
@@ -167,21 +168,6 @@ impl GameLayout {
     pub fn known(&self) -> usize {
         self.nwp + self.nw.iter().sum::<usize>() + self.nr
     }
-}
-
-fn col(s: &[f64]) -> MatRef<'_, f64> {
-    MatRef::from_column_major_slice(s, s.len(), 1)
-}
-
-fn to_vec(m: MatRef<'_, f64>) -> Vec<f64> {
-    (0..m.nrows()).map(|k| m[(k, 0)]).collect()
-}
-
-fn sym_eigs(m: MatRef<'_, f64>) -> Vec<f64> {
-    let s = (m + m.transpose()) * 0.5;
-    let mut e = s.self_adjoint_eigenvalues(Side::Lower).expect("symmetric eigenvalues");
-    e.sort_by(|a, b| a.total_cmp(b));
-    e
 }
 
 fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
@@ -895,6 +881,7 @@ pub fn zero_horizon_weight(ny: usize, nu: usize, nx: usize, horizon: usize) -> H
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::synthesis::max_abs;
     use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
     use crate::synthesis::hinf::{self, HinfWorkspace};
     use crate::weights::{diagonal_weight, torque_weight, ChannelWeight, WeightDesign};
@@ -968,16 +955,6 @@ mod tests {
                 x_w4: self.x_w4.clone(),
             }
         }
-    }
-
-    fn max_abs(m: MatRef<'_, f64>) -> f64 {
-        let mut a = 0.0f64;
-        for c in 0..m.ncols() {
-            for r in 0..m.nrows() {
-                a = a.max(m[(r, c)].abs());
-            }
-        }
-        a
     }
 
     /// cond(A_f), A_f = B^T P B + Q2 + Q3: what the Schur complements' rounding scales with.
