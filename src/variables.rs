@@ -2,6 +2,7 @@
 //! description, the value store and the argument checks are derived.
 
 use mfosc_fmi2::variables::{Block, Causality as C, Declaration, EnumType, Type, Variability as V};
+use std::f64::consts::PI;
 
 // Inputs
 pub const R: Block = Block::array(0, 6);
@@ -243,10 +244,10 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("gamma_factor", GAMMA_FACTOR, &[1.1], Some(1.0), "", "gamma = gamma_factor x max(gamma_min, sqrt(lambda_max(P)))"),
     par("lambda_fixed", LAMBDA_FIXED, &[5.0], Some(0.0), "", "Damping factor lambda of the DLS inverse (3.21)"),
     par("d_max", D_MAX, &[0.05], Some(0.0), "m", "Largest step of the clamped reference (3.12), (6.7)"),
-    par("w1_position", W1_POSITION, &[1e4, 12.566370614359172, 0.5], Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+    par("w1_position", W1_POSITION, &[1e4, 4.0 * PI, 0.5], Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
     par("w1_velocity_gain", W1_VELOCITY_GAIN, &[300.0], Some(0.0), "", "Error weight W1 on the velocity rows (constant)"),
     par("w1_acceleration_gain", W1_ACCELERATION_GAIN, &[1.0], Some(0.0), "", "Error weight W1 on the acceleration rows (constant)"),
-    par("w2", W2, &[1.0, 6.283185307179586, 125.66370614359172], Some(0.0), "", "Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+    par("w2", W2, &[1.0, 2.0 * PI, 40.0 * PI], Some(0.0), "", "Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
     Declaration {
         name: "predictor_method",
         block: PREDICTOR_METHOD,
@@ -295,7 +296,7 @@ pub const DECLARATIONS: &[Declaration] = &[
         variability: V::Fixed,
         description: "Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)",
     },
-    par("w3", W3, &[0.1, 6.283185307179586, 6.283185307179586], Some(0.0), "", "Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)"),
+    par("w3", W3, &[0.1, 2.0 * PI, 2.0 * PI], Some(0.0), "", "Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)"),
     par("w4_gains", W4_GAINS, &[1e-5, 1e-3, 0.1], Some(0.0), "", "Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)"),
     par("f_desired", F_DESIRED, &[0.0], None, "N", "Hybrid law: the force f_d the end-effector should exert on the environment (4.1)"),
     par("force_scale", FORCE_SCALE, &[1.0], Some(0.0), "", "alpha of Theorem 4.3 / Corollary 4.2: scale of the measured force (hybrid, impedance); > 0"),
