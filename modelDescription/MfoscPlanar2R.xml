@@ -45,6 +45,7 @@
         <Item name="none" value="1" description="None: the reference enters only through the state of W1, as the thesis writes it (3.58)"/>
         <Item name="hold" value="2" description="The current clamped reference (6.7) held over the horizon"/>
         <Item name="extrapolate" value="3" description="Second-order Taylor extrapolation of [x_r; xdot_r; xddot_r] over the horizon, clamped (6.7)"/>
+        <Item name="lead" value="4" description="The input r is the reference horizon samples ahead, r(t + horizon sample_time): the controller delays it by as much and uses the samples in between as the exact preview"/>
       </Enumeration>
     </SimpleType>
     <SimpleType name="GammaRule" description="Choice of the H-infinity bound gamma">

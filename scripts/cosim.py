@@ -110,12 +110,13 @@ def hold_reference(x0):
 
 
 def cosimulate(duration, dt, controller_params=None, plant_params=None, reference=None,
-               controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, before_step=None):
+               controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, before_step=None, reference_lead=0.0):
     """Run the closed loop for `duration` s at step `dt` (also the controller's sample time).
 
     `reference(t)` returns r = [x_r; xdot_r; xddot_r] (6,); default: hold the start position.
     `before_step(k, controller, plant)`, if given, runs before the k-th pair of doSteps (to
-    switch debug logging, say).
+    switch debug logging, say). `reference_lead` (s): the controller is fed reference(t + lead)
+    (its `reference_preview = lead` mode); the record keeps r = reference(t).
     Returns a dict of arrays, one row per communication point t_k (before the step), and the
     controller's log messages.
     """
@@ -144,7 +145,7 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
             controller.fmu.setReal(vr_taug_c, plant.fmu.getReal(vr_taug_p))
             controller.fmu.setReal(vr_f_c, plant.fmu.getReal(vr_f_p))
             r = np.asarray(reference(t), float)
-            controller.fmu.setReal(vr_r, list(r))
+            controller.fmu.setReal(vr_r, list(np.asarray(reference(t + reference_lead), float)))
             tau = controller.fmu.getReal(vr_tau_c)
             plant.fmu.setReal(vr_tau_p, tau)
             return y, r, tau

@@ -69,6 +69,10 @@ def rest_position(dt, cparams, pparams):
 CONTROLLER_CASES = [
     ("hinf_circle", "hinf, nominal", "circle", 0.01, {}, {}),
     ("hinf_bang", "hinf, nominal", "bang", 0.01, {}, {}),
+    ("lead_circle", "hinf, reference fed 10 samples ahead (lead)", "circle", 0.01, {"reference_preview": 4}, {}),
+    ("lead_bang", "hinf, reference fed 10 samples ahead (lead)", "bang", 0.01, {"reference_preview": 4}, {}),
+    ("lead_bang_thesis_gamma", "hinf, lead, gamma_rule = thesis (3.29)", "bang", 0.01,
+     {"reference_preview": 4, "gamma_rule": 2}, {}),
     ("h2_circle", "h2 with preview, nominal", "circle", 0.01, {"law": 2}, {}),
     ("h2_bang", "h2 with preview, nominal", "bang", 0.01, {"law": 2}, {}),
     ("robust_circle", "robust (Theorem 3.3), nominal", "circle", 0.01, {"law": 3}, {}),
@@ -124,8 +128,10 @@ BASELINE_CASES = [
 def run_controller_case(case):
     key, label, kind, dt, cparams, pparams = case
     centre = rest_position(dt, cparams, pparams) if pparams.get("gravity", 0.0) else XC
+    # with reference_preview = lead (4) the master feeds the reference `horizon` samples ahead
+    lead = cparams.get("horizon", 10) * dt if cparams.get("reference_preview") == 4 else 0.0
     run = cosimulate(T_EXC + T_CTRL, dt, controller_params=cparams, plant_params=pparams,
-                     reference=reference(kind, T_EXC, centre))
+                     reference=reference(kind, T_EXC, centre), reference_lead=lead)
     m = metrics(run, t0=T_EXC, settled=2.0 if kind == "bang" else None)
     control = run["t"] >= T_EXC - 1e-9
     if run["plant_failure"] is not None:

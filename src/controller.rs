@@ -323,6 +323,9 @@ pub struct Controller {
     saturated_time: f64,
     /// The alarm flags of the last committed sample.
     alarm: i32,
+    /// With `reference_preview = lead`: the last `horizon` reference inputs, oldest first (6 each).
+    #[serde(default)]
+    reference_lead: Vec<f64>,
     /// Weights, law workspace and per-sample scratch: rebuilt from the configuration (not
     /// part of the FMU state), allocated at construction and after a state is restored.
     #[serde(skip)]
@@ -350,6 +353,8 @@ struct LawScratch {
     w2_in: Vec<f64>,
     f_k: Vec<f64>,
     r_law: Vec<f64>,
+    /// The preview of `lead` (6 i).
+    preview: Vec<f64>,
     /// The synthesis failure of the last `sample`, reported at commit.
     failure: Option<String>,
 }
@@ -386,6 +391,7 @@ impl LawScratch {
             w2_in: vec![0.0; 2],
             f_k: vec![0.0; 2],
             r_law: vec![0.0; 6],
+            preview: vec![0.0; 6 * config.horizon],
             x_w3_next: vec![0.0; uncertainty.w3.states()],
             x_w4_next: vec![0.0; uncertainty.w4.states()],
             uncertainty,
@@ -424,6 +430,7 @@ impl Controller {
             in_control: false,
             saturated_time: 0.0,
             alarm: 0,
+            reference_lead: Vec::new(),
             kinematics,
             excitation: Excitation::new(config.excitation.clone()),
             k: 0,
@@ -477,6 +484,29 @@ impl Controller {
         self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(config, kinematics)))
     }
 
+    /// The reference at t_k: the input r, or with `reference_preview = lead` the input of
+    /// `horizon` samples ago (the oldest one while fewer were committed).
+    fn current_reference<'a>(&'a self, r: &'a [f64]) -> &'a [f64] {
+        if self.config.reference_preview != ReferencePreview::Lead || self.reference_lead.is_empty() {
+            return r;
+        }
+        &self.reference_lead[..6]
+    }
+
+    /// The exact preview r(t_k+1) .. r(t_k+i) for `lead`: with the buffer B of the last i inputs
+    /// (B[0] = r(t_k) once full), block m is B[m] for m < i and the current input for m = i
+    /// (while the buffer fills, the current input stands in for the missing ones).
+    fn lead_preview(&self, r: &[f64], out: &mut [f64]) {
+        let have = self.reference_lead.len() / 6;
+        for (m, block) in (1..).zip(out.chunks_exact_mut(6)) {
+            if m < have {
+                block.copy_from_slice(&self.reference_lead[6 * m..6 * m + 6]);
+            } else {
+                block.copy_from_slice(r);
+            }
+        }
+    }
+
     /// Whether joint-torque feedback (bias removal, Proposition 5.1) is on.
     fn bias_removal(&self) -> bool {
         self.config.bias_removal || self.config.law == Law::BiasRemoval
@@ -525,11 +555,32 @@ impl Controller {
         self.scratch();
         let bias = self.bias_removal();
         let last_tau = self.last_tau.unwrap_or([0.0; 2]);
-        let sc = self.scratch.0.as_mut().expect("built above");
-        let predictor = self.identifier.predictor().expect("control_due checked the predictor");
-        for (o, r) in sc.r_law.iter_mut().zip(inputs.r) {
+        let lead = self.config.reference_preview == ReferencePreview::Lead;
+        let mut sc = self.scratch.0.take().expect("built above");
+        if lead {
+            self.lead_preview(inputs.r, &mut sc.preview);
+            sc.preview.iter_mut().for_each(|p| *p *= self.config.reference_scale);
+            sc.problem.set_preview(&sc.preview);
+        }
+        let r_now = self.current_reference(inputs.r);
+        for (o, r) in sc.r_law.iter_mut().zip(r_now) {
             *o = self.config.reference_scale * r;
         }
+        let result = self.law_torque_with(inputs, tau, out, bias, last_tau, &mut sc);
+        self.scratch.0 = Some(sc);
+        result
+    }
+
+    fn law_torque_with(
+        &self,
+        inputs: &Inputs,
+        tau: &mut [f64; 2],
+        out: &mut SampleOutput,
+        bias: bool,
+        last_tau: [f64; 2],
+        sc: &mut LawScratch,
+    ) -> Result<(), String> {
+        let predictor = self.identifier.predictor().expect("control_due checked the predictor");
         sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| e.to_string())?;
         sc.problem.error_input(&sc.r_law, &mut sc.e);
         advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
@@ -579,6 +630,9 @@ impl Controller {
         {
             return Err("controller state: weight states have the wrong size".into());
         }
+        if self.reference_lead.len() % 6 != 0 || self.reference_lead.len() > 6 * self.config.horizon {
+            return Err("controller state: the reference buffer has the wrong size".into());
+        }
         if self.x_w1.iter().chain(&self.x_w2).chain(&self.x_w3).chain(&self.x_w4).any(|x| !x.is_finite()) || !self.saturated_time.is_finite() {
             return Err("controller state: weight states are not finite".into());
         }
@@ -603,7 +657,8 @@ impl Controller {
             }
         }
         self.kinematics.operational_state(inputs.y, &mut out.x);
-        out.tracking_error = ((inputs.r[0] - out.x[0]).powi(2) + (inputs.r[1] - out.x[1]).powi(2)).sqrt();
+        let r_now = self.current_reference(inputs.r);
+        out.tracking_error = ((r_now[0] - out.x[0]).powi(2) + (r_now[1] - out.x[1]).powi(2)).sqrt();
         let has_past = self.fill_past(inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
         out.mode = MODE_EXCITATION;
         out.gamma = 0.0;
@@ -669,7 +724,12 @@ impl Controller {
             // is not part of the FMU state.
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
-            for (o, r) in sc.r_law.iter_mut().zip(inputs.r) {
+            let r_now: &[f64] = if self.config.reference_preview == ReferencePreview::Lead && !self.reference_lead.is_empty() {
+                &self.reference_lead[..6]
+            } else {
+                inputs.r
+            };
+            for (o, r) in sc.r_law.iter_mut().zip(r_now) {
                 *o = self.config.reference_scale * r;
             }
             sc.problem.error_input(&sc.r_law, &mut sc.e);
@@ -724,6 +784,16 @@ impl Controller {
             if self.identifier.window().is_full() && due && self.refresh_allowed(t) {
                 let outcome = self.identifier.refresh().map_err(|e| SampleError::Identification(e.to_string()))?;
                 report.refresh = Some(outcome);
+            }
+        }
+        if self.config.reference_preview == ReferencePreview::Lead {
+            // keep the last `horizon` inputs; allocation only while the buffer fills
+            let cap = 6 * self.config.horizon;
+            if self.reference_lead.len() == cap {
+                self.reference_lead.copy_within(6.., 0);
+                self.reference_lead[cap - 6..].copy_from_slice(inputs.r);
+            } else {
+                self.reference_lead.extend_from_slice(inputs.r);
             }
         }
         self.last_prediction = self.identifier.predictor().map(|_| out.y_pred);

@@ -70,7 +70,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
     let reference_preview = ReferencePreview::from_value(v.i(REFERENCE_PREVIEW)).ok_or(ConfigError::UnknownItem {
         name: "reference_preview",
         value: v.i(REFERENCE_PREVIEW),
-        items: "none=1, hold=2, extrapolate=3",
+        items: "none=1, hold=2, extrapolate=3, lead=4",
     })?;
     let gamma_rule = match v.i(GAMMA_RULE) {
         1 => GammaRule::Saddle,

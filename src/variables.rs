@@ -111,6 +111,7 @@ pub static REFERENCE_PREVIEW_TYPE: EnumType = EnumType {
         ("none", 1, "None: the reference enters only through the state of W1, as the thesis writes it (3.58)"),
         ("hold", 2, "The current clamped reference (6.7) held over the horizon"),
         ("extrapolate", 3, "Second-order Taylor extrapolation of [x_r; xdot_r; xddot_r] over the horizon, clamped (6.7)"),
+        ("lead", 4, "The input r is the reference horizon samples ahead, r(t + horizon sample_time): the controller delays it by as much and uses the samples in between as the exact preview"),
     ],
 };
 

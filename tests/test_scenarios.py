@@ -14,7 +14,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import scenarios  # noqa: E402
 
 KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load2", "hinf_bang_load2", "hinf_circle_load3", "hinf_bang_load3",
-        "thesis_circle", "hinf_circle_1ms", "hinf_circle_load2_1ms", "osc_bang", "robust_circle", "h2_circle"]
+        "thesis_circle", "hinf_circle_1ms", "hinf_circle_load2_1ms", "osc_bang", "robust_circle", "h2_circle",
+        "lead_bang", "lead_bang_thesis_gamma"]
 
 
 @pytest.fixture(scope="module")
@@ -87,3 +88,17 @@ def test_the_other_laws_track_the_circle(results, key):
     m = results[0][key]
     ok_run(m)
     assert m["rms"] <= 1e-4, m          # the 0.1 mm target of the hinf law holds for h2 and robust
+
+
+def test_with_the_reference_fed_ahead_the_bang_bang_targets_are_reached(results):
+    """reference_preview = lead: the master feeds r(t + horizon dt) and the controller has the
+    exact preview, as the prototype had. Saddle gamma: settled and torque targets with 24 mm RMS
+    (prototype 24.3 mm, 41 N m); the thesis' gamma: the 21 mm RMS target (prototype 21.0 mm,
+    105 N m) with a torque peak above 60 N m. Neither prototype variant met all three."""
+    saddle, thesis = results[0]["lead_bang"], results[0]["lead_bang_thesis_gamma"]
+    for m in (saddle, thesis):
+        ok_run(m)
+        assert m["rms_settled"] <= 1e-4, m
+    assert saddle["tau_max"] <= 60.0, saddle
+    assert saddle["rms"] < results[0]["hinf_bang"]["rms"], saddle   # the preview helps
+    assert thesis["rms"] <= 0.021, thesis

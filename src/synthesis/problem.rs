@@ -34,12 +34,15 @@ pub enum ReferencePreview {
     /// Second-order Taylor extrapolation of the reference input over the horizon, clamped.
     #[default]
     Extrapolate = 3,
+    /// The master feeds the reference `horizon` samples ahead; the controller delays it by as
+    /// much and has the exact preview over the horizon ([`ProblemWorkspace::set_preview`]).
+    Lead = 4,
 }
 
 impl ReferencePreview {
     /// From the value of the `reference_preview` enumeration.
     pub fn from_value(v: i32) -> Option<Self> {
-        [Self::None, Self::Hold, Self::Extrapolate].into_iter().find(|p| *p as i32 == v)
+        [Self::None, Self::Hold, Self::Extrapolate, Self::Lead].into_iter().find(|p| *p as i32 == v)
     }
 }
 
@@ -113,6 +116,8 @@ pub struct ProblemWorkspace {
     x_now: Vec<f64>,
     r_block: Vec<f64>,
     r_known: Vec<f64>,
+    /// The future reference over the horizon for `ReferencePreview::Lead` (3l i), unclamped.
+    preview: Vec<f64>,
     c_tiled: Vec<f64>,
     v: Vec<f64>,
     law: HinfWorkspace,
@@ -176,6 +181,7 @@ impl ProblemWorkspace {
             x_now: vec![0.0; 3 * l],
             r_block: vec![0.0; 3 * l],
             r_known: vec![0.0; 3 * l * i],
+            preview: vec![0.0; 3 * l * i],
             c_tiled: vec![0.0; 3 * l * i],
             v: vec![0.0; 3 * l * i],
             law: HinfWorkspace::new(n, l, i, nw1, nw2),
@@ -209,6 +215,11 @@ impl ProblemWorkspace {
         self.law.set_torque_offset(d);
     }
 
+    /// The reference at t_k+1 .. t_k+i (3l i) for `ReferencePreview::Lead`, before the clamp.
+    pub fn set_preview(&mut self, blocks: &[f64]) {
+        self.preview.copy_from_slice(blocks);
+    }
+
     /// The operational state N1 y_k + c of the last [`update_maps`](Self::update_maps).
     pub fn x_now(&self) -> &[f64] {
         &self.x_now
@@ -233,6 +244,11 @@ impl ProblemWorkspace {
         let dt = self.setup.sample_time;
         match self.setup.preview {
             ReferencePreview::None => self.r_known.fill(0.0),
+            ReferencePreview::Lead => {
+                for (p, block) in self.preview.chunks_exact(3 * l).zip(self.r_known.chunks_exact_mut(3 * l)) {
+                    clamped_reference(p, &self.x_now, self.setup.d_max, block);
+                }
+            }
             ReferencePreview::Hold => {
                 clamped_reference(r, &self.x_now, self.setup.d_max, &mut self.r_block);
                 tile(&self.r_block, &mut self.r_known);
