@@ -722,13 +722,10 @@ impl Controller {
         if control {
             // x_w1 <- A1 x_w1 + B1 e_k (6.1), recomputed from the inputs: the scratch of `sample`
             // is not part of the FMU state.
+            let mut r_now = [0.0; 6];
+            r_now.copy_from_slice(self.current_reference(inputs.r));
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
-            let r_now: &[f64] = if self.config.reference_preview == ReferencePreview::Lead && !self.reference_lead.is_empty() {
-                &self.reference_lead[..6]
-            } else {
-                inputs.r
-            };
             for (o, r) in sc.r_law.iter_mut().zip(r_now) {
                 *o = self.config.reference_scale * r;
             }
