@@ -125,6 +125,14 @@ BASELINE_CASES = [
 ]
 
 
+def rms_after(run, t_from):
+    """RMS of |x_r - x_ee| from t_from on (2 s after the start of tracking: the recovery window
+    of a load change)."""
+    late = run["t"] >= t_from
+    e = np.linalg.norm(run["r"][late, :2] - run["x_ee"][late], axis=1)
+    return float(np.sqrt(np.mean(e ** 2))) if late.any() else float("nan")
+
+
 def run_controller_case(case):
     key, label, kind, dt, cparams, pparams = case
     centre = rest_position(dt, cparams, pparams) if pparams.get("gravity", 0.0) else XC
@@ -138,10 +146,7 @@ def run_controller_case(case):
         m["diverged"], m["t_diverged"] = True, run["plant_failure"][0]
     m["alarm"] = int(np.bitwise_or.reduce(run["alarm"][control])) if control.any() else 0
     m["mode_control"] = bool(np.all(run["mode"][control] == 1)) if control.any() else False
-    # error after the first 2 s of control (the recovery window of a load change)
-    late = run["t"] >= T_EXC + 2.0
-    e = np.linalg.norm(run["r"][late, :2] - run["x_ee"][late], axis=1)
-    m["rms_after_2s"] = float(np.sqrt(np.mean(e ** 2))) if late.any() else float("nan")
+    m["rms_after_2s"] = rms_after(run, T_EXC + 2.0)
     if "wall_enabled" in pparams:
         # contact force along the wall normal (the plant's f is the force of the wall on the
         # end-effector, along -x here), after the 2 s approach
@@ -160,9 +165,7 @@ def run_baseline_case(case, dt_override=None):
     dt = 0.001 if key.endswith("_1ms") else 0.01
     run = run_baseline(name, reference(kind, 0.0), T_CTRL, dt, pparams, model)
     m = metrics(run, t0=0.0, settled=2.0 if kind == "bang" else None)
-    late = run["t"] >= 2.0
-    e = np.linalg.norm(run["r"][late, :2] - run["x_ee"][late], axis=1)
-    m["rms_after_2s"] = float(np.sqrt(np.mean(e ** 2)))
+    m["rms_after_2s"] = rms_after(run, 2.0)
     m.update(key=key, label=label, kind=kind, dt=dt, source="baseline", alarm=0)
     return m, run
 

@@ -311,10 +311,7 @@ impl HinfWorkspace {
             self.u[(k, 0)] -= self.gxv[(k, 0)];
         }
         // tau = -Sg^-1 (B^T u + H2^T Gamma2 x_w2) (3.64 + known term).
-        self.tau.copy_from(self.h2g2x.as_ref());
-        matmul(self.tau.as_mut(), Accum::Add, self.b.transpose(), self.u.as_ref(), 1.0, Par::Seq);
-        chol_solve(self.sg.as_ref(), self.tau.as_mut());
-        scale(self.tau.as_mut(), -1.0);
+        self.torque_from_u();
         // r row of (3.58): r = (gamma^2 I - P)^-1 (gxv - P t1 - P B tau).
         self.r.copy_from(self.gxv.as_ref());
         matmul(self.r.as_mut(), Accum::Add, self.p.as_ref(), self.t1.as_ref(), -1.0, Par::Seq);
@@ -420,12 +417,18 @@ impl HinfWorkspace {
         for k in 0..self.u.nrows() {
             self.u[(k, 0)] -= self.gxv[(k, 0)];
         }
+        self.torque_from_u();
+        self.r.fill(0.0);
+        Ok(())
+    }
+
+    /// tau = -Sg^-1 (B^T u + H2^T Gamma2 x_w2 + Q2 d) with Sg's Cholesky factor in `sg`: the
+    /// torque row shared by the closed form (3.64) and the H2 law.
+    fn torque_from_u(&mut self) {
         self.tau.copy_from(self.h2g2x.as_ref());
         matmul(self.tau.as_mut(), Accum::Add, self.b.transpose(), self.u.as_ref(), 1.0, Par::Seq);
         chol_solve(self.sg.as_ref(), self.tau.as_mut());
         scale(self.tau.as_mut(), -1.0);
-        self.r.fill(0.0);
-        Ok(())
     }
 
     /// A known torque offset d over the horizon (ni) inside the torque weight, z2 = H2 (tau + d)
