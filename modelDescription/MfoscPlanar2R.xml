@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{510f5a52-eec2-1a72-2f1b-3deeeb8d019b}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{9c229850-cab0-3dd1-2e35-bac7049ecea2}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -10,6 +10,12 @@
     </Unit>
     <Unit name="N">
       <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
+    </Unit>
+    <Unit name="N.s/m">
+      <BaseUnit kg="1" s="-1"/>
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
@@ -436,6 +442,26 @@
     <ScalarVariable name="bias_removal" valueReference="91" description="Joint-torque feedback (Proposition 5.1) on top of hinf, h2, robust or hybrid: W2 fed tau_g (5.7); implied by law = bias_removal; refused with impedance" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
+    <!-- index 93 -->
+    <ScalarVariable name="reference_offset[1]" valueReference="92" description="What the force loop of the hybrid and impedance laws adds to the reference position the law tracks (0 otherwise)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 94 -->
+    <ScalarVariable name="reference_offset[2]" valueReference="93" description="What the force loop of the hybrid and impedance laws adds to the reference position the law tracks (0 otherwise)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 95 -->
+    <ScalarVariable name="force_loop" valueReference="94" description="Hybrid and impedance: move the reference by the measured force (hybrid: the force settles at f_desired; impedance: the arm yields with impedance_stiffness); false: the thesis&apos; laws as written, which are position control" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 96 -->
+    <ScalarVariable name="admittance_damping" valueReference="95" description="B of the force loop: the reference moves at (force error) / B; keep wall stiffness x sample_time / B below 1; &gt; 0" causality="parameter" variability="fixed">
+      <Real unit="N.s/m" start="500.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 97 -->
+    <ScalarVariable name="impedance_stiffness" valueReference="96" description="K of the impedance force loop: the end-effector&apos;s apparent stiffness against the environment" causality="parameter" variability="fixed">
+      <Real unit="N/m" start="300.0" min="0.0"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -461,6 +487,8 @@
       <Unknown index="36"/>
       <Unknown index="73"/>
       <Unknown index="74"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="17"/>
@@ -485,6 +513,8 @@
       <Unknown index="36"/>
       <Unknown index="73"/>
       <Unknown index="74"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,7 +1,8 @@
 """Plots of the interaction scenarios of issue 5 over time, each law against plain hinf on the
 same scenario: docs/interaction_gravity.png (tracking error under gravity, with and without
-bias removal) and docs/interaction_wall.png (contact force and tangential error against the
-1e3 N/m wall). Runs the scenarios of scripts/scenarios.py.
+bias removal), docs/interaction_wall.png (contact force, position and tangential error against
+the 1e3 N/m wall at 10 ms) and docs/interaction_wall_stiff.png (the same against the 1e4 N/m wall
+at 1 ms). Runs the scenarios of scripts/scenarios.py.
 
 Usage: .venv/bin/python scripts/interaction_plots.py [--out DIR]   (default docs/)
 """
@@ -24,7 +25,16 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    keys = ["hinf_circle", "gravity_hinf_circle", "gravity_bias_circle", "wall_hinf", "wall_hybrid", "wall_impedance"]
+    walls = {
+        "interaction_wall.png": ("Wall 1e3 N/m 2 cm ahead, reference 3 cm behind it then a sine along it; dt = 10 ms", [
+            ("wall_hinf", "hinf"), ("wall_hybrid_thesis", "hybrid as the thesis writes it, f_d = 10 N"),
+            ("wall_hybrid", "hybrid, f_d = 10 N"), ("wall_hybrid_fd5", "hybrid, f_d = 5 N"),
+            ("wall_impedance", "impedance, K = 300 N/m")]),
+        "interaction_wall_stiff.png": ("Wall 1e4 N/m, the same reference; dt = 1 ms", [
+            ("wall_hinf_stiff_1ms", "hinf"), ("wall_hybrid_stiff_1ms", "hybrid, f_d = 10 N"),
+            ("wall_impedance_stiff_1ms", "impedance, K = 300 N/m")]),
+    }
+    keys = ["hinf_circle", "gravity_hinf_circle", "gravity_bias_circle"] + [k for _, c in walls.values() for k, _ in c]
     _, runs = scenarios.run_all(set(keys))
     t0 = scenarios.T_EXC
 
@@ -46,24 +56,27 @@ def main():
     fig.savefig(args.out / "interaction_gravity.png", dpi=90)
     plt.close(fig)
 
-    fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
-    for key, label in (("wall_hinf", "hinf"), ("wall_hybrid", "hybrid, f_d = 10 N"), ("wall_impedance", "impedance")):
-        run = runs[key]
-        c = run["t"] >= t0
-        ax[0].plot(run["t"][c], -run["f"][c, 0], label=label)
-        ax[1].plot(run["t"][c], run["x_ee"][c, 0] - scenarios.WALL["wall_offset"], label=label)
-        ax[2].semilogy(run["t"][c], np.maximum(np.abs(run["r"][c, 1] - run["x_ee"][c, 1]), 1e-9), label=label)
-    ax[0].axhline(10.0, color="k", lw=0.5, ls="--")
-    ax[0].set_ylabel("contact force [N]")
-    ax[0].legend(fontsize=8)
-    ax[1].set_ylabel("x - wall [m]")
-    ax[2].set_ylabel("|y_r - y| [m]")
-    ax[2].set_xlabel("time [s]")
-    fig.suptitle("Wall 1e3 N/m, 2 cm ahead; reference 3 cm behind it, then a sine along it")
-    fig.tight_layout()
-    fig.savefig(args.out / "interaction_wall.png", dpi=90)
-    plt.close(fig)
-    print(f"wrote {args.out / 'interaction_gravity.png'}\nwrote {args.out / 'interaction_wall.png'}")
+    for name, (title, cases) in walls.items():
+        fig, ax = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+        for key, label in cases:
+            run = runs[key]
+            c = run["t"] >= t0
+            ax[0].plot(run["t"][c], -run["f"][c, 0], label=label)
+            ax[1].plot(run["t"][c], run["x_ee"][c, 0] - scenarios.WALL["wall_offset"], label=label)
+            ax[2].semilogy(run["t"][c], np.maximum(np.abs(run["r"][c, 1] - run["x_ee"][c, 1]), 1e-9), label=label)
+        ax[0].set_ylim(0.0, 40.0)
+        ax[0].set_ylabel("contact force [N]")
+        ax[0].legend(fontsize=8)
+        ax[1].set_ylim(-0.03, 0.04)
+        ax[1].set_ylabel("x - wall [m]")
+        ax[2].set_ylabel("|y_r - y| [m]")
+        ax[2].set_xlabel("time [s]")
+        fig.suptitle(title)
+        fig.tight_layout()
+        fig.savefig(args.out / name, dpi=90)
+        plt.close(fig)
+    for name in ["interaction_gravity.png", *walls]:
+        print(f"wrote {args.out / name}")
 
 
 if __name__ == "__main__":

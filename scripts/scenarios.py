@@ -33,6 +33,8 @@ LOADS = {"load_time": T_EXC}
 GRAVITY = {"gravity": 9.81}
 WALL = {"wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0, "wall_offset": float(XC[0]) + 0.02,
         "wall_stiffness": 1e3, "wall_damping": 50.0}
+STIFF_WALL = {**WALL, "wall_stiffness": 1e4}   # the issue's wall
+T_WALL_SETTLED = 6.0   # the wall metrics run from this long after the start of tracking (4 s after the approach)
 
 
 def reference(kind, t_start, centre=XC):
@@ -92,11 +94,22 @@ CONTROLLER_CASES = [
     ("gravity_bias_bang", "bias_removal, gravity on", "bang", 0.01, {"law": 6}, GRAVITY),
     ("hybrid_circle", "hybrid, free space", "circle", 0.01, {"law": 4}, {}),
     ("impedance_circle", "impedance, free space", "circle", 0.01, {"law": 5}, {}),
+    ("wall_free_hinf", "hinf, the wall reference without a wall", "wall", 0.01, {}, {}),
     ("wall_hinf", "hinf, wall 1e3 N/m", "wall", 0.01, {}, WALL),
     ("wall_hybrid", "hybrid, f_d = 10 N, wall 1e3 N/m", "wall", 0.01, {"law": 4, "f_desired[1]": 10.0}, WALL),
-    ("wall_impedance", "impedance, wall 1e3 N/m", "wall", 0.01, {"law": 5}, WALL),
-    ("wall_impedance_a100", "impedance, force_scale 100, wall 1e3 N/m", "wall", 0.01, {"law": 5, "force_scale": 100.0}, WALL),
-    ("wall_hinf_stiff", "hinf, wall 1e4 N/m", "wall", 0.01, {}, {**WALL, "wall_stiffness": 1e4}),
+    ("wall_hybrid_fd5", "hybrid, f_d = 5 N, wall 1e3 N/m", "wall", 0.01, {"law": 4, "f_desired[1]": 5.0}, WALL),
+    ("wall_hybrid_thesis", "hybrid as the thesis writes it (force_loop off), f_d = 10 N, wall 1e3 N/m", "wall", 0.01,
+     {"law": 4, "f_desired[1]": 10.0, "force_loop": False}, WALL),
+    ("wall_impedance", "impedance, K = 300 N/m, wall 1e3 N/m", "wall", 0.01, {"law": 5}, WALL),
+    ("wall_impedance_thesis", "impedance as the thesis writes it (force_loop off), wall 1e3 N/m", "wall", 0.01,
+     {"law": 5, "force_loop": False}, WALL),
+    ("wall_hinf_stiff", "hinf, wall 1e4 N/m", "wall", 0.01, {}, STIFF_WALL),
+    ("wall_hybrid_stiff", "hybrid, f_d = 10 N, wall 1e4 N/m", "wall", 0.01, {"law": 4, "f_desired[1]": 10.0}, STIFF_WALL),
+    ("wall_free_hinf_1ms", "hinf, the wall reference without a wall, dt = 1 ms", "wall", 0.001, {}, {}),
+    ("wall_hinf_stiff_1ms", "hinf, wall 1e4 N/m, dt = 1 ms", "wall", 0.001, {}, STIFF_WALL),
+    ("wall_hybrid_stiff_1ms", "hybrid, f_d = 10 N, wall 1e4 N/m, dt = 1 ms", "wall", 0.001,
+     {"law": 4, "f_desired[1]": 10.0}, STIFF_WALL),
+    ("wall_impedance_stiff_1ms", "impedance, K = 300 N/m, wall 1e4 N/m, dt = 1 ms", "wall", 0.001, {"law": 5}, STIFF_WALL),
     ("thesis_circle", "hinf as the thesis writes it", "circle", 0.01, THESIS, {}),
     ("thesis_bang", "hinf as the thesis writes it", "bang", 0.01, THESIS, {}),
     ("h2_thesis_circle", "h2 as the thesis writes it (3.65)", "circle", 0.01, {**THESIS, "law": 2}, {}),
@@ -133,6 +146,25 @@ def rms_after(run, t_from):
     return float(np.sqrt(np.mean(e ** 2))) if late.any() else float("nan")
 
 
+def wall_metrics(run):
+    """Contact force along the wall normal (the plant's f is the force of the wall on the
+    end-effector, along -x here: the end-effector pushes with -f), in control and once settled
+    (T_WALL_SETTLED after the start), the tangential error once settled, and the apparent
+    stiffness: settled force over the settled |x_r - x| along the normal."""
+    fx = -run["f"][:, 0]
+    control = run["t"] >= T_EXC
+    late = run["t"] >= T_EXC + T_WALL_SETTLED
+    if not late.any():
+        nan = float("nan")
+        return dict(force_mean=nan, force_std=nan, force_max=nan, rms_tangential=nan, stiffness=nan)
+    e_tan = run["r"][late, 1] - run["x_ee"][late, 1]
+    force = float(fx[late].mean())
+    deviation = float((run["r"][late, 0] - run["x_ee"][late, 0]).mean())
+    return dict(force_mean=force, force_std=float(fx[late].std()), force_max=float(fx[control].max()),
+                rms_tangential=float(np.sqrt(np.mean(e_tan ** 2))),
+                stiffness=force / abs(deviation) if force > 0.1 else float("nan"))
+
+
 def run_controller_case(case):
     key, label, kind, dt, cparams, pparams = case
     centre = rest_position(dt, cparams, pparams) if pparams.get("gravity", 0.0) else XC
@@ -147,15 +179,8 @@ def run_controller_case(case):
     m["alarm"] = int(np.bitwise_or.reduce(run["alarm"][control])) if control.any() else 0
     m["mode_control"] = bool(np.all(run["mode"][control] == 1)) if control.any() else False
     m["rms_after_2s"] = rms_after(run, T_EXC + 2.0)
-    if "wall_enabled" in pparams:
-        # contact force along the wall normal (the plant's f is the force of the wall on the
-        # end-effector, along -x here), after the 2 s approach
-        fx = -run["f"][:, 0]
-        after = run["t"] >= T_EXC + 2.0
-        m["force_mean"] = float(fx[after].mean()) if after.any() else float("nan")
-        m["force_max"] = float(fx.max())
-        e_tan = np.abs(run["r"][after, 1] - run["x_ee"][after, 1])
-        m["rms_tangential"] = float(np.sqrt(np.mean(e_tan ** 2))) if after.any() else float("nan")
+    if kind == "wall":
+        m.update(wall_metrics(run))
     m.update(key=key, label=label, kind=kind, dt=dt, source="controller")
     return m, run
 
@@ -185,6 +210,10 @@ def run_all(only=None):
     return results, runs
 
 
+def fmt(x, spec):
+    return "" if x is None or not np.isfinite(x) else format(x, spec)
+
+
 def fmt_mm(x):
     return "" if x is None or not np.isfinite(x) else f"{1e3 * x:.3g}"
 
@@ -204,12 +233,14 @@ def table(results):
     out = head + "\n".join(rows) + "\n"
     walls = [m for m in results if m["kind"] == "wall"]
     if walls:
-        out += ("\n| wall scenario | mean contact force after 2 s [N] | max contact force [N] | tangential RMS after 2 s [mm] "
-                "| max torque [N m] | diverged | alarm |\n|---|---|---|---|---|---|---|\n")
+        out += (f"\n| wall scenario | contact force from {T_WALL_SETTLED:g} s [N] | its std [N] | max contact force [N] "
+                f"| apparent stiffness [N/m] | tangential RMS from {T_WALL_SETTLED:g} s [mm] | max torque [N m] | diverged | alarm |"
+                "\n|---|---|---|---|---|---|---|---|---|\n")
         for m in walls:
             div = f"yes ({m['t_diverged']:.2f} s)" if m["diverged"] else "no"
-            out += (f"| {m['label']} | {m['force_mean']:.3g} | {m['force_max']:.3g} | {fmt_mm(m['rms_tangential'])} "
-                    f"| {m['tau_max']:.3g} | {div} | {m['alarm'] or ''} |\n")
+            out += (f"| {m['label']} | {fmt(m['force_mean'], '.3g')} | {fmt(m['force_std'], '.2g')} "
+                    f"| {fmt(m['force_max'], '.3g')} | {fmt(m['stiffness'], '.3g')} | {fmt_mm(m['rms_tangential'])} | {m['tau_max']:.3g} | {div} "
+                    f"| {m['alarm'] or ''} |\n")
     return out
 
 

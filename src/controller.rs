@@ -11,6 +11,7 @@
 
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
+use crate::interaction::{ForceLoop, ReferenceOffset};
 use crate::kinematics::{Kinematics, N1Form, Planar2R};
 use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
 use crate::synthesis::robust::advance_robust_weight_states;
@@ -78,6 +79,13 @@ pub struct ControllerConfig {
     /// Joint-torque feedback (Proposition 5.1): W2 fed tau_g (5.7), tau_g - tau known in the
     /// torque weight. Implied by law = bias_removal; refused with impedance (Section 5.1).
     pub bias_removal: bool,
+    /// The force loop of the hybrid and impedance laws (src/interaction.rs); false: the thesis'
+    /// laws as written.
+    pub force_loop: bool,
+    /// B of the force loop (N s/m).
+    pub admittance_damping: f64,
+    /// K of the impedance force loop (N/m): the end-effector's apparent stiffness.
+    pub impedance_stiffness: f64,
     /// The `alarm` output flags the torque saturated for longer than this (s).
     pub alarm_saturation_time: f64,
     /// The `alarm` output flags a tracking error |x_r - x| above this (m).
@@ -188,6 +196,18 @@ impl ControllerConfig {
             .map_err(|e| ConfigError::Invalid { name: "w3, w4", value: e.to_string(), requirement: "valid weights" })?;
         require(self.force_scale > 0.0 && self.force_scale.is_finite(), "force_scale", self.force_scale, "> 0")?;
         require(self.reference_scale > 0.0 && self.reference_scale.is_finite(), "reference_scale", self.reference_scale, "> 0")?;
+        require(
+            self.admittance_damping > 0.0 && self.admittance_damping.is_finite(),
+            "admittance_damping",
+            self.admittance_damping,
+            "> 0 (N s/m)",
+        )?;
+        require(
+            self.impedance_stiffness >= 0.0 && self.impedance_stiffness.is_finite(),
+            "impedance_stiffness",
+            self.impedance_stiffness,
+            ">= 0 (N/m)",
+        )?;
         if self.law == Law::Impedance && self.bias_removal {
             return Err(ConfigError::Invalid {
                 name: "bias_removal",
@@ -211,6 +231,17 @@ impl ControllerConfig {
             Law::Hybrid => Synthesis::Hybrid,
             // (4.48) and Proposition 5.1: the H-infinity game with a known torque offset.
             Law::Impedance | Law::BiasRemoval => Synthesis::Hinf,
+        }
+    }
+
+    /// The force loop of the configured law (src/interaction.rs).
+    pub fn force_loop(&self) -> ForceLoop {
+        match self.law {
+            Law::Hybrid if self.force_loop => ForceLoop::Hybrid { f_desired: self.f_desired, damping: self.admittance_damping },
+            Law::Impedance if self.force_loop => {
+                ForceLoop::Impedance { stiffness: self.impedance_stiffness, damping: self.admittance_damping }
+            }
+            _ => ForceLoop::Off,
         }
     }
 
@@ -258,6 +289,8 @@ pub struct SampleOutput {
     pub alarm: i32,
     /// The torque hit tau_max on some joint.
     pub saturated: bool,
+    /// What the force loop added to the reference the law tracks (control mode only).
+    pub reference_offset: ReferenceOffset,
 }
 
 /// A sample the controller refuses to compute.
@@ -326,6 +359,9 @@ pub struct Controller {
     /// With `reference_preview = lead`: the last `horizon` reference inputs, oldest first (6 each).
     #[serde(default)]
     reference_lead: Vec<f64>,
+    /// The force loop's offset of the reference at the last committed sample.
+    #[serde(default)]
+    reference_offset: ReferenceOffset,
     /// Weights, law workspace and per-sample scratch: rebuilt from the configuration (not
     /// part of the FMU state), allocated at construction and after a state is restored.
     #[serde(skip)]
@@ -431,6 +467,7 @@ impl Controller {
             saturated_time: 0.0,
             alarm: 0,
             reference_lead: Vec::new(),
+            reference_offset: ReferenceOffset::default(),
             kinematics,
             excitation: Excitation::new(config.excitation.clone()),
             k: 0,
@@ -560,12 +597,14 @@ impl Controller {
         if lead {
             self.lead_preview(inputs.r, &mut sc.preview);
             sc.preview.iter_mut().for_each(|p| *p *= self.config.reference_scale);
+            sc.preview.chunks_exact_mut(6).for_each(|block| out.reference_offset.apply(block));
             sc.problem.set_preview(&sc.preview);
         }
         let r_now = self.current_reference(inputs.r);
         for (o, r) in sc.r_law.iter_mut().zip(r_now) {
             *o = self.config.reference_scale * r;
         }
+        out.reference_offset.apply(&mut sc.r_law);
         let result = self.law_torque_with(inputs, tau, out, bias, last_tau, &mut sc);
         self.scratch.0 = Some(sc);
         result
@@ -633,7 +672,10 @@ impl Controller {
         if self.reference_lead.len() % 6 != 0 || self.reference_lead.len() > 6 * self.config.horizon {
             return Err("controller state: the reference buffer has the wrong size".into());
         }
-        if self.x_w1.iter().chain(&self.x_w2).chain(&self.x_w3).chain(&self.x_w4).any(|x| !x.is_finite()) || !self.saturated_time.is_finite() {
+        if self.x_w1.iter().chain(&self.x_w2).chain(&self.x_w3).chain(&self.x_w4).any(|x| !x.is_finite())
+            || !self.saturated_time.is_finite()
+            || !self.reference_offset.is_finite()
+        {
             return Err("controller state: weight states are not finite".into());
         }
         self.excitation.validate(n)
@@ -665,8 +707,11 @@ impl Controller {
         out.gamma_min = 0.0;
         let mut tau = [0.0; 2];
         let control = self.control_due() && has_past;
+        out.reference_offset = ReferenceOffset::default();
         if control {
             out.mode = MODE_CONTROL;
+            let f_e = [-inputs.f[0], -inputs.f[1]];
+            out.reference_offset = self.reference_offset.next(&self.config.force_loop(), &f_e, self.config.sample_time);
             let failure = self.law_torque(inputs, &mut tau, out).err();
             if failure.is_some() {
                 out.mode = MODE_FALLBACK;
@@ -729,9 +774,11 @@ impl Controller {
             for (o, r) in sc.r_law.iter_mut().zip(r_now) {
                 *o = self.config.reference_scale * r;
             }
+            out.reference_offset.apply(&mut sc.r_law);
             sc.problem.error_input(&sc.r_law, &mut sc.e);
             advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
             self.x_w1.copy_from_slice(&sc.x_w1_next);
+            self.reference_offset = out.reference_offset;
             if let Some(f) = sc.failure.take() {
                 report.events.push(Event::SynthesisFailed(f));
             }

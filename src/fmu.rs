@@ -133,6 +133,9 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         force_scale: v.r(FORCE_SCALE),
         reference_scale: v.r(REFERENCE_SCALE),
         bias_removal: v.b(BIAS_REMOVAL),
+        force_loop: v.b(FORCE_LOOP),
+        admittance_damping: v.r(ADMITTANCE_DAMPING),
+        impedance_stiffness: v.r(IMPEDANCE_STIFFNESS),
         alarm_saturation_time: v.r(ALARM_SATURATION_TIME),
         alarm_error: v.r(ALARM_ERROR),
     };
@@ -156,6 +159,7 @@ fn publish(v: &mut Values, out: &SampleOutput) {
     v.set_r(PREDICTION_ERROR, out.prediction_error);
     v.set_r(TRACKING_ERROR, out.tracking_error);
     v.set_i(ALARM, out.alarm);
+    v.real_mut(REFERENCE_OFFSET).copy_from_slice(&out.reference_offset.position);
 }
 
 /// The number of sample times in a communication step, or why it is not a whole number.
@@ -321,7 +325,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 92);
+        assert_eq!(MfoscPlanar2R::variables().len(), 97);
     }
 
     #[test]

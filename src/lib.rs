@@ -3,12 +3,13 @@
 //!
 //! One module per concept: [`variables`] (the FMU interface), [`fmu`] (the model behind the
 //! shared FMI glue), [`controller`] (the sequence of a sample), [`excitation`],
-//! [`identification`], [`kinematics`], [`weights`], [`synthesis`].
+//! [`identification`], [`kinematics`], [`weights`], [`synthesis`], [`interaction`] (the force loop).
 
 pub mod controller;
 pub mod excitation;
 pub mod fmu;
 pub mod identification;
+pub mod interaction;
 pub mod kinematics;
 pub mod synthesis;
 pub mod variables;

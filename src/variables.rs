@@ -63,6 +63,11 @@ pub const F_DESIRED: Block = Block::array(87, 2);
 pub const FORCE_SCALE: Block = Block::scalar(89);
 pub const REFERENCE_SCALE: Block = Block::scalar(90);
 pub const BIAS_REMOVAL: Block = Block::scalar(91);
+// The force loop of the interaction laws (src/interaction.rs)
+pub const REFERENCE_OFFSET: Block = Block::array(92, 2);
+pub const FORCE_LOOP: Block = Block::scalar(94);
+pub const ADMITTANCE_DAMPING: Block = Block::scalar(95);
+pub const IMPEDANCE_STIFFNESS: Block = Block::scalar(96);
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -310,5 +315,16 @@ pub const DECLARATIONS: &[Declaration] = &[
         variability: V::Fixed,
         description: "Joint-torque feedback (Proposition 5.1) on top of hinf, h2, robust or hybrid: W2 fed tau_g (5.7); implied by law = bias_removal; refused with impedance",
     },
+    out("reference_offset", REFERENCE_OFFSET, "m", "What the force loop of the hybrid and impedance laws adds to the reference position the law tracks (0 otherwise)"),
+    Declaration {
+        name: "force_loop",
+        block: FORCE_LOOP,
+        ty: Type::Boolean { start: Some(&[true]) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "Hybrid and impedance: move the reference by the measured force (hybrid: the force settles at f_desired; impedance: the arm yields with impedance_stiffness); false: the thesis' laws as written, which are position control",
+    },
+    par("admittance_damping", ADMITTANCE_DAMPING, &[500.0], Some(0.0), "N.s/m", "B of the force loop: the reference moves at (force error) / B; keep wall stiffness x sample_time / B below 1; > 0"),
+    par("impedance_stiffness", IMPEDANCE_STIFFNESS, &[300.0], Some(0.0), "N/m", "K of the impedance force loop: the end-effector's apparent stiffness against the environment"),
     par("dither", DITHER, &[0.0], Some(0.0), "", "Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law's torque (0: off)"),
 ];
