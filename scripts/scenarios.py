@@ -110,6 +110,8 @@ CONTROLLER_CASES = [
     ("wall_hybrid_stiff_1ms", "hybrid, f_d = 10 N, wall 1e4 N/m, dt = 1 ms", "wall", 0.001,
      {"law": 4, "f_desired[1]": 10.0}, STIFF_WALL),
     ("wall_impedance_stiff_1ms", "impedance, K = 300 N/m, wall 1e4 N/m, dt = 1 ms", "wall", 0.001, {"law": 5}, STIFF_WALL),
+    ("wall_impedance_stiff_1ms_dither", "impedance, K = 300 N/m, dither 2 %, wall 1e4 N/m, dt = 1 ms", "wall", 0.001,
+     {"law": 5, "dither": 0.02}, STIFF_WALL),
     ("thesis_circle", "hinf as the thesis writes it", "circle", 0.01, THESIS, {}),
     ("thesis_bang", "hinf as the thesis writes it", "bang", 0.01, THESIS, {}),
     ("h2_thesis_circle", "h2 as the thesis writes it (3.65)", "circle", 0.01, {**THESIS, "law": 2}, {}),

@@ -1759,6 +1759,39 @@ def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
     assert inst.integer("alarm") == [0]
 
 
+@pytest.mark.parametrize("law", [4, 5])
+def test_controller_force_loop_moves_the_reference_and_is_part_of_the_state(ctl, new, law):
+    """hybrid (4) and impedance (5) with the end-effector pushing 30 N along x (the input f is
+    the environment's force on it, -30 N): the published reference_offset follows the force
+    loop of src/interaction.rs from the first control sample, and an FMU state taken in contact
+    continues bit-identically (the offset is part of it)."""
+    h, damping, stiffness, f_d = 0.01, 500.0, 300.0, 10.0
+    inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1, "f_desired[1]": f_d},
+                       integer={"law": law, "horizon": 2, "window": 10, "min_rank": 1})
+    assert inst.set_real(inst.vrs("f[1]", "f[2]"), [-30.0, 0.0]) == OK
+
+    def step(k):
+        y = y_of(k * h)
+        assert inst.set_real(inst.vrs(*Y), y) == OK
+        assert inst.set_real(inst.vrs(*[f"r[{i}]" for i in range(1, 7)]), r_at(y)) == OK
+        assert inst.do_step(k * h, h) == OK
+        return inst.real("reference_offset[1]", "reference_offset[2]")
+
+    offsets = [step(k) for k in range(56)]
+    assert offsets[:49] == [[0.0, 0.0]] * 49       # excitation: no loop
+    p = 0.0
+    for o in offsets[49:]:                          # control samples from t = 0.5 s, f held
+        p = p - h * (30.0 - f_d) / damping if law == 4 else (p - h * 30.0 / damping) / (1.0 + h * stiffness / damping)
+        assert o[0] == pytest.approx(p, rel=1e-12) and o[1] == 0.0, (o, p)
+    s, state = inst.get_state()
+    assert s == OK
+    first = [step(k) for k in range(56, 66)]
+    assert first[-1][0] < first[0][0] < 0.0         # still retreating
+    assert inst.set_state(state) == OK
+    assert [step(k) for k in range(56, 66)] == first
+    assert inst.free_state(state) == OK
+
+
 def test_controller_warning_within_a_multi_sample_step(ctl, new):
     inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1})
     assert [inst.do_step(k * 0.1, 0.1) for k in range(10)] == [OK] * 4 + [WARNING] + [OK] * 5

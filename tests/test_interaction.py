@@ -20,7 +20,7 @@ import scenarios  # noqa: E402
 KEYS = ["hinf_circle", "gravity_hinf_circle", "gravity_bias_circle", "hybrid_circle", "impedance_circle",
         "wall_free_hinf", "wall_free_hinf_1ms", "wall_hinf", "wall_hybrid", "wall_hybrid_fd5", "wall_hybrid_thesis",
         "wall_impedance", "wall_impedance_thesis", "wall_hinf_stiff", "wall_hybrid_stiff", "wall_hybrid_stiff_1ms",
-        "wall_impedance_stiff_1ms"]
+        "wall_impedance_stiff_1ms", "wall_impedance_stiff_1ms_dither"]
 WALL_1E3, WALL_1E4 = 1e3, 1e4
 DEPTH = 0.03                 # the reference's final depth behind the wall surface (m)
 K_IMPEDANCE = 300.0          # the default impedance_stiffness (N/m)
@@ -91,6 +91,17 @@ def test_impedance_yields_with_its_stiffness(results, key, k_wall):
     assert m["stiffness"] < 1e-2 * hinf["stiffness"], (m, hinf)
     series = k_wall * K_IMPEDANCE / (k_wall + K_IMPEDANCE) * DEPTH
     assert abs(m["force_mean"] - series) <= 0.05 * series, (m, series)
+
+
+def test_dither_keeps_the_impedance_predictor_current_in_contact(results):
+    """Impedance at 1 ms in contact is smooth: the window's rank stays below the gate, the
+    free-space predictor is never refreshed and misses the wall's force (tangential error
+    1.9 mm). A 2 % dither keeps the window informative and the tangential error drops by more
+    than 4x (measured 12x), the force and the stiffness unchanged."""
+    plain, dithered = results[0]["wall_impedance_stiff_1ms"], results[0]["wall_impedance_stiff_1ms_dither"]
+    assert stable(dithered), dithered
+    assert dithered["rms_tangential"] < 0.25 * plain["rms_tangential"], (dithered, plain)
+    assert abs(dithered["stiffness"] - K_IMPEDANCE) <= 0.05 * K_IMPEDANCE, dithered
 
 
 @pytest.mark.parametrize("key", ["wall_hinf_stiff", "wall_hybrid_stiff"])
