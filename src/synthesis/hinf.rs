@@ -32,7 +32,7 @@ use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
 use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
 use faer::linalg::matmul::matmul;
-use faer::linalg::svd::{self, ComputeSvdVectors};
+use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
@@ -51,6 +51,12 @@ pub enum HinfError {
     /// The SVD behind gamma_min did not converge.
     #[error("H-infinity synthesis: SVD of {stage} failed")]
     Svd {
+        /// Which matrix.
+        stage: &'static str,
+    },
+    /// The symmetric eigenvalue decomposition behind gamma_min did not converge.
+    #[error("H-infinity synthesis: eigenvalues of {stage} failed")]
+    Eigen {
         /// Which matrix.
         stage: &'static str,
     },
@@ -114,11 +120,13 @@ fn chol_solve(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
     solve_upper_triangular_in_place(l.transpose(), rhs.rb_mut(), Par::Seq);
 }
 
-fn sigma_max(a: MatRef<'_, f64>, s: &mut Col<f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<f64, HinfError> {
+/// The largest eigenvalue of the symmetric `a`, from its eigenvalues alone (cheaper than the
+/// SVD of a factor: 60 x 60 at the default horizon).
+fn lambda_max(a: MatRef<'_, f64>, s: &mut Col<f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<f64, HinfError> {
     let stack = MemStack::new(mem);
-    svd::svd(a, s.as_diagonal_mut(), None, None, Par::Seq, stack, Default::default())
-        .map_err(|_| HinfError::Svd { stage })?;
-    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+    evd::self_adjoint_evd(a, s.as_diagonal_mut(), None, Par::Seq, stack, Default::default())
+        .map_err(|_| HinfError::Eigen { stage })?;
+    Ok(s.iter().fold(0.0f64, |m, &x| m.max(x)))
 }
 
 fn scale(mut m: MatMut<'_, f64>, f: f64) {
@@ -147,6 +155,8 @@ pub struct HinfWorkspace {
     gx: Mat<f64>,
     y: Mat<f64>,
     sv: Col<f64>,
+    /// Y^T Y of gamma_min (3l i square).
+    yty: Mat<f64>,
     am: Mat<f64>,
     x: Mat<f64>,
     qt: Mat<f64>,
@@ -190,7 +200,7 @@ impl HinfWorkspace {
         let nl1 = x3 + ni;
         let req = StackReq::any_of(&[
             llt::cholesky_in_place_scratch::<f64>(y3.max(x3).max(ni), Par::Seq, Default::default()),
-            svd::svd_scratch::<f64>(y3, x3, ComputeSvdVectors::No, ComputeSvdVectors::No, Par::Seq, Default::default()),
+            evd::self_adjoint_evd_scratch::<f64>(x3, ComputeEigenvectors::No, Par::Seq, Default::default()),
             plu::lu_in_place_scratch::<usize, f64>(nl1, nl1, Par::Seq, Default::default()),
             plu_solve::solve_in_place_scratch::<usize, f64>(nl1, 1, Par::Seq),
         ]);
@@ -210,7 +220,8 @@ impl HinfWorkspace {
             kt: Mat::zeros(ni, y3),
             gx: Mat::zeros(y3, y3),
             y: Mat::zeros(y3, x3),
-            sv: Col::zeros(y3.min(x3)),
+            sv: Col::zeros(x3),
+            yty: Mat::zeros(x3, x3),
             am: Mat::zeros(x3, x3),
             x: Mat::zeros(x3, x3),
             qt: Mat::zeros(x3, x3),
@@ -266,7 +277,7 @@ impl HinfWorkspace {
         matmul(self.rb.as_mut(), Accum::Replace, self.r1.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
         self.kt.copy_from(self.rb.transpose());
         solve_lower_triangular_in_place(self.l2.as_ref(), self.kt.as_mut(), Par::Seq);
-        // I + K K^T = Lx Lx^T; gamma_min = sigma_max(Lx^-1 R).
+        // I + K K^T = Lx Lx^T; gamma_min = sigma_max(Y), Y = Lx^-1 R, as sqrt(lambda_max(Y^T Y)).
         self.gx.fill(0.0);
         for k in 0..self.gx.nrows() {
             self.gx[(k, k)] = 1.0;
@@ -275,8 +286,9 @@ impl HinfWorkspace {
         chol(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
         self.y.copy_from(self.r1.as_ref());
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
-        let gamma_min = sigma_max(self.y.as_ref(), &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2")?;
-        let sqrt_lmax_p = sigma_max(self.r1.as_ref(), &mut self.sv, &mut self.mem, "H1 M2")?;
+        matmul(self.yty.as_mut(), Accum::Replace, self.y.transpose(), self.y.as_ref(), 1.0, Par::Seq);
+        let gamma_min = lambda_max(self.yty.as_ref(), &mut self.sv, &mut self.mem, "Y^T Y, Y = chol(I + K K^T)^-1 H1 M2")?.max(0.0).sqrt();
+        let sqrt_lmax_p = lambda_max(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
         Ok((gamma_min, sqrt_lmax_p))
     }
 
@@ -1037,7 +1049,7 @@ pub(crate) mod tests {
                 let lit = gamma_min_literal(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref());
                 let e = (gmin - lit).abs() / lit;
                 assert!(e < 1e-8, "gamma_min safe {gmin} vs (3.29) {lit}: rel {e:e}");
-                // sqrt(lambda_max P) from sigma_max(H1 M2) against the eigenvalues of P formed directly.
+                // sqrt(lambda_max P) of the workspace against the dense eigenvalues of P.
                 let lmax = *sym_eigs(p.as_ref()).last().unwrap();
                 assert!((smax * smax - lmax).abs() / lmax < 1e-10, "{smax} vs {lmax}");
                 worst = worst.max(e);

@@ -101,7 +101,7 @@ use super::{col, to_vec, sym_eigs};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
 use faer::linalg::matmul::matmul;
-use faer::linalg::svd::{self, ComputeSvdVectors};
+use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
@@ -429,10 +429,23 @@ fn chol_solve_ws(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
     solve_upper_triangular_in_place(l.transpose(), rhs.rb_mut(), Par::Seq);
 }
 
-fn sigma_max_ws(a: MatRef<'_, f64>, s: &mut Col<f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<f64, HinfError> {
-    svd::svd(a, s.as_diagonal_mut(), None, None, Par::Seq, MemStack::new(mem), Default::default())
-        .map_err(|_| HinfError::Svd { stage })?;
-    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+/// sigma_max(a) as sqrt(lambda_max) of the smaller Gram matrix of `a` (`gram` is k x k with
+/// k = min(rows, cols)), from its eigenvalues alone: cheaper than the SVD of `a`.
+fn sigma_max_ws(
+    a: MatRef<'_, f64>,
+    gram: &mut Mat<f64>,
+    s: &mut Col<f64>,
+    mem: &mut MemBuffer,
+    stage: &'static str,
+) -> Result<f64, HinfError> {
+    if a.nrows() <= a.ncols() {
+        matmul(gram.as_mut(), Accum::Replace, a, a.transpose(), 1.0, Par::Seq);
+    } else {
+        matmul(gram.as_mut(), Accum::Replace, a.transpose(), a, 1.0, Par::Seq);
+    }
+    evd::self_adjoint_evd(gram.as_ref(), s.as_diagonal_mut(), None, Par::Seq, MemStack::new(mem), Default::default())
+        .map_err(|_| HinfError::Eigen { stage })?;
+    Ok(s.iter().fold(0.0f64, |m, &x| m.max(x)).max(0.0).sqrt())
 }
 
 fn add_identity(mut m: MatMut<'_, f64>, f: f64) {
@@ -470,6 +483,8 @@ pub struct RobustWorkspace {
     gx: Mat<f64>,
     rw: Mat<f64>,
     y: Mat<f64>,
+    /// The smaller Gram matrix of y and of R W, for their sigma_max.
+    gram: Mat<f64>,
     sv: Col<f64>,
     // solve_at
     aw: Mat<f64>,
@@ -516,7 +531,7 @@ impl RobustWorkspace {
         let nd = nr + ns;
         let req = StackReq::any_of(&[
             llt::cholesky_in_place_scratch::<f64>(ny.max(nd).max(nt), Par::Seq, Default::default()),
-            svd::svd_scratch::<f64>(ny, nd, ComputeSvdVectors::No, ComputeSvdVectors::No, Par::Seq, Default::default()),
+            evd::self_adjoint_evd_scratch::<f64>(ny.min(nd), ComputeEigenvectors::No, Par::Seq, Default::default()),
         ]);
         Self {
             n,
@@ -538,6 +553,7 @@ impl RobustWorkspace {
             gx: Mat::zeros(ny, ny),
             rw: Mat::zeros(ny, nd),
             y: Mat::zeros(ny, nd),
+            gram: Mat::zeros(ny.min(nd), ny.min(nd)),
             sv: Col::zeros(ny.min(nd)),
             aw: Mat::zeros(nd, nd),
             awwt: Mat::zeros(nd, nr),
@@ -627,8 +643,9 @@ impl RobustWorkspace {
         chol_ws(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
         self.y.copy_from(self.rw.as_ref());
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
-        let gamma_min_delta = sigma_max_ws(self.y.as_ref(), &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
-        let sqrt_lambda_max_pw = sigma_max_ws(self.rw.as_ref(), &mut self.sv, &mut self.mem, "H1 M2 [I, -M1 H4]")?;
+        let gamma_min_delta =
+            sigma_max_ws(self.y.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
+        let sqrt_lambda_max_pw = sigma_max_ws(self.rw.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H1 M2 [I, -M1 H4]")?;
         self.prepared = true;
         Ok(RobustGammas { gamma_min_delta, sqrt_lambda_max_pw })
     }
