@@ -15,7 +15,7 @@
 //! with L1 nonsingular, e.g. the thesis rule gamma = factor gamma_min (3.29) (then the max-min point).
 //!
 //! Thesis disagreements (what was chosen):
-//! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol(I + K K^T)^-1 R), R = H1 M2,
+//! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol_ws(I + K K^T)^-1 R), R = H1 M2,
 //!   K K^T = R B Q2^-1 B^T R^T (reading notes, item 3); equal to (3.29) where P is invertible (tested).
 //! - K = R B H2^-1 in the notes; here K = R B L2^-T with Q2 = L2 L2^T (Cholesky), which gives the
 //!   same K K^T without assuming H2 triangular/invertible block by block.
@@ -27,13 +27,13 @@
 //! - (3.64) is extended with the known term: -B^T Q~1 v inside the bracket (reading notes, item 2).
 //! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
 
-use super::{col, sym_eigs};
+use super::{chol_solve_ws, chol_ws, col, lambda_max_ws, sym_eigs};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
+use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
 use faer::linalg::matmul::matmul;
 use faer::linalg::evd::{self, ComputeEigenvectors};
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
 
@@ -105,28 +105,6 @@ pub struct HinfScalars {
     pub gamma_min: f64,
     /// sqrt(lambda_max(P)) = sigma_max(H1 M2): the min-max bound.
     pub sqrt_lambda_max_p: f64,
-}
-
-fn chol(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<(), HinfError> {
-    let stack = MemStack::new(mem);
-    llt::cholesky_in_place(m, LltRegularization::default(), Par::Seq, stack, Default::default())
-        .map(|_| ())
-        .map_err(|_| HinfError::NotPositiveDefinite { stage })
-}
-
-/// rhs <- (L L^T)^-1 rhs with L the lower triangle of `l`.
-fn chol_solve(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
-    solve_lower_triangular_in_place(l, rhs.rb_mut(), Par::Seq);
-    solve_upper_triangular_in_place(l.transpose(), rhs.rb_mut(), Par::Seq);
-}
-
-/// The largest eigenvalue of the symmetric `a`, from its eigenvalues alone (cheaper than the
-/// SVD of a factor: 60 x 60 at the default horizon).
-fn lambda_max(a: MatRef<'_, f64>, s: &mut Col<f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<f64, HinfError> {
-    let stack = MemStack::new(mem);
-    evd::self_adjoint_evd(a, s.as_diagonal_mut(), None, Par::Seq, stack, Default::default())
-        .map_err(|_| HinfError::Eigen { stage })?;
-    Ok(s.iter().fold(0.0f64, |m, &x| m.max(x)))
 }
 
 fn scale(mut m: MatMut<'_, f64>, f: f64) {
@@ -273,7 +251,7 @@ impl HinfWorkspace {
         matmul(self.a3.as_mut(), Accum::Add, self.b.transpose(), self.pb.as_ref(), 1.0, Par::Seq);
         // K^T = L2^-1 (R B)^T with Q2 = L2 L2^T, so K K^T = R B Q2^-1 B^T R^T.
         self.l2.copy_from(q2);
-        chol(self.l2.as_mut(), &mut self.mem, "Q2")?;
+        chol_ws(self.l2.as_mut(), &mut self.mem, "Q2")?;
         matmul(self.rb.as_mut(), Accum::Replace, self.r1.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
         self.kt.copy_from(self.rb.transpose());
         solve_lower_triangular_in_place(self.l2.as_ref(), self.kt.as_mut(), Par::Seq);
@@ -283,12 +261,12 @@ impl HinfWorkspace {
             self.gx[(k, k)] = 1.0;
         }
         matmul(self.gx.as_mut(), Accum::Add, self.kt.transpose(), self.kt.as_ref(), 1.0, Par::Seq);
-        chol(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
+        chol_ws(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
         self.y.copy_from(self.r1.as_ref());
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
         matmul(self.yty.as_mut(), Accum::Replace, self.y.transpose(), self.y.as_ref(), 1.0, Par::Seq);
-        let gamma_min = lambda_max(self.yty.as_ref(), &mut self.sv, &mut self.mem, "Y^T Y, Y = chol(I + K K^T)^-1 H1 M2")?.max(0.0).sqrt();
-        let sqrt_lmax_p = lambda_max(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
+        let gamma_min = lambda_max_ws(self.yty.as_ref(), &mut self.sv, &mut self.mem, "Y^T Y, Y = chol_ws(I + K K^T)^-1 H1 M2")?.max(0.0).sqrt();
+        let sqrt_lmax_p = lambda_max_ws(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
         Ok((gamma_min, sqrt_lmax_p))
     }
 
@@ -304,17 +282,17 @@ impl HinfWorkspace {
         for k in 0..self.am.nrows() {
             self.am[(k, k)] += g2;
         }
-        chol(self.am.as_mut(), &mut self.mem, "gamma^2 I - P")?;
+        chol_ws(self.am.as_mut(), &mut self.mem, "gamma^2 I - P")?;
         // X = (gamma^2 I - P)^-1 P; Q~1 = gamma^2 X (3.62); I + gamma^-2 Q~1 = I + X (3.63).
         self.x.copy_from(self.p.as_ref());
-        chol_solve(self.am.as_ref(), self.x.as_mut());
+        chol_solve_ws(self.am.as_ref(), self.x.as_mut());
         self.qt.copy_from(self.x.as_ref());
         scale(self.qt.as_mut(), g2);
         // Sg = B^T Q~1 B + Q2 (3.64).
         matmul(self.qtb.as_mut(), Accum::Replace, self.qt.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
         self.sg.copy_from(inp.hw2.q.as_ref());
         matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
-        chol(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q2")?;
+        chol_ws(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q2")?;
         // Known vectors a = M1 Lw w_p, gxv, h2g2x and t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
         self.known_vectors(inp);
         matmul(self.u.as_mut(), Accum::Replace, self.qt.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
@@ -328,7 +306,7 @@ impl HinfWorkspace {
         self.r.copy_from(self.gxv.as_ref());
         matmul(self.r.as_mut(), Accum::Add, self.p.as_ref(), self.t1.as_ref(), -1.0, Par::Seq);
         matmul(self.r.as_mut(), Accum::Add, self.pb.as_ref(), self.tau.as_ref(), -1.0, Par::Seq);
-        chol_solve(self.am.as_ref(), self.r.as_mut());
+        chol_solve_ws(self.am.as_ref(), self.r.as_mut());
         Ok(())
     }
 
@@ -422,7 +400,7 @@ impl HinfWorkspace {
     pub fn solve_h2(&mut self, inp: &HinfInputs<'_>) -> Result<(), HinfError> {
         self.check(inp);
         self.sg.copy_from(self.a3.as_ref());
-        chol(self.sg.as_mut(), &mut self.mem, "B^T P B + Q2")?;
+        chol_ws(self.sg.as_mut(), &mut self.mem, "B^T P B + Q2")?;
         self.known_vectors(inp);
         // u = P t1 - gxv
         matmul(self.u.as_mut(), Accum::Replace, self.p.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
@@ -439,7 +417,7 @@ impl HinfWorkspace {
     fn torque_from_u(&mut self) {
         self.tau.copy_from(self.h2g2x.as_ref());
         matmul(self.tau.as_mut(), Accum::Add, self.b.transpose(), self.u.as_ref(), 1.0, Par::Seq);
-        chol_solve(self.sg.as_ref(), self.tau.as_mut());
+        chol_solve_ws(self.sg.as_ref(), self.tau.as_mut());
         scale(self.tau.as_mut(), -1.0);
     }
 

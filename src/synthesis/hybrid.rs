@@ -1,6 +1,7 @@
 //! Hybrid force/position H-infinity law of Theorem 4.1 (gamma_f-level, the contact force as a
 //! second worst-case disturbance), in the working formulation of the reading notes (same
-//! conventions as [`super::hinf`]); dense, allocating faer code.
+//! conventions as [`super::hinf`]): dense, allocating reference functions, and [`HybridWorkspace`],
+//! their allocation-free form for the sample loop.
 //!
 //! # The game (one horizon, sample k)
 //!
@@ -108,12 +109,26 @@
 //! - Not in the thesis: the force does not enter the predicted output (the subspace predictor
 //!   (2.13) has no force input; the thesis identifies none). A contact force during
 //!   identification therefore shows up as unexplained output; that is left as it is.
+//!
+//! # Per sample
+//!
+//! [`HybridWorkspace`] is the allocation-free form of [`hybrid_gammas`] + [`hybrid_closed_form`]
+//! (same formulas, tested equal to 1e-12 relative on well-conditioned problems) and [`fill_m3`] that
+//! of [`m3_from_jacobian`]; [`super::problem::ProblemWorkspace`] runs the law through them. The
+//! functions above it allocate and are the references for the tests.
 
-use super::{col, to_vec, sym_eigs};
+use super::{add_identity, chol_solve_ws, chol_ws, col, sigma_max_ws, sym_eigs, to_vec};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor as llt;
+use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::linalg::householder;
+use faer::linalg::matmul::matmul;
+use faer::linalg::qr::no_pivoting::factor as qr;
 use faer::prelude::*;
-use faer::{Mat, MatRef, Side};
+use faer::{Accum, Col, Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::hinf::{HinfError, HinfInputs};
+use crate::kinematics::fill_block_diag;
 
 /// Everything the hybrid law needs at one sample: the H-infinity inputs plus M3 and the known force.
 #[derive(Clone, Copy, Debug)]
@@ -190,12 +205,17 @@ fn identity(n: usize) -> Mat<f64> {
     Mat::identity(n, n)
 }
 
+/// Largest singular value (SVD); where faer's SVD does not converge, sqrt(lambda_max) of the smaller Gram matrix.
 fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
     if a.nrows() == 0 || a.ncols() == 0 {
         return Ok(0.0);
     }
-    let s = a.singular_values().map_err(|_| HinfError::Svd { stage })?;
-    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
+    if let Ok(s) = a.singular_values() {
+        return Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    }
+    let g = if a.nrows() >= a.ncols() { a.transpose() * a } else { a * a.transpose() };
+    let e = g.self_adjoint_eigenvalues(Side::Lower).map_err(|_| HinfError::Eigen { stage })?;
+    Ok(e.iter().fold(0.0f64, |m, x| m.max(*x)).max(0.0).sqrt())
 }
 
 /// Check the sizes of the base inputs against (ni, 3li) from Ltau and M1; returns (nr, nt, ny).
@@ -491,10 +511,13 @@ pub fn hybrid_saddle_inertia(inp: &HybridInputs<'_>, gamma: f64) -> HybridInerti
 pub fn m3_from_jacobian(j: MatRef<'_, f64>, horizon: usize) -> Mat<f64> {
     let (l, n) = j.shape();
     let mut m3 = Mat::zeros(n * horizon, l * horizon);
-    for k in 0..horizon {
-        m3.as_mut().submatrix_mut(k * n, k * l, n, l).copy_from(j.transpose());
-    }
+    fill_m3(j, horizon, m3.as_mut());
     m3
+}
+
+/// M3 = blockdiag(J^T) (4.4) written into `out` (ni x li, all of it); no allocation.
+pub fn fill_m3(j: MatRef<'_, f64>, horizon: usize, out: MatMut<'_, f64>) {
+    fill_block_diag(j.transpose(), horizon, out);
 }
 
 /// The force disturbance (4.1), component by component: f = f_e - f_d where f_e > f_d, else 0.
@@ -525,6 +548,307 @@ pub fn hold_force(f_k: &[f64], horizon: usize) -> Vec<f64> {
     (0..horizon).flat_map(|_| f_k.iter().copied()).collect()
 }
 
+// ---------------------------------------------------------------------------------------------
+// Per-sample workspace (allocation-free after construction).
+// ---------------------------------------------------------------------------------------------
+
+/// Workspace of the hybrid law for fixed sizes: [`prepare`](Self::prepare) ([`hybrid_gammas`]) and
+/// [`solve_at`](Self::solve_at) ([`hybrid_closed_form`]) do not allocate after faer's per-thread
+/// matmul scratch exists (the first call on a thread).
+///
+/// The same formulas in the same operation order as the dense functions (module doc), with
+/// preallocated matrices and one `MemBuffer` for the scratch of every Cholesky factorization, the
+/// QR of G_t and the eigenvalue decompositions. Two departures in the evaluation: gamma_min_f is
+/// sigma_max of the last rows of Q^T G_d (G_t = Q [R_t; 0]), which has the singular values of
+/// (I - Pi_t) G_d = Q [0; I] [0, I] Q^T G_d without forming the thin Q; and every sigma_max is
+/// sqrt(lambda_max) of the smaller Gram matrix instead of an SVD (as hinf.rs and robust.rs; cheaper,
+/// and faer's SVD does not converge on some ordinary matrices: H1 M2 at one sample of the hybrid
+/// circle scenario, where the dense functions fall back to the same route).
+pub struct HybridWorkspace {
+    n: usize,
+    l: usize,
+    i: usize,
+    nw: [usize; 2],
+    nz2: usize,
+    prepared: bool,
+    // prepare
+    r1: Mat<f64>,
+    b: Mat<f64>,
+    h2m3: Mat<f64>,
+    gt: Mat<f64>,
+    q_coeff: Mat<f64>,
+    gd: Mat<f64>,
+    sv: Col<f64>,
+    gram: Mat<f64>,
+    // solve_at
+    m2tq1: Mat<f64>,
+    p: Mat<f64>,
+    am: Mat<f64>,
+    x: Mat<f64>,
+    qt1: Mat<f64>,
+    m3tq2: Mat<f64>,
+    d: Mat<f64>,
+    dinv_m3tq2: Mat<f64>,
+    dinv_m3t: Mat<f64>,
+    qt2f: Mat<f64>,
+    f2: Mat<f64>,
+    btqt1: Mat<f64>,
+    sg: Mat<f64>,
+    lw_wp: Mat<f64>,
+    t1: Mat<f64>,
+    h1g1x: Mat<f64>,
+    gxv: Mat<f64>,
+    h2g2x: Mat<f64>,
+    m3fm: Mat<f64>,
+    u: Mat<f64>,
+    tau_new: Mat<f64>,
+    bt: Mat<f64>,
+    c: Mat<f64>,
+    tq: Mat<f64>,
+    q2t: Mat<f64>,
+    fc: Mat<f64>,
+    tau: Mat<f64>,
+    r: Mat<f64>,
+    f: Mat<f64>,
+    mem: MemBuffer,
+}
+
+impl std::fmt::Debug for HybridWorkspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("HybridWorkspace")
+            .field("n", &self.n)
+            .field("l", &self.l)
+            .field("i", &self.i)
+            .field("nw", &self.nw)
+            .field("nz2", &self.nz2)
+            .finish_non_exhaustive()
+    }
+}
+
+impl HybridWorkspace {
+    /// Allocate for n joints, l operational DOF, horizon i, the states `nw = [nw1, nw2]` of W1, W2
+    /// and `nz2` outputs of W2 per sample (H2 has nz2 i rows); sizes r 3li, f li, tau ni, y 3ni.
+    pub fn new(n: usize, l: usize, i: usize, nw: [usize; 2], nz2: usize) -> Self {
+        let (nt, ny, nr, nf, n2) = (n * i, 3 * n * i, 3 * l * i, l * i, nz2 * i);
+        let (nz, nd) = (ny + n2, nr + nf);
+        let bs = qr::recommended_block_size::<f64>(nz, nt).max(1);
+        // The largest min(rows, cols) of the three matrices whose sigma_max is taken.
+        let nsv = nz.saturating_sub(nt).min(nd).max(ny.min(nr)).max(n2.min(nf));
+        let req = StackReq::any_of(&[
+            llt::cholesky_in_place_scratch::<f64>(nr.max(nf).max(nt), Par::Seq, Default::default()),
+            qr::qr_in_place_scratch::<f64>(nz, nt, bs, Par::Seq, Default::default()),
+            householder::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(nz, bs, nd),
+            evd::self_adjoint_evd_scratch::<f64>(nsv, ComputeEigenvectors::No, Par::Seq, Default::default()),
+        ]);
+        Self {
+            n,
+            l,
+            i,
+            nw,
+            nz2,
+            prepared: false,
+            r1: Mat::zeros(ny, nr),
+            b: Mat::zeros(nr, nt),
+            h2m3: Mat::zeros(n2, nf),
+            gt: Mat::zeros(nz, nt),
+            q_coeff: Mat::zeros(bs, nz.min(nt)),
+            gd: Mat::zeros(nz, nd),
+            sv: Col::zeros(nsv),
+            gram: Mat::zeros(nsv, nsv),
+            m2tq1: Mat::zeros(nr, ny),
+            p: Mat::zeros(nr, nr),
+            am: Mat::zeros(nr, nr),
+            x: Mat::zeros(nr, nr),
+            qt1: Mat::zeros(nr, nr),
+            m3tq2: Mat::zeros(nf, nt),
+            d: Mat::zeros(nf, nf),
+            dinv_m3tq2: Mat::zeros(nf, nt),
+            dinv_m3t: Mat::zeros(nf, nt),
+            qt2f: Mat::zeros(nt, nt),
+            f2: Mat::zeros(nt, nt),
+            btqt1: Mat::zeros(nt, nr),
+            sg: Mat::zeros(nt, nt),
+            lw_wp: Mat::zeros(ny, 1),
+            t1: Mat::zeros(nr, 1),
+            h1g1x: Mat::zeros(ny, 1),
+            gxv: Mat::zeros(nr, 1),
+            h2g2x: Mat::zeros(nt, 1),
+            m3fm: Mat::zeros(nt, 1),
+            u: Mat::zeros(nr, 1),
+            tau_new: Mat::zeros(nt, 1),
+            bt: Mat::zeros(nr, 1),
+            c: Mat::zeros(nr, 1),
+            tq: Mat::zeros(nt, 1),
+            q2t: Mat::zeros(nt, 1),
+            fc: Mat::zeros(nf, 1),
+            tau: Mat::zeros(nt, 1),
+            r: Mat::zeros(nr, 1),
+            f: Mat::zeros(nf, 1),
+            mem: MemBuffer::new(req),
+        }
+    }
+
+    /// A workspace sized for `inp` (allocating; checks the sizes as [`hybrid_layout`] does); the
+    /// horizon is W2's.
+    pub fn for_inputs(inp: &HybridInputs<'_>) -> Self {
+        let lay = hybrid_layout(inp);
+        let i = inp.base.hw2.horizon;
+        let n2 = inp.base.hw2.h.nrows();
+        assert!(
+            i > 0 && lay.nt.is_multiple_of(i) && lay.nf.is_multiple_of(i) && n2.is_multiple_of(i),
+            "sizes not multiples of the horizon {i}"
+        );
+        Self::new(lay.nt / i, lay.nf / i, i, lay.nw, n2 / i)
+    }
+
+    fn check(&self, inp: &HybridInputs<'_>) {
+        let lay = hybrid_layout(inp);
+        let (nt, nf) = (self.n * self.i, self.l * self.i);
+        assert_eq!((lay.nt, lay.nf, lay.nr), (nt, nf, 3 * nf), "hybrid sizes (ni, li, 3li)");
+        assert_eq!(lay.nw, self.nw, "weight state sizes");
+        assert_eq!(inp.base.hw2.h.nrows(), self.nz2 * self.i, "H2 rows");
+    }
+
+    /// B = M1 Ltau and the gamma bounds of [`hybrid_gammas`] (4.3): gamma_min_f =
+    /// sigma_max((I - Pi_t) G_d) from a QR of G_t, sqrt(lambda_max P) = sigma_max(H1 M2) and
+    /// sigma_max(H2 M3). Independent of gamma and of the known vectors.
+    pub fn prepare(&mut self, inp: &HybridInputs<'_>) -> Result<HybridGammas, HinfError> {
+        self.check(inp);
+        self.prepared = false;
+        let bi = &inp.base;
+        let (nr, nf, nt) = (self.b.nrows(), self.h2m3.ncols(), self.b.ncols());
+        let (ny, n2) = (self.r1.nrows(), self.h2m3.nrows());
+        matmul(self.r1.as_mut(), Accum::Replace, bi.hw1.h.as_ref(), bi.m2, 1.0, Par::Seq); // R = H1 M2
+        matmul(self.h2m3.as_mut(), Accum::Replace, bi.hw2.h.as_ref(), inp.m3, 1.0, Par::Seq);
+        matmul(self.b.as_mut(), Accum::Replace, bi.m1, bi.ltau, 1.0, Par::Seq); // B = M1 Ltau
+        // G_d = [R, 0; 0, H2 M3], G_t = [-R B; H2].
+        self.gd.fill(0.0);
+        self.gd.as_mut().submatrix_mut(0, 0, ny, nr).copy_from(self.r1.as_ref());
+        self.gd.as_mut().submatrix_mut(ny, nr, n2, nf).copy_from(self.h2m3.as_ref());
+        matmul(self.gt.as_mut().subrows_mut(0, ny), Accum::Replace, self.r1.as_ref(), self.b.as_ref(), -1.0, Par::Seq);
+        self.gt.as_mut().subrows_mut(ny, n2).copy_from(bi.hw2.h.as_ref());
+        // G_t = Q [R_t; 0] (Householder, in place); G_d <- Q^T G_d; (I - Pi_t) G_d has the singular
+        // values of its last nz - nt rows (G_t has full column rank: G_t^T G_t = B^T P B + Q2 > 0).
+        qr::qr_in_place(self.gt.as_mut(), self.q_coeff.as_mut(), Par::Seq, MemStack::new(&mut self.mem), Default::default());
+        householder::apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
+            self.gt.as_ref(),
+            self.q_coeff.as_ref(),
+            Conj::Yes,
+            self.gd.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+        let nz = self.gd.nrows();
+        let gamma_min_f = sigma_max_ws(
+            self.gd.as_ref().subrows(nt, nz - nt),
+            &mut self.gram,
+            &mut self.sv,
+            &mut self.mem,
+            "(I - Pi_t) [H1 M2, 0; 0, H2 M3]",
+        )?;
+        let sqrt_lambda_max_p = sigma_max_ws(self.r1.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H1 M2")?;
+        let sigma_max_h2m3 = sigma_max_ws(self.h2m3.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H2 M3")?;
+        self.prepared = true;
+        Ok(HybridGammas { gamma_min_f, sqrt_lambda_max_p, sigma_max_h2m3 })
+    }
+
+    /// tau, r, f of the closed form (4.2) with the known terms ([`hybrid_closed_form`]) at gamma,
+    /// with the inputs of the last successful [`prepare`](Self::prepare) (panics if there was none).
+    ///
+    /// Fails unless gamma^2 I - P > 0, gamma^2 I - M3^T Q2 M3 > 0 (min-max saddle) and
+    /// B^T Q~1 B + Q~2f > 0; on failure the previous tau, r, f are kept.
+    pub fn solve_at(&mut self, inp: &HybridInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+        self.check(inp);
+        assert!(self.prepared, "HybridWorkspace::solve_at needs a successful prepare first");
+        let bi = &inp.base;
+        let g2 = gamma * gamma;
+        let q2 = bi.hw2.q.as_ref();
+        let m3 = inp.m3;
+        // P = M2^T Q1 M2 (as hybrid_closed_form); Q~1 = g^2 (g^2 I - P)^-1 P (4.29), X = g^-2 Q~1.
+        matmul(self.m2tq1.as_mut(), Accum::Replace, bi.m2.transpose(), bi.hw1.q.as_ref(), 1.0, Par::Seq);
+        matmul(self.p.as_mut(), Accum::Replace, self.m2tq1.as_ref(), bi.m2, 1.0, Par::Seq);
+        self.am.copy_from(self.p.as_ref());
+        self.am *= faer::Scale(-1.0);
+        add_identity(self.am.as_mut(), g2);
+        chol_ws(self.am.as_mut(), &mut self.mem, "gamma^2 I - P")?;
+        self.x.copy_from(self.p.as_ref());
+        chol_solve_ws(self.am.as_ref(), self.x.as_mut());
+        self.qt1.copy_from(self.x.as_ref());
+        self.qt1 *= faer::Scale(g2);
+        // D = g^2 I - M3^T Q2 M3; Q~2f = Q2 + Q2 M3 D^-1 M3^T Q2 (4.30); F2 = I + Q2 M3 D^-1 M3^T (4.32).
+        matmul(self.m3tq2.as_mut(), Accum::Replace, m3.transpose(), q2, 1.0, Par::Seq);
+        matmul(self.d.as_mut(), Accum::Replace, self.m3tq2.as_ref(), m3, -1.0, Par::Seq);
+        add_identity(self.d.as_mut(), g2);
+        chol_ws(self.d.as_mut(), &mut self.mem, "gamma^2 I - M3^T Q2 M3")?;
+        self.dinv_m3tq2.copy_from(self.m3tq2.as_ref());
+        chol_solve_ws(self.d.as_ref(), self.dinv_m3tq2.as_mut());
+        self.qt2f.copy_from(q2);
+        matmul(self.qt2f.as_mut(), Accum::Add, self.m3tq2.transpose(), self.dinv_m3tq2.as_ref(), 1.0, Par::Seq);
+        self.dinv_m3t.copy_from(m3.transpose());
+        chol_solve_ws(self.d.as_ref(), self.dinv_m3t.as_mut());
+        self.f2.fill(0.0);
+        add_identity(self.f2.as_mut(), 1.0);
+        matmul(self.f2.as_mut(), Accum::Add, self.m3tq2.transpose(), self.dinv_m3t.as_ref(), 1.0, Par::Seq);
+        // Sg = B^T Q~1 B + Q~2f (4.2), Cholesky.
+        matmul(self.btqt1.as_mut(), Accum::Replace, self.b.transpose(), self.qt1.as_ref(), 1.0, Par::Seq);
+        self.sg.copy_from(self.qt2f.as_ref());
+        matmul(self.sg.as_mut(), Accum::Add, self.btqt1.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
+        chol_ws(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q~2f")?;
+        // Known vectors: t1 = M1 Lw w_p - v, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2, M3 f_m.
+        matmul(self.lw_wp.as_mut(), Accum::Replace, bi.lw, col(bi.w_p), 1.0, Par::Seq);
+        matmul(self.t1.as_mut(), Accum::Replace, bi.m1, self.lw_wp.as_ref(), 1.0, Par::Seq);
+        for (k, v) in bi.v.iter().enumerate() {
+            self.t1[(k, 0)] -= v;
+        }
+        matmul(self.h1g1x.as_mut(), Accum::Replace, bi.hw1.h_t_gamma.as_ref(), col(bi.x_w1), 1.0, Par::Seq);
+        matmul(self.gxv.as_mut(), Accum::Replace, bi.m2.transpose(), self.h1g1x.as_ref(), 1.0, Par::Seq);
+        matmul(self.h2g2x.as_mut(), Accum::Replace, bi.hw2.h_t_gamma.as_ref(), col(bi.x_w2), 1.0, Par::Seq);
+        matmul(self.m3fm.as_mut(), Accum::Replace, m3, col(inp.f_known), 1.0, Par::Seq);
+        // u = Q~1 t1 - X gxv - gxv (3.63).
+        matmul(self.u.as_mut(), Accum::Replace, self.qt1.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
+        matmul(self.u.as_mut(), Accum::Add, self.x.as_ref(), self.gxv.as_ref(), -1.0, Par::Seq);
+        self.u -= self.gxv.as_ref();
+        // tau = -Sg^-1 (B^T u + F2 H2^T Gamma2 x_w2 + Q~2f M3 f_m) (4.2).
+        matmul(self.tau_new.as_mut(), Accum::Replace, self.b.transpose(), self.u.as_ref(), 1.0, Par::Seq);
+        matmul(self.tau_new.as_mut(), Accum::Add, self.f2.as_ref(), self.h2g2x.as_ref(), 1.0, Par::Seq);
+        matmul(self.tau_new.as_mut(), Accum::Add, self.qt2f.as_ref(), self.m3fm.as_ref(), 1.0, Par::Seq);
+        chol_solve_ws(self.sg.as_ref(), self.tau_new.as_mut());
+        self.tau_new *= faer::Scale(-1.0);
+        // r = (g^2 I - P)^-1 (gxv - P t1 - P B tau).
+        matmul(self.bt.as_mut(), Accum::Replace, self.b.as_ref(), self.tau_new.as_ref(), 1.0, Par::Seq);
+        self.c.copy_from(self.gxv.as_ref());
+        matmul(self.c.as_mut(), Accum::Add, self.p.as_ref(), self.t1.as_ref(), -1.0, Par::Seq);
+        matmul(self.c.as_mut(), Accum::Add, self.p.as_ref(), self.bt.as_ref(), -1.0, Par::Seq);
+        // f = D^-1 M3^T (Q2 (tau + M3 f_m) + H2^T Gamma2 x_w2).
+        self.tq.copy_from(self.tau_new.as_ref());
+        self.tq += self.m3fm.as_ref();
+        self.q2t.copy_from(self.h2g2x.as_ref());
+        matmul(self.q2t.as_mut(), Accum::Add, q2, self.tq.as_ref(), 1.0, Par::Seq);
+        matmul(self.fc.as_mut(), Accum::Replace, m3.transpose(), self.q2t.as_ref(), 1.0, Par::Seq);
+        chol_solve_ws(self.d.as_ref(), self.fc.as_mut());
+        chol_solve_ws(self.am.as_ref(), self.c.as_mut());
+        self.tau.copy_from(self.tau_new.as_ref());
+        self.r.copy_from(self.c.as_ref());
+        self.f.copy_from(self.fc.as_ref());
+        Ok(())
+    }
+
+    /// tau_opt_f over the horizon (ni); the torque applied is its first n entries.
+    pub fn tau(&self) -> &[f64] {
+        self.tau.col_as_slice(0)
+    }
+
+    /// The worst-case reference disturbance r_wc (3li).
+    pub fn r_wc(&self) -> &[f64] {
+        self.r.col_as_slice(0)
+    }
+
+    /// The worst-case operational force f_wc (li).
+    pub fn f_wc(&self) -> &[f64] {
+        self.f.col_as_slice(0)
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -533,6 +857,8 @@ pub(crate) mod tests {
     use crate::synthesis::hinf::{self, HinfWorkspace};
     use crate::synthesis::impedance::{impedance_closed_form, ImpedanceInputs};
     use crate::synthesis::robust::{self, zero_horizon_weight, RobustInputs};
+    use crate::identification::Predictor;
+    use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
     use crate::weights::{HorizonWeight, WeightDesign};
 
     /// A random hinf problem (2R arm) plus M3 from the same arm's J and a random known force.
@@ -1168,5 +1494,413 @@ pub(crate) mod tests {
         assert_eq!(m3[(3 + 2, 2 + 1)], 6.0);
         assert_eq!(m3[(0, 2)], 0.0);
         assert_eq!(hold_force(&[1.0, 2.0], 3), vec![1.0, 2.0, 1.0, 2.0, 1.0, 2.0]);
+    }
+
+    /// Problems for the workspace tests: random ones for i = 3..=6 and the prototype W1, W2 at i = 5, 10
+    /// (all with a nonzero random known force); the flag marks the prototype weights.
+    fn workspace_problems(seed: u64) -> Vec<(usize, bool, HybridProblem)> {
+        let mut rng = Rng(seed);
+        let mut out = Vec::new();
+        for i in 3..=6 {
+            for _ in 0..3 {
+                out.push((i, false, HybridProblem::random(&mut rng, i)));
+            }
+        }
+        for i in [5, 10] {
+            out.push((i, true, HybridProblem::prototype(&mut rng, i)));
+        }
+        out
+    }
+
+    fn ws_all(ws: &HybridWorkspace) -> Vec<f64> {
+        ws.r_wc().iter().chain(ws.f_wc()).chain(ws.tau()).copied().collect()
+    }
+
+    fn rel(a: f64, b: f64) -> f64 {
+        if a == b {
+            0.0
+        } else {
+            (a - b).abs() / b.abs()
+        }
+    }
+
+    #[test]
+    fn workspace_equals_hybrid_gammas_and_closed_form() {
+        // The workspace evaluates the dense functions' formulas in their order, sequentially and
+        // without the operators' temporaries: rounding differs only where faer's kernels sum in
+        // another order, and in the gamma bounds (sigma_max from the Gram eigenvalues instead of an SVD,
+        // of the last rows of Q^T G_d instead of G_d - U U^T G_d for gamma_min_f; lambda_max of a Gram
+        // matrix is perfectly conditioned relative to its norm: ~ size eps). Two backward-stable evaluations of the same formula differ by
+        // ~ size eps cond(L1f): the random problems have cond(L1f) < 1e5 (asserted; ~1e1 here,
+        // printed), 1e-12. The prototype weights (1e4 on the position rows) have cond(L1f) ~ 1e3..1e4:
+        // 10 size eps cond(L1f), as in closed_form_equals_direct_solve_with_prototype_weights
+        // (measured below 1e-12 there too). The gamma bounds are singular values: 1e-12 for all.
+        let mut worst = [0.0f64; 3]; // gammas, [r; f; tau], tau
+        let mut worst_proto = [0.0f64; 3];
+        for (i, proto, pr) in workspace_problems(0x8CB9_2BA7_2F3D_8DD7) {
+            let inp = pr.inputs();
+            assert!(inp.f_known.iter().any(|&f| f != 0.0));
+            let mut ws = HybridWorkspace::for_inputs(&inp);
+            let gs = ws.prepare(&inp).unwrap();
+            let gd = hybrid_gammas(&inp).unwrap();
+            let eg = rel(gs.gamma_min_f, gd.gamma_min_f)
+                .max(rel(gs.sqrt_lambda_max_p, gd.sqrt_lambda_max_p))
+                .max(rel(gs.sigma_max_h2m3, gd.sigma_max_h2m3));
+            let gamma = hybrid_gamma(&gs, 1.1);
+            let gamma_d = hybrid_gamma(&gd, 1.1);
+            let eg = eg.max(rel(gamma, gamma_d));
+            ws.solve_at(&inp, gamma).unwrap();
+            let cf = hybrid_closed_form(&inp, gamma_d).unwrap();
+            let (l1, _, _) = hybrid_stationarity_system(&inp, gamma_d);
+            let c1 = cond(l1.as_ref());
+            let bound = if proto { 10.0 * l1.nrows() as f64 * f64::EPSILON * c1 } else { 1e-12 };
+            if !proto {
+                assert!(c1 < 1e5, "i = {i}: cond(L1f) = {c1:e}");
+            }
+            let e_all = rel_err(&ws_all(&ws), &all(&cf));
+            let e_tau = rel_err(ws.tau(), &cf.tau);
+            println!(
+                "i = {i}{}: cond(L1f) {c1:.2e}, gammas {eg:.2e}, [r; f; tau] {e_all:.2e}, tau {e_tau:.2e}, bound {bound:.1e}",
+                if proto { " (prototype)" } else { "" }
+            );
+            assert!(eg < 1e-12, "i = {i}: gammas {gs:?} vs {gd:?}");
+            assert!(e_all < bound && e_tau < bound, "i = {i}: [r; f; tau] {e_all:e}, tau {e_tau:e}, bound {bound:e}");
+            // Reuse gives the same numbers (no stale state).
+            let got = ws_all(&ws);
+            ws.prepare(&inp).unwrap();
+            ws.solve_at(&inp, gamma).unwrap();
+            assert_eq!(ws_all(&ws), got);
+            let w = if proto { &mut worst_proto } else { &mut worst };
+            *w = [w[0].max(eg), w[1].max(e_all), w[2].max(e_tau)];
+        }
+        println!(
+            "HybridWorkspace vs hybrid_gammas / hybrid_closed_form: random problems: gammas {:.2e}, [r; f; tau] {:.2e}, tau {:.2e}; \
+             prototype weights: gammas {:.2e}, [r; f; tau] {:.2e}, tau {:.2e}",
+            worst[0], worst[1], worst[2], worst_proto[0], worst_proto[1], worst_proto[2]
+        );
+    }
+
+    #[test]
+    fn workspace_refuses_gamma_below_the_min_max_bound_and_keeps_its_solution() {
+        let mut rng = Rng(0x4F1B_BCDC_BFA5_3E0A);
+        let pr = HybridProblem::random(&mut rng, 4);
+        let inp = pr.inputs();
+        let mut ws = HybridWorkspace::for_inputs(&inp);
+        let gs = ws.prepare(&inp).unwrap();
+        ws.solve_at(&inp, hybrid_gamma(&gs, 1.1)).unwrap();
+        let good = ws_all(&ws);
+        for gamma in [0.999 * gs.sqrt_lambda_max_p, 0.0, f64::NAN] {
+            let err = ws.solve_at(&inp, gamma).unwrap_err();
+            assert!(matches!(err, HinfError::NotPositiveDefinite { stage: "gamma^2 I - P" }), "{gamma}: {err:?}");
+            assert!(matches!(hybrid_closed_form(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+            assert_eq!(ws_all(&ws), good);
+        }
+        // The force block alone: a larger M3 puts sigma_max(H2 M3) above sqrt(lambda_max P); between
+        // the two gamma^2 I - P > 0 but gamma^2 I - M3^T Q2 M3 is indefinite.
+        let big = pr.with_m3_scaled(1e3);
+        let inp = big.inputs();
+        let gs = ws.prepare(&inp).unwrap();
+        assert!(gs.sigma_max_h2m3 > gs.sqrt_lambda_max_p, "{gs:?}");
+        let gamma = 0.5 * (gs.sigma_max_h2m3 + gs.sqrt_lambda_max_p);
+        let err = ws.solve_at(&inp, gamma).unwrap_err();
+        assert!(matches!(err, HinfError::NotPositiveDefinite { stage: "gamma^2 I - M3^T Q2 M3" }), "{err:?}");
+        assert!(matches!(hybrid_closed_form(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+        assert_eq!(ws_all(&ws), good);
+    }
+
+    #[test]
+    #[should_panic(expected = "needs a successful prepare first")]
+    fn workspace_solve_at_before_prepare_panics() {
+        let mut rng = Rng(0x94D0_49BB_1331_11EB);
+        let pr = HybridProblem::random(&mut rng, 3);
+        let inp = pr.inputs();
+        let _ = HybridWorkspace::for_inputs(&inp).solve_at(&inp, 1e3);
+    }
+
+    /// A ProblemWorkspace for the hybrid law on the arm of `Problem::random` (Planar2R(1, 0.8), affine N1,
+    /// lambda 0.1), with the extrapolated preview.
+    fn hybrid_problem_workspace(w: &crate::weights::Weights, i: usize) -> (crate::kinematics::Planar2R, ProblemWorkspace) {
+        use crate::kinematics::{N1Form, Planar2R};
+        let arm = Planar2R::new(1.0, 0.8);
+        let setup = ProblemSetup {
+            synthesis: Synthesis::Hybrid,
+            n1_form: N1Form::Affine,
+            preview: ReferencePreview::Extrapolate,
+            gamma_rule: GammaRule::Saddle,
+            gamma_factor: 1.1,
+            lambda: 0.1,
+            d_max: 0.05,
+            sample_time: 0.01,
+            horizon: i,
+        };
+        let ws = ProblemWorkspace::new(&arm, w, None, setup);
+        (arm, ws)
+    }
+
+    /// One sample's random measurements: y = [q; qdot; qddot] away from the singularity, r = [x_r; xdot_r; xddot_r]
+    /// near the arm's reach, and the force over the horizon (l i, nonzero).
+    fn random_sample(rng: &mut Rng, i: usize) -> ([f64; 6], [f64; 6], Vec<f64>) {
+        let u = rng.vec(12);
+        let y = [3.0 * u[0], 1.5 + 1.1 * u[1], u[2], u[3], u[4], u[5]];
+        let r = [0.8 + 0.3 * u[6], 0.6 + 0.3 * u[7], 0.2 * u[8], 0.2 * u[9], u[10], u[11]];
+        (y, r, rng.vec(2 * i))
+    }
+
+    fn predictor_of(pr: &Problem, i: usize) -> Predictor {
+        let mut p = Predictor::zeros(2, i);
+        p.lw = pr.lw.clone();
+        p.ltau = pr.ltau.clone();
+        p
+    }
+
+    #[test]
+    fn problem_workspace_hybrid_equals_the_dense_path() {
+        // What ProblemWorkspace::synthesize computed before the workspace: m3_from_jacobian, hybrid_gammas,
+        // hybrid_gamma, hybrid_closed_form on the same M1, M2, v, predictor, weights, states and force.
+        // Several samples on one workspace (no stale state between them); random weights (cond(L1f) < 1e5:
+        // 1e-12) and the prototype weights (10 size eps cond(L1f), as above).
+        let mut rng = Rng(0xE703_7ED1_A0B4_28DB);
+        let mut worst = [0.0f64; 2]; // (gamma, gamma_min_f), tau
+        let mut worst_proto = [0.0f64; 2];
+        for (i, proto) in [(3, false), (4, false), (6, false), (5, true), (10, true)] {
+            let mut pr = Problem::random(&mut rng, i);
+            if proto {
+                pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
+            }
+            let pred = predictor_of(&pr, i);
+            let (arm, mut ws) = hybrid_problem_workspace(&pr.w, i);
+            for _ in 0..4 {
+                let (y, r, f_known) = random_sample(&mut rng, i);
+                let (x_w1, x_w2, w_p) = (rng.vec(pr.w.w1.states()), rng.vec(pr.w.w2.states()), rng.vec(8 * i));
+                ws.update_maps(&arm, &y).unwrap();
+                let s = ws.synthesize(&pred, &pr.w, &r, &w_p, &x_w1, &x_w2, None, Some(&f_known)).unwrap();
+                // The dense path.
+                let (m1, m2, v) = ws.last_horizon_inputs();
+                let m3 = m3_from_jacobian(ws.jacobian(), i);
+                let base = HinfInputs {
+                    m1,
+                    m2,
+                    lw: pred.lw.as_ref(),
+                    ltau: pred.ltau.as_ref(),
+                    hw1: &pr.w.hw1,
+                    hw2: &pr.w.hw2,
+                    w_p: &w_p,
+                    x_w1: &x_w1,
+                    x_w2: &x_w2,
+                    v,
+                };
+                let hin = HybridInputs { base, m3: m3.as_ref(), f_known: &f_known };
+                let g = hybrid_gammas(&hin).unwrap();
+                let gamma = hybrid_gamma(&g, 1.1);
+                let sol = hybrid_closed_form(&hin, gamma).unwrap();
+                let (l1, _, _) = hybrid_stationarity_system(&hin, gamma);
+                let c1 = cond(l1.as_ref());
+                let bound = if proto { 10.0 * l1.nrows() as f64 * f64::EPSILON * c1 } else { 1e-12 };
+                if !proto {
+                    assert!(c1 < 1e5, "i = {i}: cond(L1f) = {c1:e}");
+                }
+                let eg = rel(s.gamma, gamma).max(rel(s.gamma_min, g.gamma_min_f));
+                let et = rel_err(ws.tau(), &sol.tau);
+                println!(
+                    "i = {i}{}: gamma {:.6e}, gamma_min_f {:.6e}: rel diff {eg:.2e}; tau {et:.2e} (|tau| {:.2e}), cond(L1f) {c1:.2e}, bound {bound:.1e}",
+                    if proto { " (prototype)" } else { "" },
+                    s.gamma,
+                    s.gamma_min,
+                    max_abs(col(&sol.tau))
+                );
+                assert!(eg < 1e-12, "i = {i}: gamma {} vs {gamma}, gamma_min {} vs {}", s.gamma, s.gamma_min, g.gamma_min_f);
+                assert!(et < bound, "i = {i}: tau {et:e}, bound {bound:e}");
+                let w = if proto { &mut worst_proto } else { &mut worst };
+                *w = [w[0].max(eg), w[1].max(et)];
+            }
+        }
+        println!(
+            "ProblemWorkspace (Hybrid) vs the dense path: random weights: gamma/gamma_min_f {:.2e}, tau {:.2e}; prototype: {:.2e}, {:.2e}",
+            worst[0], worst[1], worst_proto[0], worst_proto[1]
+        );
+    }
+
+    #[test]
+    fn svd_non_convergence_falls_back_to_the_gram_eigenvalues() {
+        // y at t = 21.48 s of the hybrid circle scenario (scripts/scenarios.py, FMU defaults: links 1 m,
+        // lambda 5, affine N1, prototype weights at 10 ms, i = 10): faer's SVD of H1 M2 stops without
+        // converging there (its bidiagonal QR iteration); a first version of the workspace took sigma_max
+        // from that SVD and put the sample in mode 2. The workspace uses the Gram eigenvalues, the dense
+        // reference falls back to them.
+        let y = [0.8581403622286188, 1.3741714875653344, 0.022479823156092763, 0.048511879056201745, -0.05507243280327903, 0.0828603333707888];
+        let i = 10;
+        let mut rng = Rng(0x2D35_8DCC_AA6C_78A5);
+        let mut pr = Problem::random(&mut rng, i);
+        pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
+        let pred = predictor_of(&pr, i);
+        let arm = crate::kinematics::Planar2R::new(1.0, 1.0);
+        let setup = ProblemSetup { lambda: 5.0, ..*hybrid_problem_workspace(&pr.w, i).1.setup() };
+        let mut ws = ProblemWorkspace::new(&arm, &pr.w, None, setup);
+        ws.update_maps(&arm, &y).unwrap();
+        let (r, f) = ([0.8, 0.9, 0.0, 0.1, 0.0, 0.0], rng.vec(2 * i));
+        let (x_w1, x_w2, w_p) = (rng.vec(pr.w.w1.states()), rng.vec(pr.w.w2.states()), rng.vec(8 * i));
+        let s = ws.synthesize(&pred, &pr.w, &r, &w_p, &x_w1, &x_w2, None, Some(&f)).unwrap();
+        let (m1, m2, v) = ws.last_horizon_inputs();
+        let r1 = pr.w.hw1.h.as_ref() * m2;
+        let plain = r1.singular_values().map(|s| s[0]);
+        // The converging routes agree: SVD of the transpose, and the dense reference (same fallback).
+        let via_t = r1.transpose().to_owned().singular_values().unwrap()[0];
+        let m3 = m3_from_jacobian(ws.jacobian(), i);
+        let base = HinfInputs {
+            m1,
+            m2,
+            lw: pred.lw.as_ref(),
+            ltau: pred.ltau.as_ref(),
+            hw1: &pr.w.hw1,
+            hw2: &pr.w.hw2,
+            w_p: &w_p,
+            x_w1: &x_w1,
+            x_w2: &x_w2,
+            v,
+        };
+        let hin = HybridInputs { base, m3: m3.as_ref(), f_known: &f };
+        let g = hybrid_gammas(&hin).unwrap();
+        let mut hw = HybridWorkspace::for_inputs(&hin);
+        let gw = hw.prepare(&hin).unwrap();
+        // sigma_max from lambda_max of the Gram matrix: relative error ~ size eps (lambda_max is
+        // perfectly conditioned relative to |A|^2); 1e-13.
+        let e = [rel(gw.sqrt_lambda_max_p, via_t), rel(g.sqrt_lambda_max_p, via_t), rel(s.gamma, hybrid_gamma(&g, 1.1))];
+        println!("plain SVD of H1 M2: {plain:?}; sigma_max via the transpose {via_t:.15e}; workspace, dense, gamma rel diffs {e:?}");
+        assert!(e.iter().all(|&x| x < 1e-13), "{e:?}");
+        let sol = hybrid_closed_form(&hin, hybrid_gamma(&g, 1.1)).unwrap();
+        assert!(rel_err(ws.tau(), &sol.tau) < 1e-12, "{:e}", rel_err(ws.tau(), &sol.tau));
+        // The fallback does not allocate either (the workspace is warm from the prepare above).
+        let count = || crate::synthesis::hinf::tests::ALLOCS.with(|c| c.get());
+        let before = count();
+        hw.prepare(&hin).unwrap();
+        ws.synthesize(&pred, &pr.w, &r, &w_p, &x_w1, &x_w2, None, Some(&f)).unwrap();
+        assert_eq!(count() - before, 0, "the Gram fallback allocated");
+    }
+
+    /// Allocations counted by `count` (the lib test binary's thread-local counter) during three rounds
+    /// of `prepare` + `solve_at` (plus a refused `solve_at`) on the prototype weights at i = 10, after
+    /// one warm-up round (faer's per-thread matmul scratch); the probe Vec shows that the counter is live.
+    fn workspace_allocations(count: &dyn Fn() -> usize) -> usize {
+        let (_, _, pr) = workspace_problems(0x3C6E_F372_FE94_F82B).pop().unwrap();
+        let inp = pr.inputs();
+        let mut ws = HybridWorkspace::for_inputs(&inp);
+        let gs = ws.prepare(&inp).unwrap();
+        ws.solve_at(&inp, hybrid_gamma(&gs, 1.1)).unwrap();
+        let before = count();
+        for _ in 0..3 {
+            let gs = ws.prepare(&inp).unwrap();
+            ws.solve_at(&inp, hybrid_gamma(&gs, 1.1)).unwrap();
+            assert!(ws.solve_at(&inp, 0.5 * gs.sqrt_lambda_max_p).is_err());
+        }
+        let after = count();
+        let probe = std::hint::black_box(vec![0u8; 16]);
+        assert_eq!(count(), after + 1, "the allocation counter is not live");
+        drop(probe);
+        after - before
+    }
+
+    /// Allocations of `ProblemWorkspace::synthesize` (Synthesis::Hybrid, prototype weights, i = 10) over
+    /// five samples after one warm-up sample; `update_maps` runs outside the counted window.
+    fn problem_workspace_allocations(count: &dyn Fn() -> usize) -> usize {
+        let mut rng = Rng(0x1B87_3593_CC9E_2D51);
+        let i = 10;
+        let mut pr = Problem::random(&mut rng, i);
+        pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
+        let pred = predictor_of(&pr, i);
+        let (arm, mut ws) = hybrid_problem_workspace(&pr.w, i);
+        let samples: Vec<_> = (0..6).map(|_| random_sample(&mut rng, i)).collect();
+        let (x_w1, x_w2, w_p) = (rng.vec(pr.w.w1.states()), rng.vec(pr.w.w2.states()), rng.vec(8 * i));
+        let mut counted = 0;
+        for (k, (y, r, f)) in samples.iter().enumerate() {
+            ws.update_maps(&arm, y).unwrap();
+            let before = count();
+            ws.synthesize(&pred, &pr.w, r, &w_p, &x_w1, &x_w2, None, Some(f)).unwrap();
+            if k > 0 {
+                counted += count() - before;
+            }
+        }
+        let after = count();
+        let probe = std::hint::black_box(vec![0u8; 16]);
+        assert_eq!(count(), after + 1, "the allocation counter is not live");
+        drop(probe);
+        counted
+    }
+
+    #[test]
+    fn workspace_and_problem_synthesize_do_not_allocate() {
+        let count = || crate::synthesis::hinf::tests::ALLOCS.with(|c| c.get());
+        let a_ws = workspace_allocations(&count);
+        let a_pw = problem_workspace_allocations(&count);
+        println!("allocations after the first call: HybridWorkspace prepare + solve_at {a_ws}, ProblemWorkspace::synthesize (Hybrid) {a_pw}");
+        assert_eq!(a_ws, 0, "HybridWorkspace::prepare + solve_at allocated {a_ws} times");
+        assert_eq!(a_pw, 0, "ProblemWorkspace::synthesize (Hybrid) allocated {a_pw} times");
+    }
+
+    /// Rough per-sample time of the hybrid synthesis, dense path (as `synthesize` was) vs the workspace
+    /// and vs `ProblemWorkspace::synthesize`; run with `--ignored --nocapture`, no assertion on time.
+    #[test]
+    #[ignore]
+    fn hybrid_per_sample_time() {
+        use std::time::Instant;
+        let mut rng = Rng(0x1B87_3593_CC9E_2D51);
+        for i in [5, 10] {
+            let mut pr = Problem::random(&mut rng, i);
+            pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
+            let pred = predictor_of(&pr, i);
+            let (arm, mut ws) = hybrid_problem_workspace(&pr.w, i);
+            let (y, r, f) = random_sample(&mut rng, i);
+            let (x_w1, x_w2, w_p) = (rng.vec(pr.w.w1.states()), rng.vec(pr.w.w2.states()), rng.vec(8 * i));
+            ws.update_maps(&arm, &y).unwrap();
+            ws.synthesize(&pred, &pr.w, &r, &w_p, &x_w1, &x_w2, None, Some(&f)).unwrap();
+            let reps = 2000;
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                ws.synthesize(&pred, &pr.w, &r, &w_p, &x_w1, &x_w2, None, Some(&f)).unwrap();
+            }
+            let t_pw = t0.elapsed().as_secs_f64() / reps as f64;
+            let (m1, m2, v) = ws.last_horizon_inputs();
+            let (m1, m2, v) = (m1.to_owned(), m2.to_owned(), v.to_vec());
+            let j = ws.jacobian().to_owned();
+            let base = HinfInputs {
+                m1: m1.as_ref(),
+                m2: m2.as_ref(),
+                lw: pred.lw.as_ref(),
+                ltau: pred.ltau.as_ref(),
+                hw1: &pr.w.hw1,
+                hw2: &pr.w.hw2,
+                w_p: &w_p,
+                x_w1: &x_w1,
+                x_w2: &x_w2,
+                v: &v,
+            };
+            let dense = || {
+                let m3 = m3_from_jacobian(j.as_ref(), i);
+                let hin = HybridInputs { base, m3: m3.as_ref(), f_known: &f };
+                let g = hybrid_gammas(&hin).unwrap();
+                hybrid_closed_form(&hin, hybrid_gamma(&g, 1.1)).unwrap().tau
+            };
+            dense();
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                std::hint::black_box(dense());
+            }
+            let t_dense = t0.elapsed().as_secs_f64() / reps as f64;
+            let m3 = m3_from_jacobian(j.as_ref(), i);
+            let hin = HybridInputs { base, m3: m3.as_ref(), f_known: &f };
+            let mut hw = HybridWorkspace::for_inputs(&hin);
+            let t0 = Instant::now();
+            for _ in 0..reps {
+                let g = hw.prepare(&hin).unwrap();
+                hw.solve_at(&hin, hybrid_gamma(&g, 1.1)).unwrap();
+            }
+            let t_ws = t0.elapsed().as_secs_f64() / reps as f64;
+            println!(
+                "i = {i}: dense m3 + gammas + closed form {:.1} us, HybridWorkspace prepare + solve_at {:.1} us, \
+                 ProblemWorkspace::synthesize (Hybrid) {:.1} us",
+                1e6 * t_dense,
+                1e6 * t_ws,
+                1e6 * t_pw
+            );
+        }
     }
 }

@@ -18,7 +18,7 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 
 use super::hinf::{HinfError, HinfInputs, HinfScalars, HinfWorkspace};
-use super::hybrid::{hybrid_closed_form, hybrid_gamma, hybrid_gammas, m3_from_jacobian, HybridInputs};
+use super::hybrid::{fill_m3, hybrid_gamma, HybridInputs, HybridWorkspace};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use crate::identification::Predictor;
 use crate::kinematics::{clamped_reference, fill_block_diag, tile, Kinematics, KinematicMaps, KinematicsError, N1Form};
@@ -59,7 +59,8 @@ pub enum Synthesis {
     /// gamma_factor max(gamma_min_Delta, min-max bound).
     Robust,
     /// Theorem 4.1 (hybrid force/position: a worst-case force player besides r; the measured
-    /// force disturbance (4.1) known over the horizon), dense closed form: allocates per sample.
+    /// force disturbance (4.1) known over the horizon), closed form (4.2) in [`HybridWorkspace`];
+    /// gamma from gamma_factor max(gamma_min_f, min-max bound).
     Hybrid,
 }
 
@@ -125,8 +126,10 @@ pub struct ProblemWorkspace {
     feedthrough: Option<(HorizonWeight, HorizonWeight)>,
     /// The robust law's workspace, only for `Synthesis::Robust`.
     robust: Option<RobustWorkspace>,
-    /// tau_opt of the hybrid law (ni).
-    hybrid_tau: Vec<f64>,
+    /// M3 = blockdiag(J^T) (4.4), ni x li, only for `Synthesis::Hybrid` (0 x 0 otherwise).
+    m3: Mat<f64>,
+    /// The hybrid law's workspace, only for `Synthesis::Hybrid`.
+    hybrid: Option<HybridWorkspace>,
 }
 
 /// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
@@ -173,6 +176,9 @@ impl ProblemWorkspace {
             (Synthesis::Robust, None) => panic!("the robust law needs its uncertainty weights"),
             _ => None,
         };
+        let hybrid = (setup.synthesis == Synthesis::Hybrid)
+            .then(|| HybridWorkspace::new(n, l, i, [nw1, nw2], weights.w2.outputs()));
+        let m3 = if hybrid.is_some() { Mat::zeros(n * i, l * i) } else { Mat::zeros(0, 0) };
         Self {
             setup,
             maps: KinematicMaps::for_kinematics(kin),
@@ -187,7 +193,8 @@ impl ProblemWorkspace {
             law: HinfWorkspace::new(n, l, i, nw1, nw2),
             feedthrough,
             robust,
-            hybrid_tau: vec![0.0; n * i],
+            m3,
+            hybrid,
         }
     }
 
@@ -319,12 +326,12 @@ impl ProblemWorkspace {
         }
         if self.setup.synthesis == Synthesis::Hybrid {
             let f_known = force.expect("the hybrid law needs the force over the horizon");
-            let m3 = m3_from_jacobian(self.maps.j.as_ref(), i);
-            let hin = HybridInputs { base: inputs, m3: m3.as_ref(), f_known };
-            let g = hybrid_gammas(&hin)?;
+            let ws = self.hybrid.as_mut().expect("built for Synthesis::Hybrid");
+            fill_m3(self.maps.j.as_ref(), i, self.m3.as_mut());
+            let hin = HybridInputs { base: inputs, m3: self.m3.as_ref(), f_known };
+            let g = ws.prepare(&hin)?;
             let gamma = hybrid_gamma(&g, self.setup.gamma_factor);
-            let sol = hybrid_closed_form(&hin, gamma)?;
-            self.hybrid_tau.copy_from_slice(&sol.tau);
+            ws.solve_at(&hin, gamma)?;
             return Ok(SampleSynthesis { gamma, gamma_min: g.gamma_min_f });
         }
         let (gamma_min, sqrt_lmax_p) = self.law.prepare(&inputs)?;
@@ -358,11 +365,19 @@ impl ProblemWorkspace {
 
     /// tau_opt over the horizon of the last synthesis (n i); the first n are applied (6.3).
     pub fn tau(&self) -> &[f64] {
-        match (&self.robust, self.setup.synthesis) {
+        match (&self.robust, &self.hybrid) {
             (Some(ws), _) => ws.tau(),
-            (None, Synthesis::Hybrid) => &self.hybrid_tau,
-            (None, _) => self.law.tau(),
+            (None, Some(ws)) => ws.tau(),
+            (None, None) => self.law.tau(),
         }
+    }
+}
+
+/// Test helper: M1, M2 and v of the last synthesis, the inputs the laws' dense references need.
+#[cfg(test)]
+impl ProblemWorkspace {
+    pub(crate) fn last_horizon_inputs(&self) -> (faer::MatRef<'_, f64>, faer::MatRef<'_, f64>, &[f64]) {
+        (self.m1.as_ref(), self.m2.as_ref(), &self.v)
     }
 }
 

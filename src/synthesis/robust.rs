@@ -97,14 +97,14 @@
 //! is how x_w3 (fed the applied torque) and x_w4 (fed zero: s_wc is not fed back) move on after
 //! the torque is applied. The functions above it allocate and are the references for the tests.
 
-use super::{col, to_vec, sym_eigs};
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
+use super::{add_identity, chol_solve_ws, chol_ws, col, sigma_max_ws, sym_eigs, to_vec};
+use faer::dyn_stack::{MemBuffer, StackReq};
+use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::matmul::matmul;
 use faer::linalg::evd::{self, ComputeEigenvectors};
-use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
-use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Col, Mat, MatRef, Par, Side};
 
 use super::hinf::{HinfError, HinfInputs};
 use crate::weights::{HorizonWeight, StateSpace};
@@ -417,50 +417,13 @@ pub fn robust_gamma(g: &RobustGammas, gamma_factor: f64) -> f64 {
 // Per-sample workspace (allocation-free after construction).
 // ---------------------------------------------------------------------------------------------
 
-fn chol_ws(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<(), HinfError> {
-    llt::cholesky_in_place(m, LltRegularization::default(), Par::Seq, MemStack::new(mem), Default::default())
-        .map(|_| ())
-        .map_err(|_| HinfError::NotPositiveDefinite { stage })
-}
-
-/// rhs <- (L L^T)^-1 rhs with L the lower triangle of `l`.
-fn chol_solve_ws(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
-    solve_lower_triangular_in_place(l, rhs.rb_mut(), Par::Seq);
-    solve_upper_triangular_in_place(l.transpose(), rhs.rb_mut(), Par::Seq);
-}
-
-/// sigma_max(a) as sqrt(lambda_max) of the smaller Gram matrix of `a` (`gram` is k x k with
-/// k = min(rows, cols)), from its eigenvalues alone: cheaper than the SVD of `a`.
-fn sigma_max_ws(
-    a: MatRef<'_, f64>,
-    gram: &mut Mat<f64>,
-    s: &mut Col<f64>,
-    mem: &mut MemBuffer,
-    stage: &'static str,
-) -> Result<f64, HinfError> {
-    if a.nrows() <= a.ncols() {
-        matmul(gram.as_mut(), Accum::Replace, a, a.transpose(), 1.0, Par::Seq);
-    } else {
-        matmul(gram.as_mut(), Accum::Replace, a.transpose(), a, 1.0, Par::Seq);
-    }
-    evd::self_adjoint_evd(gram.as_ref(), s.as_diagonal_mut(), None, Par::Seq, MemStack::new(mem), Default::default())
-        .map_err(|_| HinfError::Eigen { stage })?;
-    Ok(s.iter().fold(0.0f64, |m, &x| m.max(x)).max(0.0).sqrt())
-}
-
-fn add_identity(mut m: MatMut<'_, f64>, f: f64) {
-    for k in 0..m.nrows().min(m.ncols()) {
-        m[(k, k)] += f;
-    }
-}
-
 /// Workspace of the robust law for fixed sizes: [`prepare`](Self::prepare) and
 /// [`solve_at`](Self::solve_at) do not allocate (after faer's per-thread matmul scratch exists,
 /// i.e. after the first call on a thread), in the style of [`super::hinf::HinfWorkspace`].
 ///
 /// It computes exactly what [`gamma_min_delta`] and [`robust_closed_form`] compute (same formulas,
 /// module doc), with preallocated matrices and one `MemBuffer` holding the scratch of every
-/// Cholesky factorization and SVD. Only Q3 = H3^T H3 and H3^T Gamma3 of W3 enter the law, so the
+/// Cholesky factorization and eigenvalue decomposition. Only Q3 = H3^T H3 and H3^T Gamma3 of W3 enter the law, so the
 /// number of W3 outputs is not a size of the workspace (H3 and Gamma3 are not read).
 pub struct RobustWorkspace {
     n: usize,
