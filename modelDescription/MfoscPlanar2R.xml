@@ -439,7 +439,7 @@
       <Real start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 92 -->
-    <ScalarVariable name="bias_removal" valueReference="91" description="Joint-torque feedback (Proposition 5.1) on top of hinf, h2, robust or hybrid: W2 fed tau_g (5.7); implied by law = bias_removal; refused with impedance" causality="parameter" variability="fixed">
+    <ScalarVariable name="bias_removal" valueReference="91" description="Joint-torque feedback (Proposition 5.1) on top of hinf or h2: W2 fed tau_g (5.7), tau_g - tau known in the torque weight; implied by law = bias_removal; refused with impedance, robust and hybrid" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 93 -->

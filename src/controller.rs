@@ -77,7 +77,8 @@ pub struct ControllerConfig {
     /// beta of Corollary 4.1: the reference is scaled by it before the law sees it.
     pub reference_scale: f64,
     /// Joint-torque feedback (Proposition 5.1): W2 fed tau_g (5.7), tau_g - tau known in the
-    /// torque weight. Implied by law = bias_removal; refused with impedance (Section 5.1).
+    /// torque weight. Implied by law = bias_removal; refused with impedance (Section 5.1) and with
+    /// robust and hybrid (their workspaces have no known torque offset).
     pub bias_removal: bool,
     /// The force loop of the hybrid and impedance laws (src/interaction.rs); false: the thesis'
     /// laws as written.
@@ -214,6 +215,14 @@ impl ControllerConfig {
                 value: "true".into(),
                 requirement: "false with law = impedance: impedance control cannot be combined with bias removal \
                               (thesis Section 5.1: the joint torques are mainly gravity, the arm would lose its stiffness and collapse)",
+            });
+        }
+        if self.bias_removal && matches!(self.law, Law::Robust | Law::Hybrid) {
+            return Err(ConfigError::Invalid {
+                name: "bias_removal",
+                value: "true".into(),
+                requirement: "false with law = robust or hybrid: the known torque offset tau_g - tau of bias removal (5.1) \
+                              exists in the hinf and h2 laws only (use law = bias_removal, Proposition 5.1 on hinf)",
             });
         }
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;

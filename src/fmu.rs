@@ -367,6 +367,16 @@ mod tests {
         v.boolean[BIAS_REMOVAL.vr as usize] = true;
         let e = read_config(&v).unwrap_err().to_string();
         assert!(e.contains("bias_removal") && e.contains("impedance") && e.contains("Section 5.1"), "{e}");
+        // The known torque offset exists in the hinf and h2 laws only.
+        for law in [3, 4] {
+            v.set_i(LAW, law);
+            let e = read_config(&v).unwrap_err().to_string();
+            assert!(e.contains("bias_removal") && e.contains("robust or hybrid"), "{e}");
+        }
+        for law in [1, 2, 6] {
+            v.set_i(LAW, law);
+            assert!(read_config(&v).is_ok(), "law {law} with bias_removal");
+        }
     }
 }
 

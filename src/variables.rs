@@ -313,7 +313,7 @@ pub const DECLARATIONS: &[Declaration] = &[
         ty: Type::Boolean { start: Some(&[false]) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Joint-torque feedback (Proposition 5.1) on top of hinf, h2, robust or hybrid: W2 fed tau_g (5.7); implied by law = bias_removal; refused with impedance",
+        description: "Joint-torque feedback (Proposition 5.1) on top of hinf or h2: W2 fed tau_g (5.7), tau_g - tau known in the torque weight; implied by law = bias_removal; refused with impedance, robust and hybrid",
     },
     out("reference_offset", REFERENCE_OFFSET, "m", "What the force loop of the hybrid and impedance laws adds to the reference position the law tracks (0 otherwise)"),
     Declaration {
