@@ -11,6 +11,8 @@ controller's alarm output.
 
 Usage: .venv/bin/python scripts/scenarios.py [--out DIR] [--only KEY,...] [--no-plots]
 writes DIR/scenarios.md (the table of the README) and DIR/scenario_<key>.png; default DIR out/.
+       .venv/bin/python scripts/scenarios.py --window-sweep
+prints the README's window-length table (bang-bang, nominal and m2 x3 at the switch).
 """
 import argparse
 import sys
@@ -269,12 +271,30 @@ def plot(key, run, out):
     plt.close(fig)
 
 
+def window_sweep(windows=(150, 200, 250, 400, 500)):
+    """The bang-bang reference with `window` set, nominal and with m2 x3 at the switch."""
+    print("| window j | nominal | m2 x3 at the switch |\n|---|---|---|")
+    for j in windows:
+        cells = []
+        for pparams in ({}, {**LOADS, "load_factor": 3.0}):
+            m, _ = run_controller_case((f"window_{j}", "", "bang", 0.01, {"window": j}, pparams))
+            if m["diverged"]:
+                cells.append(f"diverges ({1e3 * m['rms']:.0f} mm)")
+            else:
+                cells.append(f"{1e3 * m['rms']:.1f} mm (settled {fmt_mm(m['rms_settled'])})")
+        print(f"| {j}{' (default)' if j == 200 else ''} | {cells[0]} | {cells[1]} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=ROOT / "out")
     ap.add_argument("--only", type=lambda s: set(s.split(",")), default=None)
     ap.add_argument("--no-plots", action="store_true")
+    ap.add_argument("--window-sweep", action="store_true")
     args = ap.parse_args()
+    if args.window_sweep:
+        window_sweep()
+        return
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     results, runs = run_all(args.only)

@@ -96,7 +96,7 @@ def test_impedance_yields_with_its_stiffness(results, key, k_wall):
 def test_dither_keeps_the_impedance_predictor_current_in_contact(results):
     """Impedance at 1 ms in contact is smooth: the window's rank stays below the gate, the
     free-space predictor is never refreshed and misses the wall's force (tangential error
-    1.9 mm). A 2 % dither keeps the window informative and the tangential error drops by more
+    2.0 mm). A 2 % dither keeps the window informative and the tangential error drops by more
     than 4x (measured 12x), the force and the stiffness unchanged."""
     plain, dithered = results[0]["wall_impedance_stiff_1ms"], results[0]["wall_impedance_stiff_1ms_dither"]
     assert stable(dithered), dithered
