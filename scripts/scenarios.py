@@ -219,7 +219,7 @@ def fmt(x, spec):
 
 
 def fmt_mm(x):
-    return "" if x is None or not np.isfinite(x) else f"{1e3 * x:.3g}"
+    return fmt(None if x is None else 1e3 * x, ".3g")
 
 
 def table(results):

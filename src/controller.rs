@@ -539,6 +539,15 @@ impl Controller {
         &self.reference_lead[..6]
     }
 
+    /// The reference the law tracks at t_k (3l): reference_scale times the current reference,
+    /// moved by the force loop's offset.
+    fn law_reference(&self, r: &[f64], offset: &ReferenceOffset, out: &mut [f64]) {
+        for (o, r) in out.iter_mut().zip(self.current_reference(r)) {
+            *o = self.config.reference_scale * r;
+        }
+        offset.apply(out);
+    }
+
     /// The exact preview r(t_k+1) .. r(t_k+i) for `lead`: with the buffer B of the last i inputs
     /// (B[0] = r(t_k) once full), block m is B[m] for m < i and the current input for m = i
     /// (while the buffer fills, the current input stands in for the missing ones).
@@ -606,14 +615,16 @@ impl Controller {
         if lead {
             self.lead_preview(inputs.r, &mut sc.preview);
             sc.preview.iter_mut().for_each(|p| *p *= self.config.reference_scale);
-            sc.preview.chunks_exact_mut(6).for_each(|block| out.reference_offset.apply(block));
+            // block m is t_k + m dt: the offset moves on at its rate, as `extrapolate` would have it
+            let off = out.reference_offset;
+            for (m, block) in (1..).zip(sc.preview.chunks_exact_mut(6)) {
+                let dt = m as f64 * self.config.sample_time;
+                let moved = ReferenceOffset { position: [0, 1].map(|c| off.position[c] + dt * off.velocity[c]), ..off };
+                moved.apply(block);
+            }
             sc.problem.set_preview(&sc.preview);
         }
-        let r_now = self.current_reference(inputs.r);
-        for (o, r) in sc.r_law.iter_mut().zip(r_now) {
-            *o = self.config.reference_scale * r;
-        }
-        out.reference_offset.apply(&mut sc.r_law);
+        self.law_reference(inputs.r, &out.reference_offset, &mut sc.r_law);
         let result = self.law_torque_with(inputs, tau, out, bias, last_tau, &mut sc);
         self.scratch.0 = Some(sc);
         result
@@ -685,7 +696,7 @@ impl Controller {
             || !self.saturated_time.is_finite()
             || !self.reference_offset.is_finite()
         {
-            return Err("controller state: weight states are not finite".into());
+            return Err("controller state: weight states or the force loop's offset are not finite".into());
         }
         self.excitation.validate(n)
     }
@@ -724,6 +735,8 @@ impl Controller {
             let failure = self.law_torque(inputs, &mut tau, out).err();
             if failure.is_some() {
                 out.mode = MODE_FALLBACK;
+                // the joint hold holds the arm: the force loop holds its offset, no wind-up
+                out.reference_offset = ReferenceOffset { position: self.reference_offset.position, velocity: [0.0; 2] };
             } else if self.config.dither > 0.0 {
                 self.excitation.dither(self.config.dither, &mut tau);
             }
@@ -776,15 +789,11 @@ impl Controller {
         if control {
             // x_w1 <- A1 x_w1 + B1 e_k (6.1), recomputed from the inputs: the scratch of `sample`
             // is not part of the FMU state.
-            let mut r_now = [0.0; 6];
-            r_now.copy_from_slice(self.current_reference(inputs.r));
+            let mut r_law = [0.0; 6];
+            self.law_reference(inputs.r, &out.reference_offset, &mut r_law);
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
-            for (o, r) in sc.r_law.iter_mut().zip(r_now) {
-                *o = self.config.reference_scale * r;
-            }
-            out.reference_offset.apply(&mut sc.r_law);
-            sc.problem.error_input(&sc.r_law, &mut sc.e);
+            sc.problem.error_input(&r_law, &mut sc.e);
             advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
             self.x_w1.copy_from_slice(&sc.x_w1_next);
             self.reference_offset = out.reference_offset;

@@ -19,13 +19,13 @@
 //!
 //! p is discretized implicitly in K (stable for every K dt / B) and explicitly in the force,
 //! so the loop with a wall of stiffness k_w needs k_w dt / B < 1 (and a law fast enough to
-//! track the moved reference: at 10 ms the laws go unstable in contact with walls stiffer than
-//! about 1e3 N/m, README).
+//! track the moved reference: at 10 ms the laws hold contact with a 1e3 N/m wall and lose it
+//! with a 1e4 N/m one, README).
 
 use serde::{Deserialize, Serialize};
 
 /// Which force loop runs, with its gains.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ForceLoop {
     /// The thesis' laws as written: no reference offset.
     Off,

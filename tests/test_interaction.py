@@ -60,7 +60,7 @@ def test_hybrid_settles_the_contact_force_at_f_desired(results, key, f_d, free):
     keeps tracking. The integral force loop has no steady-state error against a static wall, so
     2 % of f_d bounds the mean (measured within 0.01 N) and 5 % its fluctuation while the arm
     slides; the tangential error stays below the 0.1 mm the free-space laws are held to
-    (measured 0.01 to 0.05 mm, the same reference without a wall 0.005 / 0.017 mm)."""
+    (measured 0.01 to 0.054 mm, the same reference without a wall 0.005 / 0.017 mm)."""
     m, m_free = results[0][key], results[0][free]
     assert stable(m), m
     assert abs(m["force_mean"] - f_d) <= 0.02 * f_d, m
@@ -83,7 +83,7 @@ def test_without_the_force_loop_the_laws_are_position_control(results, key):
 def test_impedance_yields_with_its_stiffness(results, key, k_wall):
     """Issue 5: under impedance the arm yields; the apparent stiffness at the end-effector
     (contact force over |x_r - x|) is impedance_stiffness, far below that of free-space
-    tracking (hinf against the same wall: above 1e5 N/m). The force is that of K in series
+    tracking (hinf against the same wall: above 1e6 N/m). The force is that of K in series
     with the wall, k K / (k + K) DEPTH; 5 % covers the law's own tracking error."""
     m, hinf = results[0][key], results[0]["wall_hinf"]
     assert stable(m), m
@@ -102,6 +102,8 @@ def test_dither_keeps_the_impedance_predictor_current_in_contact(results):
     assert stable(dithered), dithered
     assert dithered["rms_tangential"] < 0.25 * plain["rms_tangential"], (dithered, plain)
     assert abs(dithered["stiffness"] - K_IMPEDANCE) <= 0.05 * K_IMPEDANCE, dithered
+    series = WALL_1E4 * K_IMPEDANCE / (WALL_1E4 + K_IMPEDANCE) * DEPTH
+    assert abs(dithered["force_mean"] - series) <= 0.05 * series, (dithered, series)
 
 
 @pytest.mark.parametrize("key", ["wall_hinf_stiff", "wall_hybrid_stiff"])

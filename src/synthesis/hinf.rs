@@ -15,7 +15,7 @@
 //! with L1 nonsingular, e.g. the thesis rule gamma = factor gamma_min (3.29) (then the max-min point).
 //!
 //! Thesis disagreements (what was chosen):
-//! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol_ws(I + K K^T)^-1 R), R = H1 M2,
+//! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol(I + K K^T)^-1 R), R = H1 M2,
 //!   K K^T = R B Q2^-1 B^T R^T (reading notes, item 3); equal to (3.29) where P is invertible (tested).
 //! - K = R B H2^-1 in the notes; here K = R B L2^-T with Q2 = L2 L2^T (Cholesky), which gives the
 //!   same K K^T without assuming H2 triangular/invertible block by block.
@@ -27,7 +27,7 @@
 //! - (3.64) is extended with the known term: -B^T Q~1 v inside the bracket (reading notes, item 2).
 //! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
 
-use super::{chol_solve_ws, chol_ws, col, lambda_max_ws, sym_eigs};
+use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max_ws, sym_eigs};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
@@ -45,12 +45,6 @@ pub enum HinfError {
     /// A matrix that must be symmetric positive definite was not.
     #[error("H-infinity synthesis: {stage} is not positive definite")]
     NotPositiveDefinite {
-        /// Which matrix.
-        stage: &'static str,
-    },
-    /// The SVD behind gamma_min did not converge.
-    #[error("H-infinity synthesis: SVD of {stage} failed")]
-    Svd {
         /// Which matrix.
         stage: &'static str,
     },
@@ -257,15 +251,12 @@ impl HinfWorkspace {
         solve_lower_triangular_in_place(self.l2.as_ref(), self.kt.as_mut(), Par::Seq);
         // I + K K^T = Lx Lx^T; gamma_min = sigma_max(Y), Y = Lx^-1 R, as sqrt(lambda_max(Y^T Y)).
         self.gx.fill(0.0);
-        for k in 0..self.gx.nrows() {
-            self.gx[(k, k)] = 1.0;
-        }
+        add_identity(self.gx.as_mut(), 1.0);
         matmul(self.gx.as_mut(), Accum::Add, self.kt.transpose(), self.kt.as_ref(), 1.0, Par::Seq);
         chol_ws(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
         self.y.copy_from(self.r1.as_ref());
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
-        matmul(self.yty.as_mut(), Accum::Replace, self.y.transpose(), self.y.as_ref(), 1.0, Par::Seq);
-        let gamma_min = lambda_max_ws(self.yty.as_ref(), &mut self.sv, &mut self.mem, "Y^T Y, Y = chol_ws(I + K K^T)^-1 H1 M2")?.max(0.0).sqrt();
+        let gamma_min = sigma_max_ws(self.y.as_ref(), &mut self.yty, &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2")?;
         let sqrt_lmax_p = lambda_max_ws(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
         Ok((gamma_min, sqrt_lmax_p))
     }
@@ -279,9 +270,7 @@ impl HinfWorkspace {
         // am = gamma^2 I - P = -A1 (3.54), Cholesky.
         self.am.copy_from(self.p.as_ref());
         scale(self.am.as_mut(), -1.0);
-        for k in 0..self.am.nrows() {
-            self.am[(k, k)] += g2;
-        }
+        add_identity(self.am.as_mut(), g2);
         chol_ws(self.am.as_mut(), &mut self.mem, "gamma^2 I - P")?;
         // X = (gamma^2 I - P)^-1 P; Q~1 = gamma^2 X (3.62); I + gamma^-2 Q~1 = I + X (3.63).
         self.x.copy_from(self.p.as_ref());

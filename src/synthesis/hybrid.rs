@@ -117,7 +117,7 @@
 //! of [`m3_from_jacobian`]; [`super::problem::ProblemWorkspace`] runs the law through them. The
 //! functions above it allocate and are the references for the tests.
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, sigma_max_ws, sym_eigs, to_vec};
+use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max, sigma_max_ws, sym_eigs, to_vec};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -203,19 +203,6 @@ impl HybridLayout {
 
 fn identity(n: usize) -> Mat<f64> {
     Mat::identity(n, n)
-}
-
-/// Largest singular value (SVD); where faer's SVD does not converge, sqrt(lambda_max) of the smaller Gram matrix.
-fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
-    if a.nrows() == 0 || a.ncols() == 0 {
-        return Ok(0.0);
-    }
-    if let Ok(s) = a.singular_values() {
-        return Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())));
-    }
-    let g = if a.nrows() >= a.ncols() { a.transpose() * a } else { a * a.transpose() };
-    let e = g.self_adjoint_eigenvalues(Side::Lower).map_err(|_| HinfError::Eigen { stage })?;
-    Ok(e.iter().fold(0.0f64, |m, x| m.max(*x)).max(0.0).sqrt())
 }
 
 /// Check the sizes of the base inputs against (ni, 3li) from Ltau and M1; returns (nr, nt, ny).
@@ -558,7 +545,8 @@ pub fn hold_force(f_k: &[f64], horizon: usize) -> Vec<f64> {
 ///
 /// The same formulas in the same operation order as the dense functions (module doc), with
 /// preallocated matrices and one `MemBuffer` for the scratch of every Cholesky factorization, the
-/// QR of G_t and the eigenvalue decompositions. Two departures in the evaluation: gamma_min_f is
+/// QR of G_t and the eigenvalue decompositions. Departures in the evaluation: P is R^T R with
+/// R = H1 M2 (the dense functions form M2^T Q1 M2), formed once in `prepare`; gamma_min_f is
 /// sigma_max of the last rows of Q^T G_d (G_t = Q [R_t; 0]), which has the singular values of
 /// (I - Pi_t) G_d = Q [0; I] [0, I] Q^T G_d without forming the thin Q; and every sigma_max is
 /// sqrt(lambda_max) of the smaller Gram matrix instead of an SVD (as hinf.rs and robust.rs; cheaper,
@@ -581,7 +569,6 @@ pub struct HybridWorkspace {
     sv: Col<f64>,
     gram: Mat<f64>,
     // solve_at
-    m2tq1: Mat<f64>,
     p: Mat<f64>,
     am: Mat<f64>,
     x: Mat<f64>,
@@ -655,7 +642,6 @@ impl HybridWorkspace {
             gd: Mat::zeros(nz, nd),
             sv: Col::zeros(nsv),
             gram: Mat::zeros(nsv, nsv),
-            m2tq1: Mat::zeros(nr, ny),
             p: Mat::zeros(nr, nr),
             am: Mat::zeros(nr, nr),
             x: Mat::zeros(nr, nr),
@@ -746,7 +732,9 @@ impl HybridWorkspace {
             &mut self.mem,
             "(I - Pi_t) [H1 M2, 0; 0, H2 M3]",
         )?;
-        let sqrt_lambda_max_p = sigma_max_ws(self.r1.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H1 M2")?;
+        // P = R^T R = M2^T Q1 M2 (independent of gamma, used by solve_at); sqrt(lambda_max P) = sigma_max(H1 M2).
+        matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq);
+        let sqrt_lambda_max_p = lambda_max_ws(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
         let sigma_max_h2m3 = sigma_max_ws(self.h2m3.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H2 M3")?;
         self.prepared = true;
         Ok(HybridGammas { gamma_min_f, sqrt_lambda_max_p, sigma_max_h2m3 })
@@ -764,9 +752,7 @@ impl HybridWorkspace {
         let g2 = gamma * gamma;
         let q2 = bi.hw2.q.as_ref();
         let m3 = inp.m3;
-        // P = M2^T Q1 M2 (as hybrid_closed_form); Q~1 = g^2 (g^2 I - P)^-1 P (4.29), X = g^-2 Q~1.
-        matmul(self.m2tq1.as_mut(), Accum::Replace, bi.m2.transpose(), bi.hw1.q.as_ref(), 1.0, Par::Seq);
-        matmul(self.p.as_mut(), Accum::Replace, self.m2tq1.as_ref(), bi.m2, 1.0, Par::Seq);
+        // P from prepare; Q~1 = g^2 (g^2 I - P)^-1 P (4.29), X = g^-2 Q~1.
         self.am.copy_from(self.p.as_ref());
         self.am *= faer::Scale(-1.0);
         add_identity(self.am.as_mut(), g2);

@@ -90,6 +90,20 @@ pub(crate) fn add_identity(mut m: MatMut<'_, f64>, f: f64) {
     }
 }
 
+/// Largest singular value by a dense SVD (the law modules' reference functions); where faer's
+/// SVD does not converge, sqrt(lambda_max) of the smaller Gram matrix.
+pub(crate) fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
+    if a.nrows() == 0 || a.ncols() == 0 {
+        return Ok(0.0);
+    }
+    if let Ok(s) = a.singular_values() {
+        return Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())));
+    }
+    let g = if a.nrows() >= a.ncols() { a.transpose() * a } else { a * a.transpose() };
+    let e = g.self_adjoint_eigenvalues(Side::Lower).map_err(|_| HinfError::Eigen { stage })?;
+    Ok(e.iter().fold(0.0f64, |m, x| m.max(*x)).max(0.0).sqrt())
+}
+
 /// Largest absolute entry (test tolerances relative to a matrix's scale).
 #[cfg(test)]
 pub(crate) fn max_abs(m: MatRef<'_, f64>) -> f64 {

@@ -217,7 +217,9 @@ impl ProblemWorkspace {
     }
 
     /// The known torque offset d over the horizon in the torque weight, z2 = H2 (tau + d) +
-    /// Gamma2 x_w2 (impedance (4.48): d = M3 f; bias removal (5.1): d = tau_g - tau).
+    /// Gamma2 x_w2 (impedance (4.48): d = M3 f; bias removal (5.1): d = tau_g - tau). Read by
+    /// the H-infinity and H2 syntheses only: the robust and hybrid workspaces have no offset (the
+    /// controller refuses bias removal with them).
     pub fn set_torque_offset(&mut self, d: &[f64]) {
         self.law.set_torque_offset(d);
     }

@@ -97,7 +97,7 @@
 //! is how x_w3 (fed the applied torque) and x_w4 (fed zero: s_wc is not fed back) move on after
 //! the torque is applied. The functions above it allocate and are the references for the tests.
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, sigma_max_ws, sym_eigs, to_vec};
+use super::{add_identity, chol_solve_ws, chol_ws, col, sigma_max, sigma_max_ws, sym_eigs, to_vec};
 use faer::dyn_stack::{MemBuffer, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::matmul::matmul;
@@ -168,11 +168,6 @@ impl GameLayout {
     pub fn known(&self) -> usize {
         self.nwp + self.nw.iter().sum::<usize>() + self.nr
     }
-}
-
-fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
-    let s = a.singular_values().map_err(|_| HinfError::Svd { stage })?;
-    Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())))
 }
 
 fn identity(n: usize) -> Mat<f64> {
