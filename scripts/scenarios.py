@@ -154,7 +154,7 @@ def wall_metrics(run):
     """Contact force along the wall normal (the plant's f is the force of the wall on the
     end-effector, along -x here: the end-effector pushes with -f), in control and once settled
     (T_WALL_SETTLED after the start), the tangential error once settled, and the apparent
-    stiffness: settled force over the settled |x_r - x| along the normal."""
+    stiffness: settled force over the settled |x_r - x| along the normal (+ 0.0: no "-0" in the table)."""
     fx = -run["f"][:, 0]
     control = run["t"] >= T_EXC
     late = run["t"] >= T_EXC + T_WALL_SETTLED
@@ -164,7 +164,7 @@ def wall_metrics(run):
     e_tan = run["r"][late, 1] - run["x_ee"][late, 1]
     force = float(fx[late].mean())
     deviation = float((run["r"][late, 0] - run["x_ee"][late, 0]).mean())
-    return dict(force_mean=force, force_std=float(fx[late].std()), force_max=float(fx[control].max()),
+    return dict(force_mean=force, force_std=float(fx[late].std()), force_max=float(fx[control].max()) + 0.0,
                 rms_tangential=float(np.sqrt(np.mean(e_tan ** 2))),
                 stiffness=force / abs(deviation) if force > 0.1 else float("nan"))
 
