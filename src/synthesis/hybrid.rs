@@ -1632,6 +1632,20 @@ pub(crate) mod tests {
         (y, r, rng.vec(2 * i))
     }
 
+    /// The H-infinity inputs of the last `ProblemWorkspace::synthesize` (its M1, M2 and v) with the
+    /// predictor, weights, w_p and weight states it was given: what the dense references are fed.
+    fn last_base_inputs<'a>(
+        ws: &'a ProblemWorkspace,
+        pred: &'a Predictor,
+        w: &'a crate::weights::Weights,
+        w_p: &'a [f64],
+        x_w1: &'a [f64],
+        x_w2: &'a [f64],
+    ) -> HinfInputs<'a> {
+        let (m1, m2, v) = ws.last_horizon_inputs();
+        HinfInputs { m1, m2, lw: pred.lw.as_ref(), ltau: pred.ltau.as_ref(), hw1: &w.hw1, hw2: &w.hw2, w_p, x_w1, x_w2, v }
+    }
+
     fn predictor_of(pr: &Problem, i: usize) -> Predictor {
         let mut p = Predictor::zeros(2, i);
         p.lw = pr.lw.clone();
@@ -1661,20 +1675,8 @@ pub(crate) mod tests {
                 ws.update_maps(&arm, &y).unwrap();
                 let s = ws.synthesize(&pred, &pr.w, &r, &w_p, &x_w1, &x_w2, None, Some(&f_known)).unwrap();
                 // The dense path.
-                let (m1, m2, v) = ws.last_horizon_inputs();
                 let m3 = m3_from_jacobian(ws.jacobian(), i);
-                let base = HinfInputs {
-                    m1,
-                    m2,
-                    lw: pred.lw.as_ref(),
-                    ltau: pred.ltau.as_ref(),
-                    hw1: &pr.w.hw1,
-                    hw2: &pr.w.hw2,
-                    w_p: &w_p,
-                    x_w1: &x_w1,
-                    x_w2: &x_w2,
-                    v,
-                };
+                let base = last_base_inputs(&ws, &pred, &pr.w, &w_p, &x_w1, &x_w2);
                 let hin = HybridInputs { base, m3: m3.as_ref(), f_known: &f_known };
                 let g = hybrid_gammas(&hin).unwrap();
                 let gamma = hybrid_gamma(&g, 1.1);
@@ -1726,24 +1728,12 @@ pub(crate) mod tests {
         let (r, f) = ([0.8, 0.9, 0.0, 0.1, 0.0, 0.0], rng.vec(2 * i));
         let (x_w1, x_w2, w_p) = (rng.vec(pr.w.w1.states()), rng.vec(pr.w.w2.states()), rng.vec(8 * i));
         let s = ws.synthesize(&pred, &pr.w, &r, &w_p, &x_w1, &x_w2, None, Some(&f)).unwrap();
-        let (m1, m2, v) = ws.last_horizon_inputs();
-        let r1 = pr.w.hw1.h.as_ref() * m2;
+        let r1 = pr.w.hw1.h.as_ref() * ws.last_horizon_inputs().1;
         let plain = r1.singular_values().map(|s| s[0]);
         // The converging routes agree: SVD of the transpose, and the dense reference (same fallback).
         let via_t = r1.transpose().to_owned().singular_values().unwrap()[0];
         let m3 = m3_from_jacobian(ws.jacobian(), i);
-        let base = HinfInputs {
-            m1,
-            m2,
-            lw: pred.lw.as_ref(),
-            ltau: pred.ltau.as_ref(),
-            hw1: &pr.w.hw1,
-            hw2: &pr.w.hw2,
-            w_p: &w_p,
-            x_w1: &x_w1,
-            x_w2: &x_w2,
-            v,
-        };
+        let base = last_base_inputs(&ws, &pred, &pr.w, &w_p, &x_w1, &x_w2);
         let hin = HybridInputs { base, m3: m3.as_ref(), f_known: &f };
         let g = hybrid_gammas(&hin).unwrap();
         let mut hw = HybridWorkspace::for_inputs(&hin);
