@@ -133,8 +133,7 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
         vr_tau_c, vr_tau_p = controller.vrs("tau_opt", 2), plant.vrs("tau", 2)
         vr_xee = plant.vrs("x_ee", 2)
         vr_diag = controller.vrs("x", 6) + controller.vrs("y_pred", 6) + [
-            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error")] + \
-            controller.vrs("reference_offset", 2)
+            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error")]
         vr_int = [controller.vr["mode"], controller.vr["rank"], controller.vr["alarm"]]
 
         x0 = plant.fmu.getReal(vr_xee)
@@ -186,7 +185,6 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
         out["x"], out["y_pred"] = d[:, :6], d[:, 6:12]
         out["lambda"], out["gamma"], out["gamma_min"], out["prediction_error"] = d[:, 12], d[:, 13], d[:, 14], d[:, 15]
         out["tracking_error"] = d[:, 16]
-        out["reference_offset"] = d[:, 17:19]
         mr = out.pop("mode_rank")
         out["mode"], out["rank"], out["alarm"] = mr[:, 0], mr[:, 1], mr[:, 2]
         out["messages"] = list(controller.messages)
