@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{9c229850-cab0-3dd1-2e35-bac7049ecea2}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{fca8a0e7-92fd-4aea-0a77-4d4161d8fe63}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -60,6 +60,12 @@
         <Item name="thesis" value="2" description="gamma_factor x gamma_min (3.29): the max-min point, as the thesis writes it"/>
       </Enumeration>
     </SimpleType>
+    <SimpleType name="Sampling" description="When tau_opt is computed, from which inputs, and when it changes">
+      <Enumeration>
+        <Item name="direct_feedthrough" value="1" description="tau_opt at a communication point is computed from the inputs set at that point (for Gauss-Seidel masters that pass the plant&apos;s output to the controller, then the controller&apos;s to the plant)"/>
+        <Item name="one_sample_delay" value="2" description="fmi2DoStep computes the torque of the next sample from the inputs present at its start; outputs change only in fmi2DoStep (any master: Jacobi or Gauss-Seidel)"/>
+      </Enumeration>
+    </SimpleType>
   </TypeDefinitions>
   <LogCategories>
     <Category name="logEvents" description="Lifecycle: instantiation, initialization, mode changes, termination"/>
@@ -68,8 +74,8 @@
     <Category name="logStatusError" description="Messages sent with status fmi2Error"/>
     <Category name="logStatusFatal" description="Messages sent with status fmi2Fatal"/>
     <Category name="logAll" description="Everything, including per-step debug messages"/>
-    <Category name="logSample" description="Per-sample diagnostics of the controller"/>
-    <Category name="logIdentification" description="Predictor refreshes and the rank gate; the identification window at each accepted refresh"/>
+    <Category name="logSample" description="Per-sample diagnostics of the controller (verbose: on only when named in fmi2SetDebugLogging, or with logAll)"/>
+    <Category name="logIdentification" description="Predictor refreshes and the rank gate; the identification window at each accepted refresh (verbose, like logSample)"/>
     <Category name="logControl" description="Phase changes: the control law taking over from the excitation"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.01"/>
@@ -139,11 +145,11 @@
       <Real unit="N" start="0.0"/>
     </ScalarVariable>
     <!-- index 17 -->
-    <ScalarVariable name="tau_opt[1]" valueReference="16" description="Torque command for this sample, saturated at tau_max" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="tau_opt[1]" valueReference="16" description="Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)" causality="output" variability="discrete" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 18 -->
-    <ScalarVariable name="tau_opt[2]" valueReference="17" description="Torque command for this sample, saturated at tau_max" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="tau_opt[2]" valueReference="17" description="Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)" causality="output" variability="discrete" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 19 -->
@@ -151,7 +157,7 @@
       <Real/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="mode" valueReference="19" description="0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="mode" valueReference="19" description="0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU failed or refused the last step (fmi2Error, logged; tau_opt is 0)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
     <!-- index 21 -->
@@ -232,11 +238,11 @@
     </ScalarVariable>
     <!-- index 40 -->
     <ScalarVariable name="horizon" valueReference="39" description="Prediction horizon i (block rows of the Hankel matrices)" causality="parameter" variability="fixed">
-      <Integer start="10" min="1"/>
+      <Integer start="10" min="1" max="100"/>
     </ScalarVariable>
     <!-- index 41 -->
     <ScalarVariable name="window" valueReference="40" description="Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (README)" causality="parameter" variability="fixed">
-      <Integer start="200" min="1"/>
+      <Integer start="200" min="1" max="100000"/>
     </ScalarVariable>
     <!-- index 42 -->
     <ScalarVariable name="excitation_time" valueReference="41" description="Length of the excitation phase (PRBS, then settling)" causality="parameter" variability="fixed">
@@ -348,11 +354,11 @@
     </ScalarVariable>
     <!-- index 69 -->
     <ScalarVariable name="predictor_period" valueReference="68" description="Samples between predictor refreshes" causality="parameter" variability="fixed">
-      <Integer start="1" min="1"/>
+      <Integer start="1" min="1" max="10000000"/>
     </ScalarVariable>
     <!-- index 70 -->
     <ScalarVariable name="min_rank" valueReference="69" description="Rank gate: a new predictor replaces the current one only if the data&apos;s numerical rank is at least this (0: 2 horizon n + 2 n)" causality="parameter" variability="fixed">
-      <Integer start="0" min="0"/>
+      <Integer start="0" min="0" max="1000"/>
     </ScalarVariable>
     <!-- index 71 -->
     <ScalarVariable name="rank_tolerance" valueReference="70" description="Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count" causality="parameter" variability="fixed">
@@ -360,14 +366,14 @@
     </ScalarVariable>
     <!-- index 72 -->
     <ScalarVariable name="gram_rebuild_period" valueReference="71" description="Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update" causality="parameter" variability="fixed">
-      <Integer start="1000" min="0"/>
+      <Integer start="1000" min="0" max="10000000"/>
     </ScalarVariable>
     <!-- index 73 -->
     <ScalarVariable name="tracking_error" valueReference="72" description="Distance |x_r - x| between the reference position and the end-effector position computed from y" causality="output" variability="discrete" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="alarm" valueReference="73" description="Divergence alarm in control: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (0: none)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="alarm" valueReference="73" description="Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU failed or refused the last step (0: none)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
     <!-- index 75 -->
@@ -462,33 +468,71 @@
     <ScalarVariable name="impedance_stiffness" valueReference="96" description="K of the impedance force loop: the end-effector&apos;s apparent stiffness against the environment" causality="parameter" variability="fixed">
       <Real unit="N/m" start="300.0" min="0.0"/>
     </ScalarVariable>
+    <!-- index 98 -->
+    <ScalarVariable name="sampling" valueReference="97" description="When tau_opt is computed (docs/sampling.md): one_sample_delay for any master, direct_feedthrough for Gauss-Seidel masters" causality="parameter" variability="fixed">
+      <Enumeration declaredType="Sampling" start="2"/>
+    </ScalarVariable>
+    <!-- index 99 -->
+    <ScalarVariable name="tau_recorded[1]" valueReference="98" description="The torque the controller recorded as applied over the last communication step (what its identification data pair with the y that follows)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 100 -->
+    <ScalarVariable name="tau_recorded[2]" valueReference="99" description="The torque the controller recorded as applied over the last communication step (what its identification data pair with the y that follows)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <!-- index 101 -->
+    <ScalarVariable name="law_code" valueReference="100" description="law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6 (when law is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="6"/>
+    </ScalarVariable>
+    <!-- index 102 -->
+    <ScalarVariable name="predictor_method_code" valueReference="101" description="predictor_method as an Integer, for masters that do not set Enumerations (libcosim): 0 = as predictor_method says; otherwise pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4 (when predictor_method is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="4"/>
+    </ScalarVariable>
+    <!-- index 103 -->
+    <ScalarVariable name="n1_form_code" valueReference="102" description="n1_form as an Integer, for masters that do not set Enumerations (libcosim): 0 = as n1_form says; otherwise affine=1, thesis=2 (when n1_form is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="2"/>
+    </ScalarVariable>
+    <!-- index 104 -->
+    <ScalarVariable name="reference_preview_code" valueReference="103" description="reference_preview as an Integer, for masters that do not set Enumerations (libcosim): 0 = as reference_preview says; otherwise none=1, hold=2, extrapolate=3, lead=4 (when reference_preview is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="4"/>
+    </ScalarVariable>
+    <!-- index 105 -->
+    <ScalarVariable name="gamma_rule_code" valueReference="104" description="gamma_rule as an Integer, for masters that do not set Enumerations (libcosim): 0 = as gamma_rule says; otherwise saddle=1, thesis=2 (when gamma_rule is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="2"/>
+    </ScalarVariable>
+    <!-- index 106 -->
+    <ScalarVariable name="sampling_code" valueReference="105" description="sampling as an Integer, for masters that do not set Enumerations (libcosim): 0 = as sampling says; otherwise direct_feedthrough=1, one_sample_delay=2 (when sampling is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="2"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="17"/>
-      <Unknown index="18"/>
-      <Unknown index="19"/>
-      <Unknown index="20"/>
-      <Unknown index="21"/>
-      <Unknown index="22"/>
-      <Unknown index="23"/>
-      <Unknown index="24"/>
-      <Unknown index="25"/>
-      <Unknown index="26"/>
-      <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
-      <Unknown index="31"/>
-      <Unknown index="32"/>
-      <Unknown index="33"/>
-      <Unknown index="34"/>
-      <Unknown index="35"/>
-      <Unknown index="36"/>
-      <Unknown index="73"/>
-      <Unknown index="74"/>
-      <Unknown index="93"/>
-      <Unknown index="94"/>
+      <Unknown index="17" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="18" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="19" dependencies=""/>
+      <Unknown index="20" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="21" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="22" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="23" dependencies=""/>
+      <Unknown index="24" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="25" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="27" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="28" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="30" dependencies="7 8 9 10 11 12"/>
+      <Unknown index="31" dependencies="7 8 9 10 11 12"/>
+      <Unknown index="32" dependencies="7 8 9 10 11 12"/>
+      <Unknown index="33" dependencies="7 8 9 10 11 12"/>
+      <Unknown index="34" dependencies="7 8 9 10 11 12"/>
+      <Unknown index="35" dependencies="7 8 9 10 11 12"/>
+      <Unknown index="36" dependencies="7 8 9 10 11 12"/>
+      <Unknown index="73" dependencies="1 2 3 4 5 6 7 8 9 10 11 12"/>
+      <Unknown index="74" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="93" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="94" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
+      <Unknown index="99" dependencies=""/>
+      <Unknown index="100" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="17"/>
@@ -515,6 +559,8 @@
       <Unknown index="74"/>
       <Unknown index="93"/>
       <Unknown index="94"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

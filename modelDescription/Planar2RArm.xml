@@ -52,6 +52,7 @@
     <Category name="logStatusError" description="Messages sent with status fmi2Error"/>
     <Category name="logStatusFatal" description="Messages sent with status fmi2Fatal"/>
     <Category name="logAll" description="Everything, including per-step debug messages"/>
+    <Category name="logStep" description="Per-step diagnostics: the integration substeps of each communication step (verbose: on only when named in fmi2SetDebugLogging, or with logAll)"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="10.0" stepSize="0.001"/>
   <ModelVariables>

@@ -9,8 +9,10 @@ before the step), settled RMS on the bang-bang reference (1.0 s after a jump to 
 the next), max |tau|, diverged (|q - q_start| > 1.5 rad or the plant failed), and the
 controller's alarm output.
 
-Usage: .venv/bin/python scripts/scenarios.py [--out DIR] [--only KEY,...] [--no-plots]
-writes DIR/scenarios.md (the table of the README) and DIR/scenario_<key>.png; default DIR out/.
+Usage: .venv/bin/python scripts/scenarios.py [--out DIR] [--only KEY,...] [--no-plots] [--sampling S]
+writes DIR/scenarios.md (the tables of docs/results.md) and DIR/scenario_<key>.png; default DIR
+out/; --sampling direct_feedthrough runs every controller case with that sampling instead of
+the default one_sample_delay.
        .venv/bin/python scripts/scenarios.py --window-sweep
 prints the README's window-length table (bang-bang, nominal and m2 x3 at the switch).
 """
@@ -199,13 +201,19 @@ def run_baseline_case(case, dt_override=None):
     return m, run
 
 
-def run_all(only=None):
+SAMPLINGS = {"direct_feedthrough": 1, "one_sample_delay": 2}   # the controller's sampling items
+
+
+def run_all(only=None, sampling=None):
+    """Every case (or those keyed in `only`); `sampling` (an item of SAMPLINGS) overrides the
+    controller's default one_sample_delay in every controller case."""
     results, runs = [], {}
-    for case in CONTROLLER_CASES:
-        if only is None or case[0] in only:
-            m, run = run_controller_case(case)
+    override = {} if sampling is None else {"sampling": SAMPLINGS[sampling]}
+    for key, label, kind, dt, cparams, pparams in CONTROLLER_CASES:
+        if only is None or key in only:
+            m, run = run_controller_case((key, label, kind, dt, {**cparams, **override}, pparams))
             results.append(m)
-            runs[case[0]] = run
+            runs[key] = run
     for case in BASELINE_CASES:
         if only is None or case[0] in only:
             m, run = run_baseline_case(case)
@@ -291,13 +299,15 @@ def main():
     ap.add_argument("--only", type=lambda s: set(s.split(",")), default=None)
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--window-sweep", action="store_true")
+    ap.add_argument("--sampling", choices=sorted(SAMPLINGS), default=None,
+                    help="the controller's sampling in every case (default: its own default, one_sample_delay)")
     args = ap.parse_args()
     if args.window_sweep:
         window_sweep()
         return
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
-    results, runs = run_all(args.only)
+    results, runs = run_all(args.only, args.sampling)
     md = table(results)
     (args.out / "scenarios.md").write_text(md)
     if not args.no_plots:

@@ -1,13 +1,14 @@
 //! The controller that sequences a sample (thesis Figure 6.1): read y and r, record the data,
 //! compute the torque, publish the diagnostics. Safe Rust, independent of FMI.
 //!
-//! A sample is computed by [`Controller::sample`] (pure: it may run several times while a
-//! master sets inputs) and committed once by [`Controller::commit`] when the communication
-//! step is taken.
-//!
-//! Sampling convention (reading notes, working formulation item 5): tau_k is held over
-//! [t_k, t_k+1); the y seen at t_k+1 is the measurement at the end of that interval, so the
-//! identification data pairs tau_k with the y of the next sample.
+//! Sampling convention (docs/sampling.md): tau_k is held over [t_k, t_k+1); the y seen at
+//! t_k+1 is the measurement at the end of that interval, so the identification data pair
+//! tau_k with the y of the next sample, and `commit` records as tau_k the torque the master
+//! actually passed to the plant. Two ways to compute it ([`Sampling`]):
+//! - direct feedthrough: [`Controller::sample`] computes tau_k from y_k (pure: it may run
+//!   several times while a master sets inputs), [`Controller::commit`] records it;
+//! - one-sample delay: [`Controller::advance_delayed`] commits tau_k, computed one sample
+//!   earlier, with y_k, then computes tau_k+1 at the y_k+1 predicted from y_k and tau_k.
 
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
@@ -36,6 +37,25 @@ impl Law {
     }
     pub fn name(self) -> &'static str {
         crate::variables::LAW_TYPE.name_of(self as i32).expect("every law is an item of the Law enumeration")
+    }
+}
+
+/// When the torque output is computed ([`crate::variables::SAMPLING_TYPE`], docs/sampling.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Sampling {
+    /// The torque at t_k is computed from the y set at t_k: right when the master passes the
+    /// plant's output to the controller, then the controller's to the plant (Gauss-Seidel).
+    DirectFeedthrough = 1,
+    /// fmi2DoStep from t_k commits the torque published at t_k and computes the one for t_k+1
+    /// from the inputs at t_k (the law at the predicted y_k+1): the output changes only in
+    /// fmi2DoStep, and every master applies it the same way.
+    #[default]
+    OneSampleDelay = 2,
+}
+
+impl Sampling {
+    pub fn from_value(v: i32) -> Option<Sampling> {
+        [Sampling::DirectFeedthrough, Sampling::OneSampleDelay].into_iter().find(|s| *s as i32 == v)
     }
 }
 
@@ -91,6 +111,9 @@ pub struct ControllerConfig {
     pub alarm_saturation_time: f64,
     /// The `alarm` output flags a tracking error |x_r - x| above this (m).
     pub alarm_error: f64,
+    /// When the torque is computed.
+    #[serde(default)]
+    pub sampling: Sampling,
 }
 
 /// A parameter the controller cannot work with.
@@ -116,16 +139,65 @@ fn require(ok: bool, name: &'static str, value: impl ToString, requirement: &'st
     }
 }
 
+/// The most a controller may allocate (bytes, [`ControllerConfig::memory_estimate`]): an FMU
+/// inside a host's process should not claim more than a gigabyte.
+pub const MEMORY_BUDGET: u64 = 1 << 30;
+
 impl ControllerConfig {
+    /// An upper estimate of what the controller allocates (bytes): the identifier's (its
+    /// window, Gram matrix and solver workspaces) and the law's horizon matrices (checked
+    /// against the allocator in tests/memory_budget.rs).
+    pub fn memory_estimate(&self) -> u64 {
+        let (n, l, i) = (2u64, 2u64, self.horizon as u64);
+        let horizon = 3 * l * i + 4 * n * i;
+        let law = 16 * horizon * horizon;
+        self.identification.memory_estimate() + 8 * law + (1 << 20)
+    }
+
+    /// The size-like parameters within their bounds and the allocation they imply within
+    /// [`MEMORY_BUDGET`]: checked before anything is allocated from them.
+    fn validate_sizes(&self) -> Result<(), ConfigError> {
+        use crate::variables::{MAX_HORIZON, MAX_PERIOD, MAX_WINDOW};
+        let bounded = |v: usize, max: i32| v <= max as usize;
+        require(self.horizon >= 1 && bounded(self.horizon, MAX_HORIZON), "horizon", self.horizon, "in 1..=100")?;
+        require(self.window >= 1 && bounded(self.window, MAX_WINDOW), "window", self.window, "in 1..=100000")?;
+        require(
+            self.predictor_period >= 1 && bounded(self.predictor_period, MAX_PERIOD),
+            "predictor_period",
+            self.predictor_period,
+            "in 1..=10000000",
+        )?;
+        require(
+            bounded(self.identification.rebuild_period, MAX_PERIOD),
+            "gram_rebuild_period",
+            self.identification.rebuild_period,
+            "in 0..=10000000",
+        )?;
+        let bytes = self.memory_estimate();
+        if bytes > MEMORY_BUDGET {
+            return Err(ConfigError::Invalid {
+                name: "horizon, window",
+                value: format!(
+                    "{}, {} ({} needs about {} MB)",
+                    self.horizon,
+                    self.window,
+                    self.identification.method.name(),
+                    bytes >> 20
+                ),
+                requirement: "within the controller's memory budget of 1024 MB (a shorter window, a smaller horizon, \
+                              or a Gram-matrix solver: cholesky_svd, rank_deficient_cholesky)",
+            });
+        }
+        Ok(())
+    }
+
     /// Check every parameter against what the controller needs; the message names it.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_sizes()?;
         for (k, &l) in self.link_length.iter().enumerate() {
             require(l > 0.0 && l.is_finite(), ["link_length[1]", "link_length[2]"][k], l, "> 0")?;
         }
         require(self.sample_time > 0.0 && self.sample_time.is_finite(), "sample_time", self.sample_time, "> 0")?;
-        require(self.horizon >= 1, "horizon", self.horizon, ">= 1")?;
-        require(self.window >= 1, "window", self.window, ">= 1")?;
-        require(self.predictor_period >= 1, "predictor_period", self.predictor_period, ">= 1")?;
         let id = &self.identification;
         if (id.joints, id.horizon, id.window) != (2, self.horizon, self.window) {
             return Err(ConfigError::Identification("sizes disagree with horizon and window".into()));
@@ -300,6 +372,22 @@ pub struct SampleOutput {
     pub saturated: bool,
     /// What the force loop added to the reference the law tracks (control mode only).
     pub reference_offset: ReferenceOffset,
+    /// `y_pred` holds a prediction (a predictor existed for this sample).
+    #[serde(default)]
+    pub has_prediction: bool,
+}
+
+impl SampleOutput {
+    /// Every number in it is finite (a restored state is checked with this).
+    pub fn is_finite(&self) -> bool {
+        [self.lambda, self.gamma, self.gamma_min, self.prediction_error, self.tracking_error]
+            .iter()
+            .chain(&self.tau)
+            .chain(&self.y_pred)
+            .chain(&self.x)
+            .all(|v| v.is_finite())
+            && self.reference_offset.is_finite()
+    }
 }
 
 /// A sample the controller refuses to compute.
@@ -606,10 +694,9 @@ impl Controller {
     }
 
     /// The law's torque for this sample into `tau` (first n of tau_opt), or why it failed.
-    fn law_torque(&mut self, inputs: &Inputs, tau: &mut [f64; 2], out: &mut SampleOutput) -> Result<(), String> {
+    fn law_torque(&mut self, inputs: &Inputs, last_tau: [f64; 2], tau: &mut [f64; 2], out: &mut SampleOutput) -> Result<(), String> {
         self.scratch();
         let bias = self.bias_removal();
-        let last_tau = self.last_tau.unwrap_or([0.0; 2]);
         let lead = self.config.reference_preview == ReferencePreview::Lead;
         let mut sc = self.scratch.0.take().expect("built above");
         if lead {
@@ -639,7 +726,7 @@ impl Controller {
         last_tau: [f64; 2],
         sc: &mut LawScratch,
     ) -> Result<(), String> {
-        let predictor = self.identifier.predictor().expect("control_due checked the predictor");
+        let predictor = self.identifier.predictor().ok_or("no predictor (a restored state without one)")?;
         sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| e.to_string())?;
         sc.problem.error_input(&sc.r_law, &mut sc.e);
         advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
@@ -689,6 +776,12 @@ impl Controller {
         {
             return Err("controller state: weight states have the wrong size".into());
         }
+        if self.in_control && self.identifier.predictor().is_none() {
+            return Err("controller state: in control without a predictor".into());
+        }
+        if self.w_p.len() != 8 * self.config.horizon {
+            return Err("controller state: the past vector has the wrong size".into());
+        }
         if self.reference_lead.len() % 6 != 0 || self.reference_lead.len() > 6 * self.config.horizon {
             return Err("controller state: the reference buffer has the wrong size".into());
         }
@@ -711,17 +804,101 @@ impl Controller {
         self.k
     }
 
-    /// Compute the sample at the current time from the inputs (no state changes but scratch).
-    pub fn sample(&mut self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
+    /// Refuse a non-finite input, naming it.
+    fn check_inputs(inputs: &Inputs) -> Result<(), SampleError> {
         for (name, values) in [("r", inputs.r), ("y", inputs.y), ("tau_g", inputs.tau_g), ("f", inputs.f)] {
             if let Some((i, &v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Err(SampleError::NonFiniteInput { name: format!("{name}[{}]", i + 1), value: v });
             }
         }
-        self.kinematics.operational_state(inputs.y, &mut out.x);
-        let r_now = self.current_reference(inputs.r);
+        Ok(())
+    }
+
+    /// The diagnostics of the measurement of the current sample, before it is committed: x,
+    /// tracking_error, and prediction_error against `prediction` (the y predicted for it).
+    fn diagnose(&self, measured: &Inputs, prediction: Option<[f64; 6]>, out: &mut SampleOutput) {
+        self.kinematics.operational_state(measured.y, &mut out.x);
+        let r_now = self.current_reference(measured.r);
         out.tracking_error = ((r_now[0] - out.x[0]).powi(2) + (r_now[1] - out.x[1]).powi(2)).sqrt();
-        let has_past = self.fill_past(inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+        out.prediction_error = match prediction {
+            Some(p) => p.iter().zip(measured.y).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt(),
+            None => 0.0,
+        };
+    }
+
+    /// Compute the sample at the current time from the inputs (no state changes but scratch):
+    /// the torque from the y set now (`sampling = direct_feedthrough`).
+    pub fn sample(&mut self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
+        Self::check_inputs(inputs)?;
+        self.diagnose(inputs, self.last_prediction, out);
+        let tau_under_sensor = self.last_tau.unwrap_or([0.0; 2]);
+        let has_past = self.torque_sample(inputs, inputs.y, tau_under_sensor, out)?;
+        out.y_pred = [0.0; 6];
+        out.has_prediction = false;
+        if let (true, Some(p)) = (has_past, self.identifier.predictor()) {
+            p.predict_next(&self.w_p, &out.tau, &mut out.y_pred).map_err(|e| SampleError::Identification(e.to_string()))?;
+            out.has_prediction = true;
+        }
+        Ok(())
+    }
+
+    /// One fmi2DoStep sample with `sampling = one_sample_delay` (docs/sampling.md): commit
+    /// `published`, the sample whose torque tau_k the master read at t_k and applies from now
+    /// on, with the measurement y_k of `inputs`; then compute into `out` the sample of t_k+1,
+    /// whose torque is applied from t_k+1: the law at the predicted y_k+1 (2.14) of the window
+    /// with tau_k, the reference at t_k+1. The diagnostics (x, tracking_error,
+    /// prediction_error) are those of y_k.
+    pub fn advance_delayed(&mut self, inputs: &Inputs, published: &SampleOutput, out: &mut SampleOutput) -> Result<CommitReport, SampleError> {
+        Self::check_inputs(inputs)?;
+        self.diagnose(inputs, published.has_prediction.then_some(published.y_pred), out);
+        let tau_under_sensor = self.last_tau.unwrap_or([0.0; 2]);
+        let report = self.commit(inputs, published)?;
+        let dt = self.config.sample_time;
+        // y_k+1: the one-step prediction (2.14) from the window, which now ends with
+        // (tau_k-1, y_k), and the committed tau_k; before a predictor exists, y_k extrapolated
+        // at constant acceleration over the sample (docs/sampling.md).
+        let mut y_next = [0.0; 6];
+        let predicted = match self.identifier.predictor() {
+            Some(p) if self.identifier.window().len() >= self.config.horizon => {
+                p.predict_next_from_window(self.identifier.window(), &published.tau, &mut y_next)
+                    .map_err(|e| SampleError::Identification(e.to_string()))?;
+                y_next.iter().all(|v| v.is_finite())
+            }
+            _ => false,
+        };
+        if !predicted {
+            for c in 0..2 {
+                let (q, qd, qdd) = (inputs.y[c], inputs.y[2 + c], inputs.y[4 + c]);
+                y_next[c] = q + dt * qd + 0.5 * dt * dt * qdd;
+                y_next[2 + c] = qd + dt * qdd;
+                y_next[4 + c] = qdd;
+            }
+        }
+        let (y_law, y_hold) = (y_next, y_next);
+        let mut r_law = [0.0; 6];
+        r_law.copy_from_slice(inputs.r);
+        if self.config.reference_preview == ReferencePreview::Extrapolate {
+            // r(t_k+1) from [x_r; xdot_r; xddot_r] at t_k, as the preview extrapolates it
+            for a in 0..2 {
+                let (x, xd, xdd) = (inputs.r[a], inputs.r[2 + a], inputs.r[4 + a]);
+                r_law[a] = x + dt * xd + 0.5 * dt * dt * xdd;
+                r_law[2 + a] = xd + dt * xdd;
+            }
+        }
+        let view = Inputs { r: &r_law, y: &y_law, tau_g: inputs.tau_g, f: inputs.f };
+        self.torque_sample(&view, &y_hold, tau_under_sensor, out)?;
+        out.y_pred = if predicted { y_law } else { [0.0; 6] };
+        out.has_prediction = predicted;
+        Ok(report)
+    }
+
+    /// The torque of the current sample from `law` (the y and r the law and the excitation
+    /// see) with the joint hold at `hold_y`; `tau_under_sensor` is the torque applied while
+    /// `law.tau_g` was measured (bias removal). Sets mode, tau, saturation, lambda, gamma,
+    /// reference_offset, rank and alarm (which reads `out.tracking_error`). Returns whether
+    /// the past vector w_p of this sample exists.
+    fn torque_sample(&mut self, law: &Inputs, hold_y: &[f64], tau_under_sensor: [f64; 2], out: &mut SampleOutput) -> Result<bool, SampleError> {
+        let has_past = self.fill_past(law.y).map_err(|e| SampleError::Identification(e.to_string()))?;
         out.mode = MODE_EXCITATION;
         out.gamma = 0.0;
         out.gamma_min = 0.0;
@@ -730,9 +907,9 @@ impl Controller {
         out.reference_offset = ReferenceOffset::default();
         if control {
             out.mode = MODE_CONTROL;
-            let f_e = [-inputs.f[0], -inputs.f[1]];
+            let f_e = [-law.f[0], -law.f[1]];
             out.reference_offset = self.reference_offset.next(&self.config.force_loop(), &f_e, self.config.sample_time);
-            let failure = self.law_torque(inputs, &mut tau, out).err();
+            let failure = self.law_torque(law, tau_under_sensor, &mut tau, out).err();
             if failure.is_some() {
                 out.mode = MODE_FALLBACK;
                 // the joint hold holds the arm: the force loop holds its offset, no wind-up
@@ -746,7 +923,7 @@ impl Controller {
             // The excitation torque, also after excitation_time until a control law exists (the
             // PRBS is off by then and the settle gains hold the arm at rest), and the fallback
             // when the law fails at a sample.
-            self.excitation.torque(self.time(), inputs.y, &mut tau);
+            self.excitation.torque(self.time(), hold_y, &mut tau);
         }
         out.saturated = false;
         for (t, max) in tau.iter_mut().zip(self.config.tau_max) {
@@ -768,15 +945,13 @@ impl Controller {
             }
         }
         out.rank = self.identifier.last_rank() as i32;
-        out.prediction_error = match self.last_prediction {
-            Some(p) => p.iter().zip(inputs.y).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt(),
-            None => 0.0,
-        };
-        out.y_pred = [0.0; 6];
-        if let (true, Some(p)) = (has_past, self.identifier.predictor()) {
-            p.predict_next(&self.w_p, &tau, &mut out.y_pred).map_err(|e| SampleError::Identification(e.to_string()))?;
-        }
-        Ok(())
+        Ok(has_past)
+    }
+
+    /// The torque recorded as applied over the last committed sample's interval (zero before
+    /// the first commit): what the identification window pairs with the y that follows.
+    pub fn recorded_torque(&self) -> [f64; 2] {
+        self.last_tau.unwrap_or([0.0; 2])
     }
 
     /// Commit the sample computed by [`Controller::sample`] for these inputs: record the
@@ -858,7 +1033,7 @@ impl Controller {
                 self.reference_lead.extend_from_slice(inputs.r);
             }
         }
-        self.last_prediction = self.identifier.predictor().map(|_| out.y_pred);
+        self.last_prediction = out.has_prediction.then_some(out.y_pred);
         self.last_tau = Some(out.tau);
         self.excitation.commit(inputs.y);
         self.k += 1;

@@ -1,21 +1,26 @@
 //! `MfoscPlanar2R` as an FMI model: the parameters configure a [`Controller`], the inputs
 //! feed its samples, the outputs publish them.
 //!
-//! The controller has direct feedthrough: the torque at a communication point is computed
-//! from the inputs set at that point (no extra sample of delay). A communication step of m
-//! sample times commits m samples; the inputs are held over the internal ones, so a proper
-//! loop uses a communication step equal to `sample_time`.
+//! Sampling (`sampling`, docs/sampling.md): with `one_sample_delay` (the default) fmi2DoStep
+//! from t_k commits the torque published at t_k and publishes the one for t_k+1, computed from
+//! the inputs at t_k; the outputs change only in fmi2DoStep, so every master applies the same
+//! torques. With `direct_feedthrough` the torque at a communication point is computed from the
+//! inputs set at that point, on demand, and fmi2DoStep commits the torque last published (the
+//! one the master could read), recomputing it only if none was computed since the last step.
+//! Either way the torque recorded as applied (`tau_recorded`) is the one the master read. A
+//! communication step of m sample times runs m samples on inputs held over the internal ones:
+//! a closed loop uses a communication step equal to `sample_time`.
 
-use crate::controller::{ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput};
+use crate::controller::{ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling};
 use crate::kinematics::N1Form;
 use crate::synthesis::problem::{GammaRule, ReferencePreview};
 use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::variables::*;
-use mfosc_fmi2::{Block, Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, Values, VariableTable};
+use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
+use mfosc_fmi2::{Block, Context, Declaration, DefaultExperiment, EnumType, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
 
 pub static INFO: ModelInfo = ModelInfo {
     model_name: "MfoscPlanar2R",
@@ -23,14 +28,33 @@ pub static INFO: ModelInfo = ModelInfo {
     description: "Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque",
     version: env!("CARGO_PKG_VERSION"),
     log_categories: &[
-        ("logSample", "Per-sample diagnostics of the controller"),
-        ("logIdentification", "Predictor refreshes and the rank gate; the identification window at each accepted refresh"),
+        ("logSample", "Per-sample diagnostics of the controller (verbose: on only when named in fmi2SetDebugLogging, or with logAll)"),
+        ("logIdentification", "Predictor refreshes and the rank gate; the identification window at each accepted refresh (verbose, like logSample)"),
         ("logControl", "Phase changes: the control law taking over from the excitation"),
     ],
+    verbose_log_categories: &["logSample", "logIdentification"],
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 },
-    direct_feedthrough: true,
-    enum_types: &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE],
+    feedthrough: FEEDTHROUGH,
+    enum_types: &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE, &SAMPLING_TYPE],
 };
+
+/// What the outputs depend on at a communication point with `sampling = direct_feedthrough`
+/// (the ModelStructure; with `one_sample_delay` no output depends on an input at the same
+/// point): the torque and what describes it on every input, x and prediction_error on y,
+/// tracking_error on r and y; lambda, rank and tau_recorded on none.
+const ALL_INPUTS: &[Block] = &[R, Y, TAU_G, F];
+const FEEDTHROUGH: &[(Block, &[Block])] = &[
+    (TAU_OPT, ALL_INPUTS),
+    (MODE, ALL_INPUTS),
+    (GAMMA, ALL_INPUTS),
+    (GAMMA_MIN, ALL_INPUTS),
+    (Y_PRED, ALL_INPUTS),
+    (X, &[Y]),
+    (PREDICTION_ERROR, &[Y]),
+    (TRACKING_ERROR, &[R, Y]),
+    (ALARM, ALL_INPUTS),
+    (REFERENCE_OFFSET, ALL_INPUTS),
+];
 
 /// Relative tolerance for "the step is a whole multiple of sample_time".
 pub const STEP_MULTIPLE_TOLERANCE: f64 = 1e-9;
@@ -38,8 +62,15 @@ pub const STEP_MULTIPLE_TOLERANCE: f64 = 1e-9;
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct MfoscPlanar2R {
     controller: Option<Controller>,
-    /// The sample computed for the current inputs, committed by the next doStep.
+    /// The sample whose outputs are published: with one-sample delay the one the next doStep
+    /// commits; with direct feedthrough the one computed for the inputs last seen.
     pending: Option<SampleOutput>,
+    /// Direct feedthrough: the sample whose tau_opt the master read first since the last step,
+    /// the one the next doStep commits. A Gauss-Seidel master reads it after setting y; a
+    /// Jacobi master reads it right after the step and passes it on, then sets y, and may read
+    /// again (Ecos does) a torque it does not apply.
+    #[serde(default)]
+    read: Option<SampleOutput>,
 }
 
 /// A [gain, zero, pole] parameter block as gain (s + zero)/(s + pole).
@@ -48,31 +79,60 @@ fn first_order(v: &Values, b: Block) -> ChannelWeight {
     ChannelWeight::FirstOrder { gain: w[0], zero: Some(w[1]), pole: w[2] }
 }
 
+/// The item chosen for an Enumeration parameter: its Integer twin when that is set (non-zero),
+/// else the Enumeration; both set away from their defaults must agree.
+fn enum_choice(v: &Values, e: Block) -> Result<i32, ConfigError> {
+    let (_, code, ty) = ENUM_TWINS.iter().find(|(b, _, _)| *b == e).expect("every Enumeration parameter has a twin");
+    let (value, twin) = (v.i(e), v.i(*code));
+    let table = MfoscPlanar2R::variables();
+    let default = table.get(e.vr).and_then(|s| s.start_integer()).expect("Enumeration parameters have a start");
+    if twin == 0 {
+        return Ok(value);
+    }
+    if value != default && value != twin {
+        let name = |x| EnumType::name_of(ty, x).unwrap_or("?");
+        return Err(ConfigError::Invalid {
+            name: table.get(code.vr).map_or("?", |s| s.decl.name),
+            value: format!("{twin} ({}) while {} = {value} ({})", name(twin), table.get(e.vr).map_or("?", |s| s.decl.name), name(value)),
+            requirement: "the same item as its Enumeration, or 0 (set one of the two)",
+        });
+    }
+    Ok(twin)
+}
+
 /// Read and validate the configuration from the parameters.
 pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
     let sample_time = v.r(SAMPLE_TIME);
     let excitation_time = v.r(EXCITATION_TIME);
     let settle_time = v.r(SETTLE_TIME);
     let hold = v.r(EXCITATION_HOLD);
-    let law = Law::from_value(v.i(LAW)).ok_or(ConfigError::UnknownLaw(v.i(LAW)))?;
-    let method = match v.i(PREDICTOR_METHOD) {
+    let law_value = enum_choice(v, LAW)?;
+    let law = Law::from_value(law_value).ok_or(ConfigError::UnknownLaw(law_value))?;
+    let sampling_value = enum_choice(v, SAMPLING)?;
+    let sampling = Sampling::from_value(sampling_value).ok_or(ConfigError::UnknownItem {
+        name: "sampling",
+        value: sampling_value,
+        items: "direct_feedthrough=1, one_sample_delay=2",
+    })?;
+    let method = match enum_choice(v, PREDICTOR_METHOD)? {
         1 => PredictorMethod::PseudoInverse,
         2 => PredictorMethod::QrSvd,
         3 => PredictorMethod::CholeskySvd,
         4 => PredictorMethod::RankDeficientCholesky,
         other => return Err(ConfigError::UnknownPredictorMethod(other)),
     };
-    let n1_form = match v.i(N1_FORM) {
+    let n1_form = match enum_choice(v, N1_FORM)? {
         1 => N1Form::Affine,
         2 => N1Form::Thesis,
         other => return Err(ConfigError::UnknownItem { name: "n1_form", value: other, items: "affine=1, thesis=2" }),
     };
-    let reference_preview = ReferencePreview::from_value(v.i(REFERENCE_PREVIEW)).ok_or(ConfigError::UnknownItem {
+    let preview_value = enum_choice(v, REFERENCE_PREVIEW)?;
+    let reference_preview = ReferencePreview::from_value(preview_value).ok_or(ConfigError::UnknownItem {
         name: "reference_preview",
-        value: v.i(REFERENCE_PREVIEW),
+        value: preview_value,
         items: "none=1, hold=2, extrapolate=3, lead=4",
     })?;
-    let gamma_rule = match v.i(GAMMA_RULE) {
+    let gamma_rule = match enum_choice(v, GAMMA_RULE)? {
         1 => GammaRule::Saddle,
         2 => GammaRule::Thesis,
         other => return Err(ConfigError::UnknownItem { name: "gamma_rule", value: other, items: "saddle=1, thesis=2" }),
@@ -138,6 +198,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         impedance_stiffness: v.r(IMPEDANCE_STIFFNESS),
         alarm_saturation_time: v.r(ALARM_SATURATION_TIME),
         alarm_error: v.r(ALARM_ERROR),
+        sampling,
     };
     config.validate()?;
     Ok(config)
@@ -162,9 +223,25 @@ fn publish(v: &mut Values, out: &SampleOutput) {
     v.real_mut(REFERENCE_OFFSET).copy_from_slice(&out.reference_offset.position);
 }
 
-/// The number of sample times in a communication step, or why it is not a whole number.
+/// The outputs of an instance that failed or refused a step: mode 3, alarm flag 4, no torque
+/// (a master that drops the status still sees the failure and the arm is not driven on).
+fn publish_failed(v: &mut Values) {
+    v.real_mut(TAU_OPT).fill(0.0);
+    v.set_i(MODE, MODE_FAILED);
+    let alarm = v.i(ALARM) | ALARM_FMU_ERROR;
+    v.set_i(ALARM, alarm);
+}
+
+/// The number of sample times in a communication step, or why it is not a whole number or
+/// more than [`MAX_INTERNAL_STEPS`].
 pub fn samples_in_step(step: f64, sample_time: f64) -> Result<u64, String> {
     let m = (step / sample_time).round();
+    if m > MAX_INTERNAL_STEPS as f64 {
+        return Err(format!(
+            "fmi2DoStep: the communication step {step} s is {m:e} samples of sample_time = {sample_time} s, \
+             more than the {MAX_INTERNAL_STEPS} one step may run (use shorter communication steps)"
+        ));
+    }
     if m < 1.0 || (step - m * sample_time).abs() > STEP_MULTIPLE_TOLERANCE * step {
         return Err(format!(
             "fmi2DoStep: the communication step {step} s is not a whole multiple of sample_time = {sample_time} s \
@@ -175,10 +252,13 @@ pub fn samples_in_step(step: f64, sample_time: f64) -> Result<u64, String> {
 }
 
 impl MfoscPlanar2R {
+    /// The controller of the current parameters, built when they changed. An impossible
+    /// parameter is refused without changing the instance's state, so that it can be corrected.
     fn controller(&mut self, v: &Values, ctx: &Context) -> Result<&mut Controller, ModelError> {
         if ctx.parameters_changed || self.controller.is_none() {
-            let config = read_config(v).map_err(|e| ModelError::error(e.to_string()))?;
-            self.controller = Some(Controller::new(config).map_err(|e| ModelError::error(e.to_string()))?);
+            let config = read_config(v).map_err(|e| ModelError::refused(e.to_string()))?;
+            self.controller = Some(Controller::new(config).map_err(|e| ModelError::refused(e.to_string()))?);
+            self.pending = None;
         }
         Ok(self.controller.as_mut().expect("just built"))
     }
@@ -253,13 +333,17 @@ impl Model for MfoscPlanar2R {
         &INFO
     }
 
-    fn variables() -> &'static VariableTable {
-        static TABLE: OnceLock<VariableTable> = OnceLock::new();
-        TABLE.get_or_init(|| VariableTable::new(DECLARATIONS).expect("the MfoscPlanar2R variable table is valid"))
+    fn declarations() -> &'static [Declaration] {
+        DECLARATIONS
+    }
+
+    fn table_cell() -> &'static TableCell {
+        static TABLE: TableCell = TableCell::new();
+        &TABLE
     }
 
     fn new() -> Self {
-        MfoscPlanar2R { controller: None, pending: None }
+        MfoscPlanar2R { controller: None, pending: None, read: None }
     }
 
     fn compute_outputs(&mut self, v: &mut Values, _time: f64, ctx: &Context) -> ModelResult {
@@ -272,34 +356,70 @@ impl Model for MfoscPlanar2R {
     }
 
     fn exit_initialization(&mut self, v: &mut Values, time: f64, ctx: &Context) -> ModelResult {
+        // What was read in initialization mode is not a torque applied over a step.
+        self.read = None;
         self.compute_outputs(v, time, ctx)
     }
 
     fn validate_state(&self, v: &Values) -> Result<(), String> {
-        match &self.controller {
-            Some(c) => {
-                c.config.validate().map_err(|e| e.to_string())?;
-                c.validate_state()
+        if let Some(c) = &self.controller {
+            c.config.validate().map_err(|e| format!("the controller's configuration: {e}"))?;
+        }
+        let config = read_config(v).map_err(|e| e.to_string())?;
+        for out in self.pending.iter().chain(&self.read) {
+            if !out.is_finite() {
+                return Err("a published sample is not finite".into());
             }
-            None => read_config(v).map(|_| ()).map_err(|e| e.to_string()),
+        }
+        match &self.controller {
+            Some(c) if c.config != config => Err("the controller's configuration disagrees with the parameter values".into()),
+            Some(c) => c.validate_state(),
+            None => Ok(()),
         }
     }
 
     fn do_step(&mut self, v: &mut Values, _time: f64, step: f64, ctx: &Context) -> ModelResult {
         let controller = self.controller.as_mut().ok_or_else(|| ModelError::error("fmi2DoStep before initialization"))?;
         let m = samples_in_step(step, controller.config.sample_time).map_err(ModelError::refused)?;
+        if ctx.is_enabled("logSample") {
+            ctx.debug("logSample", &format!("fmi2DoStep runs {m} sample(s) of {} s on inputs held over the step", controller.config.sample_time));
+        }
         let mut status = StepStatus::Ok;
         for s in 0..m {
-            let out = match (s, self.pending.take()) {
-                (0, Some(out)) => out,
-                _ => {
+            let t_sample = controller.time();
+            let (report, out) = match controller.config.sampling {
+                Sampling::DirectFeedthrough => {
+                    // The torque the master read, else the one for the inputs set now.
+                    self.pending = None;
+                    let read = if s == 0 { self.read.take() } else { None };
+                    let out = match read {
+                        Some(out) => out,
+                        None => {
+                            let mut out = SampleOutput::default();
+                            controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+                            out
+                        }
+                    };
+                    (controller.commit(&inputs(v), &out).map_err(|e| ModelError::error(e.to_string()))?, out)
+                }
+                Sampling::OneSampleDelay => {
+                    let published = match self.pending.take() {
+                        Some(p) => p,
+                        None => {
+                            // Not after initialization (which publishes the first sample): a
+                            // step after a state restored from another build, say.
+                            let mut p = SampleOutput::default();
+                            controller.sample(&inputs(v), &mut p).map_err(|e| ModelError::error(e.to_string()))?;
+                            p
+                        }
+                    };
                     let mut out = SampleOutput::default();
-                    controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
-                    out
+                    let report =
+                        controller.advance_delayed(&inputs(v), &published, &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+                    self.pending = Some(out.clone());
+                    (report, out)
                 }
             };
-            let t_sample = controller.time();
-            let report = controller.commit(&inputs(v), &out).map_err(|e| ModelError::error(e.to_string()))?;
             for event in &report.events {
                 if log_event(ctx, controller, event, t_sample) {
                     status = StepStatus::Warning;
@@ -311,11 +431,33 @@ impl Model for MfoscPlanar2R {
                 }
             }
             if ctx.is_enabled("logSample") {
-                ctx.debug("logSample", &format!("sample {} tau = {:?} saturated = {}", controller.samples(), out.tau, out.saturated));
+                ctx.debug(
+                    "logSample",
+                    &format!("sample {} tau = {:?} saturated = {} recorded = {:?}", controller.samples(), out.tau, out.saturated, controller.recorded_torque()),
+                );
             }
             publish(v, &out);
+            v.real_mut(TAU_RECORDED).copy_from_slice(&controller.recorded_torque());
         }
         Ok(status)
+    }
+
+    fn direct_feedthrough(&self, v: &Values) -> bool {
+        match &self.controller {
+            Some(c) => c.config.sampling == Sampling::DirectFeedthrough,
+            None => enum_choice(v, SAMPLING).map_or(true, |s| s == Sampling::DirectFeedthrough as i32),
+        }
+    }
+
+    fn outputs_read(&mut self, vrs: &[u32]) {
+        let direct = self.controller.as_ref().is_some_and(|c| c.config.sampling == Sampling::DirectFeedthrough);
+        if direct && self.read.is_none() && vrs.iter().any(|vr| (TAU_OPT.vr..TAU_OPT.vr + TAU_OPT.len as u32).contains(vr)) {
+            self.read.clone_from(&self.pending);
+        }
+    }
+
+    fn publish_failure(&mut self, v: &mut Values) {
+        publish_failed(v);
     }
 }
 
@@ -325,7 +467,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 97);
+        assert_eq!(MfoscPlanar2R::variables().len(), 106);
     }
 
     #[test]
@@ -344,6 +486,41 @@ mod tests {
         assert!(samples_in_step(0.15, 0.1).is_err());
         assert!(samples_in_step(0.0004, 0.001).is_err());
         assert!(samples_in_step(0.1 * (1.0 + 1e-7), 0.1).is_err());
+    }
+
+    #[test]
+    fn an_enumeration_is_chosen_through_its_integer_twin() {
+        let mut v = MfoscPlanar2R::variables().start_values();
+        assert_eq!(read_config(&v).unwrap().law, Law::Hinf);
+        v.set_i(LAW_CODE, 4);
+        assert_eq!(read_config(&v).unwrap().law, Law::Hybrid, "the twin alone decides");
+        v.set_i(LAW, 4);
+        assert_eq!(read_config(&v).unwrap().law, Law::Hybrid, "both set, agreeing");
+        v.set_i(LAW, 3);
+        let e = read_config(&v).unwrap_err().to_string();
+        assert!(e.contains("law_code = 4 (hybrid) while law = 3 (robust)"), "{e}");
+        v.set_i(LAW_CODE, 0);
+        assert_eq!(read_config(&v).unwrap().law, Law::Robust, "0 defers to the Enumeration");
+        v.set_i(SAMPLING_CODE, 1);
+        assert_eq!(read_config(&v).unwrap().sampling, Sampling::DirectFeedthrough);
+        // Every twin spans exactly its Enumeration's items, 1..=N.
+        let table = MfoscPlanar2R::variables();
+        for (e, code, ty) in ENUM_TWINS {
+            assert_eq!(ty.items.iter().map(|(_, k, _)| *k).collect::<Vec<_>>(), (1..=ty.items.len() as i32).collect::<Vec<_>>());
+            let (twin, primary) = (table.get(code.vr).unwrap(), table.get(e.vr).unwrap());
+            assert_eq!(twin.name, format!("{}_code", primary.name));
+            assert!(matches!(twin.decl.ty, mfosc_fmi2::Type::Integer { min: Some(0), max: Some(m), .. } if m == ty.items.len() as i32));
+        }
+    }
+
+    #[test]
+    fn a_step_of_more_samples_than_the_bound_is_refused() {
+        assert_eq!(samples_in_step(1000.0, 0.01), Ok(100_000));
+        let e = samples_in_step(1e6, 0.01).unwrap_err();
+        assert!(e.contains("more than the 100000"), "{e}");
+        assert!(samples_in_step(1e300, 0.01).is_err());
+        // libcosim's steps from its nanosecond clock
+        assert_eq!(samples_in_step(0.009999999999999787, 0.01), Ok(1));
     }
 
     #[test]

@@ -68,6 +68,36 @@ pub const REFERENCE_OFFSET: Block = Block::array(92, 2);
 pub const FORCE_LOOP: Block = Block::scalar(94);
 pub const ADMITTANCE_DAMPING: Block = Block::scalar(95);
 pub const IMPEDANCE_STIFFNESS: Block = Block::scalar(96);
+// Sampling semantics and what the controller recorded as applied
+pub const SAMPLING: Block = Block::scalar(97);
+pub const TAU_RECORDED: Block = Block::array(98, 2);
+// Integer twins of the Enumeration parameters, for masters without Enumeration support
+pub const LAW_CODE: Block = Block::scalar(100);
+pub const PREDICTOR_METHOD_CODE: Block = Block::scalar(101);
+pub const N1_FORM_CODE: Block = Block::scalar(102);
+pub const REFERENCE_PREVIEW_CODE: Block = Block::scalar(103);
+pub const GAMMA_RULE_CODE: Block = Block::scalar(104);
+pub const SAMPLING_CODE: Block = Block::scalar(105);
+
+/// Each Enumeration parameter with its Integer twin (0: as the Enumeration says).
+pub const ENUM_TWINS: &[(Block, Block, &EnumType)] = &[
+    (LAW, LAW_CODE, &LAW_TYPE),
+    (PREDICTOR_METHOD, PREDICTOR_METHOD_CODE, &PREDICTOR_METHOD_TYPE),
+    (N1_FORM, N1_FORM_CODE, &N1_FORM_TYPE),
+    (REFERENCE_PREVIEW, REFERENCE_PREVIEW_CODE, &REFERENCE_PREVIEW_TYPE),
+    (GAMMA_RULE, GAMMA_RULE_CODE, &GAMMA_RULE_TYPE),
+    (SAMPLING, SAMPLING_CODE, &SAMPLING_TYPE),
+];
+
+/// Largest `horizon`: the thesis' largest (Table 2.1, i = 100); the Gram matrix of the data is
+/// then (8 n i)^2 doubles (20 MB at n = 2) and a refresh costs seconds.
+pub const MAX_HORIZON: i32 = 100;
+/// Largest `window`: 1e5 samples (1000 s at 10 ms); the explicit-data solvers hold
+/// 8 n i x j doubles.
+pub const MAX_WINDOW: i32 = 100_000;
+/// Largest `predictor_period` and `gram_rebuild_period` (samples): beyond 1e7 (28 h at 10 ms)
+/// they mean "never".
+pub const MAX_PERIOD: i32 = 10_000_000;
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -130,14 +160,26 @@ pub static GAMMA_RULE_TYPE: EnumType = EnumType {
     ],
 };
 
+/// The sampling semantics (`sampling`): when the torque output is computed.
+pub static SAMPLING_TYPE: EnumType = EnumType {
+    name: "Sampling",
+    description: "When tau_opt is computed, from which inputs, and when it changes",
+    items: &[
+        ("direct_feedthrough", 1, "tau_opt at a communication point is computed from the inputs set at that point (for Gauss-Seidel masters that pass the plant's output to the controller, then the controller's to the plant)"),
+        ("one_sample_delay", 2, "fmi2DoStep computes the torque of the next sample from the inputs present at its start; outputs change only in fmi2DoStep (any master: Jacobi or Gauss-Seidel)"),
+    ],
+};
+
 /// Values of `mode`.
 pub const MODE_EXCITATION: i32 = 0;
 pub const MODE_CONTROL: i32 = 1;
 pub const MODE_FALLBACK: i32 = 2;
+pub const MODE_FAILED: i32 = 3;
 
 /// Flags of `alarm`.
 pub const ALARM_SATURATION: i32 = 1;
 pub const ALARM_TRACKING: i32 = 2;
+pub const ALARM_FMU_ERROR: i32 = 4;
 
 const fn unit(u: &'static str) -> Option<&'static str> {
     if u.is_empty() {
@@ -193,11 +235,24 @@ const fn par(name: &'static str, block: Block, start: &'static [f64], min: Optio
     }
 }
 
-const fn int_par(name: &'static str, block: Block, start: &'static [i32], min: i32, description: &'static str) -> Declaration {
+const fn int_par(name: &'static str, block: Block, start: &'static [i32], min: i32, max: Option<i32>, description: &'static str) -> Declaration {
     Declaration {
         name,
         block,
-        ty: Type::Integer { start: Some(start), min: Some(min), max: None },
+        ty: Type::Integer { start: Some(start), min: Some(min), max },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description,
+    }
+}
+
+/// The Integer twin of an Enumeration parameter: 0 (the start) defers to the Enumeration,
+/// 1..N chooses an item (masters such as libcosim do not set Enumerations).
+const fn code_par(name: &'static str, block: Block, ty: &'static EnumType, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Integer { start: Some(&[0]), min: Some(0), max: Some(ty.items.len() as i32) },
         causality: C::Parameter,
         variability: V::Fixed,
         description,
@@ -209,9 +264,9 @@ pub const DECLARATIONS: &[Declaration] = &[
     input("y", Y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)"),
     input("tau_g", TAU_G, "N.m", "Joint-torque sensor readings"),
     input("f", F, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f"),
-    out("tau_opt", TAU_OPT, "N.m", "Torque command for this sample, saturated at tau_max"),
+    out("tau_opt", TAU_OPT, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)"),
     out("lambda", LAMBDA, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
-    int_out("mode", MODE, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm"),
+    int_out("mode", MODE, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU failed or refused the last step (fmi2Error, logged; tau_opt is 0)"),
     out("gamma", GAMMA, "", "H-infinity bound used at this sample (0 in excitation)"),
     out("gamma_min", GAMMA_MIN, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
     int_out("rank", RANK, "Numerical rank of the identification data (0 until the window is full)"),
@@ -220,11 +275,11 @@ pub const DECLARATIONS: &[Declaration] = &[
     out("prediction_error", PREDICTION_ERROR, "", "Norm of the last y minus the prediction made for it (0 until a predictor exists)"),
     par("link_length", LINK_LENGTH, &[1.0], Some(0.0), "m", "Link lengths of the planar 2R kinematics (6.8)"),
     par("sample_time", SAMPLE_TIME, &[0.01], Some(0.0), "s", "Controller sample time; communication steps must be whole multiples of it"),
-    int_par("horizon", HORIZON, &[10], 1, "Prediction horizon i (block rows of the Hankel matrices)"),
-    int_par("window", WINDOW, &[200], 1, "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (README)"),
+    int_par("horizon", HORIZON, &[10], 1, Some(MAX_HORIZON), "Prediction horizon i (block rows of the Hankel matrices)"),
+    int_par("window", WINDOW, &[200], 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (README)"),
     par("excitation_time", EXCITATION_TIME, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
     par("excitation_amplitude", EXCITATION_AMPLITUDE, &[8.0, 3.0], Some(0.0), "N.m", "PRBS amplitude per joint"),
-    int_par("excitation_seed", EXCITATION_SEED, &[1], 0, "Seed of the PRBS"),
+    int_par("excitation_seed", EXCITATION_SEED, &[1], 0, None, "Seed of the PRBS"),
     par("excitation_hold", EXCITATION_HOLD, &[0.05], Some(0.0), "s", "Time the PRBS holds each level (rounded to whole samples)"),
     par("settle_time", SETTLE_TIME, &[3.0], Some(0.0), "s", "Final part of the excitation with the PRBS off and the stiffer settle gains, so that control starts at rest"),
     par("taper_time", TAPER_TIME, &[0.5], Some(0.0), "s", "Ramp of the PRBS amplitude down to zero, and of the hold gains up to the settle gains"),
@@ -262,12 +317,12 @@ pub const DECLARATIONS: &[Declaration] = &[
         variability: V::Fixed,
         description: "Solver of the subspace predictor",
     },
-    int_par("predictor_period", PREDICTOR_PERIOD, &[1], 1, "Samples between predictor refreshes"),
-    int_par("min_rank", MIN_RANK, &[0], 0, "Rank gate: a new predictor replaces the current one only if the data's numerical rank is at least this (0: 2 horizon n + 2 n)"),
+    int_par("predictor_period", PREDICTOR_PERIOD, &[1], 1, Some(MAX_PERIOD), "Samples between predictor refreshes"),
+    int_par("min_rank", MIN_RANK, &[0], 0, Some(5 * 2 * MAX_HORIZON), "Rank gate: a new predictor replaces the current one only if the data's numerical rank is at least this (0: 2 horizon n + 2 n)"),
     par("rank_tolerance", RANK_TOLERANCE, &[1e-7], Some(0.0), "", "Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count"),
-    int_par("gram_rebuild_period", GRAM_REBUILD_PERIOD, &[1000], 0, "Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update"),
+    int_par("gram_rebuild_period", GRAM_REBUILD_PERIOD, &[1000], 0, Some(MAX_PERIOD), "Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update"),
     out("tracking_error", TRACKING_ERROR, "m", "Distance |x_r - x| between the reference position and the end-effector position computed from y"),
-    int_out("alarm", ALARM, "Divergence alarm in control: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (0: none)"),
+    int_out("alarm", ALARM, "Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU failed or refused the last step (0: none)"),
     Declaration {
         name: "n1_form",
         block: N1_FORM,
@@ -327,4 +382,19 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("admittance_damping", ADMITTANCE_DAMPING, &[500.0], Some(0.0), "N.s/m", "B of the force loop: the reference moves at (force error) / B; keep wall stiffness x sample_time / B below 1; > 0"),
     par("impedance_stiffness", IMPEDANCE_STIFFNESS, &[300.0], Some(0.0), "N/m", "K of the impedance force loop: the end-effector's apparent stiffness against the environment"),
     par("dither", DITHER, &[0.0], Some(0.0), "", "Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law's torque (0: off)"),
+    Declaration {
+        name: "sampling",
+        block: SAMPLING,
+        ty: Type::Enumeration { ty: &SAMPLING_TYPE, start: Some(2) },
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: "When tau_opt is computed (docs/sampling.md): one_sample_delay for any master, direct_feedthrough for Gauss-Seidel masters",
+    },
+    out("tau_recorded", TAU_RECORDED, "N.m", "The torque the controller recorded as applied over the last communication step (what its identification data pair with the y that follows)"),
+    code_par("law_code", LAW_CODE, &LAW_TYPE, "law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6 (when law is also set away from its default, the two must agree)"),
+    code_par("predictor_method_code", PREDICTOR_METHOD_CODE, &PREDICTOR_METHOD_TYPE, "predictor_method as an Integer, for masters that do not set Enumerations (libcosim): 0 = as predictor_method says; otherwise pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4 (when predictor_method is also set away from its default, the two must agree)"),
+    code_par("n1_form_code", N1_FORM_CODE, &N1_FORM_TYPE, "n1_form as an Integer, for masters that do not set Enumerations (libcosim): 0 = as n1_form says; otherwise affine=1, thesis=2 (when n1_form is also set away from its default, the two must agree)"),
+    code_par("reference_preview_code", REFERENCE_PREVIEW_CODE, &REFERENCE_PREVIEW_TYPE, "reference_preview as an Integer, for masters that do not set Enumerations (libcosim): 0 = as reference_preview says; otherwise none=1, hold=2, extrapolate=3, lead=4 (when reference_preview is also set away from its default, the two must agree)"),
+    code_par("gamma_rule_code", GAMMA_RULE_CODE, &GAMMA_RULE_TYPE, "gamma_rule as an Integer, for masters that do not set Enumerations (libcosim): 0 = as gamma_rule says; otherwise saddle=1, thesis=2 (when gamma_rule is also set away from its default, the two must agree)"),
+    code_par("sampling_code", SAMPLING_CODE, &SAMPLING_TYPE, "sampling as an Integer, for masters that do not set Enumerations (libcosim): 0 = as sampling says; otherwise direct_feedthrough=1, one_sample_delay=2 (when sampling is also set away from its default, the two must agree)"),
 ];

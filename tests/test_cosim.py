@@ -33,8 +33,12 @@ def test_excitation_moves_the_arm_and_stays_within_the_torque_limits(run):
     assert np.all(run["mode"] == 0)
     assert np.all(run["lambda"] == 5.0)  # lambda_fixed until optimal damping exists
     # x is the operational state of the arm computed by the controller from y: its position
-    # part is the plant's end-effector position (same kinematics, same q).
-    np.testing.assert_allclose(run["x"][:, :2], run["x_ee"], rtol=0, atol=1e-12)
+    # part is the plant's end-effector position (same kinematics, same q). With the default
+    # sampling (one_sample_delay) the outputs read at t_k were computed in the step from
+    # t_k-1, from the y of t_k-1.
+    np.testing.assert_allclose(run["x"][1:, :2], run["x_ee"][:-1], rtol=0, atol=1e-12)
+    # The torque the controller recorded as applied is the one the plant held.
+    np.testing.assert_array_equal(run["tau_recorded"][1:], run["tau"][:-1])
 
 
 def test_a_run_is_deterministic_for_a_fixed_seed(run):

@@ -46,7 +46,7 @@ def fmu_bug(reason):
 SPEC = {
     "controller": dict(
         id="MfoscPlanar2R", h=0.01, input="y[1]", output="tau_opt[1]", fixed="link_length[1]",
-        int_param="horizon", int_bad=0, int_range="[1, inf]", bool_param="joint_hold", bool_start=1,
+        int_param="horizon", int_bad=0, int_range="[1, 100]", bool_param="joint_hold", bool_start=1,
         int_output="mode", reset_real=("sample_time", 0.001, 0.01), reset_int=("excitation_seed", 5, 1),
         outputs_init=["tau_opt[1]", "tau_opt[2]", "x[1]", "x[2]"],
     ),
@@ -131,13 +131,11 @@ def in_state(new, lib, spec, state, name="inst"):
         return inst
     assert inst.setup() == OK
     if state == "error":
-        # A failed computation moves to the error state: here the model rejects a parameter
-        # when it leaves initialization (argument errors leave the state as it was).
-        if spec["id"] == "MfoscPlanar2R":
-            inst.set(real={"gamma_factor": 1.0})
-        else:
-            inst.set(real={"link_mass[1]": 0.0})
-        assert inst.enter_init() == OK and inst.exit_init() == ERROR
+        # A failed computation moves to the error state: here the first outputs overflow
+        # (an impossible parameter is refused and leaves the state as it was).
+        assert inst.enter_init() == OK
+        inst.set(real=dict.fromkeys(["y[3]", "y[4]"] if spec["id"] == "MfoscPlanar2R" else ["tau[1]", "tau[2]"], 1e308))
+        assert inst.exit_init() == ERROR
         return inst
     assert inst.enter_init() == OK
     if state == "initializationMode":
@@ -707,53 +705,72 @@ def test_string_functions_follow_the_state_machine(model, new):
 
 
 # ---------------------------------------------------------------------------------------------
-# Parameters the model refuses at initialization
+# Parameters the model refuses at initialization: refused, not failed, so they can be corrected
 # ---------------------------------------------------------------------------------------------
+
+def start_value(lib, name):
+    return next(v for v in lib.md.modelVariables if v.name == name).start
+
+
+def assert_refused_then_corrected(inst, lib, params, call, parts):
+    """`call` is refused naming the parameter; the instance stays in initialization mode, and
+    with the parameters back at their start values it initializes and steps."""
+    expect_error(inst, call, *parts)
+    expect_error(inst, lambda: inst.do_step(0.0, 0.01), "fmi2DoStep may not be called in state initializationMode")
+    inst.set(real={k: float(start_value(lib, k)) for k in params})
+    assert inst.exit_init() == OK, inst.log
+    s, t = inst.real_status()
+    assert s == OK and inst.do_step(t, SPEC["controller" if lib.model_identifier == "MfoscPlanar2R" else "plant"]["h"]) == OK
+
 
 @pytest.mark.parametrize("params, parts", [
     ({"gamma_factor": 1.0}, ["parameter gamma_factor = 1 must be > 1"]),
     ({"sample_time": 0.0}, ["parameter sample_time = 0 must be > 0"]),
     ({"tau_max[1]": 5.0}, ["parameter excitation_amplitude[1] = 8 must be <= tau_max of its joint"]),
     ({"settle_time": 20.0}, ["parameter excitation_time = 11 must be >= settle_time"]),
+    ({"link_length[2]": 0.0}, ["parameter link_length[2] = 0 must be > 0"]),
 ])
-def test_controller_invalid_configuration_is_an_error_at_initialization(ctl, new, params, parts):
+def test_controller_invalid_configuration_is_refused_at_initialization(ctl, new, params, parts):
     inst = new(ctl)
     inst.set(real=params)  # within the declared min/max: the setter accepts it
     assert inst.enter_init() == OK
-    expect_error(inst, inst.exit_init, *parts)
-    expect_error(inst, lambda: inst.do_step(0.0, 0.01), "fmi2DoStep may not be called in state error")
-    assert inst.reset() == OK
-    assert_usable(inst, SPEC["controller"])
+    assert_refused_then_corrected(inst, ctl, params, inst.exit_init, parts)
 
 
-def test_controller_invalid_configuration_is_reported_by_get_in_initialization_mode(ctl, new):
+def test_controller_invalid_configuration_is_refused_by_get_in_initialization_mode(ctl, new):
     inst = new(ctl)
     assert inst.enter_init() == OK
     inst.set(real={"gamma_factor": 1.0})
-    expect_error(inst, lambda: inst.get_real(inst.vrs("tau_opt[1]")), "parameter gamma_factor = 1 must be > 1")
-    # The error state still allows reading and a reset.
-    assert inst.get_real(inst.vrs("gamma_factor")) == (OK, [1.0])
-    assert inst.reset() == OK
-    assert_usable(inst, SPEC["controller"])
+    vr = inst.vrs("tau_opt[1]")
+    assert_refused_then_corrected(inst, ctl, {"gamma_factor": 1.0}, lambda: inst.get_real(vr), ["parameter gamma_factor = 1 must be > 1"])
+
+
+def test_controller_oversized_configuration_is_refused_before_allocating(ctl, new):
+    inst = new(ctl)
+    assert inst.enter_init() == OK
+    # Within each bound, but the explicit-data solver's Hankel matrices at horizon 100 and a
+    # window of 1e5 need gigabytes: the memory budget refuses it (no allocation is attempted).
+    inst.set(integer={"horizon": 100, "window": 100000, "predictor_method": 1})
+    expect_error(inst, inst.exit_init, "parameter horizon, window = 100, 100000", "memory budget of 1024 MB")
+    inst.set(integer={"horizon": 10, "window": 200, "predictor_method": 4})
+    assert inst.exit_init() == OK, inst.log
 
 
 @pytest.mark.parametrize("params, parts", [
     ({"link_length[1]": 0.0}, ["link_length[1]"]),
     ({"max_substep": 0.0}, ["parameter max_substep must be > 0, got 0"]),
 ])
-def test_plant_invalid_parameters_are_an_error_at_initialization(plant, new, params, parts):
+def test_plant_invalid_parameters_are_refused_at_initialization(plant, new, params, parts):
     inst = new(plant)
     inst.set(real=params)
     assert inst.enter_init() == OK
-    expect_error(inst, inst.exit_init, *parts)
-    assert inst.reset() == OK
-    assert_usable(inst, SPEC["plant"])
+    assert_refused_then_corrected(inst, plant, params, inst.exit_init, parts)
 
 
 def test_plant_step_needing_too_many_substeps_is_refused(plant, new):
     inst = initialized(new, plant, real={"max_substep": 1e-12})
-    expect_error(inst, lambda: inst.do_step(0.0, 0.001), "fmi2DoStep: a step of 0.001 s needs more than 1e7 substeps "
-                 "of max_substep = 0.000000000001 s")
+    expect_error(inst, lambda: inst.do_step(0.0, 0.001), "fmi2DoStep: a step of 0.001 s needs 1e9 substeps "
+                 "of max_substep = 0.000000000001 s, more than the 100000 one step may run")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -818,16 +835,30 @@ def test_controller_log_sample_category(ctl, new):
     assert inst.log == []  # no lifecycle events: only logSample is on
     assert inst.do_step(0.0, 0.02) == OK  # two samples in one communication step
     msgs = inst.messages(OK)
-    assert [m.category for m in inst.log] == ["logSample", "logSample"]
-    assert msgs[0].startswith("sample 1 tau = [") and msgs[1].startswith("sample 2 tau = [")
-    assert "saturated = false" in msgs[0]
+    assert [m.category for m in inst.log] == ["logSample"] * 3
+    assert msgs[0] == "fmi2DoStep runs 2 sample(s) of 0.01 s on inputs held over the step"
+    assert msgs[1].startswith("sample 1 tau = [") and msgs[2].startswith("sample 2 tau = [")
+    assert "saturated = false" in msgs[1] and "recorded = [" in msgs[1]
     assert inst.set_debug_logging(False, ["logSample"]) == OK
     inst.clear_log()
     assert inst.do_step(0.02, 0.01) == OK
     assert inst.log == []
     assert inst.set_debug_logging(True, ["logAll"]) == OK
     assert inst.do_step(0.03, 0.01) == OK
-    assert inst.messages(OK) and inst.messages(OK)[0].startswith("sample 4 tau = [")
+    assert [m for m in inst.messages(OK) if m.startswith("sample 4 tau = [")]
+
+
+def test_logging_on_at_instantiation_leaves_the_verbose_categories_off(ctl, new):
+    """loggingOn (libcosim always sets it) gives the lifecycle, not a message per sample."""
+    inst = new(ctl, logging_on=True)
+    inst.initialize()
+    assert inst.do_step(0.0, 0.01) == OK
+    categories = {m.category for m in inst.log}
+    assert "logEvents" in categories and not categories & {"logSample", "logIdentification"}, categories
+    inst.clear_log()
+    assert inst.set_debug_logging(True, ["logSample"]) == OK
+    assert inst.do_step(0.01, 0.01) == OK
+    assert "logSample" in {m.category for m in inst.log}
 
 
 @pytest.mark.parametrize("bad", ["nope", "logsample", "", "logEvents "])
@@ -837,7 +868,7 @@ def test_debug_logging_unknown_category(model, new, bad):
     msg = expect_error(inst, lambda: inst.set_debug_logging(True, ["logEvents", bad]),
                        f"fmi2SetDebugLogging: unknown log category {json.dumps(bad)} (declared: logEvents, "
                        "logStatusWarning, logStatusDiscard, logStatusError, logStatusFatal, logAll")
-    assert msg.endswith("logAll, logSample, logIdentification, logControl)" if spec["id"] == "MfoscPlanar2R" else "logAll)")
+    assert msg.endswith("logAll, logSample, logIdentification, logControl)" if spec["id"] == "MfoscPlanar2R" else "logAll, logStep)")
     # Nothing was switched: logEvents stays off.
     inst.clear_log()
     inst.initialize()
@@ -886,8 +917,9 @@ def test_errors_and_warnings_are_logged_regardless_of_debug_logging(ctl, new):
 def test_setup_experiment_stop_before_start(model, new):
     lib, spec = model
     inst = new(lib)
-    expect_error(inst, lambda: inst.setup(2.0, 1.0), "fmi2SetupExperiment: stopTime 1 is before startTime 2")
-    expect_error(inst, lambda: inst.setup(0.0, math.nan), "stopTime NaN is before startTime 0")
+    expect_error(inst, lambda: inst.setup(2.0, 1.0), "fmi2SetupExperiment: stopTime 1 must be finite and not before startTime 2")
+    expect_error(inst, lambda: inst.setup(0.0, math.nan), "stopTime NaN must be finite")
+    expect_error(inst, lambda: inst.setup(0.0, math.inf), "stopTime inf must be finite")
     expect_error(inst, lambda: inst.setup(math.nan), "fmi2SetupExperiment: startTime NaN is not finite")
     expect_error(inst, lambda: inst.setup(math.inf), "startTime inf is not finite")
     assert inst.setup(1.0, 1.0) == OK  # stop == start is allowed
@@ -1091,13 +1123,13 @@ def test_fmu_state_null_and_foreign_pointers(model, new):
     expect_error(inst, lambda: lib.fmi2SerializedFMUstateSize(inst.c, None, byref(size)),
                  "fmi2SerializedFMUstateSize: FMUstate is NULL")
     expect_error(inst, lambda: lib.fmi2SerializeFMUstate(inst.c, None, None, 0), "fmi2SerializeFMUstate: FMUstate is NULL")
-    # A pointer that is not an FMU state of ours (zeroed memory): refused by the magic check.
+    # A pointer that is not one of this instance's states (zeroed memory): refused unread.
     fake = ctypes.create_string_buffer(4096)
     fake_state = c_void_p(ctypes.addressof(fake))
-    expect_error(inst, lambda: inst.set_state(fake_state), "fmi2SetFMUstate: FMUstate was not created by this FMU")
-    expect_error(inst, lambda: inst.get_state(c_void_p(ctypes.addressof(fake))), "fmi2GetFMUstate: FMUstate was not created")
-    expect_error(inst, lambda: inst.free_state(c_void_p(ctypes.addressof(fake))), "fmi2FreeFMUstate: FMUstate was not created")
-    expect_error(inst, lambda: lib.fmi2SerializedFMUstateSize(inst.c, fake_state, byref(size)), "was not created by this FMU")
+    expect_error(inst, lambda: inst.set_state(fake_state), "fmi2SetFMUstate: this FMUstate was not made by this instance")
+    expect_error(inst, lambda: inst.get_state(c_void_p(ctypes.addressof(fake))), "fmi2GetFMUstate: this FMUstate was not made")
+    expect_error(inst, lambda: inst.free_state(c_void_p(ctypes.addressof(fake))), "fmi2FreeFMUstate: this FMUstate was not made")
+    expect_error(inst, lambda: lib.fmi2SerializedFMUstateSize(inst.c, fake_state, byref(size)), "was not made by this instance")
     assert fake.raw == bytes(4096)  # nothing was written into it
     s, st = inst.get_state()
     expect_error(inst, lambda: lib.fmi2SerializedFMUstateSize(inst.c, st, None), "fmi2SerializedFMUstateSize: size is NULL")
@@ -1117,7 +1149,7 @@ def test_serialize_round_trip_into_a_new_instance(run, new):
     assert s == OK
     s, data = a.serialize(st)
     assert s == OK and len(data) > 100
-    assert data.startswith(bytes([len(lib.model_identifier)]) + lib.model_identifier.encode())
+    assert snapshot_layout(data)["identifier"] == lib.model_identifier
     # A second serialization of the same state gives the same bytes.
     assert a.serialize(st) == (OK, data)
     b = new(lib, "b")  # fresh, in instantiated, with default parameters
@@ -1231,21 +1263,30 @@ def test_truncated_state_is_refused(model, new):
     assert_usable(inst, spec)
 
 
-@pytest.mark.parametrize("where", ["identifier", "guid", "length"])
+@pytest.mark.parametrize("where", ["magic", "format", "identifier", "guid", "length", "variables"])
 def test_corrupted_state_header_is_refused(model, new, where):
     lib, spec = model
     _, data = serialized_state(new, lib, spec["h"])
+    lay = snapshot_layout(data)
     bad = bytearray(data)
-    n_id = len(lib.model_identifier)
-    if where == "identifier":
-        bad[1] ^= 0x20  # "MfoscPlanar2R" -> "mfoscPlanar2R"
-        part = "the state belongs to " + chr(bad[1]) + lib.model_identifier[1:]
+    if where == "magic":
+        bad[0] ^= 0x20
+        part = "it does not start with an mfosc state header"
+    elif where == "format":
+        bad[11] = 1
+        part = "format version 1 where this build reads 2"
+    elif where == "identifier":
+        bad[lay["identifier_at"] + 1] ^= 0x20  # "MfoscPlanar2R" -> "mfoscPlanar2R"
+        part = "the state belongs to " + chr(bad[lay["identifier_at"] + 1]) + lib.model_identifier[1:]
     elif where == "guid":
-        bad[1 + n_id + 5] ^= 0x01
+        bad[lay["guid_at"] + 5] ^= 0x01
         part = "not to this FMU"
+    elif where == "length":
+        bad[lay["identifier_at"]] = 0x7f  # identifier length runs into the GUID (and past it)
+        part = "fmi2DeSerializeFMUstate: "  # another FMU's, or not UTF-8: either way refused, named
     else:
-        bad[0] = 0x7f  # identifier length runs into the GUID
-        part = "fmi2DeSerializeFMUstate"
+        bad[lay["guid_at"] + 1 + len(lay["guid"])] ^= 0x01
+        part = "variables where this FMU has"
     inst = new(lib, "dst")
     # Unsealed, the checksum catches the change; resealed, the header check must.
     expect_error(inst, lambda: inst.deserialize(bytes(bad)), "checksum mismatch")
@@ -1277,7 +1318,6 @@ def test_corrupted_state_never_crashes(model, new):
     lib, spec = model
     _, data = serialized_state(new, lib, spec["h"])
     inst = new(lib, "dst")
-    user = initialized(new, lib, name="user")
     for i in sample_positions(len(data) - 8):
         bad = bytearray(data)
         bad[i] ^= 0xFF
@@ -1286,9 +1326,12 @@ def test_corrupted_state_never_crashes(model, new):
         s, st = inst.deserialize(reseal(bad))
         assert s in (OK, ERROR), i
         if s == OK:
-            assert user.set_state(st) in (OK, ERROR), i
-            assert user.get_real(user.vrs(spec["output"]))[0] != FATAL, i
+            assert inst.set_state(st) in (OK, ERROR), i
+            assert inst.get_real(inst.vrs(spec["output"]))[0] != FATAL, i
+            t = inst.real_status()[1]
+            assert inst.do_step(t, spec["h"]) != FATAL, i
             assert inst.free_state(st) == OK
+            assert inst.reset() == OK
     assert_usable(inst, spec)
 
 
@@ -1304,17 +1347,17 @@ def read_varint(b, i):
 
 
 def snapshot_layout(data):
-    """Offsets of the fields of the glue's postcard-encoded Snapshot (instance.rs): model
-    identifier, GUID, lifecycle state, time, values {real, integer, boolean}, then the model."""
-    lay = {}
-    i = 0
+    """Offsets of the fields of the glue's serialized state (instance.rs): the header (magic
+    "mfosc-state", format version, model identifier, GUID, number of variables), the values
+    {real, integer, boolean}, then the rest (lifecycle state, time, two flags, the model)."""
+    lay = {"magic": data[:11]}
+    lay["format"], i = read_varint(data, 11)
     for f in ("identifier", "guid"):
+        lay[f + "_at"] = i
         n, j = read_varint(data, i)
         lay[f] = data[j:j + n].decode()
         i = j + n
-    lay["state"], i = read_varint(data, i)
-    lay["time"] = struct.unpack_from("<d", data, i)[0]
-    i += 8
+    lay["variables"], i = read_varint(data, i)
     lay["real_at"] = i
     n, i = read_varint(data, i)
     lay["n_real"] = n
@@ -1328,6 +1371,10 @@ def snapshot_layout(data):
     n, i = read_varint(data, i)
     lay["n_boolean"] = n
     i += n
+    lay["values_end"] = i
+    lay["state"], i = read_varint(data, i)
+    lay["time"] = struct.unpack_from("<d", data, i)[0]
+    i += 8
     lay["flags_at"] = i
     lay["model_at"] = i + 2
     return lay
@@ -1339,9 +1386,10 @@ def test_snapshot_layout_is_understood(model, new):
     src, data = serialized_state(new, lib, spec["h"], steps=3)
     lay = snapshot_layout(data)
     n = len(lib.md.modelVariables)
+    assert (lay["magic"], lay["format"]) == (b"mfosc-state", 2)
     assert (lay["identifier"], lay["guid"], lay["state"]) == (lib.model_identifier, lib.guid, 2)  # 2: StepComplete
     assert lay["time"] == src.real_status()[1]
-    assert lay["n_real"] == lay["n_integer"] == lay["n_boolean"] == n
+    assert lay["variables"] == lay["n_real"] == lay["n_integer"] == lay["n_boolean"] == n
     assert set(data[lay["flags_at"]:lay["model_at"]]) <= {0, 1}
 
 
@@ -1349,7 +1397,7 @@ def test_state_with_a_short_value_vector_is_refused(model, new):
     lib, spec = model
     _, data = serialized_state(new, lib, spec["h"])
     lay = snapshot_layout(data)
-    end = lay["flags_at"]
+    end = lay["values_end"]
     crafted = reseal(data[:lay["boolean_at"]] + b"\x00" + data[end:])  # boolean: Vec<bool> of length 0
     inst = new(lib, "dst")
     s, st = inst.deserialize(crafted)
@@ -1426,7 +1474,7 @@ def run_cross(libs, src, dst, what):
 ])
 def test_fmu_state_of_the_other_model_is_refused(libs, src, dst, what):
     r = run_cross(libs, src, dst, what)
-    assert r["status"] == ERROR and any("was not created by this FMU" in m for m in r["log"]), r
+    assert r["status"] == ERROR and any("was not made by this instance" in m for m in r["log"]), r
 
 
 @pytest.mark.parametrize("what", ["GetReal-component", "DoStep-component"])
@@ -1658,13 +1706,26 @@ def test_controller_outputs_in_initialization_mode(ctl, new):
     assert inst.real("x[1]")[0] == pytest.approx(1.0 + math.cos(1.5), abs=1e-12)
 
 
-def test_controller_outputs_follow_inputs_between_steps(ctl, new):
-    inst = initialized(new, ctl)
+def test_controller_outputs_follow_inputs_between_steps_with_direct_feedthrough(ctl, new):
+    inst = initialized(new, ctl, integer={"sampling": 1})
     assert inst.do_step(0.0, 0.01) == OK
     assert inst.set_real(inst.vrs(*Y), [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]) == OK
     assert inst.real("x[1]", "x[2]") == [2.0, 0.0]
     assert inst.set_real(inst.vrs("y[2]"), [math.pi / 2]) == OK
     assert inst.real("x[1]", "x[2]") == pytest.approx([1.0, 1.0], abs=1e-12)
+
+
+def test_controller_outputs_change_only_in_do_step_with_one_sample_delay(ctl, new):
+    """The default: no output depends on an input set at the same communication point."""
+    inst = initialized(new, ctl)
+    assert inst.do_step(0.0, 0.01) == OK
+    outputs = [v.name for v in ctl.md.modelVariables if v.causality == "output" and v.type == "Real"]
+    before = inst.real(*outputs)
+    assert inst.set_real(inst.vrs(*Y), [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]) == OK
+    assert inst.set_real(inst.vrs("r[1]", "tau_g[1]", "f[1]"), [0.5, 1.0, 2.0]) == OK
+    assert inst.real(*outputs) == before
+    assert inst.do_step(0.01, 0.01) == OK
+    assert inst.real("x[1]", "x[2]") == pytest.approx([math.cos(0.1) + math.cos(0.3), math.sin(0.1) + math.sin(0.3)], abs=1e-12)
 
 
 def test_plant_outputs_in_initialization_mode(plant, new):

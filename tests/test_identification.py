@@ -3,7 +3,11 @@ the predictor it identifies during the excitation phase, its rank, its one-step 
 and an independent numpy recomputation of eq 2.13 on the window the FMU saw.
 
 Setting: the 2R arm at 1 ms with the default excitation (PRBS 8 / 3 N m, 50 ms hold, joint
-hold 30 / 10), i = 10, j = 1000, the default solver (rank-deficient Cholesky, rtol 1e-7).
+hold 30 / 10), i = 10, j = 1000, the default solver (rank-deficient Cholesky, rtol 1e-7), and
+sampling = direct_feedthrough: there the published y_pred is the predictor's own one-step
+prediction (2.14) of the next y with the torque applied now, which these tests examine. (With
+the default one_sample_delay, y_pred is the prediction of y_k+1 the law is synthesized at,
+anchored to y_k: docs/sampling.md.)
 """
 import re
 import sys
@@ -30,7 +34,7 @@ def run():
         elif k == DUMP_AT + 1:
             controller.fmu.setDebugLogging(False, ["logIdentification"])
 
-    r = cosimulate(12.0, DT, controller_params={"window": J, "horizon": I}, before_step=dump_window)
+    r = cosimulate(12.0, DT, controller_params={"window": J, "horizon": I, "sampling": 1}, before_step=dump_window)
     parts = {}
     for _, category, m in r["messages"]:
         h = re.match(r"dump (\d+) part (\d+) of (\d+): ", m) if category == "logIdentification" else None

@@ -28,7 +28,11 @@ K_IMPEDANCE = 300.0          # the default impedance_stiffness (N/m)
 
 @pytest.fixture(scope="module")
 def results(controller_fmu, plant_fmu):
-    res, runs = scenarios.run_all(set(KEYS))
+    """The interaction laws without computational delay (sampling = direct_feedthrough in the
+    Gauss-Seidel loop): the contact at 10 ms holds only there, and for the default excitation
+    seed (docs/results.md, "Contact at 10 ms"); at 1 ms the default sampling holds it too
+    (tests/test_masters.py)."""
+    res, runs = scenarios.run_all(set(KEYS), sampling="direct_feedthrough")
     return {m["key"]: m for m in res}, runs
 
 

@@ -1,9 +1,14 @@
-"""Closed-loop scenarios of issue 4 through FMPy: the controller FMU tracks on the plant FMU.
+"""Closed-loop scenarios through FMPy: the controller FMU tracks on the plant FMU.
 
 Each run: 11 s of excitation, then 12 s of tracking (scripts/scenarios.py). The bounds are the
-issue's targets where they are met (the README's table reports every figure, met or not); the
+targets of the law where they are met (docs/results.md reports every figure, met or not); the
 runs are deterministic (seeded PRBS, no noise), so a bound near a measured value does not
 flake, it flags a change in behaviour.
+
+The law's targets (`results`) are those without computational delay: sampling =
+direct_feedthrough in the Gauss-Seidel loop of scripts/cosim.py, where the torque at t_k is
+computed from y(t_k). The default sampling, one_sample_delay (`delayed`), applies each torque
+one sample later, as every master can; it is held to twice the direct figures.
 """
 import sys
 from pathlib import Path
@@ -18,10 +23,19 @@ KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load2", "hinf_bang_load2", "hin
         "lead_bang", "lead_bang_thesis_gamma"]
 
 
+DELAYED_KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load3", "hinf_circle_1ms"]
+
+
 @pytest.fixture(scope="module")
 def results(controller_fmu, plant_fmu):
-    res, runs = scenarios.run_all(set(KEYS))
+    res, runs = scenarios.run_all(set(KEYS), sampling="direct_feedthrough")
     return {m["key"]: m for m in res}, runs
+
+
+@pytest.fixture(scope="module")
+def delayed(controller_fmu, plant_fmu):
+    res, _ = scenarios.run_all(set(DELAYED_KEYS))
+    return {m["key"]: m for m in res}
 
 
 def ok_run(m):
@@ -102,3 +116,18 @@ def test_with_the_reference_fed_ahead_the_bang_bang_targets_are_reached(results)
     assert saddle["tau_max"] <= 60.0, saddle
     assert saddle["rms"] < results[0]["hinf_bang"]["rms"], saddle   # the preview helps
     assert thesis["rms"] <= 0.021, thesis
+
+
+@pytest.mark.parametrize("key", DELAYED_KEYS)
+def test_with_one_sample_delay_the_scenarios_hold_within_twice_the_direct_figures(results, delayed, key):
+    """The default sampling costs the tracking what one more sample of delay costs (the arm
+    starts following a moving reference 10 ms later), within 2x of the direct figure, and
+    nothing once settled: the settled and after-2 s errors stay within the targets above."""
+    m, direct = delayed[key], results[0][key]
+    ok_run(m)
+    assert m["mode_control"], m
+    assert m["rms"] <= 2 * direct["rms"], (m, direct)
+    if m["kind"] == "bang":
+        assert m["rms_settled"] <= 1e-4 and m["tau_max"] <= 60.0, m
+    else:
+        assert m["rms_after_2s"] <= 2 * results[0]["hinf_circle" if m["dt"] == 0.01 else key]["rms_after_2s"], m

@@ -4,7 +4,7 @@
 //! schema (fmiModelDescription.xsd): CoSimulation, UnitDefinitions, TypeDefinitions,
 //! LogCategories, DefaultExperiment, ModelVariables, ModelStructure.
 
-use crate::variables::{Causality, Initial, Type, VariableTable, UNITS};
+use crate::variables::{Block, Causality, Initial, Type, VariableTable, UNITS};
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
@@ -35,9 +35,15 @@ pub struct ModelInfo {
     pub version: &'static str,
     /// Model-specific log categories, after [`STANDARD_LOG_CATEGORIES`].
     pub log_categories: &'static [(&'static str, &'static str)],
+    /// The categories that loggingOn at fmi2Instantiate leaves off (per-sample messages):
+    /// fmi2SetDebugLogging turns them on by name or with logAll.
+    pub verbose_log_categories: &'static [&'static str],
     pub default_experiment: DefaultExperiment,
-    /// Whether outputs depend directly on inputs at the same communication point.
-    pub direct_feedthrough: bool,
+    /// The outputs that may depend directly on inputs at the same communication point, with
+    /// those inputs (ModelStructure `dependencies`); every other output depends on none.
+    /// A model whose feedthrough is a parameter declares the most it can have and says at run
+    /// time whether it has it ([`crate::Model::direct_feedthrough`]).
+    pub feedthrough: &'static [(Block, &'static [Block])],
     pub enum_types: &'static [&'static crate::variables::EnumType],
 }
 
@@ -82,6 +88,24 @@ pub(crate) fn fnv1a64(bytes: &[u8], offset: u64) -> u64 {
 /// Shortest decimal text that reads back as the same f64.
 fn real_str(x: f64) -> String {
     format!("{x:?}")
+}
+
+/// The 1-based indices of the inputs the output at index `i` depends on, space-separated
+/// (empty: none).
+fn output_dependencies(info: &ModelInfo, table: &VariableTable, i: usize) -> String {
+    let vr = table.scalars[i - 1].vr;
+    let contains = |b: &Block| (b.vr..b.vr + b.len as u32).contains(&vr);
+    let Some((_, inputs)) = info.feedthrough.iter().find(|(out, _)| contains(out)) else {
+        return String::new();
+    };
+    let mut indices: Vec<usize> = inputs
+        .iter()
+        .flat_map(|b| (0..b.len).map(move |k| b.at(k)))
+        .filter_map(|vr| table.scalars.iter().position(|s| s.vr == vr))
+        .map(|p| p + 1)
+        .collect();
+    indices.sort_unstable();
+    indices.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
 }
 
 /// Generate the full `modelDescription.xml` text.
@@ -257,10 +281,7 @@ pub fn model_description(info: &ModelInfo, table: &VariableTable) -> String {
         for &i in &outputs {
             let mut u = BytesStart::new("Unknown");
             u.push_attribute(("index", i.to_string().as_str()));
-            if !info.direct_feedthrough {
-                // Sampled at the end of the last step: no output depends on an input directly.
-                u.push_attribute(("dependencies", ""));
-            }
+            u.push_attribute(("dependencies", output_dependencies(info, table, i).as_str()));
             emit(Event::Empty(u));
         }
         emit(Event::End(BytesEnd::new("Outputs")));

@@ -10,14 +10,10 @@ use crate::variables::Kind;
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// Tags of our instance and state handles, distinct per model: a handle of another mfosc FMU
-/// loaded in the same process (or a freed one) is refused instead of being misread.
+/// Tag of our instance handles, distinct per model: a handle of another mfosc FMU loaded in
+/// the same process (or a freed one) is refused instead of being misread.
 fn instance_magic<M: Model>() -> u64 {
     0x6d66_6f73_635f_6932 ^ model_hash::<M>() // "mfosc_i2"
-}
-
-fn state_magic<M: Model>() -> u64 {
-    0x6d66_6f73_635f_7332 ^ model_hash::<M>() // "mfosc_s2"
 }
 
 fn model_hash<M: Model>() -> u64 {
@@ -28,15 +24,33 @@ fn model_hash<M: Model>() -> u64 {
 struct Handle<M: Model> {
     magic: u64,
     instance: Instance<M>,
+    /// The FMU states this instance made (fmi2GetFMUstate, fmi2DeSerializeFMUstate) and has
+    /// not freed: a state pointer is used only if it is one of these, so that another
+    /// instance's or another FMU's state is refused without being read, and the states still
+    /// allocated are freed with the instance.
+    states: Vec<*mut StateHandle<M>>,
 }
 
-#[repr(C)]
 struct StateHandle<M: Model> {
-    magic: u64,
     snapshot: Snapshot<M>,
     /// Serialized form, computed by fmi2SerializedFMUstateSize and copied out by
     /// fmi2SerializeFMUstate.
     bytes: Option<Vec<u8>>,
+}
+
+/// Instances alive in this library (fmi2Instantiate minus fmi2FreeInstance): the library's
+/// statics are freed at unload only when none is left.
+static LIVE_INSTANCES: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// Free the model's statics when the library is unloaded (called from its `.fini_array`).
+///
+/// # Safety
+/// Only from the library's destructor: nothing of the library runs afterwards.
+pub unsafe fn release_statics<M: Model>() {
+    if LIVE_INSTANCES.load(std::sync::atomic::Ordering::Acquire) == 0 {
+        // SAFETY: no instance is left, and the library is being unloaded (caller's contract).
+        unsafe { M::table_cell().release() };
+    }
 }
 
 const ERROR: fmi2Status = fmi2Status_fmi2Error;
@@ -49,13 +63,13 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "unknown panic".into())
 }
 
-/// Run `f` on the instance behind `c` if `c` is a live instance of this model and its state
+/// Run `f` on the handle behind `c` if `c` is a live instance of this model and its state
 /// allows `function`; map errors and panics to a logged status.
-unsafe fn with_instance<M: Model>(
+unsafe fn with_handle<M: Model>(
     c: fmi2Component,
     function: &'static str,
     states: &[State],
-    f: impl FnOnce(&mut Instance<M>) -> Result<LogStatus, CallError>,
+    f: impl FnOnce(&mut Handle<M>) -> Result<LogStatus, CallError>,
 ) -> fmi2Status {
     if c.is_null() {
         return ERROR;
@@ -67,7 +81,7 @@ unsafe fn with_instance<M: Model>(
     if handle.magic != instance_magic::<M>() {
         return ERROR;
     }
-    let inst = &mut handle.instance;
+    let inst = &handle.instance;
     if !states.contains(&inst.state) {
         inst.log_error(&format!(
             "{function} may not be called in state {} (allowed in: {})",
@@ -76,18 +90,30 @@ unsafe fn with_instance<M: Model>(
         ));
         return ERROR;
     }
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *inst))) {
+    match catch_unwind(AssertUnwindSafe(|| f(&mut *handle))) {
         Ok(Ok(status)) => status.to_fmi(),
         Ok(Err(e)) => {
-            inst.log_error(&e.to_string());
+            handle.instance.log_error(&e.to_string());
             ERROR
         }
         Err(p) => {
+            let inst = &mut handle.instance;
+            let _ = catch_unwind(AssertUnwindSafe(|| inst.fail_fatal()));
             inst.state = State::Fatal;
             inst.logger.log(LogStatus::Fatal, "", &format!("{function}: internal error (panic): {}", panic_message(&*p)));
             FATAL
         }
     }
+}
+
+/// [`with_handle`] for the functions that need only the instance.
+unsafe fn with_instance<M: Model>(
+    c: fmi2Component,
+    function: &'static str,
+    states: &[State],
+    f: impl FnOnce(&mut Instance<M>) -> Result<LogStatus, CallError>,
+) -> fmi2Status {
+    unsafe { with_handle::<M>(c, function, states, |h| f(&mut h.instance)) }
 }
 
 /// A slice from a C array, refusing a null pointer with a nonzero length.
@@ -152,6 +178,7 @@ pub unsafe fn instantiate<M: Model>(
             functions.componentEnvironment,
             name.unwrap_or("?"),
             info.all_log_categories().map(|(n, _)| *n).collect(),
+            info.verbose_log_categories,
             logging_on != 0,
         );
         let fail = |msg: String| {
@@ -175,8 +202,9 @@ pub unsafe fn instantiate<M: Model>(
                 ))
             }
         }
-        let handle = Box::new(Handle { magic: instance_magic::<M>(), instance: Instance::<M>::new(logger) });
+        let handle = Box::new(Handle { magic: instance_magic::<M>(), instance: Instance::<M>::new(logger), states: Vec::new() });
         handle.instance.log_event(&format!("instantiated {}", info.model_identifier));
+        LIVE_INSTANCES.fetch_add(1, std::sync::atomic::Ordering::AcqRel);
         Box::into_raw(handle) as fmi2Component
     }));
     result.unwrap_or(std::ptr::null_mut())
@@ -194,8 +222,16 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| handle.instance.log_event("freeing the instance")));
     // Poison the magic before freeing so that a second fmi2FreeInstance is caught more often.
     handle.magic = 0;
-    // SAFETY: a live handle from fmi2Instantiate, freed exactly once here.
-    drop(unsafe { Box::from_raw(c as *mut Handle<M>) });
+    // SAFETY: a live handle from fmi2Instantiate, freed exactly once here, with the FMU states
+    // it still owns (each a Box from get_fmu_state or deserialize_fmu_state, in the list once).
+    let handle = unsafe { Box::from_raw(c as *mut Handle<M>) };
+    let _ = catch_unwind(AssertUnwindSafe(move || {
+        for s in &handle.states {
+            drop(unsafe { Box::from_raw(*s) });
+        }
+        drop(handle);
+    }));
+    LIVE_INSTANCES.fetch_sub(1, std::sync::atomic::Ordering::AcqRel);
 }
 
 pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
@@ -217,10 +253,10 @@ pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: 
     }
 }
 
-pub unsafe fn setup_experiment<M: Model>(c: fmi2Component, _tol_defined: fmi2Boolean, _tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status {
+pub unsafe fn setup_experiment<M: Model>(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2SetupExperiment", allowed::SETUP, |inst| {
-            inst.setup_experiment(start, (stop_defined != 0).then_some(stop))?;
+            inst.setup_experiment((tol_defined != 0).then_some(tol), start, (stop_defined != 0).then_some(stop))?;
             Ok(LogStatus::Ok)
         })
     }
@@ -338,33 +374,44 @@ pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReferen
     }
 }
 
-/// Resolve an fmi2FMUstate to our state handle, or explain why it is not one.
-unsafe fn state_handle<'a, M: Model>(s: fmi2FMUstate, function: &str) -> Result<&'a mut StateHandle<M>, CallError> {
+/// Resolve an fmi2FMUstate to one of this instance's state handles, or explain why it is not
+/// one (without reading it).
+fn state_handle<'a, M: Model>(h: &Handle<M>, s: fmi2FMUstate, function: &str) -> Result<&'a mut StateHandle<M>, CallError> {
     if s.is_null() {
         return Err(CallError::Invalid(format!("{function}: FMUstate is NULL")));
     }
-    // SAFETY: non-null; our state handles start with their model's state magic, checked before use.
-    let h = unsafe { &mut *(s as *mut StateHandle<M>) };
-    if h.magic != state_magic::<M>() {
-        return Err(CallError::Invalid(format!("{function}: FMUstate was not created by this FMU")));
+    let s = s as *mut StateHandle<M>;
+    if !h.states.contains(&s) {
+        return Err(CallError::Invalid(format!(
+            "{function}: this FMUstate was not made by this instance (or was freed): a state belongs to the instance \
+             that made it; to move a state to another instance, serialize it and deserialize it there"
+        )));
     }
-    Ok(h)
+    // SAFETY: one of this instance's live state boxes (made by `new_state`, not yet freed).
+    Ok(unsafe { &mut *s })
+}
+
+/// A new state owned by the instance.
+fn new_state<M: Model>(h: &mut Handle<M>, snapshot: Snapshot<M>) -> fmi2FMUstate {
+    let s = Box::into_raw(Box::new(StateHandle { snapshot, bytes: None }));
+    h.states.push(s);
+    s as fmi2FMUstate
 }
 
 pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2GetFMUstate";
     unsafe {
-        with_instance::<M>(c, F, allowed::ANY_BUT_FATAL, |inst| {
+        with_handle::<M>(c, F, allowed::ANY_BUT_FATAL, |h| {
             if s.is_null() {
                 return Err(CallError::Invalid(format!("{F}: FMUstate pointer is NULL")));
             }
-            let snapshot = inst.snapshot();
+            let snapshot = h.instance.snapshot();
             if (*s).is_null() {
-                *s = Box::into_raw(Box::new(StateHandle { magic: state_magic::<M>(), snapshot, bytes: None })) as fmi2FMUstate;
+                *s = new_state(h, snapshot);
             } else {
-                let h = state_handle::<M>(*s, F)?;
-                h.snapshot = snapshot;
-                h.bytes = None;
+                let st = state_handle::<M>(h, *s, F)?;
+                st.snapshot = snapshot;
+                st.bytes = None;
             }
             Ok(LogStatus::Ok)
         })
@@ -374,9 +421,9 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) ->
 pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2SetFMUstate";
     unsafe {
-        with_instance::<M>(c, F, allowed::ANY_BUT_FATAL, |inst| {
-            let h = state_handle::<M>(s, F)?;
-            inst.restore(&h.snapshot);
+        with_handle::<M>(c, F, allowed::ANY_BUT_FATAL, |h| {
+            let st = state_handle::<M>(h, s, F)?;
+            h.instance.restore(&st.snapshot);
             Ok(LogStatus::Ok)
         })
     }
@@ -385,13 +432,13 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate) -> fmi2
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2FreeFMUstate";
     unsafe {
-        with_instance::<M>(c, F, allowed::ANY, |_| {
+        with_handle::<M>(c, F, allowed::ANY, |h| {
             if s.is_null() || (*s).is_null() {
                 return Ok(LogStatus::Ok);
             }
-            let h = state_handle::<M>(*s, F)?;
-            h.magic = 0;
-            drop(Box::from_raw(h as *mut StateHandle<M>));
+            let st = state_handle::<M>(h, *s, F)? as *mut StateHandle<M>;
+            h.states.retain(|&p| p != st);
+            drop(Box::from_raw(st));
             *s = std::ptr::null_mut();
             Ok(LogStatus::Ok)
         })
@@ -401,14 +448,14 @@ pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, s: *mut fmi2FMUstate) -
 pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status {
     const F: &str = "fmi2SerializedFMUstateSize";
     unsafe {
-        with_instance::<M>(c, F, allowed::ANY_BUT_FATAL, |_| {
-            let h = state_handle::<M>(s, F)?;
+        with_handle::<M>(c, F, allowed::ANY_BUT_FATAL, |h| {
+            let st = state_handle::<M>(h, s, F)?;
             if size.is_null() {
                 return Err(CallError::Invalid(format!("{F}: size is NULL")));
             }
-            let bytes = Instance::<M>::serialize(&h.snapshot)?;
+            let bytes = Instance::<M>::serialize(&st.snapshot)?;
             *size = bytes.len();
-            h.bytes = Some(bytes);
+            st.bytes = Some(bytes);
             Ok(LogStatus::Ok)
         })
     }
@@ -417,20 +464,20 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(c: fmi2Component, s: fmi2FMUst
 pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate, buffer: *mut fmi2Byte, size: usize) -> fmi2Status {
     const F: &str = "fmi2SerializeFMUstate";
     unsafe {
-        with_instance::<M>(c, F, allowed::ANY_BUT_FATAL, |_| {
-            let h = state_handle::<M>(s, F)?;
-            let bytes = match h.bytes.take() {
+        with_handle::<M>(c, F, allowed::ANY_BUT_FATAL, |h| {
+            let st = state_handle::<M>(h, s, F)?;
+            let bytes = match st.bytes.take() {
                 Some(b) => b,
-                None => Instance::<M>::serialize(&h.snapshot)?,
+                None => Instance::<M>::serialize(&st.snapshot)?,
             };
             if size < bytes.len() {
                 let n = bytes.len();
-                h.bytes = Some(bytes);
+                st.bytes = Some(bytes);
                 return Err(CallError::Invalid(format!("{F}: buffer of {size} bytes is smaller than the state ({n} bytes)")));
             }
             let out = slice_mut(buffer as *mut u8, bytes.len(), "serializedState", F)?;
             out.copy_from_slice(&bytes);
-            h.bytes = Some(bytes);
+            st.bytes = Some(bytes);
             Ok(LogStatus::Ok)
         })
     }
@@ -439,18 +486,18 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate, b
 pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, buffer: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
     const F: &str = "fmi2DeSerializeFMUstate";
     unsafe {
-        with_instance::<M>(c, F, allowed::ANY_BUT_FATAL, |_| {
+        with_handle::<M>(c, F, allowed::ANY_BUT_FATAL, |h| {
             if s.is_null() {
                 return Err(CallError::Invalid(format!("{F}: FMUstate pointer is NULL")));
             }
             let bytes = slice(buffer as *const u8, size, "serializedState", F)?;
-            let snapshot = Instance::<M>::deserialize(bytes)?;
+            let snapshot = h.instance.deserialize(bytes)?;
             if !(*s).is_null() {
-                let h = state_handle::<M>(*s, F)?;
-                h.snapshot = snapshot;
-                h.bytes = None;
+                let st = state_handle::<M>(h, *s, F)?;
+                st.snapshot = snapshot;
+                st.bytes = None;
             } else {
-                *s = Box::into_raw(Box::new(StateHandle { magic: state_magic::<M>(), snapshot, bytes: None })) as fmi2FMUstate;
+                *s = new_state(h, snapshot);
             }
             Ok(LogStatus::Ok)
         })

@@ -240,3 +240,13 @@ pub extern "C" fn mfosc_model_description() -> *const c_char {
     })
     .as_ptr()
 }
+
+/// The library's destructor (run by the dynamic loader at `dlclose`): frees the model's
+/// variable table when no instance is left, so that loading and unloading the FMU leaks nothing.
+#[used]
+#[link_section = ".fini_array"]
+static RELEASE_ON_UNLOAD: unsafe extern "C" fn() = release_on_unload;
+
+unsafe extern "C" fn release_on_unload() {
+    unsafe { glue::release_statics::<M>() }
+}

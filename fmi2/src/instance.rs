@@ -4,7 +4,7 @@
 
 use crate::description::ModelInfo;
 use crate::logger::{LogStatus, Logger};
-use crate::variables::{Causality, Kind, Type, Values, Variability, VariableTable};
+use crate::variables::{Causality, Declaration, Kind, TableCell, Type, Values, Variability, VariableTable};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
@@ -77,7 +77,13 @@ impl Context<'_> {
 /// the variables' values and the lifecycle.
 pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn info() -> &'static ModelInfo;
-    fn variables() -> &'static VariableTable;
+    /// The variable declarations, the one source of truth of the model's interface.
+    fn declarations() -> &'static [Declaration];
+    /// The `static` holding the table built from them (freed when the library is unloaded).
+    fn table_cell() -> &'static TableCell;
+    fn variables() -> &'static VariableTable {
+        Self::table_cell().get(Self::declarations())
+    }
     /// A fresh model, as after fmi2Instantiate or fmi2Reset.
     fn new() -> Self;
     /// Compute the outputs from the current parameters and inputs (initialization mode, and
@@ -89,10 +95,27 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn do_step(&mut self, values: &mut Values, time: f64, step: f64, ctx: &Context) -> ModelResult;
 
     /// Check a model state read back by fmi2DeSerializeFMUstate against its values before it
-    /// is used (a state from another build or a corrupted buffer must not reach a panic).
+    /// is used (a state from another build or a corrupted buffer must not reach a panic). It
+    /// must check every size it will allocate from before allocating.
     fn validate_state(&self, _values: &Values) -> Result<(), String> {
         Ok(())
     }
+
+    /// Whether the outputs at a communication point depend on the inputs set at that point
+    /// (then a getter after fmi2Set* recomputes them); false: they change only in fmi2DoStep.
+    /// At most what [`ModelInfo::feedthrough`] declares.
+    fn direct_feedthrough(&self, _values: &Values) -> bool {
+        !Self::info().feedthrough.is_empty()
+    }
+
+    /// The master read these outputs (after they were brought up to date): a model with direct
+    /// feedthrough can tell which of the values it computed reached the master.
+    fn outputs_read(&mut self, _vrs: &[u32]) {}
+
+    /// Show in the outputs that the instance failed (fmi2Error or fmi2Fatal), for masters that
+    /// drop statuses: called once when the instance enters the error or fatal state, or when a
+    /// step is refused.
+    fn publish_failure(&mut self, _values: &mut Values) {}
 
     /// The model description generated from [`Model::info`] and [`Model::variables`].
     fn description_xml() -> String {
@@ -145,8 +168,6 @@ pub mod allowed {
 /// Everything that fmi2GetFMUstate saves: enough to continue bit for bit.
 #[derive(Clone, Serialize, Deserialize)]
 pub struct Snapshot<M> {
-    pub model_identifier: String,
-    pub guid: String,
     pub state: State,
     pub time: f64,
     pub values: Values,
@@ -155,8 +176,41 @@ pub struct Snapshot<M> {
     pub model: M,
 }
 
-/// Relative tolerance for "this step starts where the last one ended".
+/// Relative tolerance for "this step starts where the last one ended", relative to
+/// max(|t|, 1 s): independent of the step size, so that a huge step cannot widen it.
 pub const TIME_TOLERANCE: f64 = 1e-9;
+
+/// The most internal steps (controller samples, plant integration substeps) one fmi2DoStep
+/// may run: a longer communication step is refused with a message instead of keeping the
+/// host busy for minutes (1e5 samples of the controller take about 30 s).
+pub const MAX_INTERNAL_STEPS: u64 = 100_000;
+
+/// Version of the serialized FMU state format (fmi2SerializeFMUstate): header, values, rest.
+pub const STATE_FORMAT_VERSION: u32 = 2;
+
+/// What a serialized state starts with, read and checked before anything else is decoded.
+#[derive(Serialize, Deserialize)]
+struct StateHeader {
+    /// b"mfosc-state".
+    magic: [u8; 11],
+    format: u32,
+    model_identifier: String,
+    guid: String,
+    /// The number of variables of each kind in the values that follow.
+    variables: u32,
+}
+
+const STATE_MAGIC: [u8; 11] = *b"mfosc-state";
+
+/// The part of a snapshot after its values.
+#[derive(Serialize, Deserialize)]
+struct SnapshotRest<M> {
+    state: State,
+    time: f64,
+    outputs_stale: bool,
+    parameters_changed: bool,
+    model: M,
+}
 
 pub struct Instance<M: Model> {
     pub state: State,
@@ -187,6 +241,11 @@ pub enum CallError {
     Invalid(String),
 }
 
+/// Whether the instance is past initialization: its fixed parameters are final.
+fn initialized(state: State) -> bool {
+    matches!(state, State::StepComplete | State::StepFailed | State::Terminated | State::Error | State::Fatal)
+}
+
 impl<M: Model> Instance<M> {
     pub fn new(logger: Logger) -> Self {
         Instance {
@@ -209,8 +268,15 @@ impl<M: Model> Instance<M> {
         self.logger.log(LogStatus::Ok, "logEvents", message);
     }
 
-    /// Map a model callback's result to a status, moving to error or fatal state on failure.
-    fn finish(&mut self, result: ModelResult) -> LogStatus {
+    /// Map a model callback's result to a status, moving to error or fatal state on failure;
+    /// a success that left a non-finite Real output is an error too (named in the message).
+    fn finish(&mut self, function: &str, result: ModelResult) -> LogStatus {
+        let result = result.and_then(|status| match self.non_finite_output() {
+            Some((name, x)) => Err(ModelError::error(format!(
+                "{function}: output {name} = {x} is not finite (the parameters or inputs drove the computation out of range)"
+            ))),
+            None => Ok(status),
+        });
         match result {
             Ok(StepStatus::Ok) => LogStatus::Ok,
             Ok(StepStatus::Warning) => LogStatus::Warning,
@@ -226,19 +292,41 @@ impl<M: Model> Instance<M> {
                     Severity::Error => self.state = State::Error,
                     Severity::Fatal => self.state = State::Fatal,
                 }
+                if e.severity != Severity::Refused || function == "fmi2DoStep" {
+                    self.model.publish_failure(&mut self.values);
+                }
                 status
             }
         }
     }
 
-    pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Result<(), CallError> {
+    /// The first Real output that is not finite, if any.
+    fn non_finite_output(&self) -> Option<(&'static str, f64)> {
+        M::variables().scalars.iter().filter(|s| s.decl.causality == Causality::Output && s.kind() == Kind::Real).find_map(|s| {
+            let x = self.values.real[s.vr as usize];
+            (!x.is_finite()).then_some((s.name.as_str(), x))
+        })
+    }
+
+    /// Mark the instance failed from outside a model callback (a panic caught at the boundary).
+    pub fn fail_fatal(&mut self) {
+        self.state = State::Fatal;
+        self.model.publish_failure(&mut self.values);
+    }
+
+    pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> Result<(), CallError> {
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(CallError::Invalid(format!("fmi2SetupExperiment: tolerance {tol} must be finite and > 0")));
+            }
+        }
         if !start_time.is_finite() {
             return Err(CallError::Invalid(format!("fmi2SetupExperiment: startTime {start_time} is not finite")));
         }
         if let Some(stop) = stop_time {
-            if !(stop >= start_time) {
+            if !stop.is_finite() || !(stop >= start_time) {
                 return Err(CallError::Invalid(format!(
-                    "fmi2SetupExperiment: stopTime {stop} is before startTime {start_time}"
+                    "fmi2SetupExperiment: stopTime {stop} must be finite and not before startTime {start_time}"
                 )));
             }
         }
@@ -258,7 +346,7 @@ impl<M: Model> Instance<M> {
         // Without direct feedthrough, outputs between steps come from the last doStep alone.
         let due = match self.state {
             State::InitializationMode => true,
-            State::StepComplete => M::info().direct_feedthrough,
+            State::StepComplete => self.model.direct_feedthrough(&self.values),
             _ => false,
         };
         if !self.outputs_stale || !due {
@@ -270,15 +358,17 @@ impl<M: Model> Instance<M> {
             self.outputs_stale = false;
             self.parameters_changed = false;
         }
-        self.finish(result)
+        self.finish("computing the outputs", result)
     }
 
     pub fn exit_initialization(&mut self) -> LogStatus {
         let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };
         let result = self.model.exit_initialization(&mut self.values, self.time, &ctx);
-        self.parameters_changed = false;
-        self.outputs_stale = M::info().direct_feedthrough;
-        let status = self.finish(result);
+        if result.is_ok() {
+            self.parameters_changed = false;
+            self.outputs_stale = false;
+        }
+        let status = self.finish("fmi2ExitInitializationMode", result);
         if status <= LogStatus::Warning {
             self.state = State::StepComplete;
             self.log_event(&format!("initialized at t = {}", self.time));
@@ -287,10 +377,33 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn do_step(&mut self, current: f64, step: f64) -> Result<LogStatus, CallError> {
+        let refused = self.check_step(current, step);
+        if refused.is_err() {
+            // A master that drops the status still sees that the step did not happen.
+            self.model.publish_failure(&mut self.values);
+            return refused.map(|_| LogStatus::Error);
+        }
+        // The model takes the step from the outputs it last published: with direct
+        // feedthrough it recomputes them itself when an input changed since (fmu.rs).
+        let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };
+        let result = self.model.do_step(&mut self.values, self.time, step, &ctx);
+        let ok = result.is_ok();
+        let status = self.finish("fmi2DoStep", result);
+        if ok {
+            self.time += step;
+            self.outputs_stale = self.model.direct_feedthrough(&self.values);
+            self.parameters_changed = false;
+        }
+        Ok(status)
+    }
+
+    /// Refuse a step that is not positive and finite, does not start where the last one ended,
+    /// or goes beyond the stop time.
+    fn check_step(&self, current: f64, step: f64) -> Result<(), CallError> {
         if !step.is_finite() || step <= 0.0 {
             return Err(CallError::Invalid(format!("fmi2DoStep: communicationStepSize {step} must be positive and finite")));
         }
-        let scale = self.time.abs().max(step).max(1.0);
+        let scale = self.time.abs().max(1.0);
         if !current.is_finite() || (current - self.time).abs() > TIME_TOLERANCE * scale {
             return Err(CallError::Invalid(format!(
                 "fmi2DoStep: currentCommunicationPoint {current} is not where the last step ended ({}); \
@@ -299,27 +412,14 @@ impl<M: Model> Instance<M> {
             )));
         }
         if let Some(stop) = self.stop_time {
-            if current + step > stop + TIME_TOLERANCE * scale {
+            if current + step > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
                 return Err(CallError::Invalid(format!(
                     "fmi2DoStep: the step to {} goes beyond stopTime = {stop} set in fmi2SetupExperiment",
                     current + step
                 )));
             }
         }
-        let status = self.refresh_outputs();
-        if status > LogStatus::Warning {
-            return Ok(status);
-        }
-        let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };
-        let result = self.model.do_step(&mut self.values, self.time, step, &ctx);
-        let ok = result.is_ok();
-        let step_status = self.finish(result);
-        if ok {
-            self.time += step;
-            self.outputs_stale = M::info().direct_feedthrough;
-            self.parameters_changed = false;
-        }
-        Ok(step_status.max(status))
+        Ok(())
     }
 
     pub fn terminate(&mut self) -> LogStatus {
@@ -348,14 +448,27 @@ impl<M: Model> Instance<M> {
         Ok(v)
     }
 
-    /// Read values; `out[k]` receives the value of `vrs[k]`.
+    /// Read values; `out[k]` receives the value of `vrs[k]`. A Real that is not finite (an
+    /// output of a computation that failed) is never delivered: the call is refused.
     pub fn get<T: Copy>(&mut self, function: &'static str, kind: Kind, vrs: &[u32], out: &mut [T], read: impl Fn(&Values, usize) -> T) -> Result<LogStatus, CallError> {
         for &vr in vrs {
             self.lookup(function, vr, kind)?;
         }
         let status = self.refresh_outputs();
+        if kind == Kind::Real {
+            if let Some(&vr) = vrs.iter().find(|&&vr| !self.values.real[vr as usize].is_finite()) {
+                let name = &M::variables().scalars[vr as usize].name;
+                return Err(CallError::Invalid(format!(
+                    "{function}: {name} has no finite value (state {}: the computation that set it failed)",
+                    self.state.name()
+                )));
+            }
+        }
         for (o, &vr) in out.iter_mut().zip(vrs) {
             *o = read(&self.values, vr as usize);
+        }
+        if status <= LogStatus::Warning {
+            self.model.outputs_read(vrs);
         }
         Ok(status)
     }
@@ -466,10 +579,7 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn snapshot(&self) -> Snapshot<M> {
-        let info = M::info();
         Snapshot {
-            model_identifier: info.model_identifier.to_string(),
-            guid: info.guid(M::variables()),
             state: self.state,
             time: self.time,
             values: self.values.clone(),
@@ -488,15 +598,39 @@ impl<M: Model> Instance<M> {
         self.model = s.model.clone();
     }
 
-    /// postcard bytes of the snapshot followed by their 64-bit FNV-1a checksum.
+    /// The serialized state: a header (format version, model identifier, GUID, number of
+    /// variables), the values, the rest of the snapshot, each postcard-encoded, then their
+    /// 64-bit FNV-1a checksum.
     pub fn serialize(s: &Snapshot<M>) -> Result<Vec<u8>, CallError> {
-        let mut bytes = postcard::to_stdvec(s).map_err(|e| CallError::Invalid(format!("fmi2SerializeFMUstate: {e}")))?;
+        let fail = |e: postcard::Error| CallError::Invalid(format!("fmi2SerializeFMUstate: {e}"));
+        let info = M::info();
+        let header = StateHeader {
+            magic: STATE_MAGIC,
+            format: STATE_FORMAT_VERSION,
+            model_identifier: info.model_identifier.to_string(),
+            guid: info.guid(M::variables()),
+            variables: M::variables().len() as u32,
+        };
+        let rest = SnapshotRest {
+            state: s.state,
+            time: s.time,
+            outputs_stale: s.outputs_stale,
+            parameters_changed: s.parameters_changed,
+            model: s.model.clone(),
+        };
+        let mut bytes = postcard::to_stdvec(&header).map_err(fail)?;
+        bytes.extend(postcard::to_stdvec(&s.values).map_err(fail)?);
+        bytes.extend(postcard::to_stdvec(&rest).map_err(fail)?);
         let sum = checksum(&bytes);
         bytes.extend_from_slice(&sum.to_le_bytes());
         Ok(bytes)
     }
 
-    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot<M>, CallError> {
+    /// Read a serialized state back, in time proportional to its length: the checksum, the
+    /// header (another FMU's or another build's state is named and refused), the values (their
+    /// number and, once this instance is initialized, its fixed parameters must match), then
+    /// the model, which checks its own sizes before it allocates from them.
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot<M>, CallError> {
         const F: &str = "fmi2DeSerializeFMUstate";
         let corrupt = |why: &str| CallError::Invalid(format!("{F}: not a valid state of this FMU ({why})"));
         if bytes.len() < 8 {
@@ -506,22 +640,71 @@ impl<M: Model> Instance<M> {
         if checksum(payload).to_le_bytes() != sum {
             return Err(corrupt("checksum mismatch: truncated or corrupted"));
         }
-        // The header first (model identifier, GUID), so that another model's state is named.
-        let (identifier, guid): (String, String) =
-            postcard::take_from_bytes(payload).map(|(h, _)| h).map_err(|e| corrupt(&e.to_string()))?;
+        let (header, rest): (StateHeader, _) =
+            postcard::take_from_bytes(payload).map_err(|e| corrupt(&format!("header: {e}")))?;
+        if header.magic != STATE_MAGIC {
+            return Err(corrupt("it does not start with an mfosc state header"));
+        }
+        if header.format != STATE_FORMAT_VERSION {
+            return Err(corrupt(&format!("format version {} where this build reads {STATE_FORMAT_VERSION}", header.format)));
+        }
         let info = M::info();
-        if identifier != info.model_identifier || guid != info.guid(M::variables()) {
+        let guid = info.guid(M::variables());
+        if header.model_identifier != info.model_identifier || header.guid != guid {
             return Err(CallError::Invalid(format!(
-                "fmi2DeSerializeFMUstate: the state belongs to {identifier} {guid}, not to this FMU"
+                "{F}: the state belongs to {} {}, not to this FMU ({} {guid})",
+                header.model_identifier, header.guid, info.model_identifier
             )));
         }
-        let s: Snapshot<M> = postcard::from_bytes(payload).map_err(|e| corrupt(&e.to_string()))?;
         let n = M::variables().len();
-        if s.values.real.len() != n || s.values.integer.len() != n || s.values.boolean.len() != n {
+        if header.variables as usize != n {
+            return Err(corrupt(&format!("{} variables where this FMU has {n}", header.variables)));
+        }
+        let (values, rest): (Values, _) = postcard::take_from_bytes(rest).map_err(|e| corrupt(&format!("values: {e}")))?;
+        if values.real.len() != n || values.integer.len() != n || values.boolean.len() != n {
             return Err(corrupt("wrong number of values"));
         }
-        s.model.validate_state(&s.values).map_err(|e| corrupt(&e))?;
-        Ok(s)
+        if let Some(s) = values.real.iter().zip(&M::variables().scalars).find(|(x, s)| s.kind() == Kind::Real && !x.is_finite()) {
+            return Err(corrupt(&format!("{} = {} is not finite", s.1.name, s.0)));
+        }
+        let rest: SnapshotRest<M> = postcard::from_bytes(rest).map_err(|e| corrupt(&e.to_string()))?;
+        if initialized(self.state) && initialized(rest.state) {
+            if let Some(name) = self.differing_fixed_parameter(&values) {
+                return Err(CallError::Invalid(format!(
+                    "{F}: the state was saved with another value of the fixed parameter {name} than this instance's; \
+                     fixed parameters cannot change after initialization (fmi2Reset, set the parameters, then restore)"
+                )));
+            }
+        }
+        if !rest.time.is_finite() {
+            return Err(corrupt("its time is not finite"));
+        }
+        rest.model.validate_state(&values).map_err(|e| corrupt(&e))?;
+        Ok(Snapshot {
+            state: rest.state,
+            time: rest.time,
+            values,
+            outputs_stale: rest.outputs_stale,
+            parameters_changed: rest.parameters_changed,
+            model: rest.model,
+        })
+    }
+
+    /// The first fixed parameter whose value in `other` differs from this instance's.
+    fn differing_fixed_parameter(&self, other: &Values) -> Option<&'static str> {
+        M::variables()
+            .scalars
+            .iter()
+            .filter(|s| s.decl.causality == Causality::Parameter && s.decl.variability == Variability::Fixed)
+            .find(|s| {
+                let i = s.vr as usize;
+                match s.kind() {
+                    Kind::Real => self.values.real[i].to_bits() != other.real[i].to_bits(),
+                    Kind::Integer => self.values.integer[i] != other.integer[i],
+                    Kind::Boolean => self.values.boolean[i] != other.boolean[i],
+                }
+            })
+            .map(|s| s.name.as_str())
     }
 }
 

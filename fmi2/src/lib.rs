@@ -19,4 +19,4 @@ pub mod variables;
 
 pub use description::{DefaultExperiment, ModelInfo};
 pub use instance::{Context, Model, ModelError, ModelResult, Severity, StepStatus};
-pub use variables::{Block, Causality, Declaration, EnumType, Type, Values, Variability, VariableTable};
+pub use variables::{Block, Causality, Declaration, EnumType, TableCell, Type, Values, Variability, VariableTable};

@@ -51,14 +51,19 @@ pub struct Logger {
 }
 
 impl Logger {
+    /// With `debug_on` (fmi2Instantiate's loggingOn) every category is enabled but the
+    /// `verbose` ones (per-sample messages, data dumps), which a master turns on by name with
+    /// fmi2SetDebugLogging: a master that instantiates with logging on gets the lifecycle
+    /// and the phase changes, not megabytes per second of simulated time.
     pub fn new(
         callback: sys::fmi2CallbackLogger,
         environment: sys::fmi2ComponentEnvironment,
         instance_name: &str,
         categories: Vec<&'static str>,
+        verbose: &[&str],
         debug_on: bool,
     ) -> Self {
-        let enabled = vec![debug_on; categories.len()];
+        let enabled = categories.iter().map(|c| debug_on && !verbose.contains(c)).collect();
         Logger { callback, environment, instance_name: c_string(instance_name), categories, enabled, debug_on }
     }
 

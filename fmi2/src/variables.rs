@@ -355,6 +355,57 @@ fn check_declaration(d: &Declaration) -> Result<(), TableError> {
     Ok(())
 }
 
+/// A model's variable table, built on first use and freed when the library is unloaded: a
+/// `static` table would stay allocated after `dlclose`, a leak at every load of the library.
+pub struct TableCell {
+    table: std::sync::atomic::AtomicPtr<VariableTable>,
+}
+
+impl TableCell {
+    pub const fn new() -> Self {
+        TableCell { table: std::sync::atomic::AtomicPtr::new(std::ptr::null_mut()) }
+    }
+
+    /// The table of `declarations`, built by the first caller.
+    pub fn get(&'static self, declarations: &[Declaration]) -> &'static VariableTable {
+        use std::sync::atomic::Ordering::{AcqRel, Acquire};
+        let current = self.table.load(Acquire);
+        if !current.is_null() {
+            // SAFETY: a table set below is freed only by `release`, after its last use.
+            return unsafe { &*current };
+        }
+        let built = Box::into_raw(Box::new(VariableTable::new(declarations).expect("the model's variable table is valid")));
+        match self.table.compare_exchange(std::ptr::null_mut(), built, AcqRel, Acquire) {
+            // SAFETY: as above, for the table just published.
+            Ok(_) => unsafe { &*built },
+            Err(other) => {
+                // SAFETY: `built` was never shared; another caller's table won the race.
+                drop(unsafe { Box::from_raw(built) });
+                unsafe { &*other }
+            }
+        }
+    }
+
+    /// Free the table.
+    ///
+    /// # Safety
+    /// No reference from [`TableCell::get`] may be used afterwards: call it only when the
+    /// library is unloaded with no instance left (`fmi2_functions.rs`).
+    pub unsafe fn release(&self) {
+        let table = self.table.swap(std::ptr::null_mut(), std::sync::atomic::Ordering::AcqRel);
+        if !table.is_null() {
+            // SAFETY: the pointer came from Box::into_raw in `get` and is taken out once.
+            drop(unsafe { Box::from_raw(table) });
+        }
+    }
+}
+
+impl Default for TableCell {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// The value store of one instance: every variable's current value, indexed by value
 /// reference (a slot is used only by the variable's own kind).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -4,10 +4,9 @@
 use mfosc_fmi2::export as glue;
 use mfosc_fmi2::sys::*;
 use mfosc_fmi2::variables::{Block, Causality, Declaration, Type, Variability};
-use mfosc_fmi2::{Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, Values, VariableTable};
+use mfosc_fmi2::{Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
 use serde::{Deserialize, Serialize};
 use std::ptr::{null, null_mut};
-use std::sync::OnceLock;
 
 const GAIN: Block = Block::scalar(0);
 const U: Block = Block::scalar(1);
@@ -27,8 +26,9 @@ static INFO: ModelInfo = ModelInfo {
     description: "test model",
     version: "1",
     log_categories: &[],
+    verbose_log_categories: &[],
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.1 },
-    direct_feedthrough: true,
+    feedthrough: &[(Y, &[U])],
     enum_types: &[],
 };
 
@@ -44,9 +44,12 @@ impl Model for Toy {
     fn info() -> &'static ModelInfo {
         &INFO
     }
-    fn variables() -> &'static VariableTable {
-        static T: OnceLock<VariableTable> = OnceLock::new();
-        T.get_or_init(|| VariableTable::new(DECLS).unwrap())
+    fn declarations() -> &'static [Declaration] {
+        DECLS
+    }
+    fn table_cell() -> &'static TableCell {
+        static T: TableCell = TableCell::new();
+        &T
     }
     fn new() -> Self {
         Toy { steps: 0 }
@@ -214,11 +217,19 @@ fn fmu_state_round_trips_bit_for_bit_and_across_instances() {
         let mut s3: fmi2FMUstate = null_mut();
         assert_eq!(glue::deserialize_fmu_state::<Toy>(b, junk.as_ptr(), size, &mut s3), ERROR);
         assert!(s3.is_null());
-        for mut st in [s, s2] {
-            assert_eq!(glue::free_fmu_state::<Toy>(a, &mut st), OK);
+        // A state belongs to the instance that made it: another instance refuses it unread.
+        assert_eq!(glue::set_fmu_state::<Toy>(b, s), ERROR);
+        let mut foreign = s;
+        assert_eq!(glue::free_fmu_state::<Toy>(b, &mut foreign), ERROR);
+        assert_eq!(foreign, s, "a refused free leaves the pointer");
+        for (c, mut st) in [(a, s), (b, s2)] {
+            assert_eq!(glue::free_fmu_state::<Toy>(c, &mut st), OK);
             assert!(st.is_null());
-            assert_eq!(glue::free_fmu_state::<Toy>(a, &mut st), OK, "freeing a NULL state is harmless");
+            assert_eq!(glue::free_fmu_state::<Toy>(c, &mut st), OK, "freeing a NULL state is harmless");
         }
+        // States still allocated are freed with their instance (valgrind: tests/test_memory.py).
+        let mut kept: fmi2FMUstate = null_mut();
+        assert_eq!(glue::get_fmu_state::<Toy>(a, &mut kept), OK);
         glue::free_instance::<Toy>(a);
         glue::free_instance::<Toy>(b);
     }
@@ -243,5 +254,50 @@ fn calls_in_the_wrong_state_are_refused_and_harmless() {
         // NULL components.
         assert_eq!(glue::do_step::<Toy>(null_mut(), 0.0, 0.1, 1), ERROR);
         glue::free_instance::<Toy>(null_mut());
+    }
+}
+
+#[test]
+fn non_finite_outputs_are_an_error_and_are_never_delivered() {
+    let cb = callbacks();
+    let c = instantiate(&cb);
+    init(c);
+    unsafe {
+        // y = gain u overflows: the computation fails, the instance is in the error state.
+        assert_eq!(glue::set_real::<Toy>(c, &U.vr, 1, &1e308), OK);
+        assert_eq!(get_y(c).0, ERROR);
+        assert_eq!(get_y(c).0, ERROR, "the non-finite value is not delivered in the error state either");
+        let mut gain = 0.0;
+        assert_eq!(glue::get_real::<Toy>(c, &GAIN.vr, 1, &mut gain), OK, "finite values stay readable");
+        assert_eq!(gain, 2.0);
+        assert_eq!(glue::reset::<Toy>(c), OK);
+        glue::free_instance::<Toy>(c);
+    }
+}
+
+#[test]
+fn the_communication_point_check_does_not_widen_with_the_step() {
+    let cb = callbacks();
+    let c = instantiate(&cb);
+    init(c);
+    unsafe {
+        assert_eq!(glue::do_step::<Toy>(c, 5.0, 1e300, 1), ERROR, "t = 5 is not where the last step ended (0)");
+        assert_eq!(glue::do_step::<Toy>(c, 1e-12, 0.1, 1), OK, "rounding of the communication point is accepted");
+        glue::free_instance::<Toy>(c);
+    }
+}
+
+#[test]
+fn setup_experiment_refuses_non_finite_times_and_tolerances() {
+    let cb = callbacks();
+    let c = instantiate(&cb);
+    unsafe {
+        for (tol_defined, tol, start, stop_defined, stop) in
+            [(1, f64::NAN, 0.0, 0, 0.0), (1, f64::INFINITY, 0.0, 0, 0.0), (1, 0.0, 0.0, 0, 0.0), (0, 0.0, f64::NAN, 0, 0.0), (0, 0.0, 0.0, 1, f64::INFINITY)]
+        {
+            assert_eq!(glue::setup_experiment::<Toy>(c, tol_defined, tol, start, stop_defined, stop), ERROR, "{tol} {start} {stop}");
+        }
+        assert_eq!(glue::setup_experiment::<Toy>(c, 0, f64::NAN, 0.0, 0, f64::NAN), OK, "undefined values are not read");
+        glue::free_instance::<Toy>(c);
     }
 }

@@ -436,10 +436,20 @@ pub fn rk4_step(p: &ArmParameters, state: &ArmState, tau: &Vector2<f64>, h: f64)
     }
 }
 
-/// Advances the state by `dt` with `ceil(dt / max_substep)` equal RK4 substeps (at least one),
-/// torque held. No allocation. `dt <= 0` (or NaN) returns the state unchanged; a
-/// `max_substep` that is not positive and finite means a single step of `dt`. The caller
-/// (FMU) must validate `max_substep` and bound `dt / max_substep` (the step count).
+/// The number of RK4 substeps of a step `dt` with substeps of at most `max_substep`, tolerating
+/// `dt` being a multiple of `max_substep` up to rounding (1 ms / 0.1 ms -> 10); at least 1.
+pub fn substeps(dt: f64, max_substep: f64) -> f64 {
+    if max_substep > 0.0 && max_substep.is_finite() {
+        ((dt / max_substep) * (1.0 - 1e-12)).ceil().max(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// Advances the state by `dt` with [`substeps`] equal RK4 substeps, torque held. No
+/// allocation. `dt <= 0` (or NaN) returns the state unchanged; a `max_substep` that is not
+/// positive and finite means a single step of `dt`. The caller (FMU) must validate
+/// `max_substep` and bound the step count.
 pub fn integrate(
     p: &ArmParameters,
     state: &ArmState,
@@ -450,12 +460,7 @@ pub fn integrate(
     if dt.is_nan() || dt <= 0.0 {
         return *state;
     }
-    let n = if max_substep > 0.0 && max_substep.is_finite() {
-        // Tolerate dt being a multiple of max_substep up to rounding (1 ms / 0.1 ms -> 10).
-        ((dt / max_substep) * (1.0 - 1e-12)).ceil().max(1.0) as u64
-    } else {
-        1
-    };
+    let n = substeps(dt, max_substep) as u64;
     let h = dt / n as f64;
     let mut s = *state;
     for _ in 0..n {

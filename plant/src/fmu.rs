@@ -8,27 +8,24 @@
 
 use crate::dynamics::{self, ArmParameters, ArmState, Wall};
 use crate::variables::*;
+use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
 use mfosc_fmi2::{
-    Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, Values, VariableTable,
+    Context, Declaration, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values,
 };
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
-use std::sync::OnceLock;
 
 pub static INFO: ModelInfo = ModelInfo {
     model_name: "Planar2RArm",
     model_identifier: "Planar2RArm",
     description: "Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall",
     version: env!("CARGO_PKG_VERSION"),
-    log_categories: &[],
+    log_categories: &[("logStep", "Per-step diagnostics: the integration substeps of each communication step (verbose: on only when named in fmi2SetDebugLogging, or with logAll)")],
+    verbose_log_categories: &["logStep"],
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 1e-3 },
-    direct_feedthrough: false,
+    feedthrough: &[],
     enum_types: &[],
 };
-
-/// More substeps than this per communication step is refused (a typo in max_substep would
-/// otherwise hang the host).
-const MAX_SUBSTEPS_PER_STEP: f64 = 1e7;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Planar2RArm {
@@ -42,6 +39,8 @@ pub struct Planar2RArm {
 }
 
 impl Planar2RArm {
+    /// The parameters, or why they are impossible (refused: the instance stays in its state,
+    /// so that the parameter can be corrected).
     fn read_parameters(v: &Values) -> Result<ArmParameters, ModelError> {
         let wall = v.b(WALL_ENABLED).then(|| Wall {
             normal: v.real2(WALL_NORMAL),
@@ -61,16 +60,16 @@ impl Planar2RArm {
             coulomb_velocity: v.r(COULOMB_VELOCITY),
             wall,
         };
-        p.validate().map_err(|e| ModelError::error(e.to_string()))?;
+        p.validate().map_err(|e| ModelError::refused(e.to_string()))?;
         let factor = v.r(LOAD_FACTOR);
         if !(factor > 0.0 && factor.is_finite()) || !v.r(LOAD_TIME).is_finite() {
-            return Err(ModelError::error(format!(
+            return Err(ModelError::refused(format!(
                 "parameters load_factor = {factor} must be finite and > 0 and load_time = {} finite",
                 v.r(LOAD_TIME)
             )));
         }
         if !(v.r(MAX_SUBSTEP) > 0.0) {
-            return Err(ModelError::error(format!("parameter max_substep must be > 0, got {}", v.r(MAX_SUBSTEP))));
+            return Err(ModelError::refused(format!("parameter max_substep must be > 0, got {}", v.r(MAX_SUBSTEP))));
         }
         Ok(p.normalized())
     }
@@ -136,9 +135,13 @@ impl Model for Planar2RArm {
         &INFO
     }
 
-    fn variables() -> &'static VariableTable {
-        static TABLE: OnceLock<VariableTable> = OnceLock::new();
-        TABLE.get_or_init(|| VariableTable::new(DECLARATIONS).expect("the Planar2RArm variable table is valid"))
+    fn declarations() -> &'static [Declaration] {
+        DECLARATIONS
+    }
+
+    fn table_cell() -> &'static TableCell {
+        static TABLE: TableCell = TableCell::new();
+        &TABLE
     }
 
     fn new() -> Self {
@@ -170,12 +173,17 @@ impl Model for Planar2RArm {
         Self::read_parameters(v).map(|_| ()).map_err(|e| e.message)
     }
 
-    fn do_step(&mut self, v: &mut Values, time: f64, step: f64, _ctx: &Context) -> ModelResult {
+    fn do_step(&mut self, v: &mut Values, time: f64, step: f64, ctx: &Context) -> ModelResult {
         let max_substep = v.r(MAX_SUBSTEP);
-        if step / max_substep > MAX_SUBSTEPS_PER_STEP {
+        let substeps = dynamics::substeps(step, max_substep);
+        if substeps > MAX_INTERNAL_STEPS as f64 {
             return Err(ModelError::refused(format!(
-                "fmi2DoStep: a step of {step} s needs more than {MAX_SUBSTEPS_PER_STEP:e} substeps of max_substep = {max_substep} s"
+                "fmi2DoStep: a step of {step} s needs {substeps:e} substeps of max_substep = {max_substep} s, \
+                 more than the {MAX_INTERNAL_STEPS} one step may run (use shorter communication steps)"
             )));
+        }
+        if ctx.is_enabled("logStep") {
+            ctx.debug("logStep", &format!("t = {time}: {substeps} RK4 substeps of {} s", step / substeps));
         }
         self.apply_load(v, time);
         let tau = Vector2::from(v.real2(TAU));

@@ -78,6 +78,15 @@ pub use window::{DataWindow, HankelViews};
 
 use thiserror::Error;
 
+/// The most rows of `A = [Tp; Yp; Tf; Yf]` (8in) an identifier holds: 8 x 6 joints x a horizon
+/// of 100; the Gram matrix is then 4800^2 doubles (184 MB).
+pub const MAX_ROWS_A: usize = 4800;
+/// The most columns (the window j) an identifier holds.
+pub const MAX_WINDOW: usize = 100_000;
+/// The most bytes an identifier may allocate ([`IdentificationConfig::memory_estimate`]):
+/// checked before anything is allocated, also when a saved state is read back.
+pub const MEMORY_BUDGET: u64 = 1 << 30;
+
 /// Machine epsilon, used for the documented floor of the Gram-based rank decisions.
 const EPS: f64 = f64::EPSILON;
 
@@ -178,8 +187,20 @@ impl IdentificationConfig {
                 self.joints, self.horizon, self.window
             ));
         }
-        if self.rows_a().checked_mul(self.rows_a()).is_none() {
-            return bad("8in is too large".into());
+        if self.horizon > MAX_ROWS_A || self.window > MAX_WINDOW || self.rows_a() > MAX_ROWS_A {
+            return bad(format!(
+                "8in = 8 x {} x {} rows and a window of {} exceed what the identifier holds ({MAX_ROWS_A} rows, {MAX_WINDOW} columns)",
+                self.horizon, self.joints, self.window
+            ));
+        }
+        if self.memory_estimate() > MEMORY_BUDGET {
+            return bad(format!(
+                "the window ({} columns) and its workspaces for {} need about {} MB, more than {} MB",
+                self.window,
+                self.method.name(),
+                self.memory_estimate() >> 20,
+                MEMORY_BUDGET >> 20
+            ));
         }
         if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
             return bad(format!(
@@ -195,6 +216,18 @@ impl IdentificationConfig {
             ));
         }
         Ok(())
+    }
+
+    /// An upper estimate of the bytes the identifier allocates: the window's samples, the
+    /// Gram matrix with the square workspaces of the solvers, and the explicit Hankel data of
+    /// the solvers that work on it (checked against the allocator in tests/memory_budget.rs).
+    pub fn memory_estimate(&self) -> u64 {
+        let (n, i, j) = (self.joints as u64, self.horizon as u64, self.window as u64);
+        let rows_a = 8 * n * i;
+        let window = (2 * i + j) * 4 * n;
+        let gram = 8 * rows_a * rows_a;
+        let explicit = if self.method.uses_gram() { 0 } else { 4 * rows_a * (j + 2 * i) };
+        8 * (window + gram + explicit)
     }
 
     /// `m = 5in`, rows of `G = [Tp; Yp; Tf]`.
