@@ -1,9 +1,13 @@
 """Co-simulation harness: the controller FMU MfoscPlanar2R coupled to the plant FMU
 Planar2RArm in a fixed-step loop, driven through FMPy's FMI 2.0 API.
 
-At every communication point t_k (step dt = the controller's sample time):
+At every communication point t_k (step dt = the controller's sample time), coupling
+"gauss_seidel" (the default):
   plant outputs y, tau_g, f  ->  controller inputs;  reference r(t_k) -> controller;
   controller output tau_opt  ->  plant input tau;    then both doStep(t_k, dt).
+Coupling "jacobi", the way libcosim and Ecos couple (scripts/masters.py, docs/masters.md):
+  both doStep(t_k, dt) with the inputs set at t_k; then every output is read (plant y, tau_g,
+  f; controller tau_opt), then every input set for t_k+1.
 The plant holds tau over [t_k, t_k + dt); its y at t_k + dt is measured at the end of the step
 (qddot under the held torque), the controller's sampling convention.
 
@@ -22,9 +26,6 @@ ROOT = Path(__file__).resolve().parents[1]
 FMU_DIR = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target")) / "fmu"
 CONTROLLER_FMU = FMU_DIR / "MfoscPlanar2R.fmu"
 PLANT_FMU = FMU_DIR / "Planar2RArm.fmu"
-
-FMI_WARNING = 1
-
 
 # FMPy's native logger proxy (fmpy.logging.addLoggerProxy) formats the variadic message,
 # which ctypes cannot do, but keeps a single global Python callback: so all instances share one
@@ -109,90 +110,200 @@ def hold_reference(x0):
     return lambda t: r
 
 
+COUPLINGS = ("gauss_seidel", "jacobi")
+
+
+class _Pair:
+    """The controller and the plant, with the value references the loop moves between them."""
+
+    def __init__(self, controller, plant):
+        self.controller, self.plant = controller, plant
+        self.plant_out = [plant.vrs("y", 6), plant.vrs("tau_g", 2), plant.vrs("f", 2), plant.vrs("x_ee", 2)]
+        self.controller_in = [controller.vrs("y", 6), controller.vrs("tau_g", 2), controller.vrs("f", 2)]
+        self.vr_r = controller.vrs("r", 6)
+        self.vr_tau_c, self.vr_tau_p = controller.vrs("tau_opt", 2), plant.vrs("tau", 2)
+        self.vr_diag = controller.vrs("x", 6) + controller.vrs("y_pred", 6) + [
+            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error")
+        ] + controller.vrs("tau_recorded", 2)
+        self.vr_int = [controller.vr[n] for n in ("mode", "rank", "alarm")]
+
+    def plant_outputs(self):
+        """[y, tau_g, f, x_ee] of the plant: its state at the end of its last step."""
+        return [self.plant.fmu.getReal(vr) for vr in self.plant_out]
+
+    def feed_controller(self, plant_outputs, r):
+        """The plant's y, tau_g, f and the reference r into the controller's inputs."""
+        for vr, values in zip(self.controller_in, plant_outputs):
+            self.controller.fmu.setReal(vr, values)
+        self.controller.fmu.setReal(self.vr_r, list(np.asarray(r, float)))
+
+    def torque(self):
+        """The controller's tau_opt as a master reads it now."""
+        return self.controller.fmu.getReal(self.vr_tau_c)
+
+    def feed_plant(self, tau):
+        self.plant.fmu.setReal(self.vr_tau_p, tau)
+
+    def diagnostics(self):
+        """The controller's diagnostic outputs (Real, then mode, rank, alarm) as a master reads them now."""
+        return self.controller.fmu.getReal(self.vr_diag), self.controller.fmu.getInteger(self.vr_int)
+
+    def gauss_seidel_exchange(self, r):
+        """Plant outputs -> controller, r -> controller, then the controller's torque -> plant.
+        Returns the plant outputs and the torque."""
+        outputs = self.plant_outputs()
+        self.feed_controller(outputs, r)
+        tau = self.torque()
+        self.feed_plant(tau)
+        return outputs, tau
+
+    def do_steps(self, t, h):
+        """Both doStep(t, h), the controller first. Returns the controller's status (above
+        fmi2Warning FMPy raises FMICallException) and whether the plant refused to continue (its
+        state became non-finite: the loop diverged)."""
+        status = self.controller.fmu.fmi2DoStep(self.controller.fmu.component, t, h, 1)
+        try:
+            self.plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        except FMICallException:
+            return status, True
+        return status, False
+
+
+def communication_points(duration, dt, times=None, steps=None):
+    """(t_k, h_k) of every doStep, and the point where the last step ends.
+
+    Without `times`: t_k = k dt and h_k = dt, k < round(duration / dt). With `times` (the
+    communication points t_0 < ... < t_n of another master): h_k = `steps`[k] if given, else
+    times[k+1] - times[k] (libcosim's arithmetic; Ecos passes its fixed step instead)."""
+    if times is None:
+        n = int(round(duration / dt))
+        return [(k * dt, dt) for k in range(n)], n * dt
+    times = [float(t) for t in times]
+    steps = [b - a for a, b in zip(times, times[1:])] if steps is None else [float(h) for h in steps]
+    if len(steps) != len(times) - 1:
+        raise ValueError(f"{len(times)} communication points need {len(times) - 1} step sizes, got {len(steps)}")
+    return list(zip(times[:-1], steps)), times[-1]
+
+
 def cosimulate(duration, dt, controller_params=None, plant_params=None, reference=None,
-               controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, before_step=None, reference_lead=0.0):
+               controller_path=CONTROLLER_FMU, plant_path=PLANT_FMU, before_step=None, reference_lead=0.0,
+               coupling="gauss_seidel", times=None, steps=None):
     """Run the closed loop for `duration` s at step `dt` (also the controller's sample time).
 
     `reference(t)` returns r = [x_r; xdot_r; xddot_r] (6,); default: hold the start position.
     `before_step(k, controller, plant)`, if given, runs before the k-th pair of doSteps (to
     switch debug logging, say). `reference_lead` (s): the controller is fed reference(t + lead)
     (its `reference_preview = lead` mode); the record keeps r = reference(t).
-    Returns a dict of arrays, one row per communication point t_k (before the step), and the
-    controller's log messages.
+    `coupling`: "gauss_seidel" (at each t_k plant outputs -> controller, r(t_k) -> controller,
+    controller tau_opt -> plant, then both doStep(t_k, h_k)) or "jacobi" (both doStep(t_k, h_k)
+    first, then every output of both is read, then every input set for t_{k+1}: how libcosim and
+    Ecos couple). Both start with the Gauss-Seidel exchange in initialization mode.
+    `times`, `steps`: an explicit clock (communication_points), to reproduce another master's.
+    Returns a dict of arrays, one row per communication point t_k before its step: t, y, x_ee, f
+    (the plant at t_k), r = reference(t_k), tau (the torque the plant holds over [t_k, t_k+1)),
+    the controller's diagnostics as the master reads them at t_k (gauss_seidel: after the
+    exchange; jacobi: with the torque, after the step that ended at t_k or, at t_0, after
+    exitInitializationMode), status (the controller's doStep from t_k); the controller's log
+    messages, and plant_failure (None, or the time and the plant's messages when it refused a step).
     """
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling {coupling!r}: one of {COUPLINGS}")
+    clock, t_end = communication_points(duration, dt, times, steps)
     cparams = {"sample_time": dt, **(controller_params or {})}
     controller = Slave(controller_path, "controller", cparams)
     plant = Slave(plant_path, "plant", plant_params or {})
     try:
         for s in (controller, plant):
             s.fmu.enterInitializationMode()
-        vr_y_p, vr_y_c = plant.vrs("y", 6), controller.vrs("y", 6)
-        vr_taug_p, vr_taug_c = plant.vrs("tau_g", 2), controller.vrs("tau_g", 2)
-        vr_f_p, vr_f_c = plant.vrs("f", 2), controller.vrs("f", 2)
-        vr_r = controller.vrs("r", 6)
-        vr_tau_c, vr_tau_p = controller.vrs("tau_opt", 2), plant.vrs("tau", 2)
-        vr_xee = plant.vrs("x_ee", 2)
-        vr_diag = controller.vrs("x", 6) + controller.vrs("y_pred", 6) + [
-            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error")]
-        vr_int = [controller.vr["mode"], controller.vr["rank"], controller.vr["alarm"]]
+        pair = _Pair(controller, plant)
+        reference = reference or hold_reference(pair.plant_outputs()[3])
 
-        x0 = plant.fmu.getReal(vr_xee)
-        reference = reference or hold_reference(x0)
+        def fed(t):
+            return reference(t + reference_lead)
 
-        def exchange(t):
-            y = plant.fmu.getReal(vr_y_p)
-            controller.fmu.setReal(vr_y_c, y)
-            controller.fmu.setReal(vr_taug_c, plant.fmu.getReal(vr_taug_p))
-            controller.fmu.setReal(vr_f_c, plant.fmu.getReal(vr_f_p))
-            r = np.asarray(reference(t), float)
-            controller.fmu.setReal(vr_r, list(np.asarray(reference(t + reference_lead), float)))
-            tau = controller.fmu.getReal(vr_tau_c)
-            plant.fmu.setReal(vr_tau_p, tau)
-            return y, r, tau
-
-        exchange(0.0)
+        points = [t for t, _ in clock] + [t_end]
+        pair.gauss_seidel_exchange(fed(points[0]))
         for s in (controller, plant):
             s.fmu.exitInitializationMode()
-
-        n = int(round(duration / dt))
-        rec = {k: [] for k in ("t", "y", "r", "tau", "x_ee", "f", "diag", "mode_rank", "status")}
-        plant_failure = None
-        for k in range(n):
-            t = k * dt
-            y, r, tau = exchange(t)
-            rec["t"].append(t)
-            rec["y"].append(y)
-            rec["r"].append(r)
-            rec["tau"].append(tau)
-            rec["x_ee"].append(plant.fmu.getReal(vr_xee))
-            rec["f"].append(plant.fmu.getReal(vr_f_p))
-            rec["diag"].append(controller.fmu.getReal(vr_diag))
-            rec["mode_rank"].append(controller.fmu.getInteger(vr_int))
-            if before_step is not None:
-                before_step(k, controller, plant)
-            status = controller.fmu.fmi2DoStep(controller.fmu.component, t, dt, 1)
-            if status > FMI_WARNING:
-                raise RuntimeError(f"controller doStep at t = {t} returned {status}: {controller.messages[-3:]}")
-            rec["status"].append(status)
-            try:
-                plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=dt)
-            except FMICallException:
-                # The plant refuses to continue (its state became non-finite): the loop diverged.
-                plant_failure = (t, list(plant.messages))
-                break
-        out = {k: np.asarray(v) for k, v in rec.items()}
-        d = out.pop("diag")
-        out["x"], out["y_pred"] = d[:, :6], d[:, 6:12]
-        out["lambda"], out["gamma"], out["gamma_min"], out["prediction_error"] = d[:, 12], d[:, 13], d[:, 14], d[:, 15]
-        out["tracking_error"] = d[:, 16]
-        mr = out.pop("mode_rank")
-        out["mode"], out["rank"], out["alarm"] = mr[:, 0], mr[:, 1], mr[:, 2]
+        if coupling == "gauss_seidel":
+            rec, plant_failure = _gauss_seidel(pair, clock, reference, fed, before_step)
+        else:
+            rec, plant_failure = _jacobi(pair, clock, points, reference, fed, before_step)
+        out = _arrays(rec)
         out["messages"] = list(controller.messages)
         out["plant_failure"] = plant_failure
         return out
     finally:
         controller.close()
         plant.close()
+
+
+def _record(rec, t, r, outputs, tau, diagnostics):
+    """Append the row of communication point t."""
+    y, _, f, x_ee = outputs
+    for key, value in (("t", t), ("y", y), ("r", r), ("tau", tau), ("x_ee", x_ee), ("f", f),
+                       ("diag", diagnostics[0]), ("mode_rank", diagnostics[1])):
+        rec[key].append(value)
+
+
+def _new_record():
+    return {k: [] for k in ("t", "y", "r", "tau", "x_ee", "f", "diag", "mode_rank", "status")}
+
+
+def _gauss_seidel(pair, clock, reference, fed, before_step):
+    """At each t_k: the exchange (plant -> controller -> plant), then both doSteps."""
+    rec = _new_record()
+    for k, (t, h) in enumerate(clock):
+        outputs, tau = pair.gauss_seidel_exchange(fed(t))
+        _record(rec, t, np.asarray(reference(t), float), outputs, tau, pair.diagnostics())
+        if before_step is not None:
+            before_step(k, pair.controller, pair.plant)
+        status, failed = pair.do_steps(t, h)
+        rec["status"].append(status)
+        if failed:
+            return rec, (t, list(pair.plant.messages))
+    return rec, None
+
+
+def _jacobi(pair, clock, points, reference, fed, before_step):
+    """At each t_k: both doSteps with the inputs set at t_k, then every output of both is read,
+    then every input set for t_k+1 (`points`: t_0 .. t_n). The same transfer follows
+    exitInitializationMode (as in libcosim and Ecos): the plant's outputs at t_0 then reflect
+    the torque set in the exchange."""
+    rec = _new_record()
+    outputs, tau, diagnostics = _jacobi_transfer(pair, fed(points[0]))
+    for k, ((t, h), t_next) in enumerate(zip(clock, points[1:])):
+        _record(rec, t, np.asarray(reference(t), float), outputs, tau, diagnostics)
+        if before_step is not None:
+            before_step(k, pair.controller, pair.plant)
+        status, failed = pair.do_steps(t, h)
+        rec["status"].append(status)
+        if failed:
+            return rec, (t, list(pair.plant.messages))
+        outputs, tau, diagnostics = _jacobi_transfer(pair, fed(t_next))
+    return rec, None
+
+
+def _jacobi_transfer(pair, r):
+    """Read every output of both (plant outputs, torque, diagnostics), then set every input
+    (the controller's from the plant's outputs and r, the plant's torque)."""
+    outputs, tau, diagnostics = pair.plant_outputs(), pair.torque(), pair.diagnostics()
+    pair.feed_controller(outputs, r)
+    pair.feed_plant(tau)
+    return outputs, tau, diagnostics
+
+
+def _arrays(rec):
+    """The record as arrays, the diagnostics split by name."""
+    out = {k: np.asarray(v) for k, v in rec.items()}
+    d = out.pop("diag").reshape(-1, 19)
+    out["x"], out["y_pred"] = d[:, :6], d[:, 6:12]
+    out["lambda"], out["gamma"], out["gamma_min"], out["prediction_error"] = d[:, 12], d[:, 13], d[:, 14], d[:, 15]
+    out["tracking_error"] = d[:, 16]
+    out["tau_recorded"] = d[:, 17:19]   # at t_k: the torque the controller recorded for [t_k-1, t_k)
+    mr = out.pop("mode_rank").reshape(-1, 3)
+    out["mode"], out["rank"], out["alarm"] = mr[:, 0], mr[:, 1], mr[:, 2]
+    return out
 
 
 def write_csv(path, run):
