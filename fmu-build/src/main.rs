@@ -6,7 +6,8 @@
 //!    `modelDescription/` (`--update` rewrites the copy instead);
 //! 3. writes the C header of the exported functions with cbindgen;
 //! 4. zips `target/fmu/<modelIdentifier>.fmu`: modelDescription.xml,
-//!    binaries/linux64/<modelIdentifier>.so, documentation/index.html.
+//!    binaries/linux64/<modelIdentifier>.so, documentation/index.html;
+//! 5. packs both FMUs into the SSP of the closed loop, `target/fmu/Planar2RLoop.ssp` ([`ssp`]).
 //!
 //! Usage: `cargo run -p fmu-build [-- --update] [--debug]`
 
@@ -16,6 +17,8 @@ use std::io::Write;
 use fmu_build::{bode, c_header, workspace_root};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
+
+mod ssp;
 
 /// One FMU: its model identifier, the cargo package and the library file it builds.
 struct Fmu {
@@ -123,6 +126,7 @@ fn run() -> Result<(), String> {
     fs::write(out_dir.join("include/mfosc_fmi2_exports.h"), header).map_err(|e| e.to_string())?;
 
     let mut stale = Vec::new();
+    let mut descriptions = Vec::new();
     for f in FMUS {
         let library = target.join(profile).join(f.library);
         let xml = description_of(&library)?;
@@ -141,6 +145,7 @@ fn run() -> Result<(), String> {
         let fmu_path = out_dir.join(format!("{}.fmu", f.identifier));
         zip_fmu(&fmu_path, f, &xml, &binary)?;
         println!("wrote {}", fmu_path.display());
+        descriptions.push(xml);
     }
     if !stale.is_empty() {
         return Err(format!(
@@ -149,6 +154,9 @@ fn run() -> Result<(), String> {
             stale.join(", ")
         ));
     }
+    // FMUS lists the controller, then the plant.
+    let ssp = ssp::write(&out_dir, &descriptions[0], &descriptions[1])?;
+    println!("wrote {}", ssp.display());
     Ok(())
 }
 
