@@ -1,7 +1,7 @@
-//! Benchmark of the controller's whole per-sample step in control (issue 4's workspace rule:
-//! the cost a master pays per sample): `Controller::sample` plus `Controller::commit`, i.e.
-//! the maps, the law's synthesis, the weight states, the window update (2.32) and the predictor
-//! refresh, for every law, with the FMU's default parameters.
+//! Benchmark of the controller's whole per-sample step in control, the cost a master pays per
+//! sample (docs/results.md, "Per-sample cost of the controller"): `Controller::sample` plus
+//! `Controller::commit`, i.e. the maps, the law's synthesis, the weight states, the window
+//! update (2.32) and the predictor refresh, for every law, with the FMU's default parameters.
 //!
 //! * `control/<law>_<dt>`: one sample in control on the synthetic 2R arm
 //!   (`identification::synthetic::Arm2R`, the plant FMU's nominal arm without friction),

@@ -1,4 +1,4 @@
-//! Benchmarks of the identification engine (issue 3, item 6).
+//! Benchmarks of the identification engine (docs/results.md, "Identification").
 //!
 //! * `from_scratch/<data>_n<n>_i<i>_j<j>/<method>`: the predictor from a full window; the
 //!   Gram-based methods include the Gram build by the Hankel recursion (2.26), as in the

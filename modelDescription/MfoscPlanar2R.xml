@@ -157,7 +157,7 @@
       <Real/>
     </ScalarVariable>
     <!-- index 20 -->
-    <ScalarVariable name="mode" valueReference="19" description="0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU failed or refused the last step (fmi2Error, logged; tau_opt is 0)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="mode" valueReference="19" description="0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU refused the last step or the initialization (fmi2Error, logged; tau_opt stays the torque published before) or failed (error state; tau_opt is 0)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
     <!-- index 21 -->
@@ -173,27 +173,27 @@
       <Integer/>
     </ScalarVariable>
     <!-- index 24 -->
-    <ScalarVariable name="y_pred[1]" valueReference="23" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="y_pred[1]" valueReference="23" description="One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one" causality="output" variability="discrete" initial="calculated">
       <Real/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="y_pred[2]" valueReference="24" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="y_pred[2]" valueReference="24" description="One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one" causality="output" variability="discrete" initial="calculated">
       <Real/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="y_pred[3]" valueReference="25" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="y_pred[3]" valueReference="25" description="One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one" causality="output" variability="discrete" initial="calculated">
       <Real/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="y_pred[4]" valueReference="26" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="y_pred[4]" valueReference="26" description="One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one" causality="output" variability="discrete" initial="calculated">
       <Real/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="y_pred[5]" valueReference="27" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="y_pred[5]" valueReference="27" description="One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one" causality="output" variability="discrete" initial="calculated">
       <Real/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="y_pred[6]" valueReference="28" description="One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="y_pred[6]" valueReference="28" description="One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one" causality="output" variability="discrete" initial="calculated">
       <Real/>
     </ScalarVariable>
     <!-- index 30 -->
@@ -241,7 +241,7 @@
       <Integer start="10" min="1" max="100"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="window" valueReference="40" description="Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (README)" causality="parameter" variability="fixed">
+    <ScalarVariable name="window" valueReference="40" description="Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (docs/results.md, The window length)" causality="parameter" variability="fixed">
       <Integer start="200" min="1" max="100000"/>
     </ScalarVariable>
     <!-- index 42 -->
@@ -373,7 +373,7 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="alarm" valueReference="73" description="Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU failed or refused the last step (0: none)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="alarm" valueReference="73" description="Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU refused the last step or the initialization, or failed (0: none)" causality="output" variability="discrete" initial="calculated">
       <Integer/>
     </ScalarVariable>
     <!-- index 75 -->

@@ -10,6 +10,7 @@
 //! - one-sample delay: [`Controller::advance_delayed`] commits tau_k, computed one sample
 //!   earlier, with y_k, then computes tau_k+1 at the y_k+1 predicted from y_k and tau_k.
 
+use std::borrow::Cow;
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::interaction::{ForceLoop, ReferenceOffset};
@@ -112,7 +113,6 @@ pub struct ControllerConfig {
     /// The `alarm` output flags a tracking error |x_r - x| above this (m).
     pub alarm_error: f64,
     /// When the torque is computed.
-    #[serde(default)]
     pub sampling: Sampling,
 }
 
@@ -120,7 +120,7 @@ pub struct ControllerConfig {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
     #[error("parameter {name} = {value} must be {requirement}")]
-    Invalid { name: &'static str, value: String, requirement: &'static str },
+    Invalid { name: &'static str, value: String, requirement: Cow<'static, str> },
     #[error("parameter law = {0} is not one of hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6")]
     UnknownLaw(i32),
     #[error("parameter predictor_method = {0} is not one of pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4")]
@@ -131,17 +131,18 @@ pub enum ConfigError {
     Identification(String),
 }
 
-fn require(ok: bool, name: &'static str, value: impl ToString, requirement: &'static str) -> Result<(), ConfigError> {
+fn require(ok: bool, name: &'static str, value: impl ToString, requirement: impl Into<Cow<'static, str>>) -> Result<(), ConfigError> {
     if ok {
         Ok(())
     } else {
-        Err(ConfigError::Invalid { name, value: value.to_string(), requirement })
+        Err(ConfigError::Invalid { name, value: value.to_string(), requirement: requirement.into() })
     }
 }
 
-/// The most a controller may allocate (bytes, [`ControllerConfig::memory_estimate`]): an FMU
-/// inside a host's process should not claim more than a gigabyte.
-pub const MEMORY_BUDGET: u64 = 1 << 30;
+/// The most a controller may allocate (bytes, [`ControllerConfig::memory_estimate`]): the
+/// identifier's budget, which the law's horizon matrices share (an FMU inside a host's
+/// process should not claim more than a gigabyte).
+pub const MEMORY_BUDGET: u64 = crate::identification::MEMORY_BUDGET;
 
 impl ControllerConfig {
     /// An upper estimate of what the controller allocates (bytes): the identifier's (its
@@ -149,9 +150,9 @@ impl ControllerConfig {
     /// against the allocator in tests/memory_budget.rs).
     pub fn memory_estimate(&self) -> u64 {
         let (n, l, i) = (2u64, 2u64, self.horizon as u64);
-        let horizon = 3 * l * i + 4 * n * i;
-        let law = 16 * horizon * horizon;
-        self.identification.memory_estimate() + 8 * law + (1 << 20)
+        let horizon = (3 * l + 4 * n).saturating_mul(i);
+        let law = horizon.saturating_mul(horizon).saturating_mul(16);
+        self.identification.memory_estimate().saturating_add(law.saturating_mul(8)).saturating_add(1 << 20)
     }
 
     /// The size-like parameters within their bounds and the allocation they imply within
@@ -159,19 +160,19 @@ impl ControllerConfig {
     fn validate_sizes(&self) -> Result<(), ConfigError> {
         use crate::variables::{MAX_HORIZON, MAX_PERIOD, MAX_WINDOW};
         let bounded = |v: usize, max: i32| v <= max as usize;
-        require(self.horizon >= 1 && bounded(self.horizon, MAX_HORIZON), "horizon", self.horizon, "in 1..=100")?;
-        require(self.window >= 1 && bounded(self.window, MAX_WINDOW), "window", self.window, "in 1..=100000")?;
+        require(self.horizon >= 1 && bounded(self.horizon, MAX_HORIZON), "horizon", self.horizon, format!("in 1..={MAX_HORIZON}"))?;
+        require(self.window >= 1 && bounded(self.window, MAX_WINDOW), "window", self.window, format!("in 1..={MAX_WINDOW}"))?;
         require(
             self.predictor_period >= 1 && bounded(self.predictor_period, MAX_PERIOD),
             "predictor_period",
             self.predictor_period,
-            "in 1..=10000000",
+            format!("in 1..={MAX_PERIOD}"),
         )?;
         require(
             bounded(self.identification.rebuild_period, MAX_PERIOD),
             "gram_rebuild_period",
             self.identification.rebuild_period,
-            "in 0..=10000000",
+            format!("in 0..={MAX_PERIOD}"),
         )?;
         let bytes = self.memory_estimate();
         if bytes > MEMORY_BUDGET {
@@ -184,8 +185,12 @@ impl ControllerConfig {
                     self.identification.method.name(),
                     bytes >> 20
                 ),
-                requirement: "within the controller's memory budget of 1024 MB (a shorter window, a smaller horizon, \
-                              or a Gram-matrix solver: cholesky_svd, rank_deficient_cholesky)",
+                requirement: format!(
+                    "within the controller's memory budget of {} MB (a shorter window, a smaller horizon, \
+                     or a Gram-matrix solver: cholesky_svd, rank_deficient_cholesky)",
+                    MEMORY_BUDGET >> 20
+                )
+                .into(),
             });
         }
         Ok(())
@@ -193,15 +198,17 @@ impl ControllerConfig {
 
     /// Check every parameter against what the controller needs; the message names it.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        // The identifier's sizes first: a forged state could carry any, and everything else is
+        // sized from them.
+        let id = &self.identification;
+        if (id.joints, id.horizon, id.window) != (2, self.horizon, self.window) {
+            return Err(ConfigError::Identification("sizes disagree with horizon and window".into()));
+        }
         self.validate_sizes()?;
         for (k, &l) in self.link_length.iter().enumerate() {
             require(l > 0.0 && l.is_finite(), ["link_length[1]", "link_length[2]"][k], l, "> 0")?;
         }
         require(self.sample_time > 0.0 && self.sample_time.is_finite(), "sample_time", self.sample_time, "> 0")?;
-        let id = &self.identification;
-        if (id.joints, id.horizon, id.window) != (2, self.horizon, self.window) {
-            return Err(ConfigError::Identification("sizes disagree with horizon and window".into()));
-        }
         require(
             id.rank_tolerance > 0.0 && id.rank_tolerance < 1.0,
             "rank_tolerance",
@@ -242,7 +249,7 @@ impl ControllerConfig {
         require(self.d_max > 0.0, "d_max", self.d_max, "> 0")?;
         for (name, w) in [("w1_position", &self.weights.w1_position), ("w2", &self.weights.w2)] {
             let ChannelWeight::FirstOrder { gain, zero, pole } = *w else {
-                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a first-order weight" });
+                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a first-order weight".into() });
             };
             // Tustin maps s = -pole to z = (2 - pole dt)/(2 + pole dt): a pole or zero at or
             // beyond the Nyquist rate folds onto z <= 0.
@@ -257,16 +264,16 @@ impl ControllerConfig {
         }
         for (name, w) in [("w1_velocity_gain", &self.weights.w1_velocity), ("w1_acceleration_gain", &self.weights.w1_acceleration)] {
             let ChannelWeight::Constant { gain } = *w else {
-                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a constant weight" });
+                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a constant weight".into() });
             };
             require(gain > 0.0, name, gain, "> 0")?;
         }
         self.weights
             .build(2, self.sample_time, self.horizon)
-            .map_err(|e| ConfigError::Invalid { name: "w1_position, w2", value: e.to_string(), requirement: "valid weights" })?;
+            .map_err(|e| ConfigError::Invalid { name: "w1_position, w2", value: e.to_string(), requirement: "valid weights".into() })?;
         self.uncertainty
             .build(2, self.sample_time, self.horizon)
-            .map_err(|e| ConfigError::Invalid { name: "w3, w4", value: e.to_string(), requirement: "valid weights" })?;
+            .map_err(|e| ConfigError::Invalid { name: "w3, w4", value: e.to_string(), requirement: "valid weights".into() })?;
         require(self.force_scale > 0.0 && self.force_scale.is_finite(), "force_scale", self.force_scale, "> 0")?;
         require(self.reference_scale > 0.0 && self.reference_scale.is_finite(), "reference_scale", self.reference_scale, "> 0")?;
         require(
@@ -286,7 +293,7 @@ impl ControllerConfig {
                 name: "bias_removal",
                 value: "true".into(),
                 requirement: "false with law = impedance: impedance control cannot be combined with bias removal \
-                              (thesis Section 5.1: the joint torques are mainly gravity, the arm would lose its stiffness and collapse)",
+                              (thesis Section 5.1: the joint torques are mainly gravity, the arm would lose its stiffness and collapse)".into(),
             });
         }
         if self.bias_removal && matches!(self.law, Law::Robust | Law::Hybrid) {
@@ -294,7 +301,7 @@ impl ControllerConfig {
                 name: "bias_removal",
                 value: "true".into(),
                 requirement: "false with law = robust or hybrid: the known torque offset tau_g - tau of bias removal (5.1) \
-                              exists in the hinf and h2 laws only (use law = bias_removal, Proposition 5.1 on hinf)",
+                              exists in the hinf and h2 laws only (use law = bias_removal, Proposition 5.1 on hinf)".into(),
             });
         }
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
@@ -373,7 +380,6 @@ pub struct SampleOutput {
     /// What the force loop added to the reference the law tracks (control mode only).
     pub reference_offset: ReferenceOffset,
     /// `y_pred` holds a prediction (a predictor existed for this sample).
-    #[serde(default)]
     pub has_prediction: bool,
 }
 
@@ -584,7 +590,7 @@ impl Controller {
 
     /// Whether the predictor may be refreshed at time t: during the PRBS, and after the
     /// excitation phase; not while settling, so that the first predictor comes from the
-    /// PRBS data (a window of calm data predicts badly; reading notes, item 6).
+    /// PRBS data (a window of calm data predicts badly; docs/design.md, "Excitation").
     fn refresh_allowed(&self, t: f64) -> bool {
         t < self.config.excitation.prbs_end || t >= self.config.excitation_time
     }
@@ -832,7 +838,7 @@ impl Controller {
         Self::check_inputs(inputs)?;
         self.diagnose(inputs, self.last_prediction, out);
         let tau_under_sensor = self.last_tau.unwrap_or([0.0; 2]);
-        let has_past = self.torque_sample(inputs, inputs.y, tau_under_sensor, out)?;
+        let has_past = self.torque_sample(inputs, tau_under_sensor, out)?;
         out.y_pred = [0.0; 6];
         out.has_prediction = false;
         if let (true, Some(p)) = (has_past, self.identifier.predictor()) {
@@ -867,37 +873,27 @@ impl Controller {
             _ => false,
         };
         if !predicted {
-            for c in 0..2 {
-                let (q, qd, qdd) = (inputs.y[c], inputs.y[2 + c], inputs.y[4 + c]);
-                y_next[c] = q + dt * qd + 0.5 * dt * dt * qdd;
-                y_next[2 + c] = qd + dt * qdd;
-                y_next[4 + c] = qdd;
-            }
+            taylor_shift(inputs.y, dt, &mut y_next);
         }
-        let (y_law, y_hold) = (y_next, y_next);
         let mut r_law = [0.0; 6];
         r_law.copy_from_slice(inputs.r);
         if self.config.reference_preview == ReferencePreview::Extrapolate {
             // r(t_k+1) from [x_r; xdot_r; xddot_r] at t_k, as the preview extrapolates it
-            for a in 0..2 {
-                let (x, xd, xdd) = (inputs.r[a], inputs.r[2 + a], inputs.r[4 + a]);
-                r_law[a] = x + dt * xd + 0.5 * dt * dt * xdd;
-                r_law[2 + a] = xd + dt * xdd;
-            }
+            taylor_shift(inputs.r, dt, &mut r_law);
         }
-        let view = Inputs { r: &r_law, y: &y_law, tau_g: inputs.tau_g, f: inputs.f };
-        self.torque_sample(&view, &y_hold, tau_under_sensor, out)?;
-        out.y_pred = if predicted { y_law } else { [0.0; 6] };
+        let view = Inputs { r: &r_law, y: &y_next, tau_g: inputs.tau_g, f: inputs.f };
+        self.torque_sample(&view, tau_under_sensor, out)?;
+        out.y_pred = if predicted { y_next } else { [0.0; 6] };
         out.has_prediction = predicted;
         Ok(report)
     }
 
-    /// The torque of the current sample from `law` (the y and r the law and the excitation
-    /// see) with the joint hold at `hold_y`; `tau_under_sensor` is the torque applied while
+    /// The torque of the current sample from `law` (the y and r the law and the excitation's
+    /// joint hold see); `tau_under_sensor` is the torque applied while
     /// `law.tau_g` was measured (bias removal). Sets mode, tau, saturation, lambda, gamma,
     /// reference_offset, rank and alarm (which reads `out.tracking_error`). Returns whether
     /// the past vector w_p of this sample exists.
-    fn torque_sample(&mut self, law: &Inputs, hold_y: &[f64], tau_under_sensor: [f64; 2], out: &mut SampleOutput) -> Result<bool, SampleError> {
+    fn torque_sample(&mut self, law: &Inputs, tau_under_sensor: [f64; 2], out: &mut SampleOutput) -> Result<bool, SampleError> {
         let has_past = self.fill_past(law.y).map_err(|e| SampleError::Identification(e.to_string()))?;
         out.mode = MODE_EXCITATION;
         out.gamma = 0.0;
@@ -923,7 +919,7 @@ impl Controller {
             // The excitation torque, also after excitation_time until a control law exists (the
             // PRBS is off by then and the settle gains hold the arm at rest), and the fallback
             // when the law fails at a sample.
-            self.excitation.torque(self.time(), hold_y, &mut tau);
+            self.excitation.torque(self.time(), law.y, &mut tau);
         }
         out.saturated = false;
         for (t, max) in tau.iter_mut().zip(self.config.tau_max) {
@@ -972,8 +968,11 @@ impl Controller {
             advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
             self.x_w1.copy_from_slice(&sc.x_w1_next);
             self.reference_offset = out.reference_offset;
-            if let Some(f) = sc.failure.take() {
-                report.events.push(Event::SynthesisFailed(f));
+            // The committed sample decides (with direct feedthrough a sample may have been
+            // recomputed since the one the master read): its mode, with the last message.
+            let failure = sc.failure.take();
+            if out.mode == MODE_FALLBACK {
+                report.events.push(Event::SynthesisFailed(failure.unwrap_or_else(|| "the law failed at this sample".into())));
             }
             if !self.in_control {
                 self.in_control = true;
@@ -989,7 +988,7 @@ impl Controller {
             self.alarm = out.alarm;
         }
         // x_w2 <- A2 x_w2 + B2 u (6.2), from the first sample on (bumpless switch): u is the
-        // torque applied, plus alpha J^T f for the interaction laws (the notes on (4.52), (4.68));
+        // torque applied, plus alpha J^T f for the interaction laws (docs/thesis-errata.md, (4.52), (4.68));
         // with bias removal the joint-torque sensor reading tau_g (5.7).
         {
             let bias = self.bias_removal();
@@ -1054,5 +1053,17 @@ impl Controller {
     /// Whether the law has taken over from the excitation.
     pub fn in_control(&self) -> bool {
         self.in_control
+    }
+}
+
+/// `[p; v; a]` (three blocks of `x.len() / 3`) shifted by `dt` at constant acceleration:
+/// `p + dt v + dt^2 a / 2`, `v + dt a`, `a`.
+fn taylor_shift(x: &[f64], dt: f64, out: &mut [f64]) {
+    let m = x.len() / 3;
+    for c in 0..m {
+        let (p, v, a) = (x[c], x[m + c], x[2 * m + c]);
+        out[c] = p + dt * v + 0.5 * dt * dt * a;
+        out[m + c] = v + dt * a;
+        out[2 * m + c] = a;
     }
 }

@@ -1,6 +1,5 @@
 //! The excitation phase: a seeded, persistently exciting torque that lets the controller
-//! identify the arm before it controls it (thesis 2.2 and 6.1; reading notes, working
-//! formulation item 6).
+//! identify the arm before it controls it (thesis 2.2 and 6.1; docs/design.md, "Excitation").
 //!
 //! The torque at sample k (time t = k dt since the start) is
 //!

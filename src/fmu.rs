@@ -5,9 +5,12 @@
 //! from t_k commits the torque published at t_k and publishes the one for t_k+1, computed from
 //! the inputs at t_k; the outputs change only in fmi2DoStep, so every master applies the same
 //! torques. With `direct_feedthrough` the torque at a communication point is computed from the
-//! inputs set at that point, on demand, and fmi2DoStep commits the torque last published (the
-//! one the master could read), recomputing it only if none was computed since the last step.
-//! Either way the torque recorded as applied (`tau_recorded`) is the one the master read. A
+//! inputs set at that point, on demand, and fmi2DoStep commits the torque the master read
+//! first since the last step (computed for the inputs set then if it read none): right for a
+//! Gauss-Seidel master that sets y and then reads, and for a Jacobi master that reads right
+//! after the step, wrong for a master that reads outputs before it sets the inputs and then
+//! reads the torque again (docs/sampling.md). The torque recorded as applied
+//! (`tau_recorded`) is the committed one. A
 //! communication step of m sample times runs m samples on inputs held over the internal ones:
 //! a closed loop uses a communication step equal to `sample_time`.
 
@@ -19,7 +22,7 @@ use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::variables::*;
 use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
-use mfosc_fmi2::{Block, Context, Declaration, DefaultExperiment, EnumType, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
+use mfosc_fmi2::{Block, Context, Declaration, DefaultExperiment, EnumType, Failure, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
 use serde::{Deserialize, Serialize};
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -69,7 +72,6 @@ pub struct MfoscPlanar2R {
     /// the one the next doStep commits. A Gauss-Seidel master reads it after setting y; a
     /// Jacobi master reads it right after the step and passes it on, then sets y, and may read
     /// again (Ecos does) a torque it does not apply.
-    #[serde(default)]
     read: Option<SampleOutput>,
 }
 
@@ -94,7 +96,7 @@ fn enum_choice(v: &Values, e: Block) -> Result<i32, ConfigError> {
         return Err(ConfigError::Invalid {
             name: table.get(code.vr).map_or("?", |s| s.decl.name),
             value: format!("{twin} ({}) while {} = {value} ({})", name(twin), table.get(e.vr).map_or("?", |s| s.decl.name), name(value)),
-            requirement: "the same item as its Enumeration, or 0 (set one of the two)",
+            requirement: "the same item as its Enumeration, or 0 (set one of the two)".into(),
         });
     }
     Ok(twin)
@@ -146,7 +148,8 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         identification.min_rank = v.i(MIN_RANK) as usize;
     }
     // The s-domain weights are designed at 10 ms; over the same horizon i a shorter sample
-    // covers a shorter time, and the error weight must grow to keep the loop as stiff (README).
+    // covers a shorter time, and the error weight must grow to keep the loop as stiff
+    // (docs/design.md, "Control"; measured in docs/results.md).
     let w1_scale = if v.b(W1_SAMPLE_TIME_SCALING) { W1_DESIGN_SAMPLE_TIME / sample_time } else { 1.0 };
     let config = ControllerConfig {
         link_length: v.real2(LINK_LENGTH),
@@ -208,6 +211,13 @@ fn inputs(v: &Values) -> Inputs<'_> {
     Inputs { r: v.real(R), y: v.real(Y), tau_g: v.real(TAU_G), f: v.real(F) }
 }
 
+/// A sample for the inputs set in `v`, not committed ([`Controller::sample`]).
+fn sample_now(controller: &mut Controller, v: &Values) -> Result<SampleOutput, ModelError> {
+    let mut out = SampleOutput::default();
+    controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+    Ok(out)
+}
+
 fn publish(v: &mut Values, out: &SampleOutput) {
     v.real_mut(TAU_OPT).copy_from_slice(&out.tau);
     v.set_r(LAMBDA, out.lambda);
@@ -225,8 +235,12 @@ fn publish(v: &mut Values, out: &SampleOutput) {
 
 /// The outputs of an instance that failed or refused a step: mode 3, alarm flag 4, no torque
 /// (a master that drops the status still sees the failure and the arm is not driven on).
-fn publish_failed(v: &mut Values) {
-    v.real_mut(TAU_OPT).fill(0.0);
+fn publish_failed(v: &mut Values, failure: Failure) {
+    // A refused step leaves the torque the master read (the plant keeps applying it, and it is
+    // what the next step commits); a failed instance computes none.
+    if failure == Failure::Failed {
+        v.real_mut(TAU_OPT).fill(0.0);
+    }
     v.set_i(MODE, MODE_FAILED);
     let alarm = v.i(ALARM) | ALARM_FMU_ERROR;
     v.set_i(ALARM, alarm);
@@ -348,8 +362,7 @@ impl Model for MfoscPlanar2R {
 
     fn compute_outputs(&mut self, v: &mut Values, _time: f64, ctx: &Context) -> ModelResult {
         let controller = self.controller(v, ctx)?;
-        let mut out = SampleOutput::default();
-        controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+        let out = sample_now(controller, v)?;
         publish(v, &out);
         self.pending = Some(out);
         Ok(StepStatus::Ok)
@@ -394,24 +407,16 @@ impl Model for MfoscPlanar2R {
                     let read = if s == 0 { self.read.take() } else { None };
                     let out = match read {
                         Some(out) => out,
-                        None => {
-                            let mut out = SampleOutput::default();
-                            controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
-                            out
-                        }
+                        None => sample_now(controller, v)?,
                     };
                     (controller.commit(&inputs(v), &out).map_err(|e| ModelError::error(e.to_string()))?, out)
                 }
                 Sampling::OneSampleDelay => {
+                    // None not after initialization (which publishes the first sample): a
+                    // step after a state restored from another build, say.
                     let published = match self.pending.take() {
                         Some(p) => p,
-                        None => {
-                            // Not after initialization (which publishes the first sample): a
-                            // step after a state restored from another build, say.
-                            let mut p = SampleOutput::default();
-                            controller.sample(&inputs(v), &mut p).map_err(|e| ModelError::error(e.to_string()))?;
-                            p
-                        }
+                        None => sample_now(controller, v)?,
                     };
                     let mut out = SampleOutput::default();
                     let report =
@@ -451,13 +456,13 @@ impl Model for MfoscPlanar2R {
 
     fn outputs_read(&mut self, vrs: &[u32]) {
         let direct = self.controller.as_ref().is_some_and(|c| c.config.sampling == Sampling::DirectFeedthrough);
-        if direct && self.read.is_none() && vrs.iter().any(|vr| (TAU_OPT.vr..TAU_OPT.vr + TAU_OPT.len as u32).contains(vr)) {
+        if direct && self.read.is_none() && vrs.iter().any(|&vr| TAU_OPT.holds(vr)) {
             self.read.clone_from(&self.pending);
         }
     }
 
-    fn publish_failure(&mut self, v: &mut Values) {
-        publish_failed(v);
+    fn publish_failure(&mut self, v: &mut Values, failure: Failure) {
+        publish_failed(v, failure);
     }
 }
 

@@ -1,7 +1,7 @@
 //! The force loop of the interaction laws: an admittance that moves the operational-space
 //! reference the law tracks by the measured contact force.
 //!
-//! Departure from the thesis (chapter 4; README "Interaction"): in Theorems 4.1 and 4.2 the
+//! Departure from the thesis (chapter 4; docs/design.md, "The force loop"): in Theorems 4.1 and 4.2 the
 //! force enters only the torque weight (z_w2 = W2 (tau + M3 f)) and, for impedance, the torque
 //! directly (4.36). The predictor knows nothing of the contact and the position weight is
 //! about 1e4 times the torque weight, so those laws are position control: measured on the plant
@@ -20,7 +20,7 @@
 //! p is discretized implicitly in K (stable for every K dt / B) and explicitly in the force,
 //! so the loop with a wall of stiffness k_w needs k_w dt / B < 1 (and a law fast enough to
 //! track the moved reference: at 10 ms the laws hold contact with a 1e3 N/m wall and lose it
-//! with a 1e4 N/m one, README).
+//! with a 1e4 N/m one, docs/results.md).
 
 use serde::{Deserialize, Serialize};
 

@@ -131,7 +131,8 @@ impl Kinematics for Planar2R {
 pub enum N1Form {
     /// (3.6)/(3.8): F(q)/q_1 in the first column of the position block, q_1 clamped by [`thesis_q1`]; no offset.
     Thesis,
-    /// First-order Taylor form: N1 = [J 0 0; 0 J 0; 0 Jdot J], offset c = [F(q_k) - J q_k; 0; 0] (reading notes).
+    /// First-order Taylor form: N1 = [J 0 0; 0 J 0; 0 Jdot J], offset c = [F(q_k) - J q_k; 0; 0]
+    /// (not in the thesis: docs/design.md, "Control").
     #[default]
     Affine,
 }

@@ -47,7 +47,7 @@ pub const PREDICTOR_PERIOD: Block = Block::scalar(68);
 pub const MIN_RANK: Block = Block::scalar(69);
 pub const RANK_TOLERANCE: Block = Block::scalar(70);
 pub const GRAM_REBUILD_PERIOD: Block = Block::scalar(71);
-// Control (issue 4)
+// Control (thesis chapters 3 and 6; docs/design.md, "Control")
 pub const TRACKING_ERROR: Block = Block::scalar(72);
 pub const ALARM: Block = Block::scalar(73);
 pub const N1_FORM: Block = Block::scalar(74);
@@ -94,7 +94,7 @@ pub const ENUM_TWINS: &[(Block, Block, &EnumType)] = &[
 pub const MAX_HORIZON: i32 = 100;
 /// Largest `window`: 1e5 samples (1000 s at 10 ms); the explicit-data solvers hold
 /// 8 n i x j doubles.
-pub const MAX_WINDOW: i32 = 100_000;
+pub const MAX_WINDOW: i32 = crate::identification::MAX_WINDOW as i32;
 /// Largest `predictor_period` and `gram_rebuild_period` (samples): beyond 1e7 (28 h at 10 ms)
 /// they mean "never".
 pub const MAX_PERIOD: i32 = 10_000_000;
@@ -266,17 +266,17 @@ pub const DECLARATIONS: &[Declaration] = &[
     input("f", F, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f"),
     out("tau_opt", TAU_OPT, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)"),
     out("lambda", LAMBDA, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
-    int_out("mode", MODE, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU failed or refused the last step (fmi2Error, logged; tau_opt is 0)"),
+    int_out("mode", MODE, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU refused the last step or the initialization (fmi2Error, logged; tau_opt stays the torque published before) or failed (error state; tau_opt is 0)"),
     out("gamma", GAMMA, "", "H-infinity bound used at this sample (0 in excitation)"),
     out("gamma_min", GAMMA_MIN, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
     int_out("rank", RANK, "Numerical rank of the identification data (0 until the window is full)"),
-    out("y_pred", Y_PRED, "", "One-step-ahead prediction of y (eq 2.14) (0 until a predictor exists)"),
+    out("y_pred", Y_PRED, "", "One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one"),
     out("x", X, "", "Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)"),
     out("prediction_error", PREDICTION_ERROR, "", "Norm of the last y minus the prediction made for it (0 until a predictor exists)"),
     par("link_length", LINK_LENGTH, &[1.0], Some(0.0), "m", "Link lengths of the planar 2R kinematics (6.8)"),
     par("sample_time", SAMPLE_TIME, &[0.01], Some(0.0), "s", "Controller sample time; communication steps must be whole multiples of it"),
     int_par("horizon", HORIZON, &[10], 1, Some(MAX_HORIZON), "Prediction horizon i (block rows of the Hankel matrices)"),
-    int_par("window", WINDOW, &[200], 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (README)"),
+    int_par("window", WINDOW, &[200], 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (docs/results.md, The window length)"),
     par("excitation_time", EXCITATION_TIME, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
     par("excitation_amplitude", EXCITATION_AMPLITUDE, &[8.0, 3.0], Some(0.0), "N.m", "PRBS amplitude per joint"),
     int_par("excitation_seed", EXCITATION_SEED, &[1], 0, None, "Seed of the PRBS"),
@@ -322,7 +322,7 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("rank_tolerance", RANK_TOLERANCE, &[1e-7], Some(0.0), "", "Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count"),
     int_par("gram_rebuild_period", GRAM_REBUILD_PERIOD, &[1000], 0, Some(MAX_PERIOD), "Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update"),
     out("tracking_error", TRACKING_ERROR, "m", "Distance |x_r - x| between the reference position and the end-effector position computed from y"),
-    int_out("alarm", ALARM, "Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU failed or refused the last step (0: none)"),
+    int_out("alarm", ALARM, "Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU refused the last step or the initialization, or failed (0: none)"),
     Declaration {
         name: "n1_form",
         block: N1_FORM,

@@ -87,8 +87,9 @@ fn measure(horizon: i32, window: i32, method: i32) -> (usize, u64) {
 #[test]
 fn the_memory_estimate_bounds_what_a_controller_allocates() {
     // (horizon, window, predictor_method): the default, longer horizons and windows, and the
-    // explicit-data solvers (pseudo_inverse = 1, qr_svd = 2), whose workspaces grow with the window.
-    for (i, j, method) in [(10, 200, 4), (30, 400, 4), (10, 200, 3), (10, 300, 1), (20, 300, 2), (40, 100, 4)] {
+    // explicit-data solvers (pseudo_inverse = 1, qr_svd = 2), whose workspaces grow with the window,
+    // and the longest windows, where the window itself dominates.
+    for (i, j, method) in [(10, 200, 4), (30, 400, 4), (10, 200, 3), (10, 300, 1), (20, 300, 2), (40, 100, 4), (1, 100_000, 4), (1, 100_000, 3), (2, 50_000, 4)] {
         let (peak, estimate) = measure(i, j, method);
         assert!(
             (peak as u64) <= estimate,

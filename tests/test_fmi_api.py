@@ -1908,3 +1908,56 @@ def test_fmpy_fmu2slave_drives_both_fmus(libs):
             fmu.terminate()
         finally:
             fmu.fmi2FreeInstance(fmu.component)  # keep the library loaded (freeInstance would unload it)
+
+
+# ---------------------------------------------------------------------------------------------
+# A failure shows in the outputs, for masters that drop statuses (Ecos: docs/masters.md)
+# ---------------------------------------------------------------------------------------------
+
+def failure_outputs(inst):
+    s, mode_alarm = inst.get_integer(inst.vrs("mode", "alarm"))
+    assert s == OK
+    s, tau = inst.get_real(inst.vrs("tau_opt[1]", "tau_opt[2]"))
+    assert s == OK
+    return mode_alarm, tau
+
+
+def test_a_refused_step_shows_in_the_outputs_until_the_next_step(ctl, new):
+    """A refused step did not happen: mode and alarm say so, the torque stays the one published
+    (what the plant keeps applying, and what the next step commits)."""
+    inst = initialized(new, ctl)
+    assert inst.do_step(0.0, 0.01) == OK
+    _, before = failure_outputs(inst)
+    expect_error(inst, lambda: inst.do_step(5.0, 0.01), "is not where the last step ended")
+    (mode, alarm), tau = failure_outputs(inst)
+    assert mode == 3 and alarm & 4 and tau == before != [0.0, 0.0], (mode, alarm, tau, before)
+    assert inst.do_step(0.01, 0.01) == OK
+    (mode, alarm), tau = failure_outputs(inst)
+    assert mode == 0 and not alarm & 4 and tau != [0.0, 0.0], (mode, alarm, tau)
+    s, recorded = inst.get_real(inst.vrs("tau_recorded[1]", "tau_recorded[2]"))
+    assert s == OK and recorded == before, "the step after the refused one commits the torque published before it"
+
+
+def test_a_refused_initialization_shows_in_the_outputs(ctl, new):
+    """fmi2ExitInitializationMode refused (an impossible parameter): the instance stays in
+    initialization mode and mode/alarm show the refusal."""
+    inst = new(ctl)
+    assert inst.setup() == OK and inst.enter_init() == OK
+    # each within its own range, together impossible (the PRBS would run for a negative time)
+    assert inst.set_real(inst.vrs("settle_time", "excitation_time"), [5.0, 1.0]) == OK
+    expect_error(inst, inst.exit_init, "excitation_time")
+    # The getter still refuses to compute outputs from these parameters (fmi2Error), and
+    # delivers the values held: the refusal.
+    s, (mode, alarm) = inst.get_integer(inst.vrs("mode", "alarm"))
+    assert s == ERROR and mode == 3 and alarm & 4, (s, mode, alarm)
+
+
+def test_the_error_state_shows_in_the_outputs(ctl, new):
+    inst = initialized(new, ctl)
+    assert inst.do_step(0.0, 0.01) == OK
+    # Inputs that overflow the operational state: the step fails, the instance is in error.
+    assert inst.set_real(inst.vrs("y[3]", "y[4]"), [1e308, 1e308]) == OK
+    expect_error(inst, lambda: inst.do_step(0.01, 0.01), "is not finite")
+    (mode, alarm), tau = failure_outputs(inst)
+    assert mode == 3 and alarm & 4 and tau == [0.0, 0.0], (mode, alarm, tau)
+    expect_error(inst, lambda: inst.do_step(0.01, 0.01), "fmi2DoStep may not be called in state error")

@@ -4,7 +4,7 @@
   in every case; each case in a child process with a 5 s limit). A failing case is shrunk and
   its minimal reproducer printed in the assertion message. FUZZ_SEED and FUZZ_CASES change the
   run; the long run is `scripts/fuzz.py --cases 4000`.
-- One regression test per defect the fuzzer found in the issue, each run in a child process (a
+- One regression test per defect the fuzzer found, each run in a child process (a
   crash or a hang fails the test instead of killing the suite). Each asserts the documented
   refusal: fmi2Error with a logged message that names the reason, the process alive, and the
   instance still usable (after fmi2Reset where the call put it in the error state).
@@ -53,7 +53,7 @@ def test_short_fuzz_run(fmus, primary):
 
 
 # ---------------------------------------------------------------------------------------------
-# Regression tests: the reproducers of the issue
+# Regression tests: the reproducers of the defects the fuzzer found
 # ---------------------------------------------------------------------------------------------
 
 HELPERS = '''
@@ -248,6 +248,31 @@ def test_forged_state_with_a_huge_horizon_is_refused(fmus, value):
         p0, p3 = varint_after(b, anchor, 0), varint_after(b, anchor, 3)
         r = {{"found": p0 is not None and p3 is not None}}
         bad = fix_checksum(forge_varint(forge_varint(b, p3, {value}, fix=False), p0, {value}, fix=False))
+        s2 = fmi2FMUstate()
+        r["call"] = lib.fmi2DeSerializeFMUstate(c.c, create_string_buffer(bad, len(bad)), len(bad), byref(s2))
+        r["errors"] = errors(c)
+        if r["call"] == OK:
+            r["set_state"] = lib.fmi2SetFMUstate(c.c, s2)
+        r["next"] = lib.fmi2DoStep(c.c, t, 0.01, 0)
+        print(json.dumps(r))
+    """, timeout=fz.DEFAULT_TIMEOUT, extra=FORGE)
+    assert r["found"], "the forge did not find the configuration in the serialized state"
+    assert_refused(r, "fmi2DeSerializeFMUstate", calls=("call",))
+    assert r["next"] == fz.OK, r
+
+
+@pytest.mark.parametrize("value", [2**59, 2**40, 3, 0])
+def test_forged_state_with_other_joint_counts_is_refused(fmus, value):
+    """A serialized controller state with the identifier's joint count forged and its checksum
+    recomputed: 2^59 wrapped the identifier's sizes to 0 and aborted the host in the solver's
+    workspace. Refused with a message, the instance still usable."""
+    r = in_child(f"""
+        lib = load(CTL); c = instantiate(lib, "c")
+        s, b, t = small_state(lib, c, {{"horizon": 2, "window": 10, "min_rank": 1}})
+        anchor = struct.pack("<3d", 1.0, 1.0, 0.01)   # link_length[1..2], sample_time, then horizon, window, joints
+        p2 = varint_after(b, anchor, 2)
+        r = {{"found": p2 is not None}}
+        bad = fix_checksum(forge_varint(b, p2, {value}, fix=False))
         s2 = fmi2FMUstate()
         r["call"] = lib.fmi2DeSerializeFMUstate(c.c, create_string_buffer(bad, len(bad)), len(bad), byref(s2))
         r["errors"] = errors(c)

@@ -94,8 +94,7 @@ fn real_str(x: f64) -> String {
 /// (empty: none).
 fn output_dependencies(info: &ModelInfo, table: &VariableTable, i: usize) -> String {
     let vr = table.scalars[i - 1].vr;
-    let contains = |b: &Block| (b.vr..b.vr + b.len as u32).contains(&vr);
-    let Some((_, inputs)) = info.feedthrough.iter().find(|(out, _)| contains(out)) else {
+    let Some((_, inputs)) = info.feedthrough.iter().find(|(out, _)| out.holds(vr)) else {
         return String::new();
     };
     let mut indices: Vec<usize> = inputs

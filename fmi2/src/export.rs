@@ -71,6 +71,18 @@ unsafe fn with_handle<M: Model>(
     states: &[State],
     f: impl FnOnce(&mut Handle<M>) -> Result<LogStatus, CallError>,
 ) -> fmi2Status {
+    unsafe { with_handle_showing::<M>(c, function, states, false, f) }
+}
+
+/// [`with_handle`]; `shows_refusal`: a call refused by the state check shows in the outputs
+/// ([`Instance::show_refusal`]: fmi2DoStep, fmi2ExitInitializationMode).
+unsafe fn with_handle_showing<M: Model>(
+    c: fmi2Component,
+    function: &'static str,
+    states: &[State],
+    shows_refusal: bool,
+    f: impl FnOnce(&mut Handle<M>) -> Result<LogStatus, CallError>,
+) -> fmi2Status {
     if c.is_null() {
         return ERROR;
     }
@@ -81,13 +93,16 @@ unsafe fn with_handle<M: Model>(
     if handle.magic != instance_magic::<M>() {
         return ERROR;
     }
-    let inst = &handle.instance;
+    let inst = &mut handle.instance;
     if !states.contains(&inst.state) {
         inst.log_error(&format!(
             "{function} may not be called in state {} (allowed in: {})",
             inst.state.name(),
             states.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")
         ));
+        if shows_refusal && !matches!(inst.state, State::Error | State::Fatal) {
+            let _ = catch_unwind(AssertUnwindSafe(|| inst.show_refusal()));
+        }
         return ERROR;
     }
     match catch_unwind(AssertUnwindSafe(|| f(&mut *handle))) {
@@ -267,7 +282,9 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
 }
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, |inst| Ok(inst.exit_initialization())) }
+    unsafe {
+        with_handle_showing::<M>(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, true, |h| Ok(h.instance.exit_initialization()))
+    }
 }
 
 pub unsafe fn terminate<M: Model>(c: fmi2Component) -> fmi2Status {
@@ -376,7 +393,11 @@ pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReferen
 
 /// Resolve an fmi2FMUstate to one of this instance's state handles, or explain why it is not
 /// one (without reading it).
-fn state_handle<'a, M: Model>(h: &Handle<M>, s: fmi2FMUstate, function: &str) -> Result<&'a mut StateHandle<M>, CallError> {
+///
+/// # Safety
+/// The returned reference aliases a box that `h` owns: the caller must not use it after that
+/// state is freed (fmi2FreeFMUstate, fmi2FreeInstance), nor hold two at once for one state.
+unsafe fn state_handle<'a, M: Model>(h: &Handle<M>, s: fmi2FMUstate, function: &str) -> Result<&'a mut StateHandle<M>, CallError> {
     if s.is_null() {
         return Err(CallError::Invalid(format!("{function}: FMUstate is NULL")));
     }
@@ -522,7 +543,7 @@ pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component) -> fmi2Sta
 }
 
 pub unsafe fn do_step<M: Model>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2DoStep", allowed::STEP, |inst| inst.do_step(t, h)) }
+    unsafe { with_handle_showing::<M>(c, "fmi2DoStep", allowed::STEP, true, |handle| handle.instance.do_step(t, h)) }
 }
 
 pub unsafe fn get_status<M: Model>(c: fmi2Component, _kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {

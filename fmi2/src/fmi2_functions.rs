@@ -233,20 +233,29 @@ pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, s: fmi2StatusKind
 /// in an FMU always matches its binary.
 #[no_mangle]
 pub extern "C" fn mfosc_model_description() -> *const c_char {
-    static XML: std::sync::OnceLock<std::ffi::CString> = std::sync::OnceLock::new();
-    XML.get_or_init(|| {
-        let xml = <M as mfosc_fmi2::Model>::description_xml();
-        std::ffi::CString::new(xml).expect("the model description has no NUL")
-    })
-    .as_ptr()
+    let mut xml = MODEL_DESCRIPTION.lock().unwrap_or_else(|e| e.into_inner());
+    if xml.is_none() {
+        // A NUL inside the XML cannot happen (the generator escapes text); it would read as
+        // no description (NULL) rather than unwind across the C boundary.
+        *xml = std::ffi::CString::new(<M as mfosc_fmi2::Model>::description_xml()).ok();
+    }
+    xml.as_ref().map_or(std::ptr::null(), |x| x.as_ptr())
 }
 
+/// The text behind [`mfosc_model_description`], built at the first call, freed at unload.
+static MODEL_DESCRIPTION: std::sync::Mutex<Option<std::ffi::CString>> = std::sync::Mutex::new(None);
+
 /// The library's destructor (run by the dynamic loader at `dlclose`): frees the model's
-/// variable table when no instance is left, so that loading and unloading the FMU leaks nothing.
+/// variable table when no instance is left, and the model description text, so that loading
+/// and unloading the FMU leaks nothing. ELF only (`.fini_array`); elsewhere the statics live
+/// until the process ends.
+#[cfg(target_os = "linux")]
 #[used]
 #[link_section = ".fini_array"]
 static RELEASE_ON_UNLOAD: unsafe extern "C" fn() = release_on_unload;
 
+#[cfg(target_os = "linux")]
 unsafe extern "C" fn release_on_unload() {
+    *MODEL_DESCRIPTION.lock().unwrap_or_else(|e| e.into_inner()) = None;
     unsafe { glue::release_statics::<M>() }
 }

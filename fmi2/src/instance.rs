@@ -73,6 +73,16 @@ impl Context<'_> {
     }
 }
 
+/// What [`Model::publish_failure`] shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Failure {
+    /// fmi2DoStep or fmi2ExitInitializationMode was refused (fmi2Error without a state
+    /// change): the step did not happen, the outputs the master last read still apply.
+    Refused,
+    /// The instance entered the error or fatal state.
+    Failed,
+}
+
 /// A model that the glue turns into an FMU. The model owns its internal state; the glue owns
 /// the variables' values and the lifecycle.
 pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
@@ -112,10 +122,10 @@ pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     /// feedthrough can tell which of the values it computed reached the master.
     fn outputs_read(&mut self, _vrs: &[u32]) {}
 
-    /// Show in the outputs that the instance failed (fmi2Error or fmi2Fatal), for masters that
-    /// drop statuses: called once when the instance enters the error or fatal state, or when a
-    /// step is refused.
-    fn publish_failure(&mut self, _values: &mut Values) {}
+    /// Show in the outputs, for masters that drop statuses, that a step or the initialization
+    /// was refused ([`Failure::Refused`]: the outputs the master holds stay valid) or that the
+    /// instance entered the error or fatal state ([`Failure::Failed`]: no output is valid).
+    fn publish_failure(&mut self, _values: &mut Values, _failure: Failure) {}
 
     /// The model description generated from [`Model::info`] and [`Model::variables`].
     fn description_xml() -> String {
@@ -270,7 +280,9 @@ impl<M: Model> Instance<M> {
 
     /// Map a model callback's result to a status, moving to error or fatal state on failure;
     /// a success that left a non-finite Real output is an error too (named in the message).
-    fn finish(&mut self, function: &str, result: ModelResult) -> LogStatus {
+    /// `shows_refusal`: a refusal shows in the outputs too (a step or the initialization that
+    /// did not happen).
+    fn finish(&mut self, function: &str, result: ModelResult, shows_refusal: bool) -> LogStatus {
         let result = result.and_then(|status| match self.non_finite_output() {
             Some((name, x)) => Err(ModelError::error(format!(
                 "{function}: output {name} = {x} is not finite (the parameters or inputs drove the computation out of range)"
@@ -292,8 +304,10 @@ impl<M: Model> Instance<M> {
                     Severity::Error => self.state = State::Error,
                     Severity::Fatal => self.state = State::Fatal,
                 }
-                if e.severity != Severity::Refused || function == "fmi2DoStep" {
-                    self.model.publish_failure(&mut self.values);
+                match e.severity {
+                    Severity::Refused if shows_refusal => self.model.publish_failure(&mut self.values, Failure::Refused),
+                    Severity::Refused => {}
+                    Severity::Error | Severity::Fatal => self.model.publish_failure(&mut self.values, Failure::Failed),
                 }
                 status
             }
@@ -311,7 +325,13 @@ impl<M: Model> Instance<M> {
     /// Mark the instance failed from outside a model callback (a panic caught at the boundary).
     pub fn fail_fatal(&mut self) {
         self.state = State::Fatal;
-        self.model.publish_failure(&mut self.values);
+        self.model.publish_failure(&mut self.values, Failure::Failed);
+    }
+
+    /// Show a refusal by the state check in the outputs (fmi2DoStep or
+    /// fmi2ExitInitializationMode called in a state that does not allow it).
+    pub fn show_refusal(&mut self) {
+        self.model.publish_failure(&mut self.values, Failure::Refused);
     }
 
     pub fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> Result<(), CallError> {
@@ -358,7 +378,7 @@ impl<M: Model> Instance<M> {
             self.outputs_stale = false;
             self.parameters_changed = false;
         }
-        self.finish("computing the outputs", result)
+        self.finish("computing the outputs", result, false)
     }
 
     pub fn exit_initialization(&mut self) -> LogStatus {
@@ -368,7 +388,7 @@ impl<M: Model> Instance<M> {
             self.parameters_changed = false;
             self.outputs_stale = false;
         }
-        let status = self.finish("fmi2ExitInitializationMode", result);
+        let status = self.finish("fmi2ExitInitializationMode", result, true);
         if status <= LogStatus::Warning {
             self.state = State::StepComplete;
             self.log_event(&format!("initialized at t = {}", self.time));
@@ -380,16 +400,17 @@ impl<M: Model> Instance<M> {
         let refused = self.check_step(current, step);
         if refused.is_err() {
             // A master that drops the status still sees that the step did not happen.
-            self.model.publish_failure(&mut self.values);
+            self.model.publish_failure(&mut self.values, Failure::Refused);
             return refused.map(|_| LogStatus::Error);
         }
-        // The model takes the step from the outputs it last published: with direct
-        // feedthrough it recomputes them itself when an input changed since (fmu.rs).
+        // The model chooses the sample it commits (src/fmu.rs: the one it published with
+        // one-sample delay, the one the master read first with direct feedthrough).
         let ctx = Context { logger: &self.logger, parameters_changed: self.parameters_changed };
         let result = self.model.do_step(&mut self.values, self.time, step, &ctx);
-        let ok = result.is_ok();
-        let status = self.finish("fmi2DoStep", result);
-        if ok {
+        let status = self.finish("fmi2DoStep", result, true);
+        // Time advances only over a step that happened (finish also fails a step that left a
+        // non-finite output); a discarded step reached its end too.
+        if status < LogStatus::Error {
             self.time += step;
             self.outputs_stale = self.model.direct_feedthrough(&self.values);
             self.parameters_changed = false;

@@ -18,5 +18,5 @@ pub mod logger;
 pub mod variables;
 
 pub use description::{DefaultExperiment, ModelInfo};
-pub use instance::{Context, Model, ModelError, ModelResult, Severity, StepStatus};
+pub use instance::{Context, Failure, Model, ModelError, ModelResult, Severity, StepStatus};
 pub use variables::{Block, Causality, Declaration, EnumType, TableCell, Type, Values, Variability, VariableTable};

@@ -52,8 +52,8 @@ pub struct Logger {
 
 impl Logger {
     /// With `debug_on` (fmi2Instantiate's loggingOn) every category is enabled but the
-    /// `verbose` ones (per-sample messages, data dumps), which a master turns on by name with
-    /// fmi2SetDebugLogging: a master that instantiates with logging on gets the lifecycle
+    /// `verbose` ones (per-sample messages, data dumps), which a master turns on with
+    /// fmi2SetDebugLogging (by name, with `logAll`, or with no names at all): a master that instantiates with logging on gets the lifecycle
     /// and the phase changes, not megabytes per second of simulated time.
     pub fn new(
         callback: sys::fmi2CallbackLogger,

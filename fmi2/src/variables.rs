@@ -23,6 +23,10 @@ impl Block {
     pub const fn at(&self, k: usize) -> u32 {
         self.vr + k as u32
     }
+    /// Whether `vr` is one of the block's value references.
+    pub fn holds(&self, vr: u32) -> bool {
+        (self.vr..self.vr + self.len as u32).contains(&vr)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,4 +1,4 @@
-//! The Bode plot of the controller's default weights (issue 4), as an SVG for the FMU's
+//! The Bode plot of the controller's default weights (docs/design.md, "Control"), as an SVG for the FMU's
 //! documentation: |W(j w)| of each W1 channel and of W2, s-domain (dashed) and Tustin at the
 //! default sample time (solid, up to the Nyquist frequency), from `mfosc::weights`.
 

@@ -1,6 +1,6 @@
 //! The plant as an FMI model: parameters in, one RK4-integrated communication step at a time.
 //!
-//! Sampling convention (the controller's, reading notes item 5): the torque input is held over
+//! Sampling convention (the thesis', docs/design.md "Sampling"): the torque input is held over
 //! each step [t, t + h); the outputs at t + h are the state at the end of the step, with qddot,
 //! tau_g and f evaluated under the torque that was held during it. No output depends directly
 //! on the input set at the same communication point (ModelStructure `dependencies=""`), except

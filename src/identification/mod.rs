@@ -2,7 +2,7 @@
 //! `[Lw Ltau]` of (2.13) by four solvers, the rank gate of Section 6.1, and the one-step /
 //! i-step predictions of (2.14).
 //!
-//! # Conventions (reading notes, "Symbols and sizes" and "working formulation")
+//! # Conventions (docs/thesis-errata.md, "Symbols and sizes"; docs/design.md, "Sampling")
 //!
 //! * `n` joints, horizon `i`, window `j`; `tau_k` in R^n, `y_k = [q; qdot; qddot]_k` in R^{3n}.
 //!   `tau_k` is held over `[t_k, t_k+1)` and `y_k` is measured at the end of that interval,
@@ -17,7 +17,7 @@
 //!   `k - 1` is the newest sample in the window; `tau_f = [tau_k; ...; tau_{k+i-1}]`.
 //!   The predictor gives `[y_k; ...; y_{k+i-1}] ~ Lw w_p + Ltau tau_f` (2.14).
 //!
-//! # Scaling and the rank decision (working formulation, item 4)
+//! # Scaling and the rank decision (a departure from the thesis: docs/design.md, "Identification")
 //!
 //! Before the rank decision the rows of `G` are divided by the standard deviation of their
 //! signal (each torque component, each `q`, `qdot`, `qddot` component), computed over the
@@ -83,6 +83,9 @@ use thiserror::Error;
 pub const MAX_ROWS_A: usize = 4800;
 /// The most columns (the window j) an identifier holds.
 pub const MAX_WINDOW: usize = 100_000;
+/// The most joints n an identifier holds (checked first, so that no size computed from a
+/// forged configuration can overflow).
+pub const MAX_JOINTS: usize = 16;
 /// The most bytes an identifier may allocate ([`IdentificationConfig::memory_estimate`]):
 /// checked before anything is allocated, also when a saved state is read back.
 pub const MEMORY_BUDGET: u64 = 1 << 30;
@@ -187,6 +190,10 @@ impl IdentificationConfig {
                 self.joints, self.horizon, self.window
             ));
         }
+        if self.joints > MAX_JOINTS {
+            return bad(format!("{} joints, more than the identifier holds ({MAX_JOINTS})", self.joints));
+        }
+        // joints is bounded, so rows_a() cannot overflow once horizon is.
         if self.horizon > MAX_ROWS_A || self.window > MAX_WINDOW || self.rows_a() > MAX_ROWS_A {
             return bad(format!(
                 "8in = 8 x {} x {} rows and a window of {} exceed what the identifier holds ({MAX_ROWS_A} rows, {MAX_WINDOW} columns)",
@@ -221,13 +228,16 @@ impl IdentificationConfig {
     /// An upper estimate of the bytes the identifier allocates: the window's samples, the
     /// Gram matrix with the square workspaces of the solvers, and the explicit Hankel data of
     /// the solvers that work on it (checked against the allocator in tests/memory_budget.rs).
+    /// Saturates rather than overflows, so that a forged configuration reads as too large.
     pub fn memory_estimate(&self) -> u64 {
         let (n, i, j) = (self.joints as u64, self.horizon as u64, self.window as u64);
-        let rows_a = 8 * n * i;
-        let window = (2 * i + j) * 4 * n;
-        let gram = 8 * rows_a * rows_a;
-        let explicit = if self.method.uses_gram() { 0 } else { 4 * rows_a * (j + 2 * i) };
-        8 * (window + gram + explicit)
+        let rows_a = n.saturating_mul(i).saturating_mul(8);
+        let samples = i.saturating_mul(2).saturating_add(j);
+        // DataWindow's mirrored ring: 2 copies of (n torques + 3n outputs) per held sample.
+        let window = n.saturating_mul(8).saturating_mul(samples);
+        let gram = rows_a.saturating_mul(rows_a).saturating_mul(8);
+        let explicit = if self.method.uses_gram() { 0 } else { rows_a.saturating_mul(4).saturating_mul(samples) };
+        window.saturating_add(gram).saturating_add(explicit).saturating_mul(8)
     }
 
     /// `m = 5in`, rows of `G = [Tp; Yp; Tf]`.

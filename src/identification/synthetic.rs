@@ -1,6 +1,7 @@
 //! Synthetic data for tests and benchmarks: a seeded RNG, random i.i.d. samples, a random
-//! stable linear system of known order, and the 2R arm's excitation (reading notes, working
-//! formulation items 5-6), simulated with the same conventions as the numpy prototype.
+//! stable linear system of known order, and the 2R arm's excitation (the controller's default
+//! excitation and sampling convention, docs/design.md), simulated with the same conventions as
+//! the numpy prototype the defaults come from.
 
 /// SplitMix64: small, seeded, reproducible.
 #[derive(Clone, Debug)]

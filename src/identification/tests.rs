@@ -597,7 +597,7 @@ fn errors_are_typed() {
 
 // ------------------------------------------------------------------ the 2R arm
 
-/// Excitation data of the 2R arm (reading notes, working formulation 5-6), i = 10, j = 1000:
+/// Excitation data of the 2R arm (the default excitation, docs/design.md), i = 10, j = 1000:
 /// the window ends at sample 2019, the fresh data are the 1000 Hankel columns after it.
 fn arm_case() -> (Record, usize) {
     let rec = ArmExcitation::default().simulate(4000);
@@ -671,7 +671,7 @@ fn arm_rank_deficient_default_and_qr_svd_predict_as_well_as_pseudo_inverse() {
     }
 }
 
-/// The bounds of issue 3 (one-step q < 1e-7 rad, one-step qddot < 1e-4 RMS qddot, i-step
+/// The targets aimed for (one-step q < 1e-7 rad, one-step qddot < 1e-4 RMS qddot, i-step
 /// q < 1e-6 rad, max over the fresh columns). Measured here with the default method: 4.7e-7 rad,
 /// 9.7e-2, 4.3e-5 rad (medians 2.8e-9 rad, 5.7e-4, 1.1e-6 rad). The maxima sit at the PRBS
 /// switches: `qddot_k = M(q_{k+1})^-1 (tau_k - c)` is bilinear in `q2` and `tau`, and over the
@@ -680,8 +680,8 @@ fn arm_rank_deficient_default_and_qr_svd_predict_as_well_as_pseudo_inverse() {
 /// same window leaves the same residual (0.5-1.3 rad/s^2), and the one-step `q` error is that
 /// times `dt^2 / 2`. All four solvers and rank tolerances 1e-5..1e-12 give the same numbers.
 #[test]
-#[ignore = "the issue's bounds are below what a linear predictor reaches on this arm (see doc)"]
-fn arm_issue_bounds() {
+#[ignore = "the targets are below what a linear predictor reaches on this arm (see doc)"]
+fn arm_accuracy_targets() {
     let (rec, end) = arm_case();
     for rtol in [1e-5, 1e-7, 1e-8, 1e-10, 1e-12] {
         let p = predictor_for(&rec, 2, 10, 1000, end, PredictorMethod::QrSvd, rtol);

@@ -1,4 +1,5 @@
-//! Operational-space H-infinity law of Theorem 3.1, in the working formulation of the reading notes.
+//! Operational-space H-infinity law of Theorem 3.1, in the working formulation (docs/design.md,
+//! "Control").
 //!
 //! The game (one horizon, sample k): e = M2 (r + v - M1 yhat_f) with yhat_f = Lw w_p + Ltau tau,
 //! z1 = H1 e + Gamma1 x_w1, z2 = H2 tau + Gamma2 x_w2, and
@@ -16,15 +17,17 @@
 //!
 //! Thesis disagreements (what was chosen):
 //! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol(I + K K^T)^-1 R), R = H1 M2,
-//!   K K^T = R B Q2^-1 B^T R^T (reading notes, item 3); equal to (3.29) where P is invertible (tested).
-//! - K = R B H2^-1 in the notes; here K = R B L2^-T with Q2 = L2 L2^T (Cholesky), which gives the
-//!   same K K^T without assuming H2 triangular/invertible block by block.
+//!   K K^T = R B Q2^-1 B^T R^T (docs/thesis-errata.md, (3.29)); equal to (3.29) where P is
+//!   invertible (tested).
+//! - K = R B H2^-1 would need H2 invertible; here K = R B L2^-T with Q2 = L2 L2^T (Cholesky),
+//!   which gives the same K K^T without assuming H2 triangular/invertible block by block.
 //! - (3.40)-(3.41) only give the max-min point; a min-max saddle also needs P - gamma^2 I < 0, so
-//!   gamma = gamma_factor * max(gamma_min, sqrt(lambda_max P)) (issue 4). Since
+//!   gamma = gamma_factor * max(gamma_min, sqrt(lambda_max P)) (docs/design.md, "Control"). Since
 //!   gamma_min^2 = lambda_max(P - P B A3^-1 B^T P) <= lambda_max(P), the max is always sqrt(lambda_max P).
 //! - Q~1 = ((P)^-1 - gamma^-2 I)^-1 (below (3.61)) is evaluated as gamma^2 (gamma^2 I - P)^-1 P,
 //!   the left-hand side of the same identity in the thesis, which needs no P^-1.
-//! - (3.64) is extended with the known term: -B^T Q~1 v inside the bracket (reading notes, item 2).
+//! - (3.64) is extended with the known term: -B^T Q~1 v inside the bracket (docs/design.md,
+//!   "Control").
 //! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
 
 use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max_ws, sym_eigs};

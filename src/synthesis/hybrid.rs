@@ -1,5 +1,5 @@
 //! Hybrid force/position H-infinity law of Theorem 4.1 (gamma_f-level, the contact force as a
-//! second worst-case disturbance), in the working formulation of the reading notes (same
+//! second worst-case disturbance), in the working formulation (docs/design.md, "Control"; same
 //! conventions as [`super::hinf`]): dense, allocating reference functions, and [`HybridWorkspace`],
 //! their allocation-free form for the sample loop.
 //!
@@ -83,8 +83,8 @@
 //!
 //! - Theorem 4.1 lists the force among the measurements, but (4.2) has no f term: the measured
 //!   force reaches the thesis law only through the state of W2, driven by tau + M3 f (4.10)
-//!   (reading notes). The known force column f_m is the working formulation's addition (as v is
-//!   for the reference); f_m = 0 is the thesis law.
+//!   (docs/thesis-errata.md, chapter 4). The known force column f_m is the working formulation's
+//!   addition (as v is for the reference); f_m = 0 is the thesis law.
 //! - (4.8) "z_{z1}^T z_{w1}" is z_{w1}^T z_{w1}; (4.12) "T^T r" is r^T r; (4.13) "max_{tau, f}"
 //!   is max_{r, f}; the objective after (4.12) writes L(gamma_f) for L_f(gamma_f); (4.22) "C = gamma_f^2 - M3^T Q2 M3"
 //!   lacks the identity (C = gamma_f^2 I - M3^T Q2 M3, as (4.23) uses it).
@@ -96,8 +96,8 @@
 //!   (3.94) has (see robust.rs). With those, (4.3) is (3.94) with H4 = Ltau M3 and Theorem 3.4's
 //!   conclusion carries over; here it follows directly: (I - Pi_t) [R; 0] is a column block of
 //!   (I - Pi_t) G_d, so gamma_min_f >= gamma_min, strict generically (tested).
-//! - (3.40)-(3.41) and (4.21) give the max-min point only (reading notes, item 3): the min-max
-//!   saddle also needs diag(P, M3^T Q2 M3) - gamma^2 I < 0; [`hybrid_closed_form`] refuses a
+//! - (3.40)-(3.41) and (4.21) give the max-min point only (docs/thesis-errata.md, (3.40)): the
+//!   min-max saddle also needs diag(P, M3^T Q2 M3) - gamma^2 I < 0; [`hybrid_closed_form`] refuses a
 //!   gamma below that bound, [`hybrid_direct_solve`] returns the stationary point at any gamma
 //!   where L1f is invertible (e.g. the thesis rule gamma_f = factor gamma_min_f).
 //! - (4.52), (4.68), (4.74), (4.76) write the update of x_w1 with A_w1, B_w1 and "alpha f + tau":

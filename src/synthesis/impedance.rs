@@ -1,5 +1,5 @@
 //! Impedance H-infinity law of Theorem 4.2 (gamma_i-level; the measured contact force enters the
-//! torque directly), in the working formulation of the reading notes (same conventions as
+//! torque directly), in the working formulation (docs/design.md, "Control"; same conventions as
 //! [`super::hinf`] and [`super::hybrid`]); dense, allocating faer code.
 //!
 //! # The game (one horizon, sample k)
@@ -68,7 +68,7 @@
 //! - Corollary 4.2's (4.75) writes the scaled law with "(alpha Q2 M3)^T" against [f; ..]: the
 //!   same as (4.36) at alpha f. (4.74), (4.76) write the update of x_w1 with A_w1, B_w1 for what is
 //!   the W2 state driven by tau + alpha J^T f (as in hybrid.rs).
-//! - (3.40)-(3.41) give the max-min point only (reading notes, item 3): [`impedance_closed_form`]
+//! - (3.40)-(3.41) give the max-min point only (docs/thesis-errata.md, (3.40)): [`impedance_closed_form`]
 //!   refuses a gamma with gamma^2 I - P not positive definite; [`impedance_direct_solve`] returns
 //!   the stationary point at any gamma where L1 is invertible (e.g. the thesis rule).
 //! - Which force f is: the thesis defines (4.1) f = f_e - f_d for the hybrid law and, for this one,

@@ -4,15 +4,16 @@
 //!
 //! Where the known reference comes from ([`ReferencePreview`]):
 //! - `None`: the thesis' information pattern (3.58): the reference enters only through the state
-//!   of W1; v = -tile(c) (zero for the thesis N1). Diverges on the 2R arm (issue 4, measured).
+//!   of W1; v = -tile(c) (zero for the thesis N1). Diverges on the 2R arm (measured:
+//!   docs/results.md).
 //! - `Hold`: the current clamped reference (6.7) held over the horizon.
 //! - `Extrapolate` (default): the FMU's reference input is [x_r; xdot_r; xddot_r] at t_k; the
 //!   horizon block m (the prediction of y_{k+m}, m = 1..i) gets its second-order Taylor
 //!   extrapolation x_r + xdot_r h + xddot_r h^2 / 2, xdot_r + xddot_r h, xddot_r at h = m dt,
 //!   each position clamped (6.7) about the current position. This is the preview of the
-//!   reading notes (item 2) built from what one FMI input carries; on a smooth reference it
-//!   differs from the true preview by |x_r'''| h^3 / 6 (1e-5 m for the 0.1 m, 8 s circle at
-//!   h = 0.1 s).
+//!   working formulation (docs/design.md, "Control"), built from what one FMI input carries; on a
+//!   smooth reference it differs from the true preview by |x_r'''| h^3 / 6 (1e-5 m for the
+//!   0.1 m, 8 s circle at h = 0.1 s).
 
 use faer::Mat;
 use serde::{Deserialize, Serialize};
@@ -67,7 +68,8 @@ pub enum Synthesis {
 /// How gamma is chosen for the H-infinity law.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum GammaRule {
-    /// gamma = gamma_factor max(gamma_min, sqrt(lambda_max P)): a true min-max saddle (issue 4).
+    /// gamma = gamma_factor max(gamma_min, sqrt(lambda_max P)): a true min-max saddle
+    /// (docs/design.md, "Control").
     #[default]
     Saddle,
     /// gamma = gamma_factor gamma_min (3.29), the thesis' choice (the max-min point).

@@ -1,5 +1,5 @@
 //! Robust operational-space H-infinity law of Theorem 3.3 (gamma_Delta-level, additive
-//! uncertainty), in the working formulation of the reading notes (same conventions as
+//! uncertainty), in the working formulation (docs/design.md, "Control"; same conventions as
 //! [`super::hinf`]); dense, allocating faer code.
 //!
 //! # The game (one horizon, sample k)
@@ -79,7 +79,7 @@
 //!   normal (e.g. a static W4 with symmetric D4); for a dynamic W4 the thesis' value is not where
 //!   the saddle conditions change (tested). Here "Q4" means H4 H4^T; Q4 appears nowhere else in
 //!   the law (L1D and L2D use H4 itself).
-//! - (3.78)-(3.80) give the max-min point only (reading notes, item 3): the min-max saddle also
+//! - (3.78)-(3.80) give the max-min point only (docs/thesis-errata.md, (3.40)): the min-max saddle also
 //!   needs `W^T P W - gamma^2 I < 0`; since X <= P, `gamma_min_Delta <= sqrt(lambda_max(W^T P W))`,
 //!   and [`robust_gamma`] takes `gamma_factor * max(gamma_min_Delta, sqrt(lambda_max(W^T P W)))`.
 //!   [`robust_closed_form`] refuses a gamma below the min-max bound; [`robust_direct_solve`]
@@ -717,8 +717,8 @@ impl RobustWorkspace {
 /// the game itself W3 weighs the torque: z_w3 = H3 tau + Gamma3 x_w3 (3.81), (3.82), (3.85), and
 /// Q2 + Q3 sits in the torque block of (3.72)/(3.87). H3 and Gamma3 predict W3's output over the
 /// horizon from its state only if that state has been driven by the same signal, the torque; as
-/// for W2 in (6.2) that is the torque actually applied (reading notes: the weight states see the
-/// applied torque).
+/// for W2 in (6.2) that is the torque actually applied (docs/design.md, "Control": the weight
+/// states see the applied torque).
 ///
 /// **W4 (zero input; the choice and why).** The bullet under (3.73) writes
 /// `(x_w4)_{k+1} = A_w4 (x_w4)_k + B_w4 s_k`, without saying which s. In the game s is a
