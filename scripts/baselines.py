@@ -1,7 +1,7 @@
 """Model-based baseline controllers for the plant FMU Planar2RArm, driven through FMPy.
 
-Two baselines of the reference prototype (its sim.py, `run_baseline`), to compare the subspace
-H-infinity controller with:
+Two baselines taken over from the numpy prototype the controller's defaults come from (not part
+of this repository; docs/design.md), to compare the subspace H-infinity controller with:
 
 * `osc_computed_torque(model)`: operational-space computed torque
       tau = M J^-1 (xdd_r + Kd (xd_r - xd) + Kp (x_r - x) - Jdot qdot) + C qdot - tau_grav - tau_fric,

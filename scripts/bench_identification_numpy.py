@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""numpy versions of the identification benchmarks (issue 3, item 6), printed next to the
+"""numpy versions of the identification benchmarks (docs/results.md, "Identification"), printed next to the
 criterion medians of `cargo bench --bench identification` with their ratio.
 
 Same cases, same algorithms and tolerances as src/identification (not the same random numbers):

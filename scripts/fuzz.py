@@ -37,6 +37,7 @@ def main(argv=None):
     ap.add_argument("--shrink-budget", type=float, default=120.0, help="seconds of shrinking per distinct failure")
     ap.add_argument("--max-shrinks", type=int, default=30)
     ap.add_argument("--json", type=Path, help="also write the summary and the reproducers to this file")
+    ap.add_argument("--write-docs", action="store_true", help="put the summary into docs/robustness.md")
     ap.add_argument("--replay", type=int, help="run only the case of this seed and print its lines")
     ap.add_argument("--primary", type=int, default=0, help="with --replay: index of the primary FMU")
     args = ap.parse_args(argv)
@@ -56,8 +57,9 @@ def main(argv=None):
                 print("# stderr:", o.stderr.strip()[-1500:])
         return 1 if o.failed else 0
 
-    print(f"fuzzing {len(fmus)} FMU(s): {', '.join(Path(f).name for f in fmus)}; {args.cases} cases from seed {args.seed}, "
-          f"{args.workers} workers, {args.timeout} s per case", flush=True)
+    header = (f"fuzzing {len(fmus)} FMU(s): {', '.join(Path(f).name for f in fmus)}; {args.cases} cases from seed {args.seed}, "
+              f"{args.workers} workers, {args.timeout} s per case")
+    print(header, flush=True)
     t0 = time.monotonic()
     summary = fz.fuzz(fmus, args.cases, args.seed, workers=args.workers, timeout=args.timeout, mem_limit=mem,
                       shrink_failures=not args.no_shrink, shrink_budget=args.shrink_budget, max_shrinks=args.max_shrinks,
@@ -65,6 +67,12 @@ def main(argv=None):
     print()
     print(summary.report())
     print(f"\nwall time {time.monotonic() - t0:.1f} s (fuzzing and shrinking)")
+    if args.write_docs:
+        sys.path.insert(0, str(ROOT / "scripts"))
+        from docs_tables import splice
+        splice(ROOT / "docs" / "robustness.md", "fuzz_run",
+               f"Last long run (`.venv/bin/python scripts/fuzz.py --cases {args.cases} --seed {args.seed} --write-docs`, "
+               f"{args.workers} workers on this 2-core machine):\n\n```text\n{header}\n{summary.report()}\n```")
     if args.json:
         args.json.write_text(json.dumps({
             "cases": summary.cases, "calls": summary.calls, "wall": summary.wall, "kinds": summary.kinds,

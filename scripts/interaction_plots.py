@@ -1,4 +1,4 @@
-"""Plots of the interaction scenarios of issue 5 over time, each law against plain hinf on the
+"""Plots of the interaction scenarios over time, each law against plain hinf on the
 same scenario: docs/interaction_gravity.png (tracking error under gravity, with and without
 bias removal), docs/interaction_wall.png (contact force, position and tangential error against
 the 1e3 N/m wall at 10 ms) and docs/interaction_wall_stiff.png (the same against the 1e4 N/m wall

@@ -11,7 +11,8 @@ shortened: 3 s (hold), 4 s (circle), 5 s (wall: the force loop's time constant o
 B / k = 0.05 s, settled by exp(-40) 2 s after the 2 s approach). The excitation keeps its
 defaults (11 s).
 
-Usage: .venv/bin/python scripts/master_scenarios.py    # prints the table (about 3 min on 2 cores)
+Usage: .venv/bin/python scripts/master_scenarios.py [--write-docs]
+prints the table (about 3 min on 2 cores); --write-docs also puts it into docs/sampling.md.
 """
 import concurrent.futures
 import multiprocessing
@@ -126,5 +127,17 @@ def table():
     return "\n".join(rows) + "\n"
 
 
+def main():
+    import argparse
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--write-docs", action="store_true", help="put the table into docs/sampling.md")
+    args = ap.parse_args()
+    text = table()
+    print(text)
+    if args.write_docs:
+        from docs_tables import ROOT, splice
+        splice(ROOT / "docs" / "sampling.md", "master_scenarios", "Measured with `.venv/bin/python scripts/master_scenarios.py --write-docs`:\n\n" + text)
+
+
 if __name__ == "__main__":
-    print(table())
+    main()

@@ -74,7 +74,9 @@ def main():
     print(f"closed loop: {args.duration} s at dt = {args.dt} s, {len(t)} samples")
     print(f"  joint excursion from q0: {np.abs(q - q[0]).max(axis=0).round(4)} rad")
     print(f"  max |tau|: {np.abs(run['tau']).max(axis=0).round(3)} N m")
-    pred, meas = run["y_pred"][:-1], run["y"][1:]
+    # With the default sampling = one_sample_delay, the y_pred of a row was made one sample
+    # earlier for that row's y (docs/sampling.md).
+    pred, meas = run["y_pred"], run["y"]
     has = np.any(pred != 0.0, axis=1)
     if has.any():
         k0 = int(np.argmax(has))

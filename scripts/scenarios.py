@@ -1,5 +1,5 @@
-"""The closed-loop scenarios of issue 4: the controller FMU against the plant FMU, and the
-model-based baselines on the same plant, with the same references and metrics.
+"""The closed-loop scenarios: the controller FMU against the plant FMU, and the model-based
+baselines on the same plant, with the same references and metrics (docs/results.md).
 
 Every controller run excites the arm for the default 11 s and then tracks for 12 s; the
 reference starts at t = 11 s, and the metrics cover t >= 11 s. The baselines start at rest at
@@ -10,13 +10,17 @@ the next), max |tau|, diverged (|q - q_start| > 1.5 rad or the plant failed), an
 controller's alarm output.
 
 Usage: .venv/bin/python scripts/scenarios.py [--out DIR] [--only KEY,...] [--no-plots] [--sampling S]
-writes DIR/scenarios.md (the tables of docs/results.md) and DIR/scenario_<key>.png; default DIR
-out/; --sampling direct_feedthrough runs every controller case with that sampling instead of
-the default one_sample_delay.
-       .venv/bin/python scripts/scenarios.py --window-sweep
-prints the README's window-length table (bang-bang, nominal and m2 x3 at the switch).
+                                             [--write-docs [--docs-block NAME]]
+writes DIR/scenarios.md (the tables) and DIR/scenario_<key>.png; default DIR out/;
+--sampling direct_feedthrough runs every controller case with that sampling instead of the
+default one_sample_delay; --write-docs also puts the tables into docs/results.md, between the
+markers of NAME (default `scenarios`).
+       .venv/bin/python scripts/scenarios.py --window-sweep [--write-docs]
+prints the window-length table (bang-bang, nominal and m2 x3 at the switch); --write-docs also
+puts it into docs/results.md (markers `window_sweep`).
 """
 import argparse
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -37,7 +41,7 @@ LOADS = {"load_time": T_EXC}
 GRAVITY = {"gravity": 9.81}
 WALL = {"wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0, "wall_offset": float(XC[0]) + 0.02,
         "wall_stiffness": 1e3, "wall_damping": 50.0}
-STIFF_WALL = {**WALL, "wall_stiffness": 1e4}   # the issue's wall
+STIFF_WALL = {**WALL, "wall_stiffness": 1e4}   # the stiff wall, held at 1 ms
 T_WALL_SETTLED = 6.0   # the wall metrics run from this long after the start of tracking (4 s after the approach)
 
 
@@ -280,8 +284,10 @@ def plot(key, run, out):
 
 
 def window_sweep(windows=(150, 200, 250, 400, 500)):
-    """The bang-bang reference with `window` set, nominal and with m2 x3 at the switch."""
-    print("| window j | nominal | m2 x3 at the switch |\n|---|---|---|")
+    """The bang-bang reference with `window` set, nominal and with m2 x3 at the switch; prints
+    the table row by row and returns it."""
+    lines = ["| window j | nominal | m2 x3 at the switch |", "|---|---|---|"]
+    print("\n".join(lines))
     for j in windows:
         cells = []
         for pparams in ({}, {**LOADS, "load_factor": 3.0}):
@@ -290,7 +296,18 @@ def window_sweep(windows=(150, 200, 250, 400, 500)):
                 cells.append(f"diverges ({1e3 * m['rms']:.0f} mm)")
             else:
                 cells.append(f"{1e3 * m['rms']:.1f} mm (settled {fmt_mm(m['rms_settled'])})")
-        print(f"| {j}{' (default)' if j == 200 else ''} | {cells[0]} | {cells[1]} |", flush=True)
+        lines.append(f"| {j}{' (default)' if j == 200 else ''} | {cells[0]} | {cells[1]} |")
+        print(lines[-1], flush=True)
+    return "\n".join(lines) + "\n"
+
+
+def write_docs(block, text):
+    """Splice `text`, headed by the command that measured it, into docs/results.md between the
+    markers of `block` (scripts/docs_tables.py)."""
+    from docs_tables import ROOT as DOCS_ROOT, splice
+    command = shlex.join([".venv/bin/python", "scripts/scenarios.py", *sys.argv[1:]])
+    splice(DOCS_ROOT / "docs" / "results.md", block, f"Measured with `{command}`:\n\n{text}")
+    print(f"wrote the table into docs/results.md ({block})")
 
 
 def main():
@@ -301,9 +318,15 @@ def main():
     ap.add_argument("--window-sweep", action="store_true")
     ap.add_argument("--sampling", choices=sorted(SAMPLINGS), default=None,
                     help="the controller's sampling in every case (default: its own default, one_sample_delay)")
+    ap.add_argument("--write-docs", action="store_true", help="also put the table into docs/results.md")
+    ap.add_argument("--docs-block", default=None,
+                    help="the markers in docs/results.md the table goes between (default: scenarios, "
+                         "or window_sweep with --window-sweep)")
     args = ap.parse_args()
     if args.window_sweep:
-        window_sweep()
+        text = window_sweep()
+        if args.write_docs:
+            write_docs(args.docs_block or "window_sweep", text)
         return
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
@@ -315,6 +338,8 @@ def main():
             plot(key, run, args.out)
     print(md)
     print(f"{len(results)} runs in {time.time() - t0:.0f} s; table in {args.out / 'scenarios.md'}")
+    if args.write_docs:
+        write_docs(args.docs_block or "scenarios", md)
 
 
 if __name__ == "__main__":

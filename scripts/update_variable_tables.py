@@ -1,38 +1,25 @@
-"""Rewrite the README's variable tables from the model descriptions (after `fmu-build --update`).
+"""Rewrite the variable tables of docs/variables.md from the checked-in model descriptions
+(after `cargo run -p fmu-build -- --update`). Each table lives between the markers
+`<!-- variables_<model>:begin/end -->` (scripts/docs_tables.py); tests/test_readme.py checks
+that they are current.
 
-Usage: .venv/bin/python scripts/update_readme_tables.py
+Usage: .venv/bin/python scripts/update_variable_tables.py
 """
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "scripts"))
+from docs_tables import splice  # noqa: E402
 from variables_table import table  # noqa: E402
 
-
-def replace_table(text, heading, new):
-    """Replace the first Markdown table after `heading` by `new`."""
-    start = text.index(heading)
-    lines = text[start:].splitlines(keepends=True)
-    offset = start
-    for ln in lines:
-        if ln.startswith("|"):
-            break
-        offset += len(ln)
-    end = offset
-    for ln in text[offset:].splitlines(keepends=True):
-        if not ln.startswith("|"):
-            break
-        end += len(ln)
-    return text[:offset] + new.rstrip("\n") + "\n" + text[end:]
+MODELS = ("MfoscPlanar2R", "Planar2RArm")
+DOC = ROOT / "docs" / "variables.md"
 
 
 def main():
-    readme = ROOT / "README.md"
-    text = readme.read_text()
-    for model, heading in (("MfoscPlanar2R", "### MfoscPlanar2R"), ("Planar2RArm", "### Planar2RArm")):
-        text = replace_table(text, heading, table(str(ROOT / "modelDescription" / f"{model}.xml")))
-    readme.write_text(text)
+    for model in MODELS:
+        splice(DOC, f"variables_{model}", table(str(ROOT / "modelDescription" / f"{model}.xml")))
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 """Print the Markdown table of an FMU's variables from its model description.
 
 Usage: python scripts/variables_table.py modelDescription/MfoscPlanar2R.xml
-The README's tables are this script's output (tests/test_readme.py checks it).
+The tables of docs/variables.md are this script's output: scripts/update_variable_tables.py
+writes them there, and tests/test_readme.py checks that they are current.
 """
 import re
 import sys

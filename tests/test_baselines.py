@@ -3,9 +3,9 @@
 1. Their numpy dynamics (M, C, gravity, friction, kinematics) are the plant's: in initialization
    mode the FMU reports qddot and the joint-torque sensor for its start state under the current
    torque, and one doStep agrees with a numpy RK4 of the same substeps.
-2. Closed-loop figures against the reference prototype (/work/shared/reference/prototype,
-   README.md and results/table.md; 12 s of control at dt = 10 ms). The prototype samples the
-   error after each step (x and r at t_{k+1}); the harness records rows at t_k before the step.
+2. Closed-loop figures against the published results of the numpy prototype the baselines come
+   from (not part of this repository, docs/design.md; 12 s of control at dt = 10 ms). The
+   prototype samples the error after each step (x and r at t_{k+1}); the harness records rows at t_k before the step.
    Each run below lasts 12 s + dt so that both are available: the harness figure (printed, with
    a bound) and the prototype-aligned one, which must equal the prototype's table.
 
@@ -173,12 +173,12 @@ def test_references_are_consistent():
     np.testing.assert_allclose(c(4.0)[:2], XC + [-0.2, 0.0], atol=1e-12)    # half a period: 2 A away
     b = bang_sine_reference()
     assert b(0.5)[0] == pytest.approx(XC[0] + 0.1) and b(2.5)[0] == pytest.approx(XC[0] - 0.1)
-    np.testing.assert_allclose(XC, [0.1763, 1.4527], atol=1e-4)            # prototype README
+    np.testing.assert_allclose(XC, [0.1763, 1.4527], atol=1e-4)            # the prototype's centre point
 
 
 def test_joint_pd_gains_are_the_prototypes():
     c = joint_pd_dls_ik()
-    np.testing.assert_allclose(c.kp, [695, 133], atol=0.5)      # README: (695, 133) N m/rad
+    np.testing.assert_allclose(c.kp, [695, 133], atol=0.5)      # the prototype's (695, 133) N m/rad
     np.testing.assert_allclose(c.kd, [69.5, 13.3], atol=0.05)   # (69.5, 13.3) N m s/rad
 
 
@@ -256,7 +256,7 @@ def test_joint_pd_dls_ik_tracks_the_circle():
 
 def test_bang_sine_with_exact_osc_and_joint_pd():
     h, p = _report("bangsine | OSC exact model", _run("osc", bang_sine_reference()), settled=2.0)
-    # prototype: 33.62 mm RMS (results/table.md), max 200 mm (the 0.2 m jumps), settled 0.00,
+    # prototype: 33.62 mm RMS (its results table), max 200 mm (the 0.2 m jumps), settled 0.00,
     # tau peak 91.7 N m. The harness figure lacks the prototype's last sample (a fresh 0.2 m jump
     # at t = 12 s) and has its t = 0 sample (0.1 m): 33.2 mm.
     assert not h["diverged"] and 32e-3 <= h["rms"] <= 35e-3 and h["rms_settled"] < 0.01e-3

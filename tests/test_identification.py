@@ -1,4 +1,4 @@
-"""Identification in the controller FMU, coupled to the plant FMU through FMPy (issue 3):
+"""Identification in the controller FMU, coupled to the plant FMU through FMPy:
 the predictor it identifies during the excitation phase, its rank, its one-step predictions,
 and an independent numpy recomputation of eq 2.13 on the window the FMU saw.
 
@@ -60,8 +60,8 @@ def test_a_predictor_passes_the_rank_gate_once_the_window_is_full(run):
     full = 2 * I + J - 1 + 1  # samples pushed: the first sample pushes nothing
     assert np.all(rank[:full] == 0)
     min_rank = 2 * I * N + 2 * N  # the default gate, 2in + 2n (Section 6.1)
-    # The arm's data is rank deficient: about 65 of the 5in = 100 rows of G (issue 3: ~30 of
-    # 100 with numpy's tolerance; here the scaled data and rtol 1e-7 keep more directions).
+    # The arm's data is rank deficient: about 65 of the 5in = 100 rows of G, with the rows
+    # scaled and rtol 1e-7 (docs/design.md, "Identification"; docs/results.md).
     assert np.all((rank[full + 1:PRBS_END] >= min_rank) & (rank[full + 1:PRBS_END] < 5 * I * N))
     _, _, has = one_step(run)
     assert has[full + 1] and not has[:full - 1].any()
@@ -72,7 +72,8 @@ def test_one_step_predictions_on_the_excitation_data(run):
     of RMS qddot. The maxima sit at the PRBS switches, where qddot = M(q)^-1 (tau - ...) jumps
     by M^-1 x 16 N m and M(q) varies over the window: a linear predictor is off by ~1 rad/s2
     there (a least-squares fit of qddot on tau, q, qdot over the window leaves the same). The
-    issue's 1e-7 rad maximum and 1e-4 relative qddot are not reached (see the issue note)."""
+    targets aimed for, a 1e-7 rad maximum and 1e-4 relative qddot, are not reached
+    (docs/results.md, "Identification")."""
     pred, meas, has = one_step(run)
     sel = has & (np.arange(len(has)) < PRBS_END)
     e = np.abs(pred - meas)[sel]
@@ -128,7 +129,7 @@ def parse_dump(message):
 
 def numpy_predictor(tau, y, i, j, rtol=1e-7):
     """Eq 2.13 from scratch: [Lw Ltau] = Yf G^+, G = [Tp; Yp; Tf] from (2.8)-(2.9), the rows
-    scaled by their signal's standard deviation for the rank decision (reading notes, item 4),
+    scaled by their signal's standard deviation for the rank decision (docs/design.md),
     truncated at rtol x the largest singular value."""
     n = tau.shape[1]
 

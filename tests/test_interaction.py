@@ -1,12 +1,12 @@
-"""Interaction scenarios of issue 5 through FMPy (scripts/scenarios.py): bias removal under
+"""Interaction scenarios through FMPy (scripts/scenarios.py): bias removal under
 gravity, the interaction laws in free space and against a wall.
 
 Against the wall the hybrid and impedance laws run with their force loop (src/interaction.rs,
-a departure from the thesis stated in the README): the thesis' laws as written are position
+a departure from the thesis, docs/design.md "The force loop"): the thesis' laws as written are position
 control, which the force_loop-off cases show. The wall metrics run from 6 s after the start of
 tracking, 4 s after the approach ends: the force loop's time constant B / k_wall is 0.5 s on the
 1e3 N/m wall and 0.05 s on the 1e4 N/m one, so the transient has decayed by exp(-8) or more.
-At 10 ms the laws cannot hold contact with the issue's 1e4 N/m wall (reported by the alarm);
+At 10 ms the laws cannot hold contact with the 1e4 N/m wall (reported by the alarm);
 at 1 ms they can.
 """
 import sys
@@ -37,7 +37,7 @@ def results(controller_fmu, plant_fmu):
 
 
 def test_bias_removal_holds_against_gravity(results):
-    """Issue 5: with bias removal the arm tracks under gravity within twice its gravity-free
+    """With bias removal the arm tracks under gravity within twice its gravity-free
     error, where hinf without it does worse. Error measured from 2 s after the switch."""
     free, hinf, bias = (results[0][k] for k in ("hinf_circle", "gravity_hinf_circle", "gravity_bias_circle"))
     for m in (hinf, bias):
@@ -60,7 +60,7 @@ def stable(m):
 @pytest.mark.parametrize("key, f_d, free", [("wall_hybrid", 10.0, "wall_free_hinf"), ("wall_hybrid_fd5", 5.0, "wall_free_hinf"),
                                              ("wall_hybrid_stiff_1ms", 10.0, "wall_free_hinf_1ms")])
 def test_hybrid_settles_the_contact_force_at_f_desired(results, key, f_d, free):
-    """Issue 5: with f_d set the contact force settles near f_d while the tangential motion
+    """With f_d set the contact force settles near f_d while the tangential motion
     keeps tracking. The integral force loop has no steady-state error against a static wall, so
     2 % of f_d bounds the mean (measured within 0.01 N) and 5 % its fluctuation while the arm
     slides; the tangential error stays below the 0.1 mm the free-space laws are held to
@@ -85,7 +85,7 @@ def test_without_the_force_loop_the_laws_are_position_control(results, key):
 
 @pytest.mark.parametrize("key, k_wall", [("wall_impedance", WALL_1E3), ("wall_impedance_stiff_1ms", WALL_1E4)])
 def test_impedance_yields_with_its_stiffness(results, key, k_wall):
-    """Issue 5: under impedance the arm yields; the apparent stiffness at the end-effector
+    """Under impedance the arm yields; the apparent stiffness at the end-effector
     (contact force over |x_r - x|) is impedance_stiffness, far below that of free-space
     tracking (hinf against the same wall: above 1e6 N/m). The force is that of K in series
     with the wall, k K / (k + K) DEPTH; 5 % covers the law's own tracking error."""
@@ -112,5 +112,5 @@ def test_dither_keeps_the_impedance_predictor_current_in_contact(results):
 
 @pytest.mark.parametrize("key", ["wall_hinf_stiff", "wall_hybrid_stiff"])
 def test_contact_with_a_stiff_wall_at_10_ms_is_reported(results, key):
-    """At 10 ms the laws cannot hold contact with a 1e4 N/m wall (README); the alarm says so."""
+    """At 10 ms the laws cannot hold contact with a 1e4 N/m wall (docs/design.md, "The force loop"); the alarm says so."""
     assert results[0][key]["alarm"] != 0, results[0][key]

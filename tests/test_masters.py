@@ -164,7 +164,7 @@ def test_the_controller_records_the_torque_the_plant_received(runs, master, kind
 
 @pytest.mark.parametrize("master", masters.MASTERS)
 def test_direct_feedthrough_holds_the_arm_only_where_the_master_passes_y_first(runs, master):
-    """What the README says of sampling = direct_feedthrough: right in a Gauss-Seidel loop
+    """What docs/sampling.md says of sampling = direct_feedthrough: right in a Gauss-Seidel loop
     (the plant's y reaches the controller before its torque is read), lost in a Jacobi master."""
     rec = record(runs, master, 0.01, "hold_direct")
     worst = float(distance(rec)[control_phase(rec)].max())

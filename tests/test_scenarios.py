@@ -47,25 +47,25 @@ def test_circle_is_tracked_to_a_tenth_of_a_millimetre(results):
     m = results[0]["hinf_circle"]
     ok_run(m)
     assert m["mode_control"]
-    assert m["rms"] <= 1e-4, m          # issue target 0.1 mm (prototype 0.09, exact-model OSC 0.10)
+    assert m["rms"] <= 1e-4, m          # target 0.1 mm (prototype 0.09, exact-model OSC 0.10)
     assert m["tau_max"] < 10.0, m       # a 0.1 m circle in 8 s needs a few N m
 
 
 def test_bang_bang_settles_and_beats_computed_torque_in_the_same_harness(results):
     m, osc = results[0]["hinf_bang"], results[0]["osc_bang"]
     ok_run(m)
-    assert m["rms_settled"] <= 1e-4, m  # issue target 0.1 mm once settled
-    # Without a preview of the jumps (the FMU sees r(t_k) only) the issue's 21 mm is out of
+    assert m["rms_settled"] <= 1e-4, m  # target 0.1 mm once settled
+    # Without a preview of the jumps (the FMU sees r(t_k) only) the 21 mm target is out of
     # reach; the same reference with the exact model's computed torque is the yardstick.
     assert m["rms"] <= osc["rms"], (m, osc)
-    assert m["tau_max"] <= 60.0, m      # issue target (the prototype's saddle-gamma run: 41 N m)
+    assert m["tau_max"] <= 60.0, m      # target (the prototype's saddle-gamma run: 41 N m)
 
 
 @pytest.mark.parametrize("factor", [2, 3])
 def test_a_load_change_at_the_switch_is_absorbed(results, factor):
     """Excited on the nominal arm, link 2 made 2x / 3x heavier when control starts (the
     prototype diverged within 0.3 s at 2x): stable, no alarm, and 2 s after the change back to
-    at most twice the nominal error (issue 4 target) on the circle."""
+    at most twice the nominal error (the target) on the circle."""
     nominal = results[0]["hinf_circle"]
     circle, bang = results[0][f"hinf_circle_load{factor}"], results[0][f"hinf_bang_load{factor}"]
     ok_run(circle)
@@ -92,9 +92,9 @@ def test_the_law_as_the_thesis_writes_it_does_not_track(results):
 def test_one_millisecond_with_the_default_weights(results):
     m = results[0]["hinf_circle_1ms"]
     ok_run(m)
-    assert m["rms"] <= 5e-5, m          # issue target 0.05 mm at dt = 1 ms
+    assert m["rms"] <= 5e-5, m          # target 0.05 mm at dt = 1 ms
     load = results[0]["hinf_circle_load2_1ms"]
-    ok_run(load)                        # issue: the same scenarios stable at 1 ms
+    ok_run(load)                        # target: the same scenarios stable at 1 ms
 
 
 @pytest.mark.parametrize("key", ["h2_circle", "robust_circle"])
