@@ -52,14 +52,7 @@ impl Loop {
         let w = 2.0 * std::f64::consts::PI / 8.0;
         let (c, s) = ((w * t_ref).cos(), (w * t_ref).sin());
         let a = 0.1;
-        let r = [
-            self.centre[0] + a * (c - 1.0),
-            self.centre[1] + a * s,
-            -a * w * s,
-            a * w * c,
-            -a * w * w * c,
-            -a * w * w * s,
-        ];
+        let r = [self.centre[0] + a * (c - 1.0), self.centre[1] + a * s, -a * w * s, a * w * c, -a * w * w * c, -a * w * w * s];
         let y = [self.q[0], self.q[1], self.qd[0], self.qd[1], self.qdd[0], self.qdd[1]];
         let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 2], f: &[0.0; 2] };
         self.controller.sample(&inputs, &mut self.out).expect("finite inputs");

@@ -80,13 +80,7 @@ fn case_id(data: Data, n: usize, i: usize, j: usize) -> String {
 }
 
 /// An identifier with a full window; for arm data the window starts 1 s into the excitation.
-fn filled(
-    data: Data,
-    n: usize,
-    i: usize,
-    j: usize,
-    method: PredictorMethod,
-) -> (Identifier, Record) {
+fn filled(data: Data, n: usize, i: usize, j: usize, method: PredictorMethod) -> (Identifier, Record) {
     let mut cfg = IdentificationConfig::new(n, i, j);
     cfg.method = method;
     let cap = cfg.samples_needed();
@@ -114,21 +108,14 @@ impl Stepper {
     fn new(data: Data, n: usize, i: usize, j: usize) -> Self {
         let (id, rec) = filled(data, n, i, j, PredictorMethod::RankDeficientCholesky);
         let start = id.window().total_pushed();
-        Stepper {
-            id,
-            rec,
-            k: start,
-            start,
-        }
+        Stepper { id, rec, k: start, start }
     }
 
     fn step(&mut self) -> usize {
         if self.k >= self.rec.len() {
             self.k = self.start;
         }
-        self.id
-            .push(self.rec.tau(self.k), self.rec.y(self.k))
-            .expect("finite data");
+        self.id.push(self.rec.tau(self.k), self.rec.y(self.k)).expect("finite data");
         self.k += 1;
         self.id.refresh().expect("refresh").rank()
     }
@@ -182,19 +169,9 @@ fn check_allocations() {
 }
 
 fn bench_from_scratch(c: &mut Criterion) {
-    let cases: [(usize, usize, usize); 5] = [
-        (2, 10, 100),
-        (2, 10, 1000),
-        (2, 100, 1000),
-        (6, 10, 500),
-        (6, 20, 1000),
-    ];
+    let cases: [(usize, usize, usize); 5] = [(2, 10, 100), (2, 10, 1000), (2, 100, 1000), (6, 10, 500), (6, 20, 1000)];
     for (n, i, j) in cases {
-        let datas: &[Data] = if n == 2 {
-            &[Data::Random, Data::Arm]
-        } else {
-            &[Data::Random]
-        };
+        let datas: &[Data] = if n == 2 { &[Data::Random, Data::Arm] } else { &[Data::Random] };
         for &data in datas {
             let mut group = c.benchmark_group(format!("from_scratch/{}", case_id(data, n, i, j)));
             let big = 8 * i * n >= 480;
@@ -210,12 +187,7 @@ fn bench_from_scratch(c: &mut Criterion) {
             for method in PredictorMethod::ALL {
                 let (mut id, _) = filled(data, n, i, j, method);
                 let rank = id.compute_candidate(method).expect("solve").rank;
-                println!(
-                    "from_scratch {} {}: rank {rank} of {}",
-                    case_id(data, n, i, j),
-                    method.name(),
-                    5 * i * n
-                );
+                println!("from_scratch {} {}: rank {rank} of {}", case_id(data, n, i, j), method.name(), 5 * i * n);
                 group.bench_function(BenchmarkId::from_parameter(method.name()), |b| {
                     b.iter(|| {
                         if method.uses_gram() {
@@ -235,17 +207,11 @@ fn bench_per_sample(c: &mut Criterion) {
     group.sample_size(30);
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(3));
-    for (data, n, i, j) in [
-        (Data::Arm, 2, 10, 1000),
-        (Data::Random, 2, 10, 1000),
-        (Data::Random, 6, 10, 600),
-    ] {
+    for (data, n, i, j) in [(Data::Arm, 2, 10, 1000), (Data::Random, 2, 10, 1000), (Data::Random, 6, 10, 600)] {
         let mut s = Stepper::new(data, n, i, j);
         let rank = s.step();
         println!("per_sample {}: rank {rank}", case_id(data, n, i, j));
-        group.bench_function(BenchmarkId::from_parameter(case_id(data, n, i, j)), |b| {
-            b.iter(|| black_box(s.step()))
-        });
+        group.bench_function(BenchmarkId::from_parameter(case_id(data, n, i, j)), |b| b.iter(|| black_box(s.step())));
     }
     group.finish();
 }

@@ -10,16 +10,16 @@
 //! - one-sample delay: [`Controller::advance_delayed`] commits tau_k, computed one sample
 //!   earlier, with y_k, then computes tau_k+1 at the y_k+1 predicted from y_k and tau_k.
 
-use std::borrow::Cow;
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::interaction::{ForceLoop, ReferenceOffset};
 use crate::kinematics::{Kinematics, N1Form, Planar2R};
 use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
 use crate::synthesis::robust::advance_robust_weight_states;
-use crate::weights::{ChannelWeight, StateSpace, UncertaintyDesign, UncertaintyWeights, WeightDesign, Weights};
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
+use crate::weights::{ChannelWeight, StateSpace, UncertaintyDesign, UncertaintyWeights, WeightDesign, Weights};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// The control laws of the `law` parameter.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -123,7 +123,9 @@ pub enum ConfigError {
     Invalid { name: &'static str, value: String, requirement: Cow<'static, str> },
     #[error("parameter law = {0} is not one of hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6")]
     UnknownLaw(i32),
-    #[error("parameter predictor_method = {0} is not one of pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4")]
+    #[error(
+        "parameter predictor_method = {0} is not one of pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4"
+    )]
     UnknownPredictorMethod(i32),
     #[error("parameter {name} = {value} is not one of {items}")]
     UnknownItem { name: &'static str, value: i32, items: &'static str },
@@ -131,7 +133,12 @@ pub enum ConfigError {
     Identification(String),
 }
 
-fn require(ok: bool, name: &'static str, value: impl ToString, requirement: impl Into<Cow<'static, str>>) -> Result<(), ConfigError> {
+fn require(
+    ok: bool,
+    name: &'static str,
+    value: impl ToString,
+    requirement: impl Into<Cow<'static, str>>,
+) -> Result<(), ConfigError> {
     if ok {
         Ok(())
     } else {
@@ -160,7 +167,12 @@ impl ControllerConfig {
     fn validate_sizes(&self) -> Result<(), ConfigError> {
         use crate::variables::{MAX_HORIZON, MAX_PERIOD, MAX_WINDOW};
         let bounded = |v: usize, max: i32| v <= max as usize;
-        require(self.horizon >= 1 && bounded(self.horizon, MAX_HORIZON), "horizon", self.horizon, format!("in 1..={MAX_HORIZON}"))?;
+        require(
+            self.horizon >= 1 && bounded(self.horizon, MAX_HORIZON),
+            "horizon",
+            self.horizon,
+            format!("in 1..={MAX_HORIZON}"),
+        )?;
         require(self.window >= 1 && bounded(self.window, MAX_WINDOW), "window", self.window, format!("in 1..={MAX_WINDOW}"))?;
         require(
             self.predictor_period >= 1 && bounded(self.predictor_period, MAX_PERIOD),
@@ -262,18 +274,24 @@ impl ControllerConfig {
                 "zero and pole below 2 / sample_time (rad/s), where Tustin's map stays faithful",
             )?;
         }
-        for (name, w) in [("w1_velocity_gain", &self.weights.w1_velocity), ("w1_acceleration_gain", &self.weights.w1_acceleration)] {
+        for (name, w) in
+            [("w1_velocity_gain", &self.weights.w1_velocity), ("w1_acceleration_gain", &self.weights.w1_acceleration)]
+        {
             let ChannelWeight::Constant { gain } = *w else {
                 return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a constant weight".into() });
             };
             require(gain > 0.0, name, gain, "> 0")?;
         }
-        self.weights
-            .build(2, self.sample_time, self.horizon)
-            .map_err(|e| ConfigError::Invalid { name: "w1_position, w2", value: e.to_string(), requirement: "valid weights".into() })?;
-        self.uncertainty
-            .build(2, self.sample_time, self.horizon)
-            .map_err(|e| ConfigError::Invalid { name: "w3, w4", value: e.to_string(), requirement: "valid weights".into() })?;
+        self.weights.build(2, self.sample_time, self.horizon).map_err(|e| ConfigError::Invalid {
+            name: "w1_position, w2",
+            value: e.to_string(),
+            requirement: "valid weights".into(),
+        })?;
+        self.uncertainty.build(2, self.sample_time, self.horizon).map_err(|e| ConfigError::Invalid {
+            name: "w3, w4",
+            value: e.to_string(),
+            requirement: "valid weights".into(),
+        })?;
         require(self.force_scale > 0.0 && self.force_scale.is_finite(), "force_scale", self.force_scale, "> 0")?;
         require(self.reference_scale > 0.0 && self.reference_scale.is_finite(), "reference_scale", self.reference_scale, "> 0")?;
         require(
@@ -301,7 +319,8 @@ impl ControllerConfig {
                 name: "bias_removal",
                 value: "true".into(),
                 requirement: "false with law = robust or hybrid: the known torque offset tau_g - tau of bias removal (5.1) \
-                              exists in the hinf and h2 laws only (use law = bias_removal, Proposition 5.1 on hinf)".into(),
+                              exists in the hinf and h2 laws only (use law = bias_removal, Proposition 5.1 on hinf)"
+                    .into(),
             });
         }
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
@@ -513,10 +532,8 @@ impl std::fmt::Debug for Scratch {
 
 impl LawScratch {
     fn new(config: &ControllerConfig, kinematics: &Planar2R) -> Self {
-        let weights = config
-            .weights
-            .build(2, config.sample_time, config.horizon)
-            .expect("weights were validated with the configuration");
+        let weights =
+            config.weights.build(2, config.sample_time, config.horizon).expect("weights were validated with the configuration");
         let uncertainty = config
             .uncertainty
             .build(2, config.sample_time, config.horizon)
@@ -679,7 +696,14 @@ impl Controller {
 
     /// The known torque offset over the horizon, held (n i): M3 f (impedance; the hybrid law
     /// gets its force as the known force instead) plus tau_g - tau_{k-1} with bias removal (5.1).
-    fn fill_offset(config: &ControllerConfig, bias: bool, j: [[f64; 2]; 2], inputs: &Inputs, last_tau: [f64; 2], sc: &mut LawScratch) {
+    fn fill_offset(
+        config: &ControllerConfig,
+        bias: bool,
+        j: [[f64; 2]; 2],
+        inputs: &Inputs,
+        last_tau: [f64; 2],
+        sc: &mut LawScratch,
+    ) {
         let mut d = [0.0; 2];
         if config.law == Law::Impedance {
             for (c, dc) in d.iter_mut().enumerate() {
@@ -700,7 +724,13 @@ impl Controller {
     }
 
     /// The law's torque for this sample into `tau` (first n of tau_opt), or why it failed.
-    fn law_torque(&mut self, inputs: &Inputs, last_tau: [f64; 2], tau: &mut [f64; 2], out: &mut SampleOutput) -> Result<(), String> {
+    fn law_torque(
+        &mut self,
+        inputs: &Inputs,
+        last_tau: [f64; 2],
+        tau: &mut [f64; 2],
+        out: &mut SampleOutput,
+    ) -> Result<(), String> {
         self.scratch();
         let bias = self.bias_removal();
         let lead = self.config.reference_preview == ReferencePreview::Lead;
@@ -788,7 +818,7 @@ impl Controller {
         if self.w_p.len() != 8 * self.config.horizon {
             return Err("controller state: the past vector has the wrong size".into());
         }
-        if self.reference_lead.len() % 6 != 0 || self.reference_lead.len() > 6 * self.config.horizon {
+        if !self.reference_lead.len().is_multiple_of(6) || self.reference_lead.len() > 6 * self.config.horizon {
             return Err("controller state: the reference buffer has the wrong size".into());
         }
         if self.x_w1.iter().chain(&self.x_w2).chain(&self.x_w3).chain(&self.x_w4).any(|x| !x.is_finite())
@@ -854,7 +884,12 @@ impl Controller {
     /// whose torque is applied from t_k+1: the law at the predicted y_k+1 (2.14) of the window
     /// with tau_k, the reference at t_k+1. The diagnostics (x, tracking_error,
     /// prediction_error) are those of y_k.
-    pub fn advance_delayed(&mut self, inputs: &Inputs, published: &SampleOutput, out: &mut SampleOutput) -> Result<CommitReport, SampleError> {
+    pub fn advance_delayed(
+        &mut self,
+        inputs: &Inputs,
+        published: &SampleOutput,
+        out: &mut SampleOutput,
+    ) -> Result<CommitReport, SampleError> {
         Self::check_inputs(inputs)?;
         self.diagnose(inputs, published.has_prediction.then_some(published.y_pred), out);
         let tau_under_sensor = self.last_tau.unwrap_or([0.0; 2]);
@@ -982,7 +1017,11 @@ impl Controller {
             let risen = out.alarm & !self.alarm;
             for flag in [ALARM_SATURATION, ALARM_TRACKING] {
                 if risen & flag != 0 {
-                    report.events.push(Event::Alarm { flag, tracking_error: out.tracking_error, saturated_time: self.saturated_time });
+                    report.events.push(Event::Alarm {
+                        flag,
+                        tracking_error: out.tracking_error,
+                        saturated_time: self.saturated_time,
+                    });
                 }
             }
             self.alarm = out.alarm;
@@ -1016,7 +1055,7 @@ impl Controller {
         }
         if let Some(tau) = self.last_tau {
             self.identifier.push(&tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
-            let due = self.k % self.config.predictor_period as u64 == 0;
+            let due = self.k.is_multiple_of(self.config.predictor_period as u64);
             if self.identifier.window().is_full() && due && self.refresh_allowed(t) {
                 let outcome = self.identifier.refresh().map_err(|e| SampleError::Identification(e.to_string()))?;
                 report.refresh = Some(outcome);
@@ -1042,10 +1081,9 @@ impl Controller {
             && self.identifier.predictor().is_none()
         {
             self.no_predictor_reported = true;
-            report.events.push(Event::NoPredictor {
-                rank: self.identifier.last_rank(),
-                min_rank: self.config.identification.min_rank,
-            });
+            report
+                .events
+                .push(Event::NoPredictor { rank: self.identifier.last_rank(), min_rank: self.config.identification.min_rank });
         }
         Ok(report)
     }

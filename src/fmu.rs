@@ -15,14 +15,17 @@
 //! a closed loop uses a communication step equal to `sample_time`.
 
 use crate::controller::{ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling};
-use crate::kinematics::N1Form;
-use crate::synthesis::problem::{GammaRule, ReferencePreview};
-use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
+use crate::kinematics::N1Form;
+use crate::synthesis::problem::{GammaRule, ReferencePreview};
 use crate::variables::*;
+use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
-use mfosc_fmi2::{Block, Context, Declaration, DefaultExperiment, EnumType, Failure, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
+use mfosc_fmi2::{
+    Block, Context, Declaration, DefaultExperiment, EnumType, Failure, Model, ModelError, ModelInfo, ModelResult, StepStatus,
+    TableCell, Values,
+};
 use serde::{Deserialize, Serialize};
 
 pub static INFO: ModelInfo = ModelInfo {
@@ -95,7 +98,12 @@ fn enum_choice(v: &Values, e: Block) -> Result<i32, ConfigError> {
         let name = |x| EnumType::name_of(ty, x).unwrap_or("?");
         return Err(ConfigError::Invalid {
             name: table.get(code.vr).map_or("?", |s| s.decl.name),
-            value: format!("{twin} ({}) while {} = {value} ({})", name(twin), table.get(e.vr).map_or("?", |s| s.decl.name), name(value)),
+            value: format!(
+                "{twin} ({}) while {} = {value} ({})",
+                name(twin),
+                table.get(e.vr).map_or("?", |s| s.decl.name),
+                name(value)
+            ),
             requirement: "the same item as its Enumeration, or 0 (set one of the two)".into(),
         });
     }
@@ -291,7 +299,10 @@ fn log_refresh(ctx: &Context, controller: &Controller, outcome: &RefreshOutcome)
             let id = controller.identifier();
             let (tau, y) = id.window().hankel_data();
             let c = id.config();
-            let dump = format!("sample {k}: predictor accepted, rank {rank}; window n={} i={} j={} tau={tau:?} y={y:?}", c.joints, c.horizon, c.window);
+            let dump = format!(
+                "sample {k}: predictor accepted, rank {rank}; window n={} i={} j={} tau={tau:?} y={y:?}",
+                c.joints, c.horizon, c.window
+            );
             // Masters cap a message (FMPy at 2048 bytes): send the dump in numbered parts.
             let parts: Vec<&str> = dump.as_bytes().chunks(DUMP_PART).map(|b| std::str::from_utf8(b).expect("ASCII")).collect();
             for (p, part) in parts.iter().enumerate() {
@@ -323,11 +334,16 @@ fn log_event(ctx: &Context, controller: &Controller, event: &Event, t_sample: f6
             true
         }
         Event::ControlStarted { rank } => {
-            ctx.debug("logControl", &format!("t = {t:.6} s: control law '{}' takes over (predictor rank {rank})", controller.config.law.name()));
+            ctx.debug(
+                "logControl",
+                &format!("t = {t:.6} s: control law '{}' takes over (predictor rank {rank})", controller.config.law.name()),
+            );
             false
         }
         Event::SynthesisFailed(why) => {
-            ctx.warning(&format!("t = {t:.6} s: the control law failed at this sample ({why}); the joint hold held the arm (mode 2)"));
+            ctx.warning(&format!(
+                "t = {t:.6} s: the control law failed at this sample ({why}); the joint hold held the arm (mode 2)"
+            ));
             true
         }
         Event::Alarm { flag, tracking_error, saturated_time } => {
@@ -395,7 +411,10 @@ impl Model for MfoscPlanar2R {
         let controller = self.controller.as_mut().ok_or_else(|| ModelError::error("fmi2DoStep before initialization"))?;
         let m = samples_in_step(step, controller.config.sample_time).map_err(ModelError::refused)?;
         if ctx.is_enabled("logSample") {
-            ctx.debug("logSample", &format!("fmi2DoStep runs {m} sample(s) of {} s on inputs held over the step", controller.config.sample_time));
+            ctx.debug(
+                "logSample",
+                &format!("fmi2DoStep runs {m} sample(s) of {} s on inputs held over the step", controller.config.sample_time),
+            );
         }
         let mut status = StepStatus::Ok;
         for s in 0..m {
@@ -419,8 +438,9 @@ impl Model for MfoscPlanar2R {
                         None => sample_now(controller, v)?,
                     };
                     let mut out = SampleOutput::default();
-                    let report =
-                        controller.advance_delayed(&inputs(v), &published, &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+                    let report = controller
+                        .advance_delayed(&inputs(v), &published, &mut out)
+                        .map_err(|e| ModelError::error(e.to_string()))?;
                     self.pending = Some(out.clone());
                     (report, out)
                 }
@@ -438,7 +458,13 @@ impl Model for MfoscPlanar2R {
             if ctx.is_enabled("logSample") {
                 ctx.debug(
                     "logSample",
-                    &format!("sample {} tau = {:?} saturated = {} recorded = {:?}", controller.samples(), out.tau, out.saturated, controller.recorded_torque()),
+                    &format!(
+                        "sample {} tau = {:?} saturated = {} recorded = {:?}",
+                        controller.samples(),
+                        out.tau,
+                        out.saturated,
+                        controller.recorded_torque()
+                    ),
                 );
             }
             publish(v, &out);
@@ -514,7 +540,9 @@ mod tests {
             assert_eq!(ty.items.iter().map(|(_, k, _)| *k).collect::<Vec<_>>(), (1..=ty.items.len() as i32).collect::<Vec<_>>());
             let (twin, primary) = (table.get(code.vr).unwrap(), table.get(e.vr).unwrap());
             assert_eq!(twin.name, format!("{}_code", primary.name));
-            assert!(matches!(twin.decl.ty, mfosc_fmi2::Type::Integer { min: Some(0), max: Some(m), .. } if m == ty.items.len() as i32));
+            assert!(
+                matches!(twin.decl.ty, mfosc_fmi2::Type::Integer { min: Some(0), max: Some(m), .. } if m == ty.items.len() as i32)
+            );
         }
     }
 
@@ -571,6 +599,9 @@ mod description_tests {
     #[test]
     fn checked_in_model_description_is_current() {
         let checked_in = include_str!("../modelDescription/MfoscPlanar2R.xml");
-        assert!(MfoscPlanar2R::description_xml() == checked_in, "modelDescription/MfoscPlanar2R.xml is stale: run `cargo run -p fmu-build -- --update`");
+        assert!(
+            MfoscPlanar2R::description_xml() == checked_in,
+            "modelDescription/MfoscPlanar2R.xml is stale: run `cargo run -p fmu-build -- --update`"
+        );
     }
 }

@@ -57,7 +57,11 @@ impl ReferenceOffset {
                     } else {
                         let moved = *p - dt * (f_e[c] - fd) / damping;
                         // never past the reference: only a retreat against the direction of f_d
-                        if fd > 0.0 { moved.min(0.0) } else { moved.max(0.0) }
+                        if fd > 0.0 {
+                            moved.min(0.0)
+                        } else {
+                            moved.max(0.0)
+                        }
                     };
                 }
             }

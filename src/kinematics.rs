@@ -240,7 +240,7 @@ pub fn dls_inverse(
         for k in 0..col {
             d -= g[(col, k)] * g[(col, k)];
         }
-        if !(d > tol) {
+        if d.is_nan() || d <= tol {
             return Err(KinematicsError::SingularDls { lambda });
         }
         let d = d.sqrt();
@@ -283,12 +283,7 @@ pub fn dls_inverse(
 /// in qdot is 2 Jdot dqdot, because Jdot(q, a) b = Jdot(q, b) a (symmetric second derivatives
 /// of F), plus terms in dq; we keep the thesis' row, consistent with N1. With the thesis N1
 /// the position block of N2 N1 is J* F(q)/q_1 e_1^T, not I: N2 does not invert that form.
-pub fn assemble_n2(
-    jstar: MatRef<'_, f64>,
-    jd: MatRef<'_, f64>,
-    mut n2: MatMut<'_, f64>,
-    mut tmp: MatMut<'_, f64>,
-) {
+pub fn assemble_n2(jstar: MatRef<'_, f64>, jd: MatRef<'_, f64>, mut n2: MatMut<'_, f64>, mut tmp: MatMut<'_, f64>) {
     let (n, l) = (jstar.nrows(), jstar.ncols());
     assert_eq!((n2.nrows(), n2.ncols()), (3 * n, 3 * l), "N2 is 3n x 3l");
     assert_eq!((jd.nrows(), jd.ncols()), (l, n));
@@ -457,7 +452,7 @@ pub fn mul_block_diag(lhs: MatRef<'_, f64>, block: MatRef<'_, f64>, mut out: Mat
 
 /// The per-sample offset c tiled over the horizon: [c; c; ...; c] (`out.len()` = copies * c.len()).
 pub fn tile(c: &[f64], out: &mut [f64]) {
-    assert!(!c.is_empty() && out.len() % c.len() == 0, "out must hold whole copies of c");
+    assert!(!c.is_empty() && out.len().is_multiple_of(c.len()), "out must hold whole copies of c");
     for chunk in out.chunks_exact_mut(c.len()) {
         chunk.copy_from_slice(c);
     }
@@ -485,7 +480,7 @@ pub fn clamp(dx: &mut [f64], d_max: f64) {
 /// [m; m/s; m/s^2] vector of (6.7) would mix units; the velocity and acceleration references are
 /// passed through, as in the prototype.
 pub fn clamped_reference(r_original: &[f64], x_now: &[f64], d_max: f64, out: &mut [f64]) {
-    assert!(r_original.len() % 3 == 0, "reference is [x; xdot; xddot] (3l)");
+    assert!(r_original.len().is_multiple_of(3), "reference is [x; xdot; xddot] (3l)");
     let l = r_original.len() / 3;
     assert!(x_now.len() >= l, "x_now needs at least the l position entries");
     assert_eq!(out.len(), r_original.len());
@@ -504,7 +499,7 @@ pub fn clamped_reference(r_original: &[f64], x_now: &[f64], d_max: f64, out: &mu
 
 /// Clamped reference (6.7) over the horizon: each 3l block of `r_original` clamped about the same current position `x_now`.
 pub fn clamped_reference_horizon(r_original: &[f64], x_now: &[f64], l: usize, d_max: f64, out: &mut [f64]) {
-    assert!(l > 0 && r_original.len() % (3 * l) == 0, "horizon reference is i blocks of 3l");
+    assert!(l > 0 && r_original.len().is_multiple_of(3 * l), "horizon reference is i blocks of 3l");
     assert_eq!(out.len(), r_original.len());
     for (r, o) in r_original.chunks_exact(3 * l).zip(out.chunks_exact_mut(3 * l)) {
         clamped_reference(r, x_now, d_max, o);
@@ -530,20 +525,20 @@ mod tests {
             let mut a = 0.0;
             x[0] = 0.0;
             x[1] = 0.0;
-            for k in 0..3 {
-                a += q[k];
-                x[0] += self.0[k] * a.cos();
-                x[1] += self.0[k] * a.sin();
+            for (qk, lk) in q.iter().zip(&self.0) {
+                a += qk;
+                x[0] += lk * a.cos();
+                x[1] += lk * a.sin();
             }
         }
         fn jacobian(&self, q: &[f64], mut j: MatMut<'_, f64>) {
             for c in 0..3 {
                 let (mut jx, mut jy, mut a) = (0.0, 0.0, 0.0);
-                for k in 0..3 {
-                    a += q[k];
+                for (k, (qk, lk)) in q.iter().zip(&self.0).enumerate() {
+                    a += qk;
                     if k >= c {
-                        jx -= self.0[k] * a.sin();
-                        jy += self.0[k] * a.cos();
+                        jx -= lk * a.sin();
+                        jy += lk * a.cos();
                     }
                 }
                 j[(0, c)] = jx;
@@ -850,10 +845,7 @@ mod tests {
         }
         // lambda = 0 is the pseudo-inverse: fine off the singularity, an error on it
         let j = jac_of(&arm, &[0.4, 0.0]);
-        assert_eq!(
-            dls_inverse(j.as_ref(), 0.0, js.as_mut(), g.as_mut()),
-            Err(KinematicsError::SingularDls { lambda: 0.0 })
-        );
+        assert_eq!(dls_inverse(j.as_ref(), 0.0, js.as_mut(), g.as_mut()), Err(KinematicsError::SingularDls { lambda: 0.0 }));
         let j = jac_of(&arm, &[0.4, 1.0]);
         dls_inverse(j.as_ref(), 0.0, js.as_mut(), g.as_mut()).unwrap();
         assert!(dist_to_identity(product(js.as_ref(), j.as_ref()).as_ref()) < 1e-13);

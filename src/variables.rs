@@ -224,7 +224,14 @@ const fn int_out(name: &'static str, block: Block, description: &'static str) ->
 
 /// A fixed Real parameter; `min` is inclusive (FMI semantics); strict bounds are checked by
 /// the model with a message.
-const fn par(name: &'static str, block: Block, start: &'static [f64], min: Option<f64>, u: &'static str, description: &'static str) -> Declaration {
+const fn par(
+    name: &'static str,
+    block: Block,
+    start: &'static [f64],
+    min: Option<f64>,
+    u: &'static str,
+    description: &'static str,
+) -> Declaration {
     Declaration {
         name,
         block,
@@ -235,7 +242,14 @@ const fn par(name: &'static str, block: Block, start: &'static [f64], min: Optio
     }
 }
 
-const fn int_par(name: &'static str, block: Block, start: &'static [i32], min: i32, max: Option<i32>, description: &'static str) -> Declaration {
+const fn int_par(
+    name: &'static str,
+    block: Block,
+    start: &'static [i32],
+    min: i32,
+    max: Option<i32>,
+    description: &'static str,
+) -> Declaration {
     Declaration {
         name,
         block,

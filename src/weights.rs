@@ -119,13 +119,7 @@ impl ContinuousStateSpace {
         }
         let nx = self.a.nrows();
         if nx == 0 {
-            return Ok(StateSpace {
-                a: self.a.clone(),
-                b: self.b.clone(),
-                c: self.c.clone(),
-                d: self.d.clone(),
-                dt,
-            });
+            return Ok(StateSpace { a: self.a.clone(), b: self.b.clone(), c: self.c.clone(), d: self.d.clone(), dt });
         }
         let eye = Mat::<f64>::identity(nx, nx);
         let m = &eye - &self.a * (0.5 * dt);
@@ -182,8 +176,8 @@ impl StateSpace {
             for k in 0..nx {
                 v += self.c[(r, k)] * state.x[k];
             }
-            for k in 0..nu {
-                v += self.d[(r, k)] * u[k];
+            for (k, uk) in u.iter().enumerate().take(nu) {
+                v += self.d[(r, k)] * uk;
             }
             *zr = v;
         }
@@ -192,8 +186,8 @@ impl StateSpace {
             for k in 0..nx {
                 v += self.a[(r, k)] * state.x[k];
             }
-            for k in 0..nu {
-                v += self.b[(r, k)] * u[k];
+            for (k, uk) in u.iter().enumerate().take(nu) {
+                v += self.b[(r, k)] * uk;
             }
             state.next[r] = v;
         }
@@ -207,13 +201,7 @@ impl StateSpace {
             return Err(WeightError::Dimensions("block_diag needs one sample time"));
         }
         let pick = |f: fn(&StateSpace) -> &Mat<f64>| block_diag_mats(&systems.iter().map(f).collect::<Vec<_>>());
-        Ok(StateSpace {
-            a: pick(|s| &s.a),
-            b: pick(|s| &s.b),
-            c: pick(|s| &s.c),
-            d: pick(|s| &s.d),
-            dt: first.dt,
-        })
+        Ok(StateSpace { a: pick(|s| &s.a), b: pick(|s| &s.b), c: pick(|s| &s.c), d: pick(|s| &s.d), dt: first.dt })
     }
 
     /// Markov parameters D, CB, CAB, ..., C A^{i-2} B (the first i impulse-response samples).
@@ -416,10 +404,7 @@ pub fn error_weight(
     acceleration: ChannelWeight,
     dt: f64,
 ) -> Result<StateSpace, WeightError> {
-    let ch: Vec<ChannelWeight> = [position, velocity, acceleration]
-        .iter()
-        .flat_map(|c| std::iter::repeat_n(*c, n))
-        .collect();
+    let ch: Vec<ChannelWeight> = [position, velocity, acceleration].iter().flat_map(|c| std::iter::repeat_n(*c, n)).collect();
     diagonal_weight(&ch, dt)
 }
 
@@ -702,8 +687,8 @@ mod tests {
                 let (zk, uk) = (&mut z[k * ny..(k + 1) * ny], &u[k * nu..(k + 1) * nu]);
                 sys.step(&mut st, uk, zk);
             }
-            let pred = &hw.h * MatRef::from_column_major_slice(&u, nu * i, 1)
-                + &hw.gamma * MatRef::from_column_major_slice(&x0, nx, 1);
+            let pred =
+                &hw.h * MatRef::from_column_major_slice(&u, nu * i, 1) + &hw.gamma * MatRef::from_column_major_slice(&x0, nx, 1);
             let scale = z.iter().fold(1.0_f64, |m, v| m.max(v.abs()));
             for r in 0..ny * i {
                 assert!((pred[(r, 0)] - z[r]).abs() < 1e-12 * scale, "row {r}: {} vs {}", pred[(r, 0)], z[r]);

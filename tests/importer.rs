@@ -113,7 +113,9 @@ fn the_packaged_description_reads_back_with_fmi_schema() {
         assert_eq!(md.variable_naming_convention.as_deref(), Some("structured"));
         assert_eq!(md.co_simulation.as_ref().unwrap().model_identifier, id);
         assert_eq!(md.model_structure.outputs.unknowns.len(), outputs, "{id}");
-        let checked_in = std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("modelDescription/{id}.xml"))).unwrap();
+        let checked_in =
+            std::fs::read_to_string(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("modelDescription/{id}.xml")))
+                .unwrap();
         assert!(checked_in.contains(&md.guid), "{id}: the packaged GUID is the checked-in one");
     }
 }

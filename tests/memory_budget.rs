@@ -73,7 +73,14 @@ fn measure(horizon: i32, window: i32, method: i32) -> (usize, u64) {
         for k in 0..samples {
             // A slowly turning arm: the data are not degenerate, the solvers do their full work.
             let t = k as f64 * 0.01;
-            let y = [0.7 + 0.1 * t.sin(), 1.5 + 0.1 * (1.3 * t).cos(), 0.1 * t.cos(), -0.13 * (1.3 * t).sin(), -0.1 * t.sin(), -0.169 * (1.3 * t).cos()];
+            let y = [
+                0.7 + 0.1 * t.sin(),
+                1.5 + 0.1 * (1.3 * t).cos(),
+                0.1 * t.cos(),
+                -0.13 * (1.3 * t).sin(),
+                -0.1 * t.sin(),
+                -0.169 * (1.3 * t).cos(),
+            ];
             let inputs = Inputs { r: &r, y: &y, tau_g: &tau_g, f: &f };
             let mut out = SampleOutput::default();
             controller.sample(&inputs, &mut out).unwrap();
@@ -89,7 +96,17 @@ fn the_memory_estimate_bounds_what_a_controller_allocates() {
     // (horizon, window, predictor_method): the default, longer horizons and windows, and the
     // explicit-data solvers (pseudo_inverse = 1, qr_svd = 2), whose workspaces grow with the window,
     // and the longest windows, where the window itself dominates.
-    for (i, j, method) in [(10, 200, 4), (30, 400, 4), (10, 200, 3), (10, 300, 1), (20, 300, 2), (40, 100, 4), (1, 100_000, 4), (1, 100_000, 3), (2, 50_000, 4)] {
+    for (i, j, method) in [
+        (10, 200, 4),
+        (30, 400, 4),
+        (10, 200, 3),
+        (10, 300, 1),
+        (20, 300, 2),
+        (40, 100, 4),
+        (1, 100_000, 4),
+        (1, 100_000, 3),
+        (2, 50_000, 4),
+    ] {
         let (peak, estimate) = measure(i, j, method);
         assert!(
             (peak as u64) <= estimate,

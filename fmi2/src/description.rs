@@ -59,10 +59,7 @@ impl ModelInfo {
     pub fn guid(&self, table: &VariableTable) -> String {
         let mut canon = format!("{}|{}|", self.model_identifier, self.version);
         for s in &table.scalars {
-            canon.push_str(&format!(
-                "{}:{}:{:?}:{:?}:{:?};",
-                s.name, s.vr, s.decl.causality, s.decl.variability, s.kind()
-            ));
+            canon.push_str(&format!("{}:{}:{:?}:{:?}:{:?};", s.name, s.vr, s.decl.causality, s.decl.variability, s.kind()));
         }
         let a = fnv1a64(canon.as_bytes(), FNV_OFFSET);
         let b = fnv1a64(canon.as_bytes(), 0x8422_2325_cbf2_9ce4);
@@ -146,9 +143,7 @@ pub fn model_description(info: &ModelInfo, table: &VariableTable) -> String {
     // Units actually used, in the order of UNITS.
     let used: Vec<&(&str, [i32; 4])> = UNITS
         .iter()
-        .filter(|(u, _)| {
-            table.declarations.iter().any(|d| matches!(d.ty, Type::Real { unit: Some(x), .. } if x == *u))
-        })
+        .filter(|(u, _)| table.declarations.iter().any(|d| matches!(d.ty, Type::Real { unit: Some(x), .. } if x == *u)))
         .collect();
     if !used.is_empty() {
         emit(Event::Start(BytesStart::new("UnitDefinitions")));

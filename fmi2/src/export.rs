@@ -2,6 +2,16 @@
 //! model. This is the only place with `unsafe`: it checks every pointer and size, enforces the
 //! state machine, and catches panics so that none crosses into the host. The exported
 //! `#[no_mangle]` symbols themselves are in `fmi2_functions.rs`, included by each FMU crate.
+//!
+//! # Safety
+//!
+//! Every `pub unsafe fn` here has the contract of the FMI 2.0 function it implements: the
+//! component and FMU-state arguments are what this library returned (or null, or a pointer
+//! the magic and state registry recognize as foreign and refuse), and every array argument
+//! holds the number of elements its size argument gives. The functions check what can be
+//! checked (null pointers, instance magic, state registry, value references, sizes) and
+//! refuse the rest with fmi2Error; one shared contract, so it is stated here once.
+#![allow(clippy::missing_safety_doc, reason = "the shared FMI 2.0 argument contract is stated in the module's Safety section")]
 
 use crate::instance::{allowed, CallError, Instance, Model, Snapshot, State};
 use crate::logger::{LogStatus, Logger};
@@ -249,13 +259,20 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     LIVE_INSTANCES.fetch_sub(1, std::sync::atomic::Ordering::AcqRel);
 }
 
-pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: usize, categories: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_debug_logging<M: Model>(
+    c: fmi2Component,
+    on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2SetDebugLogging", allowed::ANY_BUT_FATAL, |inst| {
             let cats = slice(categories, n, "categories", "fmi2SetDebugLogging")?;
             let mut names = Vec::with_capacity(n);
             for &p in cats {
-                names.push(c_str(p).ok_or_else(|| CallError::Invalid("fmi2SetDebugLogging: a category is NULL".into()))?.to_string());
+                names.push(
+                    c_str(p).ok_or_else(|| CallError::Invalid("fmi2SetDebugLogging: a category is NULL".into()))?.to_string(),
+                );
             }
             inst.logger.set_debug_logging(on != 0, &names).map_err(|bad| {
                 CallError::Invalid(format!(
@@ -268,7 +285,14 @@ pub unsafe fn set_debug_logging<M: Model>(c: fmi2Component, on: fmi2Boolean, n: 
     }
 }
 
-pub unsafe fn setup_experiment<M: Model>(c: fmi2Component, tol_defined: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_defined: fmi2Boolean, stop: fmi2Real) -> fmi2Status {
+pub unsafe fn setup_experiment<M: Model>(
+    c: fmi2Component,
+    tol_defined: fmi2Boolean,
+    tol: fmi2Real,
+    start: fmi2Real,
+    stop_defined: fmi2Boolean,
+    stop: fmi2Real,
+) -> fmi2Status {
     unsafe {
         with_instance::<M>(c, "fmi2SetupExperiment", allowed::SETUP, |inst| {
             inst.setup_experiment((tol_defined != 0).then_some(tol), start, (stop_defined != 0).then_some(stop))?;
@@ -283,7 +307,9 @@ pub unsafe fn enter_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Statu
 
 pub unsafe fn exit_initialization_mode<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
-        with_handle_showing::<M>(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, true, |h| Ok(h.instance.exit_initialization()))
+        with_handle_showing::<M>(c, "fmi2ExitInitializationMode", allowed::EXIT_INIT, true, |h| {
+            Ok(h.instance.exit_initialization())
+        })
     }
 }
 
@@ -306,7 +332,12 @@ pub unsafe fn get_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference
     }
 }
 
-pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     const F: &str = "fmi2GetInteger";
     unsafe {
         with_instance::<M>(c, F, allowed::GET, |inst| {
@@ -317,7 +348,12 @@ pub unsafe fn get_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
     }
 }
 
-pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     const F: &str = "fmi2GetBoolean";
     unsafe {
         with_instance::<M>(c, F, allowed::GET, |inst| {
@@ -328,7 +364,12 @@ pub unsafe fn get_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
     }
 }
 
-pub unsafe fn get_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
     const F: &str = "fmi2GetString";
     unsafe {
         with_instance::<M>(c, F, allowed::GET, |_| {
@@ -346,7 +387,12 @@ fn no_string(function: &'static str, vr: u32) -> CallError {
     CallError::Invalid(format!("{function}: unknown value reference {vr} (this FMU has no String variables)"))
 }
 
-pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Real) -> fmi2Status {
+pub unsafe fn set_real<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
     const F: &str = "fmi2SetReal";
     unsafe {
         with_instance::<M>(c, F, allowed::SET, |inst| {
@@ -356,7 +402,12 @@ pub unsafe fn set_real<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference
     }
 }
 
-pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Integer) -> fmi2Status {
+pub unsafe fn set_integer<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
     const F: &str = "fmi2SetInteger";
     unsafe {
         with_instance::<M>(c, F, allowed::SET, |inst| {
@@ -366,7 +417,12 @@ pub unsafe fn set_integer<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
     }
 }
 
-pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2Boolean) -> fmi2Status {
+pub unsafe fn set_boolean<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
     const F: &str = "fmi2SetBoolean";
     unsafe {
         with_instance::<M>(c, F, allowed::SET, |inst| {
@@ -377,7 +433,12 @@ pub unsafe fn set_boolean<M: Model>(c: fmi2Component, vr: *const fmi2ValueRefere
     }
 }
 
-pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, value: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_string<M: Model>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
     const F: &str = "fmi2SetString";
     unsafe {
         with_instance::<M>(c, F, allowed::SET, |_| {
@@ -397,7 +458,11 @@ pub unsafe fn set_string<M: Model>(c: fmi2Component, vr: *const fmi2ValueReferen
 /// # Safety
 /// The returned reference aliases a box that `h` owns: the caller must not use it after that
 /// state is freed (fmi2FreeFMUstate, fmi2FreeInstance), nor hold two at once for one state.
-unsafe fn state_handle<'a, M: Model>(h: &Handle<M>, s: fmi2FMUstate, function: &str) -> Result<&'a mut StateHandle<M>, CallError> {
+unsafe fn state_handle<'a, M: Model>(
+    h: &Handle<M>,
+    s: fmi2FMUstate,
+    function: &str,
+) -> Result<&'a mut StateHandle<M>, CallError> {
     if s.is_null() {
         return Err(CallError::Invalid(format!("{function}: FMUstate is NULL")));
     }
@@ -504,7 +569,12 @@ pub unsafe fn serialize_fmu_state<M: Model>(c: fmi2Component, s: fmi2FMUstate, b
     }
 }
 
-pub unsafe fn deserialize_fmu_state<M: Model>(c: fmi2Component, buffer: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn deserialize_fmu_state<M: Model>(
+    c: fmi2Component,
+    buffer: *const fmi2Byte,
+    size: usize,
+    s: *mut fmi2FMUstate,
+) -> fmi2Status {
     const F: &str = "fmi2DeSerializeFMUstate";
     unsafe {
         with_handle::<M>(c, F, allowed::ANY_BUT_FATAL, |h| {
@@ -531,15 +601,19 @@ pub unsafe fn unsupported<M: Model>(c: fmi2Component, function: &'static str, wh
 }
 
 pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2SetRealInputDerivatives", allowed::DERIVATIVES, |_| {
-        Err(CallError::Invalid("fmi2SetRealInputDerivatives: not supported (canInterpolateInputs = false)".into()))
-    }) }
+    unsafe {
+        with_instance::<M>(c, "fmi2SetRealInputDerivatives", allowed::DERIVATIVES, |_| {
+            Err(CallError::Invalid("fmi2SetRealInputDerivatives: not supported (canInterpolateInputs = false)".into()))
+        })
+    }
 }
 
 pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
-    unsafe { with_instance::<M>(c, "fmi2GetRealOutputDerivatives", allowed::GET, |_| {
-        Err(CallError::Invalid("fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder = 0)".into()))
-    }) }
+    unsafe {
+        with_instance::<M>(c, "fmi2GetRealOutputDerivatives", allowed::GET, |_| {
+            Err(CallError::Invalid("fmi2GetRealOutputDerivatives: not supported (maxOutputDerivativeOrder = 0)".into()))
+        })
+    }
 }
 
 pub unsafe fn do_step<M: Model>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
@@ -576,7 +650,11 @@ pub unsafe fn get_real_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, 
 
 pub unsafe fn get_integer_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind) -> fmi2Status {
     const F: &str = "fmi2GetIntegerStatus";
-    unsafe { with_instance::<M>(c, F, allowed::STATUS, |_| Err(CallError::Invalid(format!("{F}: there is no Integer status (kind {kind})")))) }
+    unsafe {
+        with_instance::<M>(c, F, allowed::STATUS, |_| {
+            Err(CallError::Invalid(format!("{F}: there is no Integer status (kind {kind})")))
+        })
+    }
 }
 
 pub unsafe fn get_boolean_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
@@ -602,7 +680,9 @@ pub unsafe fn get_string_status<M: Model>(c: fmi2Component, kind: fmi2StatusKind
             if !value.is_null() {
                 *value = std::ptr::null();
             }
-            Err(CallError::Invalid(format!("{F}: there is no String status (kind {kind}; asynchronous stepping is not supported)")))
+            Err(CallError::Invalid(format!(
+                "{F}: there is no String status (kind {kind}; asynchronous stepping is not supported)"
+            )))
         })
     }
 }

@@ -163,8 +163,7 @@ impl State {
 pub mod allowed {
     use super::State::{self, *};
     pub const ANY: &[State] = &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal];
-    pub const ANY_BUT_FATAL: &[State] =
-        &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
+    pub const ANY_BUT_FATAL: &[State] = &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
     pub const SETUP: &[State] = &[Instantiated];
     pub const EXIT_INIT: &[State] = &[InitializationMode];
     pub const TERMINATE: &[State] = &[StepComplete, StepFailed];
@@ -344,7 +343,7 @@ impl<M: Model> Instance<M> {
             return Err(CallError::Invalid(format!("fmi2SetupExperiment: startTime {start_time} is not finite")));
         }
         if let Some(stop) = stop_time {
-            if !stop.is_finite() || !(stop >= start_time) {
+            if !stop.is_finite() || stop < start_time {
                 return Err(CallError::Invalid(format!(
                     "fmi2SetupExperiment: stopTime {stop} must be finite and not before startTime {start_time}"
                 )));
@@ -461,7 +460,12 @@ impl<M: Model> Instance<M> {
         LogStatus::Ok
     }
 
-    fn lookup(&self, function: &'static str, vr: u32, kind: Kind) -> Result<&'static crate::variables::ScalarVariable, CallError> {
+    fn lookup(
+        &self,
+        function: &'static str,
+        vr: u32,
+        kind: Kind,
+    ) -> Result<&'static crate::variables::ScalarVariable, CallError> {
         let v = M::variables().get(vr).ok_or(CallError::UnknownVr { function, vr })?;
         if v.kind() != kind {
             return Err(CallError::WrongType { function, vr, name: v.name.clone() });
@@ -471,7 +475,14 @@ impl<M: Model> Instance<M> {
 
     /// Read values; `out[k]` receives the value of `vrs[k]`. A Real that is not finite (an
     /// output of a computation that failed) is never delivered: the call is refused.
-    pub fn get<T: Copy>(&mut self, function: &'static str, kind: Kind, vrs: &[u32], out: &mut [T], read: impl Fn(&Values, usize) -> T) -> Result<LogStatus, CallError> {
+    pub fn get<T: Copy>(
+        &mut self,
+        function: &'static str,
+        kind: Kind,
+        vrs: &[u32],
+        out: &mut [T],
+        read: impl Fn(&Values, usize) -> T,
+    ) -> Result<LogStatus, CallError> {
         for &vr in vrs {
             self.lookup(function, vr, kind)?;
         }
@@ -500,7 +511,11 @@ impl<M: Model> Instance<M> {
         let ok = match (d.causality, d.variability, self.state) {
             (_, Variability::Constant, _) => false,
             (Causality::Parameter, Variability::Fixed, State::Instantiated | State::InitializationMode) => true,
-            (Causality::Parameter, Variability::Tunable, State::Instantiated | State::InitializationMode | State::StepComplete) => true,
+            (
+                Causality::Parameter,
+                Variability::Tunable,
+                State::Instantiated | State::InitializationMode | State::StepComplete,
+            ) => true,
             (Causality::Input, _, State::Instantiated | State::InitializationMode | State::StepComplete) => true,
             _ => false,
         };

@@ -4,7 +4,7 @@
 //!
 //! - [`variables`]: the variable declarations, the one source of truth of a model's interface;
 //! - [`description`]: `modelDescription.xml` generated from them;
-//! - [`instance`]: the [`Model`](instance::Model) trait and the state machine;
+//! - [`instance`]: the [`Model`] trait and the state machine;
 //! - [`logger`]: the environment's logger, with log categories;
 //! - [`export`]: the C boundary (the only `unsafe`), whose `#[no_mangle]` symbols each FMU
 //!   crate includes from `fmi2_functions.rs` with `fmi2_functions_path!`.

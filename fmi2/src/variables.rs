@@ -484,7 +484,13 @@ mod tests {
     #[test]
     fn expands_arrays_and_start_values() {
         let t = VariableTable::new(&[
-            decl("a", A, Causality::Parameter, Variability::Fixed, Type::Real { start: Some(&[1.0, 2.0]), min: None, max: None, unit: None }),
+            decl(
+                "a",
+                A,
+                Causality::Parameter,
+                Variability::Fixed,
+                Type::Real { start: Some(&[1.0, 2.0]), min: None, max: None, unit: None },
+            ),
             decl("b", B, Causality::Output, Variability::Discrete, Type::Integer { start: None, min: None, max: None }),
         ])
         .unwrap();

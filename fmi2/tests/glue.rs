@@ -33,11 +33,46 @@ static INFO: ModelInfo = ModelInfo {
 };
 
 const DECLS: &[Declaration] = &[
-    Declaration { name: "gain", block: GAIN, ty: Type::Real { start: Some(&[2.0]), min: Some(0.0), max: None, unit: None }, causality: Causality::Parameter, variability: Variability::Fixed, description: "" },
-    Declaration { name: "u", block: U, ty: Type::Real { start: Some(&[0.0]), min: None, max: None, unit: None }, causality: Causality::Input, variability: Variability::Continuous, description: "" },
-    Declaration { name: "y", block: Y, ty: Type::Real { start: None, min: None, max: None, unit: None }, causality: Causality::Output, variability: Variability::Discrete, description: "" },
-    Declaration { name: "count", block: COUNT, ty: Type::Integer { start: None, min: None, max: None }, causality: Causality::Output, variability: Variability::Discrete, description: "" },
-    Declaration { name: "panic_at", block: PANIC_AT, ty: Type::Integer { start: Some(&[-1]), min: None, max: None }, causality: Causality::Parameter, variability: Variability::Fixed, description: "" },
+    Declaration {
+        name: "gain",
+        block: GAIN,
+        ty: Type::Real { start: Some(&[2.0]), min: Some(0.0), max: None, unit: None },
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        description: "",
+    },
+    Declaration {
+        name: "u",
+        block: U,
+        ty: Type::Real { start: Some(&[0.0]), min: None, max: None, unit: None },
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        description: "",
+    },
+    Declaration {
+        name: "y",
+        block: Y,
+        ty: Type::Real { start: None, min: None, max: None, unit: None },
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        description: "",
+    },
+    Declaration {
+        name: "count",
+        block: COUNT,
+        ty: Type::Integer { start: None, min: None, max: None },
+        causality: Causality::Output,
+        variability: Variability::Discrete,
+        description: "",
+    },
+    Declaration {
+        name: "panic_at",
+        block: PANIC_AT,
+        ty: Type::Integer { start: Some(&[-1]), min: None, max: None },
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        description: "",
+    },
 ];
 
 impl Model for Toy {
@@ -79,7 +114,13 @@ const ERROR: fmi2Status = fmi2Status_fmi2Error;
 const FATAL: fmi2Status = fmi2Status_fmi2Fatal;
 
 fn callbacks() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions { logger: None, allocateMemory: None, freeMemory: None, stepFinished: None, componentEnvironment: null_mut() }
+    fmi2CallbackFunctions {
+        logger: None,
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: null_mut(),
+    }
 }
 
 fn instantiate(cb: &fmi2CallbackFunctions) -> fmi2Component {
@@ -104,7 +145,8 @@ fn get_y(c: fmi2Component) -> (fmi2Status, f64) {
 #[test]
 fn guid_and_type_are_checked_at_instantiation() {
     let cb = callbacks();
-    let c = unsafe { glue::instantiate::<Toy>(c"toy".as_ptr(), fmi2Type_fmi2CoSimulation, c"{wrong}".as_ptr(), null(), &cb, 0, 0) };
+    let c =
+        unsafe { glue::instantiate::<Toy>(c"toy".as_ptr(), fmi2Type_fmi2CoSimulation, c"{wrong}".as_ptr(), null(), &cb, 0, 0) };
     assert!(c.is_null());
     let guid = std::ffi::CString::new(INFO.guid(Toy::variables())).unwrap();
     let c = unsafe { glue::instantiate::<Toy>(c"toy".as_ptr(), fmi2Type_fmi2ModelExchange, guid.as_ptr(), null(), &cb, 0, 0) };
@@ -292,10 +334,18 @@ fn setup_experiment_refuses_non_finite_times_and_tolerances() {
     let cb = callbacks();
     let c = instantiate(&cb);
     unsafe {
-        for (tol_defined, tol, start, stop_defined, stop) in
-            [(1, f64::NAN, 0.0, 0, 0.0), (1, f64::INFINITY, 0.0, 0, 0.0), (1, 0.0, 0.0, 0, 0.0), (0, 0.0, f64::NAN, 0, 0.0), (0, 0.0, 0.0, 1, f64::INFINITY)]
-        {
-            assert_eq!(glue::setup_experiment::<Toy>(c, tol_defined, tol, start, stop_defined, stop), ERROR, "{tol} {start} {stop}");
+        for (tol_defined, tol, start, stop_defined, stop) in [
+            (1, f64::NAN, 0.0, 0, 0.0),
+            (1, f64::INFINITY, 0.0, 0, 0.0),
+            (1, 0.0, 0.0, 0, 0.0),
+            (0, 0.0, f64::NAN, 0, 0.0),
+            (0, 0.0, 0.0, 1, f64::INFINITY),
+        ] {
+            assert_eq!(
+                glue::setup_experiment::<Toy>(c, tol_defined, tol, start, stop_defined, stop),
+                ERROR,
+                "{tol} {start} {stop}"
+            );
         }
         assert_eq!(glue::setup_experiment::<Toy>(c, 0, f64::NAN, 0.0, 0, f64::NAN), OK, "undefined values are not read");
         glue::free_instance::<Toy>(c);

@@ -33,7 +33,13 @@ pub fn default_weights_svg() -> String {
     let omegas: Vec<f64> = (0..n).map(|k| w_lo * (w_hi / w_lo).powf(k as f64 / (n - 1) as f64)).collect();
     let mut curves = Vec::new();
     for (name, ch, color) in channels {
-        let cont: Vec<f64> = omegas.iter().map(|&w| { let (re, im) = ch.frequency_response_s(w); db(re, im) }).collect();
+        let cont: Vec<f64> = omegas
+            .iter()
+            .map(|&w| {
+                let (re, im) = ch.frequency_response_s(w);
+                db(re, im)
+            })
+            .collect();
         let disc = ch.tustin(dt).expect("the default weights discretize");
         let (mags, _) = disc.bode(&omegas);
         let dis: Vec<f64> = mags.iter().map(|m| 20.0 * m[(0, 0)].log10()).collect();
@@ -62,11 +68,18 @@ pub fn default_weights_svg() -> String {
         s += &format!("<line x1=\"{LEFT}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"#ddd\"/>\n<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{v:.0}</text>\n", W - RIGHT, LEFT - 4.0, y + 4.0);
         v += 20.0;
     }
-    s += &format!("<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">frequency [rad/s]</text>\n", (LEFT + W - RIGHT) / 2.0, H - 8.0);
+    s += &format!(
+        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">frequency [rad/s]</text>\n",
+        (LEFT + W - RIGHT) / 2.0,
+        H - 8.0
+    );
     for (k, (name, color, cont, dis)) in curves.iter().enumerate() {
         for (vals, dash) in [(cont, " stroke-dasharray=\"5,3\""), (dis, "")] {
             let pts: Vec<String> = omegas.iter().zip(vals.iter()).map(|(&w, &m)| format!("{:.1},{:.1}", px(w), py(m))).collect();
-            s += &format!("<polyline fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\"{dash} points=\"{}\"/>\n", pts.join(" "));
+            s += &format!(
+                "<polyline fill=\"none\" stroke=\"{color}\" stroke-width=\"1.5\"{dash} points=\"{}\"/>\n",
+                pts.join(" ")
+            );
         }
         let y = TOP + 14.0 + 16.0 * k as f64;
         s += &format!(

@@ -31,4 +31,3 @@ pub fn c_header(root: &Path) -> Result<String, String> {
         .write(&mut out);
     String::from_utf8(out).map_err(|e| e.to_string())
 }
-

@@ -11,10 +11,10 @@
 //!
 //! Usage: `cargo run -p fmu-build [-- --update] [--debug]`
 
+use fmu_build::{bode, c_header, workspace_root};
 use std::ffi::{c_char, CStr};
 use std::fs;
 use std::io::Write;
-use fmu_build::{bode, c_header, workspace_root};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 

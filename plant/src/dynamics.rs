@@ -212,18 +212,12 @@ struct StateRepr {
 }
 impl From<StateRepr> for ArmState {
     fn from(s: StateRepr) -> Self {
-        Self {
-            q: s.q.into(),
-            qdot: s.qdot.into(),
-        }
+        Self { q: s.q.into(), qdot: s.qdot.into() }
     }
 }
 impl From<ArmState> for StateRepr {
     fn from(s: ArmState) -> Self {
-        Self {
-            q: s.q.into(),
-            qdot: s.qdot.into(),
-        }
+        Self { q: s.q.into(), qdot: s.qdot.into() }
     }
 }
 
@@ -248,14 +242,7 @@ fn moments(p: &ArmParameters) -> Moments {
     let [c1, c2] = p.com_distance;
     let [i1, i2] = p.link_inertia;
     let mp = p.payload_mass;
-    Moments {
-        l1,
-        s1: m1 * c1,
-        j1: i1 + m1 * c1 * c1,
-        m2: m2 + mp,
-        s2: m2 * c2 + mp * l2,
-        j2: i2 + m2 * c2 * c2 + mp * l2 * l2,
-    }
+    Moments { l1, s1: m1 * c1, j1: i1 + m1 * c1 * c1, m2: m2 + mp, s2: m2 * c2 + mp * l2, j2: i2 + m2 * c2 * c2 + mp * l2 * l2 }
 }
 
 /// Joint-space inertia matrix M(q), symmetric positive definite.
@@ -279,10 +266,7 @@ pub fn coriolis_matrix(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>)
 pub fn coriolis(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>) -> Vector2<f64> {
     let k = moments(p);
     let h = k.l1 * k.s2 * q[1].sin();
-    Vector2::new(
-        -h * (2.0 * qdot[0] * qdot[1] + qdot[1] * qdot[1]),
-        h * qdot[0] * qdot[0],
-    )
+    Vector2::new(-h * (2.0 * qdot[0] * qdot[1] + qdot[1] * qdot[1]), h * qdot[0] * qdot[0])
 }
 
 /// Generalized force of gravity ON the joints, `-dV/dq` (zero when `gravity` = 0).
@@ -297,10 +281,7 @@ pub fn gravity_torque(p: &ArmParameters, q: &Vector2<f64>) -> Vector2<f64> {
 /// Generalized force of friction ON the joints: `-b qdot - Fc tanh(qdot / v)` per joint
 /// (viscous plus Coulomb smoothed by tanh with velocity scale `v = coulomb_velocity`).
 pub fn friction_torque(p: &ArmParameters, qdot: &Vector2<f64>) -> Vector2<f64> {
-    let f = |i: usize| {
-        -p.viscous_friction[i] * qdot[i]
-            - p.coulomb_friction[i] * (qdot[i] / p.coulomb_velocity).tanh()
-    };
+    let f = |i: usize| -p.viscous_friction[i] * qdot[i] - p.coulomb_friction[i] * (qdot[i] / p.coulomb_velocity).tanh();
     Vector2::new(f(0), f(1))
 }
 
@@ -308,10 +289,7 @@ pub fn friction_torque(p: &ArmParameters, qdot: &Vector2<f64>) -> Vector2<f64> {
 pub fn forward_kinematics(p: &ArmParameters, q: &Vector2<f64>) -> Vector2<f64> {
     let [l1, l2] = p.link_length;
     let q12 = q[0] + q[1];
-    Vector2::new(
-        l1 * q[0].cos() + l2 * q12.cos(),
-        l1 * q[0].sin() + l2 * q12.sin(),
-    )
+    Vector2::new(l1 * q[0].cos() + l2 * q12.cos(), l1 * q[0].sin() + l2 * q12.sin())
 }
 
 /// End-effector Jacobian J(q) = dF/dq, thesis (6.8).
@@ -328,19 +306,11 @@ pub fn jacobian_dot(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>) ->
     let (s1, c1) = q[0].sin_cos();
     let (s12, c12) = (q[0] + q[1]).sin_cos();
     let (w1, w12) = (qdot[0], qdot[0] + qdot[1]);
-    Matrix2::new(
-        -l1 * c1 * w1 - l2 * c12 * w12,
-        -l2 * c12 * w12,
-        -l1 * s1 * w1 - l2 * s12 * w12,
-        -l2 * s12 * w12,
-    )
+    Matrix2::new(-l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12, -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12)
 }
 
 /// Penetration `d` and unit normal of the wall at configuration q (None without a wall).
-fn penetration<'a>(
-    p: &'a ArmParameters,
-    q: &Vector2<f64>,
-) -> Option<(f64, Vector2<f64>, &'a Wall)> {
+fn penetration<'a>(p: &'a ArmParameters, q: &Vector2<f64>) -> Option<(f64, Vector2<f64>, &'a Wall)> {
     let w = p.wall.as_ref()?;
     let n = w.unit_normal();
     Some((n.dot(&forward_kinematics(p, q)) - w.offset, n, w))
@@ -360,12 +330,7 @@ pub fn contact_force(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>) -
 
 /// Total generalized force acting on the joints apart from inertia:
 /// `tau + tau_grav + tau_fric + J^T f_contact`.
-fn applied_torque(
-    p: &ArmParameters,
-    q: &Vector2<f64>,
-    qdot: &Vector2<f64>,
-    tau: &Vector2<f64>,
-) -> Vector2<f64> {
+fn applied_torque(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
     let mut t = tau + gravity_torque(p, q) + friction_torque(p, qdot);
     if p.wall.is_some() {
         t += jacobian(p, q).transpose() * contact_force(p, q, qdot);
@@ -375,19 +340,11 @@ fn applied_torque(
 
 /// Joint accelerations from `M qdd + C qdot = tau + tau_grav + tau_fric + J^T f_contact`
 /// (M solved in closed form; det M = M11 M22 - M12^2 > 0).
-pub fn acceleration(
-    p: &ArmParameters,
-    q: &Vector2<f64>,
-    qdot: &Vector2<f64>,
-    tau: &Vector2<f64>,
-) -> Vector2<f64> {
+pub fn acceleration(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
     let m = mass_matrix(p, q);
     let r = applied_torque(p, q, qdot, tau) - coriolis(p, q, qdot);
     let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
-    Vector2::new(
-        (m[(1, 1)] * r[0] - m[(0, 1)] * r[1]) / det,
-        (m[(0, 0)] * r[1] - m[(1, 0)] * r[0]) / det,
-    )
+    Vector2::new((m[(1, 1)] * r[0] - m[(0, 1)] * r[1]) / det, (m[(0, 0)] * r[1] - m[(1, 0)] * r[0]) / det)
 }
 
 /// What ideal joint-torque sensors read: the net generalized force on the joints,
@@ -395,12 +352,7 @@ pub fn acceleration(
 /// Sign convention: positive along q, forces ON the links; gravity enters as `tau_grav = -dV/dq`
 /// (so an arm held still against gravity, `tau = -tau_grav`, reads zero), and a wall pushing
 /// the end-effector back enters through `J^T f`. This is the FMU output `tau_g`.
-pub fn joint_torque_sensor(
-    p: &ArmParameters,
-    q: &Vector2<f64>,
-    qdot: &Vector2<f64>,
-    tau: &Vector2<f64>,
-) -> Vector2<f64> {
+pub fn joint_torque_sensor(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>, tau: &Vector2<f64>) -> Vector2<f64> {
     applied_torque(p, q, qdot, tau)
 }
 
@@ -430,10 +382,7 @@ pub fn rk4_step(p: &ArmParameters, state: &ArmState, tau: &Vector2<f64>, h: f64)
     let (k2q, k2v) = f(&(q + 0.5 * h * k1q), &(v + 0.5 * h * k1v));
     let (k3q, k3v) = f(&(q + 0.5 * h * k2q), &(v + 0.5 * h * k2v));
     let (k4q, k4v) = f(&(q + h * k3q), &(v + h * k3v));
-    ArmState {
-        q: q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q),
-        qdot: v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v),
-    }
+    ArmState { q: q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q), qdot: v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v) }
 }
 
 /// The number of RK4 substeps of a step `dt` with substeps of at most `max_substep`, tolerating
@@ -450,13 +399,7 @@ pub fn substeps(dt: f64, max_substep: f64) -> f64 {
 /// allocation. `dt <= 0` (or NaN) returns the state unchanged; a `max_substep` that is not
 /// positive and finite means a single step of `dt`. The caller (FMU) must validate
 /// `max_substep` and bound the step count.
-pub fn integrate(
-    p: &ArmParameters,
-    state: &ArmState,
-    tau: &Vector2<f64>,
-    dt: f64,
-    max_substep: f64,
-) -> ArmState {
+pub fn integrate(p: &ArmParameters, state: &ArmState, tau: &Vector2<f64>, dt: f64, max_substep: f64) -> ArmState {
     if dt.is_nan() || dt <= 0.0 {
         return *state;
     }
@@ -497,20 +440,9 @@ mod tests {
                 link_length: l,
                 link_mass: m,
                 com_distance: [self.uniform(0.1, 0.9) * l[0], self.uniform(0.1, 0.9) * l[1]],
-                link_inertia: [
-                    m[0] * l[0] * l[0] * self.uniform(0.02, 0.2),
-                    m[1] * l[1] * l[1] * self.uniform(0.02, 0.2),
-                ],
-                payload_mass: if self.uniform(0.0, 1.0) < 0.5 {
-                    0.0
-                } else {
-                    self.uniform(0.0, 2.0)
-                },
-                gravity: if self.uniform(0.0, 1.0) < 0.5 {
-                    0.0
-                } else {
-                    9.81
-                },
+                link_inertia: [m[0] * l[0] * l[0] * self.uniform(0.02, 0.2), m[1] * l[1] * l[1] * self.uniform(0.02, 0.2)],
+                payload_mass: if self.uniform(0.0, 1.0) < 0.5 { 0.0 } else { self.uniform(0.0, 2.0) },
+                gravity: if self.uniform(0.0, 1.0) < 0.5 { 0.0 } else { 9.81 },
                 ..Default::default()
             }
         }
@@ -542,20 +474,9 @@ mod tests {
     fn default_arm_values() {
         let p = ArmParameters::default();
         let m = mass_matrix(&p, &Vector2::zeros());
-        assert!(close_m(
-            &m,
-            &Matrix2::new(8.0 / 3.0, 5.0 / 6.0, 5.0 / 6.0, 1.0 / 3.0),
-            1e-15
-        ));
-        assert!(close_v(
-            &forward_kinematics(&p, &Vector2::zeros()),
-            &Vector2::new(2.0, 0.0),
-            1e-15
-        ));
-        assert_eq!(
-            gravity_torque(&p, &Vector2::new(0.3, 0.2)),
-            Vector2::zeros()
-        );
+        assert!(close_m(&m, &Matrix2::new(8.0 / 3.0, 5.0 / 6.0, 5.0 / 6.0, 1.0 / 3.0), 1e-15));
+        assert!(close_v(&forward_kinematics(&p, &Vector2::zeros()), &Vector2::new(2.0, 0.0), 1e-15));
+        assert_eq!(gravity_torque(&p, &Vector2::new(0.3, 0.2)), Vector2::zeros());
     }
 
     /// Mdot - 2C skew-symmetric, Mdot by central differences along qdot; and C qdot equals the
@@ -567,14 +488,10 @@ mod tests {
         for _ in 0..200 {
             let p = r.params();
             let (q, qd) = (r.vec2(-4.0, 4.0), r.vec2(-3.0, 3.0));
-            let mdot =
-                (mass_matrix(&p, &(q + e * qd)) - mass_matrix(&p, &(q - e * qd))) / (2.0 * e);
+            let mdot = (mass_matrix(&p, &(q + e * qd)) - mass_matrix(&p, &(q - e * qd))) / (2.0 * e);
             let c = coriolis_matrix(&p, &q, &qd);
             let s = mdot - 2.0 * c;
-            assert!(
-                (s + s.transpose()).amax() <= 1e-7 * 1f64.max(mdot.amax()),
-                "{s}"
-            );
+            assert!((s + s.transpose()).amax() <= 1e-7 * 1f64.max(mdot.amax()), "{s}");
             assert!(close_v(&(c * qd), &coriolis(&p, &q, &qd), 1e-14));
             let dm = |k: usize| {
                 let mut dq = Vector2::zeros();
@@ -590,11 +507,7 @@ mod tests {
                     }
                 }
             }
-            assert!(
-                close_v(&cv, &coriolis(&p, &q, &qd), 1e-7),
-                "{cv} {}",
-                coriolis(&p, &q, &qd)
-            );
+            assert!(close_v(&cv, &coriolis(&p, &q, &qd), 1e-7), "{cv} {}", coriolis(&p, &q, &qd));
         }
     }
 
@@ -607,21 +520,16 @@ mod tests {
             let mut p = r.params();
             p.payload_mass = r.uniform(0.1, 3.0);
             p.gravity = 9.81;
-            let bare = ArmParameters {
-                payload_mass: 0.0,
-                ..p.clone()
-            };
+            let bare = ArmParameters { payload_mass: 0.0, ..p.clone() };
             let (q, qd) = (r.vec2(-4.0, 4.0), r.vec2(-3.0, 3.0));
             let j = jacobian(&p, &q);
             let mp = p.payload_mass;
             let m_ref = mass_matrix(&bare, &q) + mp * j.transpose() * j;
             assert!(close_m(&mass_matrix(&p, &q), &m_ref, 1e-13));
-            let g_ref =
-                gravity_torque(&bare, &q) + j.transpose() * Vector2::new(0.0, -mp * p.gravity);
+            let g_ref = gravity_torque(&bare, &q) + j.transpose() * Vector2::new(0.0, -mp * p.gravity);
             assert!(close_v(&gravity_torque(&p, &q), &g_ref, 1e-13));
             // Coriolis of the payload: d/dt(m_p J^T J) terms = m_p J^T Jdot qdot
-            let c_ref =
-                coriolis(&bare, &q, &qd) + mp * j.transpose() * jacobian_dot(&p, &q, &qd) * qd;
+            let c_ref = coriolis(&bare, &q, &qd) + mp * j.transpose() * jacobian_dot(&p, &q, &qd) * qd;
             assert!(close_v(&coriolis(&p, &q, &qd), &c_ref, 1e-12));
             // equivalent link 2
             let (m2, c2, l2) = (p.link_mass[1], p.com_distance[1], p.link_length[1]);
@@ -635,16 +543,8 @@ mod tests {
                 ..bare.clone()
             };
             assert!(close_m(&mass_matrix(&p, &q), &mass_matrix(&eq, &q), 1e-12));
-            assert!(close_v(
-                &gravity_torque(&p, &q),
-                &gravity_torque(&eq, &q),
-                1e-12
-            ));
-            assert!(close(
-                potential_energy(&p, &q),
-                potential_energy(&eq, &q),
-                1e-12
-            ));
+            assert!(close_v(&gravity_torque(&p, &q), &gravity_torque(&eq, &q), 1e-12));
+            assert!(close(potential_energy(&p, &q), potential_energy(&eq, &q), 1e-12));
         }
     }
 
@@ -661,11 +561,7 @@ mod tests {
                 dq[k] = e;
                 (potential_energy(&p, &(q + dq)) - potential_energy(&p, &(q - dq))) / (2.0 * e)
             };
-            assert!(close_v(
-                &gravity_torque(&p, &q),
-                &-Vector2::new(dv(0), dv(1)),
-                1e-8
-            ));
+            assert!(close_v(&gravity_torque(&p, &q), &-Vector2::new(dv(0), dv(1)), 1e-8));
         }
     }
 
@@ -680,8 +576,7 @@ mod tests {
             for k in 0..2 {
                 let mut dq = Vector2::zeros();
                 dq[k] = e;
-                let col = (forward_kinematics(&p, &(q + dq)) - forward_kinematics(&p, &(q - dq)))
-                    / (2.0 * e);
+                let col = (forward_kinematics(&p, &(q + dq)) - forward_kinematics(&p, &(q - dq))) / (2.0 * e);
                 jfd.set_column(k, &col);
             }
             assert!(close_m(&jacobian(&p, &q), &jfd, 1e-8));
@@ -711,27 +606,16 @@ mod tests {
             });
             let qdd = acceleration(&p, &q, &qd, &tau);
             let lhs = mass_matrix(&p, &q) * qdd + coriolis(&p, &q, &qd);
-            assert!(close_v(
-                &joint_torque_sensor(&p, &q, &qd, &tau),
-                &lhs,
-                1e-12
-            ));
+            assert!(close_v(&joint_torque_sensor(&p, &q, &qd, &tau), &lhs, 1e-12));
             // the normalized copy gives the same dynamics
-            assert!(close_v(
-                &acceleration(&p.normalized(), &q, &qd, &tau),
-                &qdd,
-                1e-12
-            ));
+            assert!(close_v(&acceleration(&p.normalized(), &q, &qd, &tau), &qdd, 1e-12));
         }
     }
 
     /// Relative drift of total energy over `t_end` at `max_substep`, sampled every 10 ms.
     fn energy_drift(p: &ArmParameters, qd0: Vector2<f64>, t_end: f64, max_substep: f64) -> f64 {
         let energy = |s: &ArmState| kinetic_energy(p, &s.q, &s.qdot) + potential_energy(p, &s.q);
-        let mut s = ArmState {
-            q: Vector2::new(0.3, 0.8),
-            qdot: qd0,
-        };
+        let mut s = ArmState { q: Vector2::new(0.3, 0.8), qdot: qd0 };
         let e0 = energy(&s);
         let mut worst = 0f64;
         let dt = 0.01;
@@ -752,15 +636,9 @@ mod tests {
 
     #[test]
     fn energy_conserved_with_gravity_and_payload() {
-        let p = ArmParameters {
-            gravity: 9.81,
-            payload_mass: 0.5,
-            ..Default::default()
-        };
+        let p = ArmParameters { gravity: 9.81, payload_mass: 0.5, ..Default::default() };
         let drift = energy_drift(&p, Vector2::new(1.0, -2.0), 10.0, DEFAULT_MAX_SUBSTEP);
-        println!(
-            "gravity + payload, 10 s, h = {DEFAULT_MAX_SUBSTEP}: relative energy drift {drift:e}"
-        );
+        println!("gravity + payload, 10 s, h = {DEFAULT_MAX_SUBSTEP}: relative energy drift {drift:e}");
         assert!(drift < 1e-8, "{drift}");
     }
 
@@ -770,12 +648,7 @@ mod tests {
     fn elastic_wall_conserves_energy() {
         let p = ArmParameters {
             gravity: 9.81,
-            wall: Some(Wall {
-                normal: [0.0, -1.0],
-                offset: 1.0,
-                stiffness: 1e4,
-                damping: 0.0,
-            }),
+            wall: Some(Wall { normal: [0.0, -1.0], offset: 1.0, stiffness: 1e4, damping: 0.0 }),
             ..Default::default()
         };
         // the arm falls onto the floor y = -1 and bounces
@@ -787,10 +660,7 @@ mod tests {
     #[test]
     fn friction_and_wall_damping_dissipate_monotonically() {
         let cases = [
-            ArmParameters {
-                viscous_friction: [0.3, 0.2],
-                ..Default::default()
-            },
+            ArmParameters { viscous_friction: [0.3, 0.2], ..Default::default() },
             ArmParameters {
                 gravity: 9.81,
                 viscous_friction: [0.1, 0.0],
@@ -800,22 +670,13 @@ mod tests {
             },
             ArmParameters {
                 gravity: 9.81,
-                wall: Some(Wall {
-                    normal: [0.0, -1.0],
-                    offset: 1.0,
-                    stiffness: 1e4,
-                    damping: 50.0,
-                }),
+                wall: Some(Wall { normal: [0.0, -1.0], offset: 1.0, stiffness: 1e4, damping: 50.0 }),
                 ..Default::default()
             },
         ];
         for p in cases {
-            let energy =
-                |s: &ArmState| kinetic_energy(&p, &s.q, &s.qdot) + potential_energy(&p, &s.q);
-            let mut s = ArmState {
-                q: Vector2::new(0.3, 0.8),
-                qdot: Vector2::new(1.0, -2.0),
-            };
+            let energy = |s: &ArmState| kinetic_energy(&p, &s.q, &s.qdot) + potential_energy(&p, &s.q);
+            let mut s = ArmState { q: Vector2::new(0.3, 0.8), qdot: Vector2::new(1.0, -2.0) };
             let e0 = energy(&s);
             let mut e_prev = e0;
             for _ in 0..5000 {
@@ -839,16 +700,8 @@ mod tests {
             let n = Vector2::new(a.cos(), a.sin());
             let d = r.uniform(-0.1, 0.1);
             let (k, c) = (r.uniform(0.0, 1e4), r.uniform(0.0, 100.0));
-            let wall = Wall {
-                normal: [n.x, n.y],
-                offset: n.dot(&forward_kinematics(&p0, &q)) - d,
-                stiffness: k,
-                damping: c,
-            };
-            let p = ArmParameters {
-                wall: Some(wall),
-                ..p0.clone()
-            };
+            let wall = Wall { normal: [n.x, n.y], offset: n.dot(&forward_kinematics(&p0, &q)) - d, stiffness: k, damping: c };
+            let p = ArmParameters { wall: Some(wall), ..p0.clone() };
             let f = contact_force(&p, &q, &qd);
             assert_eq!(contact_force(&p0, &q, &qd), Vector2::zeros()); // no wall, no force
             let d = n.dot(&forward_kinematics(&p, &q)) - p.wall.as_ref().unwrap().offset;
@@ -861,11 +714,7 @@ mod tests {
                 let rate = n.dot(&(jacobian(&p, &q) * qd));
                 assert!(close(-n.dot(&f), (k * d + c * rate).max(0.0), 1e-10));
                 // at rest inside: pure spring pushing out
-                assert!(close_v(
-                    &contact_force(&p, &q, &Vector2::zeros()),
-                    &(-n * k * d),
-                    1e-10
-                ));
+                assert!(close_v(&contact_force(&p, &q, &Vector2::zeros()), &(-n * k * d), 1e-10));
             }
         }
         assert!(inside > 500);
@@ -873,14 +722,8 @@ mod tests {
 
     #[test]
     fn integrate_substeps() {
-        let p = ArmParameters {
-            gravity: 9.81,
-            ..Default::default()
-        };
-        let s0 = ArmState {
-            q: Vector2::new(0.1, 0.2),
-            qdot: Vector2::new(1.0, -2.0),
-        };
+        let p = ArmParameters { gravity: 9.81, ..Default::default() };
+        let s0 = ArmState { q: Vector2::new(0.1, 0.2), qdot: Vector2::new(1.0, -2.0) };
         let tau = Vector2::new(0.5, -0.3);
         // 1 ms in 0.1 ms substeps is exactly 10 RK4 steps of 0.1 ms
         let mut s = s0;
@@ -889,10 +732,7 @@ mod tests {
         }
         assert_eq!(integrate(&p, &s0, &tau, 1e-3, 1e-4), s);
         assert_eq!(integrate(&p, &s0, &tau, 0.0, 1e-4), s0);
-        assert_eq!(
-            integrate(&p, &s0, &tau, 1e-3, 0.0),
-            rk4_step(&p, &s0, &tau, 1e-3)
-        );
+        assert_eq!(integrate(&p, &s0, &tau, 1e-3, 0.0), rk4_step(&p, &s0, &tau, 1e-3));
         // fourth order: halving the substep cuts the error ~16x
         let reference = integrate(&p, &s0, &tau, 0.5, 1e-5);
         let err = |h| (integrate(&p, &s0, &tau, 0.5, h).q - reference.q).amax();
@@ -903,16 +743,8 @@ mod tests {
     #[test]
     fn validate_rejects_bad_values() {
         assert_eq!(ArmParameters::default().validate(), Ok(()));
-        let wall = Wall {
-            normal: [0.0, 2.0],
-            offset: 1.0,
-            stiffness: 1.0,
-            damping: 1.0,
-        };
-        let ok = ArmParameters {
-            wall: Some(wall.clone()),
-            ..Default::default()
-        };
+        let wall = Wall { normal: [0.0, 2.0], offset: 1.0, stiffness: 1.0, damping: 1.0 };
+        let ok = ArmParameters { wall: Some(wall.clone()), ..Default::default() };
         assert_eq!(ok.validate(), Ok(()));
         assert_eq!(ok.normalized().wall.unwrap().normal, [0.0, 1.0]);
         type Edit = fn(&mut ArmParameters);
@@ -929,15 +761,9 @@ mod tests {
             ("viscous_friction[2]", |p| p.viscous_friction[1] = -1.0),
             ("coulomb_friction[1]", |p| p.coulomb_friction[0] = -1.0),
             ("coulomb_velocity", |p| p.coulomb_velocity = 0.0),
-            ("wall_normal", |p| {
-                p.wall.as_mut().unwrap().normal = [0.0, 0.0]
-            }),
-            ("wall_offset", |p| {
-                p.wall.as_mut().unwrap().offset = f64::NAN
-            }),
-            ("wall_stiffness", |p| {
-                p.wall.as_mut().unwrap().stiffness = -1.0
-            }),
+            ("wall_normal", |p| p.wall.as_mut().unwrap().normal = [0.0, 0.0]),
+            ("wall_offset", |p| p.wall.as_mut().unwrap().offset = f64::NAN),
+            ("wall_stiffness", |p| p.wall.as_mut().unwrap().stiffness = -1.0),
             ("wall_damping", |p| p.wall.as_mut().unwrap().damping = -1.0),
         ];
         for (name, edit) in bad {
@@ -947,11 +773,7 @@ mod tests {
             assert!(msg.contains(name), "{name}: {msg}");
         }
         // a zero-mass payload and a negative COM offset are fine
-        let p = ArmParameters {
-            payload_mass: 0.0,
-            com_distance: [-0.1, 0.0],
-            ..Default::default()
-        };
+        let p = ArmParameters { payload_mass: 0.0, com_distance: [-0.1, 0.0], ..Default::default() };
         assert_eq!(p.validate(), Ok(()));
     }
 }

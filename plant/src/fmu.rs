@@ -62,13 +62,13 @@ impl Planar2RArm {
         };
         p.validate().map_err(|e| ModelError::refused(e.to_string()))?;
         let factor = v.r(LOAD_FACTOR);
-        if !(factor > 0.0 && factor.is_finite()) || !v.r(LOAD_TIME).is_finite() {
+        if factor <= 0.0 || !factor.is_finite() || !v.r(LOAD_TIME).is_finite() {
             return Err(ModelError::refused(format!(
                 "parameters load_factor = {factor} must be finite and > 0 and load_time = {} finite",
                 v.r(LOAD_TIME)
             )));
         }
-        if !(v.r(MAX_SUBSTEP) > 0.0) {
+        if v.r(MAX_SUBSTEP).is_nan() || v.r(MAX_SUBSTEP) <= 0.0 {
             return Err(ModelError::refused(format!("parameter max_substep must be > 0, got {}", v.r(MAX_SUBSTEP))));
         }
         Ok(p.normalized())
@@ -232,6 +232,9 @@ mod description_tests {
     #[test]
     fn checked_in_model_description_is_current() {
         let checked_in = include_str!("../../modelDescription/Planar2RArm.xml");
-        assert!(Planar2RArm::description_xml() == checked_in, "modelDescription/Planar2RArm.xml is stale: run `cargo run -p fmu-build -- --update`");
+        assert!(
+            Planar2RArm::description_xml() == checked_in,
+            "modelDescription/Planar2RArm.xml is stale: run `cargo run -p fmu-build -- --update`"
+        );
     }
 }

@@ -41,7 +41,14 @@ const fn out(name: &'static str, block: Block, unit: &'static str, description: 
     Declaration { name, block, ty: real(None, None, unit), causality: C::Output, variability: V::Continuous, description }
 }
 
-const fn par(name: &'static str, block: Block, start: &'static [f64], min: Option<f64>, unit: &'static str, description: &'static str) -> Declaration {
+const fn par(
+    name: &'static str,
+    block: Block,
+    start: &'static [f64],
+    min: Option<f64>,
+    unit: &'static str,
+    description: &'static str,
+) -> Declaration {
     Declaration { name, block, ty: real(Some(start), min, unit), causality: C::Parameter, variability: V::Fixed, description }
 }
 
@@ -54,9 +61,19 @@ pub const DECLARATIONS: &[Declaration] = &[
         variability: V::Continuous,
         description: "Actuator torque, held over each communication step",
     },
-    out("y", Y, "", "Measurement [q; qdot; qddot] at the end of the last step; qddot under the torque held during it (rad, rad/s, rad/s2)"),
+    out(
+        "y",
+        Y,
+        "",
+        "Measurement [q; qdot; qddot] at the end of the last step; qddot under the torque held during it (rad, rad/s, rad/s2)",
+    ),
     out("x_ee", X_EE, "m", "End-effector position in the base frame"),
-    out("tau_g", TAU_G, "N.m", "Joint-torque sensor: actuator torque plus gravity, friction and contact torque acting on the joint (= M qddot + C qdot)"),
+    out(
+        "tau_g",
+        TAU_G,
+        "N.m",
+        "Joint-torque sensor: actuator torque plus gravity, friction and contact torque acting on the joint (= M qddot + C qdot)",
+    ),
     out("f", F, "N", "Contact force exerted by the wall on the end-effector"),
     out("energy", ENERGY, "J", "Kinetic plus potential energy (gravity, and the wall spring while in contact)"),
     par("link_length", LINK_LENGTH, &[1.0], Some(0.0), "m", "Link lengths"),
@@ -66,7 +83,14 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("payload_mass", PAYLOAD_MASS, &[0.0], Some(0.0), "kg", "Point mass at the end-effector"),
     par("gravity", GRAVITY, &[0.0], Some(0.0), "m/s2", "Gravity along -y of the base frame (0: off, as in the thesis)"),
     par("viscous_friction", VISCOUS_FRICTION, &[0.0], Some(0.0), "N.m.s/rad", "Viscous joint friction"),
-    par("coulomb_friction", COULOMB_FRICTION, &[0.0], Some(0.0), "N.m", "Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)"),
+    par(
+        "coulomb_friction",
+        COULOMB_FRICTION,
+        &[0.0],
+        Some(0.0),
+        "N.m",
+        "Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)",
+    ),
     par("coulomb_velocity", COULOMB_VELOCITY, &[0.01], Some(0.0), "rad/s", "Smoothing velocity of the Coulomb friction"),
     par("q_start", Q_START, &[0.7, 1.5], None, "rad", "Initial joint angles"),
     par("qdot_start", QDOT_START, &[0.0], None, "rad/s", "Initial joint velocities"),
@@ -94,6 +118,20 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("wall_offset", WALL_OFFSET, &[1.0], None, "m", "Wall plane: normal . x = offset"),
     par("wall_stiffness", WALL_STIFFNESS, &[1e4], Some(0.0), "N/m", "Wall stiffness"),
     par("wall_damping", WALL_DAMPING, &[50.0], Some(0.0), "N.s/m", "Wall damping"),
-    par("load_time", LOAD_TIME, &[0.0], Some(0.0), "s", "Time from which link 2 is heavier by load_factor (a load change during the run)"),
-    par("load_factor", LOAD_FACTOR, &[1.0], Some(0.0), "", "From load_time on, link 2's mass and inertia are multiplied by this (1: no change; > 0); its centre of mass stays"),
+    par(
+        "load_time",
+        LOAD_TIME,
+        &[0.0],
+        Some(0.0),
+        "s",
+        "Time from which link 2 is heavier by load_factor (a load change during the run)",
+    ),
+    par(
+        "load_factor",
+        LOAD_FACTOR,
+        &[1.0],
+        Some(0.0),
+        "",
+        "From load_time on, link 2's mass and inertia are multiplied by this (1: no change; > 0); its centre of mass stays",
+    ),
 ];

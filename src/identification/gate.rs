@@ -91,11 +91,7 @@ impl GatedPredictor {
             RefreshOutcome::Accepted { rank }
         } else {
             self.rejected += 1;
-            RefreshOutcome::Rejected {
-                rank,
-                min_rank: self.min_rank,
-                kept_previous: self.valid,
-            }
+            RefreshOutcome::Rejected { rank, min_rank: self.min_rank, kept_previous: self.valid }
         }
     }
 

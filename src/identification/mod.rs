@@ -132,10 +132,7 @@ impl PredictorMethod {
 
     /// Whether the method works on the Gram matrix `A A^T` (true) or on the explicit data.
     pub fn uses_gram(self) -> bool {
-        matches!(
-            self,
-            PredictorMethod::CholeskySvd | PredictorMethod::RankDeficientCholesky
-        )
+        matches!(self, PredictorMethod::CholeskySvd | PredictorMethod::RankDeficientCholesky)
     }
 }
 
@@ -210,10 +207,7 @@ impl IdentificationConfig {
             ));
         }
         if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
-            return bad(format!(
-                "rank_tolerance must lie in (0, 1), got {}",
-                self.rank_tolerance
-            ));
+            return bad(format!("rank_tolerance must lie in (0, 1), got {}", self.rank_tolerance));
         }
         if self.min_rank > self.rows_g() {
             return bad(format!(
@@ -324,13 +318,7 @@ impl Identifier {
         let solver = SolverWorkspace::new(&config);
         let candidate = Predictor::zeros(config.joints, config.horizon);
         let gated = GatedPredictor::new(config.joints, config.horizon, config.min_rank);
-        Ok(Identifier {
-            config,
-            window,
-            solver,
-            candidate,
-            gated,
-        })
+        Ok(Identifier { config, window, solver, candidate, gated })
     }
 
     /// The configuration.
@@ -358,16 +346,8 @@ impl Identifier {
 
     /// Computes a predictor with `method` into the candidate slot without touching the
     /// current predictor or the gate (for comparisons and benchmarks).
-    pub fn compute_candidate(
-        &mut self,
-        method: PredictorMethod,
-    ) -> Result<&Predictor, IdentificationError> {
-        self.solver.solve(
-            &self.window,
-            method,
-            self.config.rank_tolerance,
-            &mut self.candidate,
-        )?;
+    pub fn compute_candidate(&mut self, method: PredictorMethod) -> Result<&Predictor, IdentificationError> {
+        self.solver.solve(&self.window, method, self.config.rank_tolerance, &mut self.candidate)?;
         Ok(&self.candidate)
     }
 
@@ -394,15 +374,8 @@ impl Identifier {
     /// One-step-ahead prediction of `y_k` (3n values into `out`): the first block row of
     /// (2.14) with `w_p` from the window (newest sample `k - 1`), `tau_now = tau_k`, and the
     /// later torques of the horizon held at `tau_now` (see [`Predictor::predict_next`]).
-    pub fn predict_next(
-        &self,
-        tau_now: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), IdentificationError> {
-        let p = self
-            .gated
-            .current()
-            .ok_or(IdentificationError::NoPredictor)?;
+    pub fn predict_next(&self, tau_now: &[f64], out: &mut [f64]) -> Result<(), IdentificationError> {
+        let p = self.gated.current().ok_or(IdentificationError::NoPredictor)?;
         p.predict_next_from_window(&self.window, tau_now, out)
     }
 }

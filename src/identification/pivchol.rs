@@ -23,12 +23,7 @@ const NB: usize = 16;
 /// workspace of length m. The upper triangle and the columns from `rank` on are left in an
 /// unspecified state.
 #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > t)`: NaN counts as not above
-pub(crate) fn pivoted_cholesky(
-    mut a: MatMut<'_, f64>,
-    perm: &mut [usize],
-    dg: &mut [f64],
-    rel_tol: f64,
-) -> usize {
+pub(crate) fn pivoted_cholesky(mut a: MatMut<'_, f64>, perm: &mut [usize], dg: &mut [f64], rel_tol: f64) -> usize {
     let m = a.nrows();
     assert_eq!(a.ncols(), m);
     assert_eq!(perm.len(), m);
@@ -71,11 +66,7 @@ pub(crate) fn pivoted_cholesky(
                 let dst = right.rb_mut().submatrix_mut(k, 0, m - k, 1);
                 matmul(dst, Accum::Add, lhs, rhs, -1.0, Par::Seq);
             }
-            let col = right
-                .col_mut(0)
-                .try_as_col_major_mut()
-                .expect("column-major workspace")
-                .as_slice_mut();
+            let col = right.col_mut(0).try_as_col_major_mut().expect("column-major workspace").as_slice_mut();
             // dg[k] is this pivot (same Schur complement, summed in another order).
             let akk = dg[k].sqrt();
             col[k] = akk;

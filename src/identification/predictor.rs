@@ -24,13 +24,7 @@ impl Predictor {
     /// An all-zero predictor of rank 0 for `n` joints and horizon `i`.
     pub fn zeros(joints: usize, horizon: usize) -> Self {
         let ni = joints * horizon;
-        Predictor {
-            lw: Mat::zeros(3 * ni, 4 * ni),
-            ltau: Mat::zeros(3 * ni, ni),
-            rank: 0,
-            joints,
-            horizon,
-        }
+        Predictor { lw: Mat::zeros(3 * ni, 4 * ni), ltau: Mat::zeros(3 * ni, ni), rank: 0, joints, horizon }
     }
 
     /// `n`.
@@ -49,12 +43,7 @@ impl Predictor {
     }
 
     /// The i-step prediction (2.14): `out = Lw w_p + Ltau tau_f` (3in values).
-    pub fn predict_horizon(
-        &self,
-        w_p: &[f64],
-        tau_f: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), IdentificationError> {
+    pub fn predict_horizon(&self, w_p: &[f64], tau_f: &[f64], out: &mut [f64]) -> Result<(), IdentificationError> {
         let (ni, p) = self.sizes();
         check_len("w_p", w_p, 4 * ni)?;
         check_len("tau_f", tau_f, ni)?;
@@ -81,12 +70,7 @@ impl Predictor {
     /// least-squares weights of `y_k` on later torques are zero up to what closed-loop
     /// correlation puts there; holding is the guess that is exact whenever the torque does not
     /// change. For any other choice call [`predict_horizon`](Self::predict_horizon).
-    pub fn predict_next(
-        &self,
-        w_p: &[f64],
-        tau_now: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), IdentificationError> {
+    pub fn predict_next(&self, w_p: &[f64], tau_now: &[f64], out: &mut [f64]) -> Result<(), IdentificationError> {
         let (ni, n) = (self.joints * self.horizon, self.joints);
         check_len("w_p", w_p, 4 * ni)?;
         check_len("tau_now", tau_now, n)?;
@@ -121,10 +105,7 @@ impl Predictor {
         check_len("tau_now", tau_now, n)?;
         check_len("prediction output", out, 3 * n)?;
         if window.len() < i {
-            return Err(IdentificationError::NotEnoughSamples {
-                have: window.len(),
-                need: i,
-            });
+            return Err(IdentificationError::NotEnoughSamples { have: window.len(), need: i });
         }
         out.fill(0.0);
         let t0 = window.len() - i;

@@ -9,9 +9,7 @@ use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
 use faer::linalg::matmul::matmul;
 use faer::linalg::qr::no_pivoting::factor as qr;
 use faer::linalg::svd::{self, ComputeSvdVectors};
-use faer::linalg::triangular_solve::{
-    solve_lower_triangular_in_place, solve_upper_triangular_in_place,
-};
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::prelude::{Reborrow, ReborrowMut};
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
 
@@ -187,11 +185,7 @@ impl SolverWorkspace {
                         perm: (0..m).collect(),
                         dg: vec![0.0; m],
                     });
-                    self.ensure_stack(llt::cholesky_in_place_scratch::<f64>(
-                        m,
-                        par,
-                        Default::default(),
-                    ));
+                    self.ensure_stack(llt::cholesky_in_place_scratch::<f64>(m, par, Default::default()));
                 }
             }
             PredictorMethod::CholeskySvd => {
@@ -232,14 +226,7 @@ impl SolverWorkspace {
                     });
                     let req = StackReq::any_of(&[
                         qr::qr_in_place_scratch::<f64>(j, rows, bs, par, Default::default()),
-                        svd::svd_scratch::<f64>(
-                            kk,
-                            m,
-                            ComputeSvdVectors::Thin,
-                            ComputeSvdVectors::Thin,
-                            par,
-                            Default::default(),
-                        ),
+                        svd::svd_scratch::<f64>(kk, m, ComputeSvdVectors::Thin, ComputeSvdVectors::Thin, par, Default::default()),
                     ]);
                     self.ensure_stack(req);
                 }
@@ -254,14 +241,8 @@ impl SolverWorkspace {
                         s: Col::zeros(q),
                         t1: Mat::zeros(p, q),
                     });
-                    let req = svd::svd_scratch::<f64>(
-                        m,
-                        j,
-                        ComputeSvdVectors::Thin,
-                        ComputeSvdVectors::Thin,
-                        par,
-                        Default::default(),
-                    );
+                    let req =
+                        svd::svd_scratch::<f64>(m, j, ComputeSvdVectors::Thin, ComputeSvdVectors::Thin, par, Default::default());
                     self.ensure_stack(req);
                 }
             }
@@ -292,15 +273,10 @@ impl SolverWorkspace {
             });
         }
         if !(rtol > 0.0 && rtol < 1.0) {
-            return Err(IdentificationError::InvalidConfig(format!(
-                "rank_tolerance must lie in (0, 1), got {rtol}"
-            )));
+            return Err(IdentificationError::InvalidConfig(format!("rank_tolerance must lie in (0, 1), got {rtol}")));
         }
         if !window.is_full() {
-            return Err(IdentificationError::NotEnoughSamples {
-                have: window.len(),
-                need: window.capacity(),
-            });
+            return Err(IdentificationError::NotEnoughSamples { have: window.len(), need: window.capacity() });
         }
         self.ensure(method);
         self.prepare_scales(window)?;
@@ -362,19 +338,10 @@ impl SolverWorkspace {
                 dst[k] = d[gk] * src[gk] * dl;
             }
         }
-        let r = pivoted_cholesky(
-            w.gg.as_mut(),
-            &mut w.perm,
-            &mut w.dg,
-            gram_pivot_tolerance(rtol, m),
-        );
+        let r = pivoted_cholesky(w.gg.as_mut(), &mut w.perm, &mut w.dg, gram_pivot_tolerance(rtol, m));
         // Right-hand side, transposed: xt[:, k] = d[pi_k] (Yf G^T)[:, pi_k].
         for (k, &g) in w.perm.iter().enumerate() {
-            let src = gram
-                .col(g)
-                .try_as_col_major()
-                .expect("column-major")
-                .as_slice();
+            let src = gram.col(g).try_as_col_major().expect("column-major").as_slice();
             let dg = d[g];
             for (x, &v) in w.xt.col_as_slice_mut(k).iter_mut().zip(&src[m..m + p]) {
                 *x = dg * v;
@@ -409,16 +376,8 @@ impl SolverWorkspace {
         let mut vt = w.vt.as_mut().submatrix_mut(0, 0, p, r);
         matmul(vt.rb_mut(), Accum::Replace, w.xt.as_ref(), c, 1.0, Par::Seq);
         let stack = MemStack::new(&mut self.mem);
-        llt::cholesky_in_place(
-            nn.rb_mut(),
-            LltRegularization::default(),
-            Par::Seq,
-            stack,
-            Default::default(),
-        )
-        .map_err(|_| IdentificationError::NumericalFailure {
-            stage: "Cholesky of L L^T (Courrieu)",
-        })?;
+        llt::cholesky_in_place(nn.rb_mut(), LltRegularization::default(), Par::Seq, stack, Default::default())
+            .map_err(|_| IdentificationError::NumericalFailure { stage: "Cholesky of L L^T (Courrieu)" })?;
         // V <- (L L^T)^-1 (L L^T)^-1 V, each inverse as two triangular solves.
         let k = nn.rb();
         for _ in 0..2 {
@@ -426,14 +385,7 @@ impl SolverWorkspace {
             solve_upper_triangular_in_place(k.transpose(), vt.rb_mut().transpose_mut(), Par::Seq);
         }
         // Theta_s (permuted columns) = (L^T V)^T = V^T C^T (p x m); undo the permutation.
-        matmul(
-            w.xt.as_mut(),
-            Accum::Replace,
-            vt.rb(),
-            c.transpose(),
-            1.0,
-            Par::Seq,
-        );
+        matmul(w.xt.as_mut(), Accum::Replace, vt.rb(), c.transpose(), 1.0, Par::Seq);
         finish(&w.xt, Some(&w.perm), &self.d, ni, out, r);
         Ok(())
     }
@@ -443,11 +395,7 @@ impl SolverWorkspace {
     /// `<= max(rtol^2, m eps) * (largest pivot)` is left at zero (`cholinc(., 'inf')`). Then
     /// `Theta_s = [R31 R32] [R11 0; R21 R22]^+` by a truncated SVD (2.17)-(2.19).
     #[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > t)`: NaN counts as not above
-    fn cholesky_svd(
-        &mut self,
-        window: &DataWindow,
-        rtol: f64,
-    ) -> Result<usize, IdentificationError> {
+    fn cholesky_svd(&mut self, window: &DataWindow, rtol: f64) -> Result<usize, IdentificationError> {
         let (m, p) = (self.m, self.p);
         let ld = m + p;
         let gram = window.gram()?;
@@ -498,8 +446,7 @@ impl SolverWorkspace {
         }
         // C_G (m x m) and the SVD C_G = U S V^T.
         for c in 0..m {
-            w.cg.col_as_slice_mut(c)
-                .copy_from_slice(&w.ca[c * ld..c * ld + m]);
+            w.cg.col_as_slice_mut(c).copy_from_slice(&w.ca[c * ld..c * ld + m]);
         }
         thin_svd(w.cg.as_ref(), &mut w.s, w.u.as_mut(), w.vv.as_mut(), &mut self.mem, "SVD of the Cholesky factor")?;
         let tol = gram_pivot_tolerance(rtol, m).sqrt();
@@ -530,12 +477,7 @@ impl SolverWorkspace {
         let h = window.hankel()?;
         let w = self.qr.as_mut().expect("ensured");
         // A_s^T column by column: G rows scaled, Yf rows raw.
-        let parts: [(usize, MatRef<'_, f64>); 4] = [
-            (0, h.tp),
-            (self.i * self.n, h.yp),
-            (4 * self.i * self.n, h.tf),
-            (m, h.yf),
-        ];
+        let parts: [(usize, MatRef<'_, f64>); 4] = [(0, h.tp), (self.i * self.n, h.yp), (4 * self.i * self.n, h.tf), (m, h.yf)];
         for (row0, part) in parts {
             for r in 0..part.nrows() {
                 let g = row0 + r;
@@ -547,13 +489,7 @@ impl SolverWorkspace {
             }
         }
         let stack = MemStack::new(&mut self.mem);
-        qr::qr_in_place(
-            w.a.as_mut(),
-            w.h.as_mut(),
-            Par::Seq,
-            stack,
-            Default::default(),
-        );
+        qr::qr_in_place(w.a.as_mut(), w.h.as_mut(), Par::Seq, stack, Default::default());
         let kk = w.rg.nrows();
         for c in 0..m {
             let src = w.a.col_as_slice(c);
@@ -584,11 +520,7 @@ impl SolverWorkspace {
 
     /// (2.13) as the reference: `Theta_s = Yf G_s^+` with `G_s^+ = V_r S_r^-1 U_r^T` from the
     /// thin SVD of the explicit `G_s` (m x j).
-    fn pseudo_inverse(
-        &mut self,
-        window: &DataWindow,
-        rtol: f64,
-    ) -> Result<usize, IdentificationError> {
+    fn pseudo_inverse(&mut self, window: &DataWindow, rtol: f64) -> Result<usize, IdentificationError> {
         let (m, p, j) = (self.m, self.p, self.j);
         let h = window.hankel()?;
         let w = self.pinv.as_mut().expect("ensured");
@@ -622,22 +554,11 @@ impl SolverWorkspace {
 
 /// `Theta = Theta_s D` split into `Lw` (first 4in columns) and `Ltau`: column `k` of `src`
 /// (p x m) is column `perm[k]` of `Theta_s` (`perm` = identity if `None`).
-fn finish(
-    src: &Mat<f64>,
-    perm: Option<&[usize]>,
-    d: &[f64],
-    ni: usize,
-    out: &mut Predictor,
-    rank: usize,
-) {
+fn finish(src: &Mat<f64>, perm: Option<&[usize]>, d: &[f64], ni: usize, out: &mut Predictor, rank: usize) {
     for k in 0..src.ncols() {
         let g = perm.map_or(k, |p| p[k]);
         let dg = d[g];
-        let dst = if g < 4 * ni {
-            out.lw.col_as_slice_mut(g)
-        } else {
-            out.ltau.col_as_slice_mut(g - 4 * ni)
-        };
+        let dst = if g < 4 * ni { out.lw.col_as_slice_mut(g) } else { out.ltau.col_as_slice_mut(g - 4 * ni) };
         for (o, &v) in dst.iter_mut().zip(src.col_as_slice(k)) {
             *o = v * dg;
         }
@@ -698,8 +619,5 @@ fn scale_cols(mut t: MatMut<'_, f64>, s: &[f64]) {
 
 /// The singular values as a slice.
 fn sing(s: &Col<f64>) -> &[f64] {
-    s.as_ref()
-        .try_as_col_major()
-        .expect("contiguous")
-        .as_slice()
+    s.as_ref().try_as_col_major().expect("contiguous").as_slice()
 }

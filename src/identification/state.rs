@@ -46,8 +46,7 @@ struct StateOwned {
 
 impl Serialize for Identifier {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        StateRef { config: &self.config, window: &self.window, gated: &self.gated, perm: self.solver.pivot_order() }
-            .serialize(s)
+        StateRef { config: &self.config, window: &self.window, gated: &self.gated, perm: self.solver.pivot_order() }.serialize(s)
     }
 }
 
@@ -80,13 +79,18 @@ impl Identifier {
         if let Some(p) = perm {
             solver.set_pivot_order(p)?;
         }
-        Ok(Identifier {
-            candidate: Predictor::zeros(config.joints, config.horizon),
-            config,
-            window,
-            solver,
-            gated,
-        })
+        Ok(Identifier { candidate: Predictor::zeros(config.joints, config.horizon), config, window, solver, gated })
+    }
+}
+
+impl std::fmt::Debug for Identifier {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Identifier")
+            .field("config", &self.config)
+            .field("samples", &self.window.len())
+            .field("last_rank", &self.gated.last_rank())
+            .field("has_predictor", &self.gated.current().is_some())
+            .finish_non_exhaustive()
     }
 }
 
@@ -139,16 +143,5 @@ mod tests {
         assert_eq!(bytes[0], 2);
         bytes[0] = 3;
         assert!(postcard::from_bytes::<Identifier>(&bytes).is_err());
-    }
-}
-
-impl std::fmt::Debug for Identifier {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Identifier")
-            .field("config", &self.config)
-            .field("samples", &self.window.len())
-            .field("last_rank", &self.gated.last_rank())
-            .field("has_predictor", &self.gated.current().is_some())
-            .finish_non_exhaustive()
     }
 }

@@ -147,9 +147,7 @@ impl LinearSystem {
             }
             let dot = |row: &[f64], v: &[f64]| row.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
             for r in 0..3 * n {
-                y.push(
-                    dot(&self.c[r * nx..(r + 1) * nx], &x) + dot(&self.d[r * n..(r + 1) * n], &u),
-                );
+                y.push(dot(&self.c[r * nx..(r + 1) * nx], &x) + dot(&self.d[r * n..(r + 1) * n], &u));
             }
             for (r, xr) in xn.iter_mut().enumerate() {
                 *xr = dot(&self.a[r * nx..(r + 1) * nx], &x) + dot(&self.b[r * n..(r + 1) * n], &u);
@@ -170,9 +168,7 @@ fn spectral_norm(a: &[f64], nx: usize) -> f64 {
     let mut lambda = 0.0;
     for _ in 0..500 {
         // w = A^T A v
-        let av: Vec<f64> = (0..nx)
-            .map(|r| (0..nx).map(|c| a[r * nx + c] * v[c]).sum())
-            .collect();
+        let av: Vec<f64> = (0..nx).map(|r| (0..nx).map(|c| a[r * nx + c] * v[c]).sum()).collect();
         for (c, wc) in w.iter_mut().enumerate() {
             *wc = (0..nx).map(|r| a[r * nx + c] * av[r]).sum();
         }
@@ -204,12 +200,7 @@ pub struct Arm2R {
 
 impl Default for Arm2R {
     fn default() -> Self {
-        Arm2R {
-            m1: 1.0,
-            m2: 1.0,
-            l1: 1.0,
-            l2: 1.0,
-        }
+        Arm2R { m1: 1.0, m2: 1.0, l1: 1.0, l2: 1.0 }
     }
 }
 
@@ -224,10 +215,7 @@ impl Arm2R {
         let b = m2 * (lc2 * lc2 + l1 * lc2 * c2) + i2;
         let d = m2 * lc2 * lc2 + i2;
         let h = m2 * l1 * lc2 * q[1].sin();
-        let bias = [
-            -h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]),
-            h * qd[0] * qd[0],
-        ];
+        let bias = [-h * (2.0 * qd[0] * qd[1] + qd[1] * qd[1]), h * qd[0] * qd[0]];
         let r0 = tau[0] - bias[0];
         let r1 = tau[1] - bias[1];
         let det = a * d - b * b;
@@ -242,12 +230,7 @@ impl Arm2R {
         };
         let s = [q[0], q[1], qd[0], qd[1]];
         let add = |s: [f64; 4], k: [f64; 4], h: f64| -> [f64; 4] {
-            [
-                s[0] + h * k[0],
-                s[1] + h * k[1],
-                s[2] + h * k[2],
-                s[3] + h * k[3],
-            ]
+            [s[0] + h * k[0], s[1] + h * k[1], s[2] + h * k[2], s[3] + h * k[3]]
         };
         let k1 = f(s);
         let k2 = f(add(s, k1, 0.5 * dt));
@@ -312,10 +295,7 @@ impl ArmExcitation {
         let mut y_rec = Vec::with_capacity(6 * len);
         for k in 0..len {
             if k % hold == 0 {
-                level = [
-                    self.amplitude[0] * rng.sign(),
-                    self.amplitude[1] * rng.sign(),
-                ];
+                level = [self.amplitude[0] * rng.sign(), self.amplitude[1] * rng.sign()];
             }
             let tau = [
                 level[0] + self.kp * (self.q0[0] - q[0]) - self.kd * qd[0],
@@ -328,10 +308,6 @@ impl ArmExcitation {
             tau_rec.extend_from_slice(&tau);
             y_rec.extend_from_slice(&[q[0], q[1], qd[0], qd[1], a[0], a[1]]);
         }
-        Record {
-            n: 2,
-            tau: tau_rec,
-            y: y_rec,
-        }
+        Record { n: 2, tau: tau_rec, y: y_rec }
     }
 }

@@ -40,24 +40,10 @@ fn rel_max(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> f64 {
 /// `[Lw Ltau]` as one 3in x 5in matrix.
 fn theta(p: &Predictor) -> Mat<f64> {
     let (rows, wc, tc) = (p.lw.nrows(), p.lw.ncols(), p.ltau.ncols());
-    Mat::from_fn(rows, wc + tc, |r, c| {
-        if c < wc {
-            p.lw[(r, c)]
-        } else {
-            p.ltau[(r, c - wc)]
-        }
-    })
+    Mat::from_fn(rows, wc + tc, |r, c| if c < wc { p.lw[(r, c)] } else { p.ltau[(r, c - wc)] })
 }
 
-fn predictor_for(
-    rec: &Record,
-    n: usize,
-    i: usize,
-    j: usize,
-    end: usize,
-    method: PredictorMethod,
-    rtol: f64,
-) -> Predictor {
+fn predictor_for(rec: &Record, n: usize, i: usize, j: usize, end: usize, method: PredictorMethod, rtol: f64) -> Predictor {
     let mut cfg = config(n, i, j);
     cfg.method = method;
     cfg.rank_tolerance = rtol;
@@ -191,15 +177,7 @@ fn hankel_views_follow_2_8_and_2_9_after_wraparound() {
 
 #[test]
 fn gram_recursion_2_26_matches_brute_force() {
-    for &(n, i, j) in &[
-        (1, 1, 1),
-        (1, 2, 5),
-        (2, 3, 7),
-        (3, 4, 20),
-        (2, 10, 100),
-        (2, 5, 1000),
-        (6, 2, 50),
-    ] {
+    for &(n, i, j) in &[(1, 1, 1), (1, 2, 5), (2, 3, 7), (3, 4, 20), (2, 10, 100), (2, 5, 1000), (6, 2, 50)] {
         let rec = random_record(n, 2 * i + j + 30, 2.0, 7 + n as u64);
         let mut w = DataWindow::new(&config(n, i, j)).unwrap();
         push_window(&mut w, &rec, 0..2 * i + j - 1);
@@ -253,11 +231,8 @@ fn periodic_rebuild_bounds_drift_after_amplitude_drop() {
     let (n, i, j) = (2, 5, 200);
     let big = random_record(n, 3000, 1.0, 5);
     let small = random_record(n, 3000, 1.0, 6);
-    let scaled = |r: &Record, s: f64| Record {
-        n,
-        tau: r.tau.iter().map(|v| v * s).collect(),
-        y: r.y.iter().map(|v| v * s).collect(),
-    };
+    let scaled =
+        |r: &Record, s: f64| Record { n, tau: r.tau.iter().map(|v| v * s).collect(), y: r.y.iter().map(|v| v * s).collect() };
     let (big, small) = (scaled(&big, 1e3), scaled(&small, 1e-3));
     let mut errors = Vec::new();
     for period in [0usize, 250] {
@@ -268,26 +243,12 @@ fn periodic_rebuild_bounds_drift_after_amplitude_drop() {
         // The large samples leave the window after cap pushes; the last rebuild then happens
         // within `period` pushes; end on a count where one did.
         push_window(&mut w, &small, 0..2500);
-        errors.push(rel_max(
-            w.gram().unwrap(),
-            w.gram_from_scratch().unwrap().as_ref(),
-        ));
+        errors.push(rel_max(w.gram().unwrap(), w.gram_from_scratch().unwrap().as_ref()));
     }
-    eprintln!(
-        "drift without rebuild {:.2e}, with rebuild every 250: {:.2e}",
-        errors[0], errors[1]
-    );
+    eprintln!("drift without rebuild {:.2e}, with rebuild every 250: {:.2e}", errors[0], errors[1]);
     // Without: eps * (1e3 / 1e-3)^2 ~ 1e-4 relative, far from 1e-12.
-    assert!(
-        errors[0] > 1e-8,
-        "expected visible drift, got {:e}",
-        errors[0]
-    );
-    assert!(
-        errors[1] <= 1e-12,
-        "rebuild did not bound drift: {:e}",
-        errors[1]
-    );
+    assert!(errors[0] > 1e-8, "expected visible drift, got {:e}", errors[0]);
+    assert!(errors[1] <= 1e-12, "rebuild did not bound drift: {:e}", errors[1]);
 }
 
 #[test]
@@ -318,11 +279,7 @@ fn scales_are_per_signal_std_with_floor() {
         let s = std(&|t| rec.y(first + t)[a]);
         assert!((ys[a] - s).abs() <= 1e-12 * s, "y {a}: {} vs {s}", ys[a]);
     }
-    assert!(
-        (ys[1] - 2.5e-3).abs() <= 1e-15,
-        "constant signal floor: {}",
-        ys[1]
-    );
+    assert!((ys[1] - 2.5e-3).abs() <= 1e-15, "constant signal floor: {}", ys[1]);
     assert_eq!(ys[3], 1.0);
 }
 
@@ -330,20 +287,12 @@ fn scales_are_per_signal_std_with_floor() {
 
 #[test]
 fn four_solvers_agree_on_full_rank_random_data() {
-    for &(n, i, j, seed) in &[
-        (1, 2, 60, 1),
-        (2, 3, 200, 2),
-        (2, 10, 400, 3),
-        (3, 2, 150, 4),
-    ] {
+    for &(n, i, j, seed) in &[(1, 2, 60, 1), (2, 3, 200, 2), (2, 10, 400, 3), (3, 2, 150, 4)] {
         let rec = random_record(n, 2 * i + j - 1, 1.0, seed);
         let end = rec.len();
         let reference = predictor_for(&rec, n, i, j, end, PredictorMethod::PseudoInverse, 1e-7);
         let m = 5 * i * n;
-        assert_eq!(
-            reference.rank, m,
-            "random data with j > 5in must be full rank"
-        );
+        assert_eq!(reference.rank, m, "random data with j > 5in must be full rank");
         let t_ref = theta(&reference);
         for method in PredictorMethod::ALL {
             let p = predictor_for(&rec, n, i, j, end, method, 1e-7);
@@ -378,17 +327,10 @@ fn lti_data_rank_2in_plus_nx_all_methods_agree_and_predict_exactly() {
                 p.rank, e.all_rel
             );
             // Noise-free data of a system of known order: every step of the horizon is exact.
-            assert!(
-                e.all_rel <= 1e-8,
-                "{method:?}: prediction rel error {:e}",
-                e.all_rel
-            );
+            assert!(e.all_rel <= 1e-8, "{method:?}: prediction rel error {:e}", e.all_rel);
             // The truncated pseudo-inverse is unique; the Gram-based methods reach it up to the
             // squared conditioning of the kept spectrum (well below 1e-6 here).
-            assert!(
-                diff <= 1e-6,
-                "{method:?}: differs from the pseudo-inverse by {diff:e}"
-            );
+            assert!(diff <= 1e-6, "{method:?}: differs from the pseudo-inverse by {diff:e}");
         }
     }
 }
@@ -417,10 +359,7 @@ fn rank_gate_keeps_last_good_predictor() {
     let mut cfg = config(n, i, j);
     cfg.min_rank = 2 * i * n + 2 * n; // 16 of 30
     let mut id = Identifier::new(cfg).unwrap();
-    assert!(matches!(
-        id.refresh(),
-        Err(IdentificationError::NotEnoughSamples { .. })
-    ));
+    assert!(matches!(id.refresh(), Err(IdentificationError::NotEnoughSamples { .. })));
     // Before any good predictor: constant data (rank 1) is rejected, none kept.
     let tau0 = [0.5, -0.2];
     let y0 = [1.0, 2.0, 0.0, 0.0, 0.0, 0.0];
@@ -428,19 +367,9 @@ fn rank_gate_keeps_last_good_predictor() {
         id.push(&tau0, &y0).unwrap();
     }
     let out = id.refresh().unwrap();
-    assert_eq!(
-        out,
-        RefreshOutcome::Rejected {
-            rank: 1,
-            min_rank: 16,
-            kept_previous: false
-        }
-    );
+    assert_eq!(out, RefreshOutcome::Rejected { rank: 1, min_rank: 16, kept_previous: false });
     assert!(id.predictor().is_none());
-    assert!(matches!(
-        id.predict_next(&tau0, &mut [0.0; 6]),
-        Err(IdentificationError::NoPredictor)
-    ));
+    assert!(matches!(id.predict_next(&tau0, &mut [0.0; 6]), Err(IdentificationError::NoPredictor)));
     // Rich data: accepted.
     let rec = random_record(n, 300, 1.0, 41);
     push_range(&mut id, &rec, 0..300);
@@ -453,20 +382,10 @@ fn rank_gate_keeps_last_good_predictor() {
     }
     let out = id.refresh().unwrap();
     assert!(!out.accepted());
-    assert_eq!(
-        out,
-        RefreshOutcome::Rejected {
-            rank: out.rank(),
-            min_rank: 16,
-            kept_previous: true
-        }
-    );
+    assert_eq!(out, RefreshOutcome::Rejected { rank: out.rank(), min_rank: 16, kept_previous: true });
     assert!(out.rank() < 16);
     assert_eq!(id.predictor().unwrap(), &good);
-    assert_eq!(
-        (id.gate().accepted_count(), id.gate().rejected_count()),
-        (1, 2)
-    );
+    assert_eq!((id.gate().accepted_count(), id.gate().rejected_count()), (1, 2));
 }
 
 #[test]
@@ -502,14 +421,10 @@ fn predict_next_is_first_block_row_with_held_torque() {
     w.past_vector(&mut wp).unwrap();
     for s in 0..i {
         assert_eq!(&wp[s * n..(s + 1) * n], rec.tau(50 - i + s));
-        assert_eq!(
-            &wp[i * n + s * 3 * n..i * n + (s + 1) * 3 * n],
-            rec.y(50 - i + s)
-        );
+        assert_eq!(&wp[i * n + s * 3 * n..i * n + (s + 1) * 3 * n], rec.y(50 - i + s));
     }
     let mut from_window = vec![0.0; 3 * n];
-    p.predict_next_from_window(&w, &tau_now, &mut from_window)
-        .unwrap();
+    p.predict_next_from_window(&w, &tau_now, &mut from_window).unwrap();
     p.predict_next(&wp, &tau_now, &mut next).unwrap();
     for a in 0..3 * n {
         assert!((next[a] - from_window[a]).abs() <= 1e-14 * (1.0 + next[a].abs()));
@@ -545,54 +460,22 @@ fn identifier_per_sample_path_equals_fresh_window() {
 fn errors_are_typed() {
     let mut cfg = config(2, 3, 10);
     cfg.rank_tolerance = 0.0;
-    assert!(matches!(
-        Identifier::new(cfg),
-        Err(IdentificationError::InvalidConfig(_))
-    ));
+    assert!(matches!(Identifier::new(cfg), Err(IdentificationError::InvalidConfig(_))));
     let mut cfg = config(2, 3, 10);
     cfg.min_rank = 31;
-    assert!(matches!(
-        Identifier::new(cfg),
-        Err(IdentificationError::InvalidConfig(_))
-    ));
+    assert!(matches!(Identifier::new(cfg), Err(IdentificationError::InvalidConfig(_))));
     assert!(Identifier::new(config(0, 3, 10)).is_err());
     let mut id = Identifier::new(config(2, 3, 10)).unwrap();
-    assert_eq!(
-        id.push(&[1.0], &[0.0; 6]),
-        Err(IdentificationError::DimensionMismatch {
-            what: "tau",
-            expected: 2,
-            got: 1
-        })
-    );
-    assert_eq!(
-        id.push(&[1.0, 2.0], &[0.0; 5]),
-        Err(IdentificationError::DimensionMismatch {
-            what: "y",
-            expected: 6,
-            got: 5
-        })
-    );
-    assert_eq!(
-        id.push(&[1.0, f64::NAN], &[0.0; 6]),
-        Err(IdentificationError::NonFinite {
-            what: "tau",
-            index: 1
-        })
-    );
+    assert_eq!(id.push(&[1.0], &[0.0; 6]), Err(IdentificationError::DimensionMismatch { what: "tau", expected: 2, got: 1 }));
+    assert_eq!(id.push(&[1.0, 2.0], &[0.0; 5]), Err(IdentificationError::DimensionMismatch { what: "y", expected: 6, got: 5 }));
+    assert_eq!(id.push(&[1.0, f64::NAN], &[0.0; 6]), Err(IdentificationError::NonFinite { what: "tau", index: 1 }));
     assert_eq!(
         id.push(&[1.0, 2.0], &[0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0]),
-        Err(IdentificationError::NonFinite {
-            what: "y",
-            index: 2
-        })
+        Err(IdentificationError::NonFinite { what: "y", index: 2 })
     );
     assert_eq!(id.window().len(), 0, "rejected samples are not stored");
     id.push(&[1.0, 2.0], &[0.0; 6]).unwrap();
-    assert_eq!(
-        id.refresh(),
-        Err(IdentificationError::NotEnoughSamples { have: 1, need: 15 })
-    );
+    assert_eq!(id.refresh(), Err(IdentificationError::NotEnoughSamples { have: 1, need: 15 }));
 }
 
 // ------------------------------------------------------------------ the 2R arm
@@ -642,16 +525,9 @@ fn arm_rank_deficient_default_and_qr_svd_predict_as_well_as_pseudo_inverse() {
     eprintln!("arm: kinematic extrapolation one-step q error {kin:.2e} rad");
     let reference = &results[0].2;
     for (method, _, e) in &results {
-        assert!(
-            e.one_step_q < 0.1 * kin,
-            "{method:?}: {:e} vs kinematic {kin:e}",
-            e.one_step_q
-        );
+        assert!(e.one_step_q < 0.1 * kin, "{method:?}: {:e} vs kinematic {kin:e}", e.one_step_q);
         // Holding the later torques (predict_next) changes the one-step prediction by < 1 %.
-        assert!(
-            (e.one_step_q_held - e.one_step_q).abs() <= 0.01 * e.one_step_q,
-            "{method:?}"
-        );
+        assert!((e.one_step_q_held - e.one_step_q).abs() <= 0.01 * e.one_step_q, "{method:?}");
     }
     // The arm's window is numerically rank deficient (of the 100 rows of G).
     for (method, rank, e) in &results {
@@ -659,11 +535,7 @@ fn arm_rank_deficient_default_and_qr_svd_predict_as_well_as_pseudo_inverse() {
         // "Predict as well": every error measure within 10 % of the truncated pseudo-inverse's.
         for (what, v, r) in [
             ("one-step q", e.one_step_q, reference.one_step_q),
-            (
-                "one-step qdd",
-                e.one_step_qdd_rel,
-                reference.one_step_qdd_rel,
-            ),
+            ("one-step qdd", e.one_step_qdd_rel, reference.one_step_qdd_rel),
             ("i-step q", e.i_step_q, reference.i_step_q),
         ] {
             assert!(v <= 1.1 * r, "{method:?} {what}: {v:e} vs reference {r:e}");
@@ -691,23 +563,11 @@ fn arm_accuracy_targets() {
             p.rank, e.one_step_q, e.one_step_qdd_rel, e.i_step_q
         );
     }
-    let p = predictor_for(
-        &rec,
-        2,
-        10,
-        1000,
-        end,
-        PredictorMethod::RankDeficientCholesky,
-        1e-7,
-    );
+    let p = predictor_for(&rec, 2, 10, 1000, end, PredictorMethod::RankDeficientCholesky, 1e-7);
     let e = prediction_errors(&p, &rec, end, 1000);
     eprintln!("{e:?}");
     assert!(e.one_step_q < 1e-7, "one-step q {:e}", e.one_step_q);
-    assert!(
-        e.one_step_qdd_rel < 1e-4,
-        "one-step qdd {:e}",
-        e.one_step_qdd_rel
-    );
+    assert!(e.one_step_qdd_rel < 1e-4, "one-step qdd {:e}", e.one_step_qdd_rel);
     assert!(e.i_step_q < 1e-6, "i-step q {:e}", e.i_step_q);
 }
 

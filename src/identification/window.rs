@@ -170,10 +170,7 @@ impl DataWindow {
     }
 
     fn not_enough(&self) -> IdentificationError {
-        IdentificationError::NotEnoughSamples {
-            have: self.len(),
-            need: self.cap,
-        }
+        IdentificationError::NotEnoughSamples { have: self.len(), need: self.cap }
     }
 
     /// `Tp`, `Yp`, `Tf`, `Yf` of the full window as views (2.8)-(2.9).
@@ -308,17 +305,9 @@ impl DataWindow {
         let h = self.hankel().expect("window is full");
         let rows = 8 * i * n;
         // Column ranges of Tp, Yp, Tf, Yf inside A.
-        let parts: [(usize, MatRef<'_, f64>); 4] = [
-            (0, h.tp),
-            (i * n, h.yp),
-            (4 * i * n, h.tf),
-            (5 * i * n, h.yf),
-        ];
+        let parts: [(usize, MatRef<'_, f64>); 4] = [(0, h.tp), (i * n, h.yp), (4 * i * n, h.tf), (5 * i * n, h.yf)];
         // First block row of each signal: z_0-rows of A times A^T.
-        for (row0, p0) in [
-            (0usize, h.tp.subrows(0, n)),
-            (i * n, h.yp.subrows(0, 3 * n)),
-        ] {
+        for (row0, p0) in [(0usize, h.tp.subrows(0, n)), (i * n, h.yp.subrows(0, 3 * n))] {
             let np = p0.nrows();
             for (col0, part) in parts {
                 matmul(
@@ -342,11 +331,8 @@ impl DataWindow {
         // increasing order so that block (r-1, s-1) is ready.
         for r in 1..2 * i {
             for p_is_tau in [true, false] {
-                let (pr, pr_prev, np) = if p_is_tau {
-                    (self.tau_row(r), self.tau_row(r - 1), n)
-                } else {
-                    (self.y_row(r), self.y_row(r - 1), 3 * n)
-                };
+                let (pr, pr_prev, np) =
+                    if p_is_tau { (self.tau_row(r), self.tau_row(r - 1), n) } else { (self.y_row(r), self.y_row(r - 1), 3 * n) };
                 let p_new = self.signal(p_is_tau, r - 1 + j);
                 let p_old = self.signal(p_is_tau, r - 1);
                 for s in 1..2 * i {
@@ -361,8 +347,7 @@ impl DataWindow {
                         for b in 0..nq {
                             let (qn, qo) = (q_new[b], q_old[b]);
                             for a in 0..np {
-                                let v = gram[(pr_prev + a, qc_prev + b)] + p_new[a] * qn
-                                    - p_old[a] * qo;
+                                let v = gram[(pr_prev + a, qc_prev + b)] + p_new[a] * qn - p_old[a] * qo;
                                 gram[(pr + a, qc + b)] = v;
                             }
                         }
@@ -387,15 +372,9 @@ impl DataWindow {
         let (i, n, j) = (self.i, self.n, self.j);
         let mut a = Mat::<f64>::zeros(8 * i * n, j);
         a.as_mut().submatrix_mut(0, 0, i * n, j).copy_from(h.tp);
-        a.as_mut()
-            .submatrix_mut(i * n, 0, 3 * i * n, j)
-            .copy_from(h.yp);
-        a.as_mut()
-            .submatrix_mut(4 * i * n, 0, i * n, j)
-            .copy_from(h.tf);
-        a.as_mut()
-            .submatrix_mut(5 * i * n, 0, 3 * i * n, j)
-            .copy_from(h.yf);
+        a.as_mut().submatrix_mut(i * n, 0, 3 * i * n, j).copy_from(h.yp);
+        a.as_mut().submatrix_mut(4 * i * n, 0, i * n, j).copy_from(h.tf);
+        a.as_mut().submatrix_mut(5 * i * n, 0, 3 * i * n, j).copy_from(h.yf);
         Ok(&a * a.transpose())
     }
 
@@ -415,11 +394,7 @@ impl DataWindow {
     /// `max(std, 1e-3 * rms)`, or 1 for a signal that is zero throughout. The floor keeps a
     /// signal that is (nearly) constant over the window from being blown up to where its offset
     /// alone sets `sigma_max` and pushes every other direction under the rank tolerance.
-    pub fn scales(
-        &self,
-        tau_scale: &mut [f64],
-        y_scale: &mut [f64],
-    ) -> Result<(), IdentificationError> {
+    pub fn scales(&self, tau_scale: &mut [f64], y_scale: &mut [f64]) -> Result<(), IdentificationError> {
         let n = self.n;
         check_len("tau_scale", tau_scale, n)?;
         check_len("y_scale", y_scale, 3 * n)?;
@@ -441,10 +416,7 @@ impl DataWindow {
         let (n, i) = (self.n, self.i);
         check_len("w_p", out, 4 * i * n)?;
         if self.len() < i {
-            return Err(IdentificationError::NotEnoughSamples {
-                have: self.len(),
-                need: i,
-            });
+            return Err(IdentificationError::NotEnoughSamples { have: self.len(), need: i });
         }
         let t0 = self.len() - i;
         for s in 0..i {
@@ -510,11 +482,7 @@ fn stats(data: &[f64], w: usize, out: &mut [f64]) {
     }
     let full = len / lanes;
     for block in data[..full * chunk].chunks_exact(chunk) {
-        for ((x, (a, b)), sh) in block
-            .iter()
-            .zip(s1.iter_mut().zip(s2.iter_mut()))
-            .zip(&shift)
-        {
+        for ((x, (a, b)), sh) in block.iter().zip(s1.iter_mut().zip(s2.iter_mut())).zip(&shift) {
             let v = x - sh;
             *a += v;
             *b += v * v;
@@ -548,27 +516,12 @@ fn rank2_update(gram: &mut Mat<f64>, ab: &[f64], ab_signed: &[f64]) {
     let rows = gram.nrows();
     let lhs = MatRef::from_column_major_slice(ab, rows, 2);
     let rhs = MatRef::from_column_major_slice(ab_signed, rows, 2);
-    matmul(
-        gram.as_mut(),
-        Accum::Add,
-        lhs,
-        rhs.transpose(),
-        1.0,
-        Par::Seq,
-    );
+    matmul(gram.as_mut(), Accum::Add, lhs, rhs.transpose(), 1.0, Par::Seq);
 }
 
-pub(crate) fn check_len(
-    what: &'static str,
-    v: &[f64],
-    expected: usize,
-) -> Result<(), IdentificationError> {
+pub(crate) fn check_len(what: &'static str, v: &[f64], expected: usize) -> Result<(), IdentificationError> {
     if v.len() != expected {
-        return Err(IdentificationError::DimensionMismatch {
-            what,
-            expected,
-            got: v.len(),
-        });
+        return Err(IdentificationError::DimensionMismatch { what, expected, got: v.len() });
     }
     Ok(())
 }

@@ -2,8 +2,9 @@
 //!
 //! The preview form is the gamma -> infinity limit of the working H-infinity law
 //! ([`super::hinf`]): the disturbance r is zero, the known column v = r_known - c, and the weight
-//! states stay in the cost, so tau = -(B^T P B + Q2)^-1 [B^T P (M1 Lw w_p - v) - B^T M2^T H1^T Gamma1 x_w1
-//! + H2^T Gamma2 x_w2]. Thesis disagreement: (3.65) drops the weight states and the reference
+//! states stay in the cost, so
+//! tau = -(B^T P B + Q2)^-1 [B^T P (M1 Lw w_p - v) - B^T M2^T H1^T Gamma1 x_w1 + H2^T Gamma2 x_w2].
+//! Thesis disagreement: (3.65) drops the weight states and the reference
 //! (the text says so); kept as written in [`h2_as_written`], extended in [`h2_closed_form`].
 
 use super::{col, to_vec};
@@ -41,7 +42,7 @@ pub fn h2_closed_form(inp: &HinfInputs<'_>) -> Vec<f64> {
     to_vec(a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs).as_ref())
 }
 
-/// Direct solve of the H2 stationarity condition: the tau block row of L1 [0; tau] = -L2 [known] (3.49), (3.50), dense LU.
+/// Direct solve of the H2 stationarity condition: the tau block row of L1 [0; tau] = -L2 `[known]` (3.49), (3.50), dense LU.
 pub fn h2_direct_solve(inp: &HinfInputs<'_>) -> Vec<f64> {
     let (p, b) = p_and_b(inp);
     let nr = p.nrows();
@@ -124,15 +125,7 @@ mod tests {
         pr.x_w2.iter_mut().for_each(|x| *x = 0.0);
         pr.v.iter_mut().for_each(|x| *x = 0.0);
         let inp = pr.inputs();
-        let tw = h2_as_written(
-            inp.m1,
-            inp.m2,
-            inp.lw,
-            inp.ltau,
-            inp.hw1.q.as_ref(),
-            inp.hw2.q.as_ref(),
-            inp.w_p,
-        );
+        let tw = h2_as_written(inp.m1, inp.m2, inp.lw, inp.ltau, inp.hw1.q.as_ref(), inp.hw2.q.as_ref(), inp.w_p);
         // Same formula, different operation order: rounding only (cond(A3) small here), 1e-12.
         let e = rel_err(&tw, &h2_closed_form(&inp));
         assert!(e < 1e-12, "{e:e}");

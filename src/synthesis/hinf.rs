@@ -33,9 +33,9 @@
 use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max_ws, sym_eigs};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
+use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
 use faer::linalg::matmul::matmul;
-use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
@@ -59,7 +59,9 @@ pub enum HinfError {
     },
     /// A matrix that must be invertible was singular to working precision: an LU pivot was zero or
     /// non-finite, or the solution was not finite (gamma at an eigenvalue of A1 - A2 A3^-1 A2^T).
-    #[error("H-infinity synthesis: {stage} is singular (zero or non-finite LU pivot, or non-finite solution) at gamma = {gamma}")]
+    #[error(
+        "H-infinity synthesis: {stage} is singular (zero or non-finite LU pivot, or non-finite solution) at gamma = {gamma}"
+    )]
     Singular {
         /// Which matrix.
         stage: &'static str,
@@ -413,8 +415,8 @@ impl HinfWorkspace {
         scale(self.tau.as_mut(), -1.0);
     }
 
-    /// A known torque offset d over the horizon (ni) inside the torque weight, z2 = H2 (tau + d)
-    /// + Gamma2 x_w2: the measured force of the impedance law (4.48), d = M3 f, and of bias
+    /// A known torque offset d over the horizon (ni) inside the torque weight,
+    /// z2 = H2 (tau + d) + Gamma2 x_w2: the measured force of the impedance law (4.48), d = M3 f, and of bias
     /// removal (Proposition 5.1), d = tau_g - tau. Its gradient adds Q2 d to H2^T Gamma2 x_w2 in
     /// every solve; it stays until set again (zeros: the law of Theorem 3.1).
     pub fn set_torque_offset(&mut self, d: &[f64]) {
@@ -560,14 +562,8 @@ pub fn saddle_inertia(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q2: MatRef<'_, f64
     let e_3 = sym_eigs(a3.as_ref());
     let e_1 = sym_eigs(a1.as_ref());
     let e_t = sym_eigs(tors.as_ref());
-    SaddleInertia {
-        schur_max: *e_s.last().unwrap(),
-        a3_min: e_3[0],
-        disturbance_max: *e_1.last().unwrap(),
-        torque_min: e_t[0],
-    }
+    SaddleInertia { schur_max: *e_s.last().unwrap(), a3_min: e_3[0], disturbance_max: *e_1.last().unwrap(), torque_min: e_t[0] }
 }
-
 
 #[cfg(test)]
 pub(crate) mod tests {
@@ -840,7 +836,10 @@ pub(crate) mod tests {
             let unit = l1.nrows() as f64 * f64::EPSILON * c1;
             let e = stacked_rel_err(ws.r_wc(), ws.tau(), &r_c, &tau_c);
             let (e_tau, e_r) = (rel_err(ws.tau(), &tau_c), rel_err(ws.r_wc(), &r_c));
-            println!("above: i = {i}: cond(L1) {c1:.2e}, [r; tau] rel err {e:.2e} (tau {e_tau:.2e}, r {e_r:.2e}), bound {:.2e}", 20.0 * unit);
+            println!(
+                "above: i = {i}: cond(L1) {c1:.2e}, [r; tau] rel err {e:.2e} (tau {e_tau:.2e}, r {e_r:.2e}), bound {:.2e}",
+                20.0 * unit
+            );
             assert!(e < 20.0 * unit, "i = {i}: solve_stationary vs solve_at rel err {e:e}, cond(L1) {c1:e}");
             worst = (worst.0.max(e), worst.1.max(e_tau), worst.2.max(e_r));
             worst_ratio = worst_ratio.max(e / unit);

@@ -707,7 +707,7 @@ impl HybridWorkspace {
         matmul(self.r1.as_mut(), Accum::Replace, bi.hw1.h.as_ref(), bi.m2, 1.0, Par::Seq); // R = H1 M2
         matmul(self.h2m3.as_mut(), Accum::Replace, bi.hw2.h.as_ref(), inp.m3, 1.0, Par::Seq);
         matmul(self.b.as_mut(), Accum::Replace, bi.m1, bi.ltau, 1.0, Par::Seq); // B = M1 Ltau
-        // G_d = [R, 0; 0, H2 M3], G_t = [-R B; H2].
+                                                                                // G_d = [R, 0; 0, H2 M3], G_t = [-R B; H2].
         self.gd.fill(0.0);
         self.gd.as_mut().submatrix_mut(0, 0, ny, nr).copy_from(self.r1.as_ref());
         self.gd.as_mut().submatrix_mut(ny, nr, n2, nf).copy_from(self.h2m3.as_ref());
@@ -734,7 +734,8 @@ impl HybridWorkspace {
         )?;
         // P = R^T R = M2^T Q1 M2 (independent of gamma, used by solve_at); sqrt(lambda_max P) = sigma_max(H1 M2).
         matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq);
-        let sqrt_lambda_max_p = lambda_max_ws(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
+        let sqrt_lambda_max_p =
+            lambda_max_ws(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
         let sigma_max_h2m3 = sigma_max_ws(self.h2m3.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H2 M3")?;
         self.prepared = true;
         Ok(HybridGammas { gamma_min_f, sqrt_lambda_max_p, sigma_max_h2m3 })
@@ -838,13 +839,13 @@ impl HybridWorkspace {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::synthesis::max_abs;
+    use crate::identification::Predictor;
     use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
     use crate::synthesis::hinf::{self, HinfWorkspace};
     use crate::synthesis::impedance::{impedance_closed_form, ImpedanceInputs};
-    use crate::synthesis::robust::{self, zero_horizon_weight, RobustInputs};
-    use crate::identification::Predictor;
+    use crate::synthesis::max_abs;
     use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
+    use crate::synthesis::robust::{self, zero_horizon_weight, RobustInputs};
     use crate::weights::{HorizonWeight, WeightDesign};
 
     /// A random hinf problem (2R arm) plus M3 from the same arm's J and a random known force.
@@ -1398,14 +1399,23 @@ pub(crate) mod tests {
             // Scaled game: z1 = R(beta (r + r_known) - c - ..): its known column is beta r_known - c, entered unscaled.
             wf.base.v = r_known.iter().zip(&c_t).map(|(r, c)| beta * r - c).collect();
             let s = scaled_direct_solve(&wf.inputs(), alpha, beta, gamma, true);
-            let mut law = HybridProblem { base: wf.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.iter().map(|f| alpha * f).collect(), i };
+            let mut law = HybridProblem {
+                base: wf.clone_base(),
+                m3: pr.m3.clone(),
+                f_known: pr.f_known.iter().map(|f| alpha * f).collect(),
+                i,
+            };
             law.base.v = wf.base.v.clone();
             // scaled_direct_solve multiplies the f_m column by alpha; the law gets alpha f_m as its input.
             let l = hybrid_closed_form(&law.inputs(), gamma).unwrap();
             let e_k = rel_err(&s.tau, &l.tau);
             assert!(e_k < 1e-9, "known columns: {e_k:e}");
             // ... and that torque differs from the alpha = 1 one: the torque depends on alpha through f_m.
-            let one = hybrid_closed_form(&HybridProblem { base: wf.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i }.inputs(), gamma).unwrap();
+            let one = hybrid_closed_form(
+                &HybridProblem { base: wf.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i }.inputs(),
+                gamma,
+            )
+            .unwrap();
             let moved = rel_err(&l.tau, &one.tau);
             assert!(moved > 1e-6, "alpha had no effect on the torque through f_m: {moved:e}");
             worst_known = worst_known.max(e_k);
@@ -1715,7 +1725,14 @@ pub(crate) mod tests {
         // converging there (its bidiagonal QR iteration); a first version of the workspace took sigma_max
         // from that SVD and put the sample in mode 2. The workspace uses the Gram eigenvalues, the dense
         // reference falls back to them.
-        let y = [0.8581403622286188, 1.3741714875653344, 0.022479823156092763, 0.048511879056201745, -0.05507243280327903, 0.0828603333707888];
+        let y = [
+            0.8581403622286188,
+            1.3741714875653344,
+            0.022479823156092763,
+            0.048511879056201745,
+            -0.05507243280327903,
+            0.0828603333707888,
+        ];
         let i = 10;
         let mut rng = Rng(0x2D35_8DCC_AA6C_78A5);
         let mut pr = Problem::random(&mut rng, i);
@@ -1741,7 +1758,9 @@ pub(crate) mod tests {
         // sigma_max from lambda_max of the Gram matrix: relative error ~ size eps (lambda_max is
         // perfectly conditioned relative to |A|^2); 1e-13.
         let e = [rel(gw.sqrt_lambda_max_p, via_t), rel(g.sqrt_lambda_max_p, via_t), rel(s.gamma, hybrid_gamma(&g, 1.1))];
-        println!("plain SVD of H1 M2: {plain:?}; sigma_max via the transpose {via_t:.15e}; workspace, dense, gamma rel diffs {e:?}");
+        println!(
+            "plain SVD of H1 M2: {plain:?}; sigma_max via the transpose {via_t:.15e}; workspace, dense, gamma rel diffs {e:?}"
+        );
         assert!(e.iter().all(|&x| x < 1e-13), "{e:?}");
         let sol = hybrid_closed_form(&hin, hybrid_gamma(&g, 1.1)).unwrap();
         assert!(rel_err(ws.tau(), &sol.tau) < 1e-12, "{:e}", rel_err(ws.tau(), &sol.tau));

@@ -252,7 +252,8 @@ pub fn impedance_closed_form(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<Im
     let q2 = bi.hw2.q.as_ref();
     let p = bi.m2.transpose() * bi.hw1.q.as_ref() * bi.m2;
     let b = bi.m1 * bi.ltau;
-    let am = (g2 * identity(lay.nr) - &p).llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - P" })?;
+    let am =
+        (g2 * identity(lay.nr) - &p).llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - P" })?;
     let x = am.solve(&p); // g^-2 Q~1
     let qt1 = g2 * &x; // Q~1 (3.62)
     let sg = (b.transpose() * &qt1 * &b + q2)
@@ -282,11 +283,11 @@ pub fn impedance_gammas(inp: &ImpedanceInputs<'_>) -> Result<ImpedanceGammas, Hi
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synthesis::max_abs;
     use crate::synthesis::hinf::tests::{cond, rel_err, Rng};
     use crate::synthesis::hinf::{self};
     use crate::synthesis::hybrid::tests::{jacobian_of, HybridProblem};
     use crate::synthesis::hybrid::w2_input;
+    use crate::synthesis::max_abs;
     use crate::synthesis::sym_eigs;
 
     /// A hybrid test problem read as an impedance one: its f_known is the measured force f.
@@ -446,9 +447,11 @@ mod tests {
                 let ir = identity(nr);
                 let qt1_lit = (p.partial_piv_lu().solve(&ir) - (1.0 / g2) * &ir).partial_piv_lu().solve(&ir);
                 let bi = &inp0.base;
-                let rhs = bi.hw2.q.as_ref() * (inp0.m3 * col(inp0.f))
-                    + b.transpose() * &qt1_lit * bi.m1 * (bi.lw * col(bi.w_p))
-                    - b.transpose() * ((1.0 / g2) * &qt1_lit + &ir) * bi.m2.transpose() * (bi.hw1.h_t_gamma.as_ref() * col(bi.x_w1))
+                let rhs = bi.hw2.q.as_ref() * (inp0.m3 * col(inp0.f)) + b.transpose() * &qt1_lit * bi.m1 * (bi.lw * col(bi.w_p))
+                    - b.transpose()
+                        * ((1.0 / g2) * &qt1_lit + &ir)
+                        * bi.m2.transpose()
+                        * (bi.hw1.h_t_gamma.as_ref() * col(bi.x_w1))
                     + bi.hw2.h_t_gamma.as_ref() * col(bi.x_w2);
                 let lhs = b.transpose() * &qt1_lit * &b + bi.hw2.q.as_ref();
                 let lit = to_vec((-lhs.partial_piv_lu().solve(&rhs)).as_ref());
@@ -457,7 +460,9 @@ mod tests {
                 worst_36 = worst_36.max(e36);
             }
         }
-        println!("impedance: closed form vs (4.48) decomposition worst {worst_48:.2e}, vs (4.36) as printed worst {worst_36:.2e}");
+        println!(
+            "impedance: closed form vs (4.48) decomposition worst {worst_48:.2e}, vs (4.36) as printed worst {worst_36:.2e}"
+        );
     }
 
     #[test]
@@ -570,7 +575,9 @@ mod tests {
                 worst = worst.max(e).max(e2);
             }
         }
-        println!("Corollary 4.2: tau(alpha f) affine in alpha and equal to the alpha-game: worst {worst:.2e}; gamma_min unchanged");
+        println!(
+            "Corollary 4.2: tau(alpha f) affine in alpha and equal to the alpha-game: worst {worst:.2e}; gamma_min unchanged"
+        );
     }
 
     #[test]
@@ -610,6 +617,9 @@ mod tests {
         let d_ab = a.iter().zip(&b).map(|(x, y)| rel_err(x, y)).fold(0.0f64, f64::max);
         assert!(d_ab < 1e-12, "{d_ab:e}");
         assert!(rel_err(&a[0], &c[0]) > 1e-6, "the force enters the torque directly (4.48)");
-        println!("impedance, alpha = {alpha}: (alpha, f) vs (1, alpha f) {d_ab:.1e}; vs (1, f) at the first sample {:.2e}", rel_err(&a[0], &c[0]));
+        println!(
+            "impedance, alpha = {alpha}: (alpha, f) vs (1, alpha f) {d_ab:.1e}; vs (1, f) at the first sample {:.2e}",
+            rel_err(&a[0], &c[0])
+        );
     }
 }

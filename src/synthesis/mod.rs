@@ -52,7 +52,12 @@ pub(crate) fn chol_solve_ws(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
 
 /// The largest eigenvalue of the symmetric `a` (k x k) from its eigenvalues alone; `s` holds at
 /// least k entries.
-pub(crate) fn lambda_max_ws(a: MatRef<'_, f64>, s: &mut Col<f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<f64, HinfError> {
+pub(crate) fn lambda_max_ws(
+    a: MatRef<'_, f64>,
+    s: &mut Col<f64>,
+    mem: &mut MemBuffer,
+    stage: &'static str,
+) -> Result<f64, HinfError> {
     let mut s = s.as_mut().subrows_mut(0, a.nrows());
     evd::self_adjoint_evd(a, s.rb_mut().as_diagonal_mut(), None, Par::Seq, MemStack::new(mem), Default::default())
         .map_err(|_| HinfError::Eigen { stage })?;

@@ -22,7 +22,7 @@ use super::hinf::{HinfError, HinfInputs, HinfScalars, HinfWorkspace};
 use super::hybrid::{fill_m3, hybrid_gamma, HybridInputs, HybridWorkspace};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use crate::identification::Predictor;
-use crate::kinematics::{clamped_reference, fill_block_diag, tile, Kinematics, KinematicMaps, KinematicsError, N1Form};
+use crate::kinematics::{clamped_reference, fill_block_diag, tile, KinematicMaps, Kinematics, KinematicsError, N1Form};
 use crate::weights::{HorizonWeight, StateSpace, UncertaintyWeights, Weights};
 
 /// Where the law's known reference over the horizon comes from (`reference_preview`).
@@ -136,14 +136,8 @@ pub struct ProblemWorkspace {
 
 /// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
 fn feedthrough_only(w: &StateSpace) -> StateSpace {
-    StateSpace::new(
-        Mat::zeros(0, 0),
-        Mat::zeros(0, w.inputs()),
-        Mat::zeros(w.outputs(), 0),
-        w.d.clone(),
-        w.dt,
-    )
-    .expect("a static gain is a valid system")
+    StateSpace::new(Mat::zeros(0, 0), Mat::zeros(0, w.inputs()), Mat::zeros(w.outputs(), 0), w.d.clone(), w.dt)
+        .expect("a static gain is a valid system")
 }
 
 impl std::fmt::Debug for ProblemWorkspace {
@@ -168,18 +162,14 @@ impl ProblemWorkspace {
         });
         let (nw1, nw2) = if as_written { (0, 0) } else { (weights.w1.states(), weights.w2.states()) };
         let robust = match (setup.synthesis, uncertainty) {
-            (Synthesis::Robust, Some(u)) => Some(RobustWorkspace::new(
-                n,
-                l,
-                i,
-                [nw1, nw2, u.w3.states(), u.w4.states()],
-                u.w4.inputs(),
-            )),
+            (Synthesis::Robust, Some(u)) => {
+                Some(RobustWorkspace::new(n, l, i, [nw1, nw2, u.w3.states(), u.w4.states()], u.w4.inputs()))
+            }
             (Synthesis::Robust, None) => panic!("the robust law needs its uncertainty weights"),
             _ => None,
         };
-        let hybrid = (setup.synthesis == Synthesis::Hybrid)
-            .then(|| HybridWorkspace::new(n, l, i, [nw1, nw2], weights.w2.outputs()));
+        let hybrid =
+            (setup.synthesis == Synthesis::Hybrid).then(|| HybridWorkspace::new(n, l, i, [nw1, nw2], weights.w2.outputs()));
         let m3 = if hybrid.is_some() { Mat::zeros(n * i, l * i) } else { Mat::zeros(0, 0) };
         Self {
             setup,
@@ -452,7 +442,8 @@ mod tests {
             let (h1, h2) = ws.feedthrough.as_ref().unwrap();
             (h1.q.clone(), h2.q.clone())
         };
-        let expect = h2_as_written(ws.m1.as_ref(), ws.m2.as_ref(), p.lw.as_ref(), p.ltau.as_ref(), q1.as_ref(), q2.as_ref(), &w_p);
+        let expect =
+            h2_as_written(ws.m1.as_ref(), ws.m2.as_ref(), p.lw.as_ref(), p.ltau.as_ref(), q1.as_ref(), q2.as_ref(), &w_p);
         // Same formula in another operation order; the system is small and well scaled: 1e-10.
         let e = rel_err(ws.tau(), &expect);
         assert!(e < 1e-10, "{e:e}");
@@ -498,7 +489,8 @@ mod tests {
     fn extrapolated_preview_is_the_clamped_taylor_series() {
         let arm = Planar2R::new(1.0, 1.0);
         let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
-        let mut ws = ProblemWorkspace::new(&arm, &weights, None, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Extrapolate));
+        let mut ws =
+            ProblemWorkspace::new(&arm, &weights, None, setup(Synthesis::Hinf, N1Form::Affine, ReferencePreview::Extrapolate));
         ws.update_maps(&arm, &Y).unwrap();
         let x = ws.x_now.clone();
         // 1 cm away, 2 m/s along x, 10 m/s^2 along y: block m at h = m dt.

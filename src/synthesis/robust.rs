@@ -100,8 +100,8 @@
 use super::{add_identity, chol_solve_ws, chol_ws, col, sigma_max, sigma_max_ws, sym_eigs, to_vec};
 use faer::dyn_stack::{MemBuffer, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
-use faer::linalg::matmul::matmul;
 use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatRef, Par, Side};
@@ -198,13 +198,7 @@ pub fn layout(inp: &RobustInputs<'_>) -> GameLayout {
     assert_eq!(inp.hw4.gamma.shape(), (ny, inp.x_w4.len()), "Gamma4 size");
     assert_eq!(b.w_p.len(), 4 * nt, "w_p length");
     assert_eq!(b.v.len(), nr, "v length");
-    GameLayout {
-        nr,
-        ns: inp.hw4.h.ncols(),
-        nt,
-        nwp: 4 * nt,
-        nw: [b.x_w1.len(), b.x_w2.len(), inp.x_w3.len(), inp.x_w4.len()],
-    }
+    GameLayout { nr, ns: inp.hw4.h.ncols(), nt, nwp: 4 * nt, nw: [b.x_w1.len(), b.x_w2.len(), inp.x_w3.len(), inp.x_w4.len()] }
 }
 
 /// The known vector [w_p; x_w1; x_w2; x_w3; x_w4; v].
@@ -539,7 +533,10 @@ impl RobustWorkspace {
     pub fn for_inputs(inp: &RobustInputs<'_>) -> Self {
         let lay = layout(inp);
         let i = inp.base.hw2.horizon;
-        assert!(i > 0 && lay.nt.is_multiple_of(i) && lay.nr.is_multiple_of(3 * i) && lay.ns.is_multiple_of(i), "sizes not multiples of the horizon {i}");
+        assert!(
+            i > 0 && lay.nt.is_multiple_of(i) && lay.nr.is_multiple_of(3 * i) && lay.ns.is_multiple_of(i),
+            "sizes not multiples of the horizon {i}"
+        );
         Self::new(lay.nt / i, lay.nr / (3 * i), i, lay.nw, lay.ns / i)
     }
 
@@ -603,7 +600,8 @@ impl RobustWorkspace {
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
         let gamma_min_delta =
             sigma_max_ws(self.y.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
-        let sqrt_lambda_max_pw = sigma_max_ws(self.rw.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H1 M2 [I, -M1 H4]")?;
+        let sqrt_lambda_max_pw =
+            sigma_max_ws(self.rw.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H1 M2 [I, -M1 H4]")?;
         self.prepared = true;
         Ok(RobustGammas { gamma_min_delta, sqrt_lambda_max_pw })
     }
@@ -856,9 +854,9 @@ pub fn zero_horizon_weight(ny: usize, nu: usize, nx: usize, horizon: usize) -> H
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synthesis::max_abs;
     use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
     use crate::synthesis::hinf::{self, HinfWorkspace};
+    use crate::synthesis::max_abs;
     use crate::weights::{diagonal_weight, torque_weight, ChannelWeight, WeightDesign};
 
     fn uniform(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
@@ -1189,7 +1187,11 @@ mod tests {
                 // A W4 dominated by its dynamics (strictly proper low pass, feedthrough ~ dt/2): the
                 // thesis' Q4 is far off.
                 let ch: Vec<ChannelWeight> = (0..6)
-                    .map(|_| ChannelWeight::FirstOrder { gain: uniform(&mut rng, 10.0, 100.0), zero: None, pole: uniform(&mut rng, 5.0, 50.0) })
+                    .map(|_| ChannelWeight::FirstOrder {
+                        gain: uniform(&mut rng, 10.0, 100.0),
+                        zero: None,
+                        pole: uniform(&mut rng, 5.0, 50.0),
+                    })
                     .collect();
                 let mut lp = pr.with_scaled_w3_w4(1.0, 1.0);
                 let w4 = diagonal_weight(&ch, 0.01).unwrap();
@@ -1265,12 +1267,7 @@ mod tests {
                 let c1 = cond(hinf::assemble_l1(p.as_ref(), b.as_ref(), inp.base.hw2.q.as_ref(), gamma).as_ref());
                 // Same mathematics, different operation order: size cond(L1) eps < 1e-9 for cond < 1e5.
                 assert!(c1 < 1e5, "cond(L1) = {c1:e}");
-                let errs = [
-                    rel_err(&cf.tau, &tau_h),
-                    rel_err(&cf.r, &r_h),
-                    rel_err(&ds.tau, &tau_hd),
-                    rel_err(&ds.r, &r_hd),
-                ];
+                let errs = [rel_err(&cf.tau, &tau_h), rel_err(&cf.r, &r_h), rel_err(&ds.tau, &tau_hd), rel_err(&ds.r, &r_hd)];
                 assert!(errs.iter().all(|&e| e < 1e-9), "i = {i}: {errs:?}");
                 // s is decoupled (its block is -gamma^2 I, its right-hand side G^T (..) = 0): exactly zero
                 // in the closed form, rounding-level in the LU solve.
@@ -1339,12 +1336,8 @@ mod tests {
             let got = ws_all(&ws);
             let e_cf = rel_err(&got, &all(&cf));
             let e_ds = rel_err(&got, &all(&ds));
-            let blocks = [
-                rel_err(ws.tau(), &ds.tau),
-                rel_err(ws.r_wc(), &ds.r),
-                rel_err(ws.s_wc(), &ds.s),
-                rel_err(ws.tau(), &cf.tau),
-            ];
+            let blocks =
+                [rel_err(ws.tau(), &ds.tau), rel_err(ws.r_wc(), &ds.r), rel_err(ws.s_wc(), &ds.s), rel_err(ws.tau(), &cf.tau)];
             println!(
                 "i = {i}: cond(L1D) {c1:.2e}, [r; s; tau] vs closed form {e_cf:.2e}, vs direct {e_ds:.2e} \
                  (tau {:.2e}, r {:.2e}, s {:.2e}), bound {bound:.2e}; gammas {eg:.1e}",
