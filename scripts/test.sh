@@ -7,9 +7,21 @@ cd "$ROOT"
 bash scripts/setup.sh
 echo "== cargo fmt --check (rustfmt.toml)"
 cargo fmt --all --check
-echo "== cargo clippy -D warnings"
-cargo clippy -q --workspace --all-targets --release -- -D warnings
 echo "== cargo test (release profile: shares the FMU build's artifacts)"
 cargo test -q --release --workspace
+# clippy beside pytest: pytest mostly keeps one core busy, and the two would otherwise add up.
+echo "== cargo clippy -D warnings (in the background, reported after pytest)"
+clippy_log="$(mktemp)"
+cargo clippy -q --workspace --all-targets --release -- -D warnings >"$clippy_log" 2>&1 &
+clippy_pid=$!
 echo "== pytest"
-.venv/bin/python -m pytest -q tests
+pytest_status=0
+.venv/bin/python -m pytest -q tests || pytest_status=$?
+clippy_status=0
+wait "$clippy_pid" || clippy_status=$?
+if [ "$clippy_status" -ne 0 ]; then
+    echo "== cargo clippy failed:"
+    cat "$clippy_log"
+fi
+rm -f "$clippy_log"
+[ "$pytest_status" -eq 0 ] && [ "$clippy_status" -eq 0 ]
