@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Every test: formatting and clippy, the Rust unit and integration tests of the workspace, then the Python tests
+# Every test: formatting, clippy and rustdoc warnings, the Rust unit and integration tests of the workspace, then the Python tests
 # (FMPy co-simulation, FMI conformance, Pinocchio reference, fmpy validate).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -9,10 +9,11 @@ echo "== cargo fmt --check (rustfmt.toml)"
 cargo fmt --all --check
 echo "== cargo test (release profile: shares the FMU build's artifacts)"
 cargo test -q --release --workspace
-# clippy beside pytest: pytest mostly keeps one core busy, and the two would otherwise add up.
-echo "== cargo clippy -D warnings (in the background, reported after pytest)"
+# clippy and rustdoc beside pytest: pytest mostly keeps one core busy, and the two would otherwise add up.
+echo "== cargo clippy -D warnings, cargo doc -D warnings (in the background, reported after pytest)"
 clippy_log="$(mktemp)"
-cargo clippy -q --workspace --all-targets --release -- -D warnings >"$clippy_log" 2>&1 &
+(cargo clippy -q --workspace --all-targets --release -- -D warnings &&
+    RUSTDOCFLAGS="-D warnings" cargo doc -q --workspace --no-deps) >"$clippy_log" 2>&1 &
 clippy_pid=$!
 echo "== pytest"
 pytest_status=0
@@ -20,7 +21,7 @@ pytest_status=0
 clippy_status=0
 wait "$clippy_pid" || clippy_status=$?
 if [ "$clippy_status" -ne 0 ]; then
-    echo "== cargo clippy failed:"
+    echo "== cargo clippy or cargo doc failed:"
     cat "$clippy_log"
 fi
 rm -f "$clippy_log"

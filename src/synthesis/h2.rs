@@ -11,7 +11,9 @@ use super::{col, to_vec};
 use faer::prelude::*;
 use faer::MatRef;
 
-use super::hinf::{assemble_l1, assemble_l2, p_and_b, HinfInputs};
+use super::game::{Game, Law, Layout};
+use super::hinf::{p_and_b, HinfInputs};
+use super::SynthesisError;
 
 /// (3.65) exactly: tau = -(B^T P B + Q2)^-1 B^T P M1 Lw w_p with P = M2^T Q1 M2, B = M1 Ltau.
 pub fn h2_as_written(
@@ -42,17 +44,34 @@ pub fn h2_closed_form(inp: &HinfInputs<'_>) -> Vec<f64> {
     to_vec(a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs).as_ref())
 }
 
+/// The game of the H2 law: that of Theorem 3.1 without the disturbance r (gamma -> infinity),
+/// x = [tau; w_p; x_w1; x_w2; v].
+pub fn h2_game(inp: &HinfInputs<'_>) -> Game {
+    let mut g = Game::new(inp.hw1.h.nrows() + inp.hw2.h.nrows(), Layout::new(&inp.blocks(false)));
+    inp.put_tracking_and_torque(&mut g);
+    g
+}
+
 /// Direct solve of the H2 stationarity condition: the tau block row of L1 [0; tau] = -L2 `[known]` (3.49), (3.50), dense LU.
 pub fn h2_direct_solve(inp: &HinfInputs<'_>) -> Vec<f64> {
-    let (p, b) = p_and_b(inp);
-    let nr = p.nrows();
-    let nt = b.ncols();
-    let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), 0.0);
-    let l2 = assemble_l2(inp, p.as_ref(), b.as_ref());
-    let known: Vec<f64> = inp.w_p.iter().chain(inp.x_w1).chain(inp.x_w2).chain(inp.v).copied().collect();
-    let rhs = -(l2.as_ref().submatrix(nr, 0, nt, l2.ncols()) * col(&known));
-    let a3 = l1.as_ref().submatrix(nr, nr, nt, nt).to_owned();
-    to_vec(a3.partial_piv_lu().solve(&rhs).as_ref())
+    h2_game(inp).direct_solve(0.0, "B^T P B + Q2").unwrap_or_else(|_| vec![f64::NAN; inp.ltau.ncols()])
+}
+
+/// Theorem 3.2 with the preview on the shared game (no maximizer: gamma is unused).
+pub struct H2;
+
+impl Law for H2 {
+    const NAME: &'static str = "h2";
+    type Inputs<'a> = HinfInputs<'a>;
+    fn game(inp: &HinfInputs<'_>) -> Game {
+        h2_game(inp)
+    }
+    fn gamma(_: &HinfInputs<'_>, _: f64) -> Result<f64, SynthesisError> {
+        Ok(0.0)
+    }
+    fn closed_form(inp: &HinfInputs<'_>, _: f64) -> Result<Vec<f64>, SynthesisError> {
+        Ok(h2_closed_form(inp))
+    }
 }
 
 #[cfg(test)]

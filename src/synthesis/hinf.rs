@@ -30,7 +30,7 @@
 //!   "Control").
 //! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max_ws, sym_eigs};
+use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max_ws, sym_eigs, SynthesisError};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -40,35 +40,8 @@ use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
 
+use super::game::{Game, Law, Layout, Role};
 use crate::weights::HorizonWeight;
-
-/// Failures of the H-infinity synthesis.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum HinfError {
-    /// A matrix that must be symmetric positive definite was not.
-    #[error("H-infinity synthesis: {stage} is not positive definite")]
-    NotPositiveDefinite {
-        /// Which matrix.
-        stage: &'static str,
-    },
-    /// The symmetric eigenvalue decomposition behind gamma_min did not converge.
-    #[error("H-infinity synthesis: eigenvalues of {stage} failed")]
-    Eigen {
-        /// Which matrix.
-        stage: &'static str,
-    },
-    /// A matrix that must be invertible was singular to working precision: an LU pivot was zero or
-    /// non-finite, or the solution was not finite (gamma at an eigenvalue of A1 - A2 A3^-1 A2^T).
-    #[error(
-        "H-infinity synthesis: {stage} is singular (zero or non-finite LU pivot, or non-finite solution) at gamma = {gamma}"
-    )]
-    Singular {
-        /// Which matrix.
-        stage: &'static str,
-        /// The gamma it was assembled at.
-        gamma: f64,
-    },
-}
 
 /// Everything the law needs at one sample (sizes: n joints, l DOF, horizon i).
 #[derive(Clone, Copy, Debug)]
@@ -239,7 +212,7 @@ impl HinfWorkspace {
     }
 
     /// P, B, A3 and gamma_min (3.29) in the safe form, sqrt(lambda_max P); independent of gamma.
-    pub fn prepare(&mut self, inp: &HinfInputs<'_>) -> Result<(f64, f64), HinfError> {
+    pub fn prepare(&mut self, inp: &HinfInputs<'_>) -> Result<(f64, f64), SynthesisError> {
         self.check(inp);
         let q2 = inp.hw2.q.as_ref();
         matmul(self.r1.as_mut(), Accum::Replace, inp.hw1.h.as_ref(), inp.m2, 1.0, Par::Seq); // R = H1 M2
@@ -269,7 +242,7 @@ impl HinfWorkspace {
     /// Closed form (3.64) extended with the known term, at a given gamma; needs `prepare` first.
     ///
     /// Fails unless gamma^2 I - P > 0 (the disturbance block is concave): the min-max saddle.
-    pub fn solve_at(&mut self, inp: &HinfInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+    pub fn solve_at(&mut self, inp: &HinfInputs<'_>, gamma: f64) -> Result<(), SynthesisError> {
         self.check(inp);
         let g2 = gamma * gamma;
         // am = gamma^2 I - P = -A1 (3.54), Cholesky.
@@ -311,9 +284,9 @@ impl HinfWorkspace {
     /// gamma^2 not an eigenvalue of P - P B A3^-1 B^T P): for gamma^2 I - P > 0 it is the min-max saddle
     /// of `solve_at`; for gamma_min < gamma < sqrt(lambda_max P), e.g. the thesis rule
     /// gamma = factor gamma_min (3.29), it is the max-min point of (3.40)-(3.41). On
-    /// [`HinfError::Singular`] (zero/non-finite pivot or non-finite solution) `tau()` and `r_wc()`
+    /// [`SynthesisError::Singular`] (zero/non-finite pivot or non-finite solution) `tau()` and `r_wc()`
     /// keep their previous values.
-    pub fn solve_stationary(&mut self, inp: &HinfInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+    pub fn solve_stationary(&mut self, inp: &HinfInputs<'_>, gamma: f64) -> Result<(), SynthesisError> {
         const STAGE: &str = "stationarity matrix L1 (3.49)";
         self.check(inp);
         let (nr, nt) = (self.p.nrows(), self.b.ncols());
@@ -347,7 +320,7 @@ impl HinfWorkspace {
                 bot[(k, 0)] -= self.h2g2x[(k, 0)];
             }
         }
-        let singular = HinfError::Singular { stage: STAGE, gamma };
+        let singular = SynthesisError::Singular { stage: STAGE, gamma };
         let (_, perm) = plu::lu_in_place(
             self.l1.as_mut(),
             &mut self.perm,
@@ -381,7 +354,7 @@ impl HinfWorkspace {
     }
 
     /// One sample of the law: gamma = gamma_factor max(gamma_min, sqrt(lambda_max P)), then (3.64).
-    pub fn solve(&mut self, inp: &HinfInputs<'_>, gamma_factor: f64) -> Result<HinfScalars, HinfError> {
+    pub fn solve(&mut self, inp: &HinfInputs<'_>, gamma_factor: f64) -> Result<HinfScalars, SynthesisError> {
         let (gamma_min, sqrt_lambda_max_p) = self.prepare(inp)?;
         let gamma = gamma_factor * gamma_min.max(sqrt_lambda_max_p);
         self.solve_at(inp, gamma)?;
@@ -391,7 +364,7 @@ impl HinfWorkspace {
     /// The H2 law with the known reference (the gamma -> infinity limit of [`solve_at`](Self::solve_at)):
     /// tau = -(B^T P B + Q2)^-1 [B^T (P (M1 Lw w_p - v) - M2^T H1^T Gamma1 x_w1) + H2^T Gamma2 x_w2]
     /// (Theorem 3.2 extended as in [`super::h2::h2_closed_form`]); needs `prepare` first. r_wc is zero.
-    pub fn solve_h2(&mut self, inp: &HinfInputs<'_>) -> Result<(), HinfError> {
+    pub fn solve_h2(&mut self, inp: &HinfInputs<'_>) -> Result<(), SynthesisError> {
         self.check(inp);
         self.sg.copy_from(self.a3.as_ref());
         chol_ws(self.sg.as_mut(), &mut self.mem, "B^T P B + Q2")?;
@@ -499,26 +472,114 @@ pub fn assemble_l2(inp: &HinfInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f64>)
     l2
 }
 
+impl HinfInputs<'_> {
+    /// Check every size against (ni, 3ni, 3li) from Ltau and M1; returns (3li, ni).
+    pub fn check(&self) -> (usize, usize) {
+        let nt = self.ltau.ncols();
+        let ny = self.ltau.nrows(); // 3ni
+        let nr = self.m1.nrows(); // 3li
+        assert_eq!(self.m1.shape(), (nr, ny), "M1 size");
+        assert_eq!(self.m2.shape(), (ny, nr), "M2 size");
+        assert_eq!(self.lw.shape(), (ny, 4 * nt), "Lw size");
+        assert_eq!(self.hw1.h.shape(), (ny, ny), "H1 size");
+        assert_eq!(self.hw1.gamma.shape(), (ny, self.x_w1.len()), "Gamma1 size");
+        assert_eq!(self.hw1.h_t_gamma.shape(), (ny, self.x_w1.len()), "H1^T Gamma1 size");
+        assert_eq!(self.hw2.h.ncols(), nt, "H2 size");
+        assert_eq!(self.hw2.q.shape(), (nt, nt), "Q2 size");
+        assert_eq!(self.hw2.gamma.shape(), (self.hw2.h.nrows(), self.x_w2.len()), "Gamma2 size");
+        assert_eq!(self.hw2.h_t_gamma.shape(), (nt, self.x_w2.len()), "H2^T Gamma2 size");
+        assert_eq!(self.w_p.len(), 4 * nt, "w_p length");
+        assert_eq!(self.v.len(), nr, "v length");
+        (nr, nt)
+    }
+
+    /// The blocks every law's game shares: the maximizer r (unless `with_r` is false: the H2
+    /// law), the torque, and the known w_p, x_w1, x_w2, v; the caller inserts its own.
+    pub(crate) fn blocks(&self, with_r: bool) -> Vec<(&'static str, Role, usize)> {
+        let (nr, nt) = self.check();
+        let mut b = vec![
+            ("r", Role::Maximizer, nr),
+            ("tau", Role::Minimizer, nt),
+            ("w_p", Role::Known, 4 * nt),
+            ("x_w1", Role::Known, self.x_w1.len()),
+            ("x_w2", Role::Known, self.x_w2.len()),
+            ("v", Role::Known, nr),
+        ];
+        if !with_r {
+            b.remove(0);
+        }
+        b
+    }
+
+    /// Rows of z1 = H1 M2 (r + v - M1 (Lw w_p + Ltau tau)) + Gamma1 x_w1 (from row 0) and
+    /// z2 = H2 tau + Gamma2 x_w2 (from row n1), and the known values: the part of the game every
+    /// law shares. Returns R M1 = H1 M2 M1 for the caller's further columns of z1.
+    pub(crate) fn put_tracking_and_torque(&self, g: &mut Game) -> Mat<f64> {
+        let r1 = self.hw1.h.as_ref() * self.m2; // R = H1 M2
+        let r1m1 = &r1 * self.m1;
+        let n1 = self.hw1.h.nrows();
+        if g.layout().has("r") {
+            g.put(0, "r", r1.as_ref());
+        }
+        g.put(0, "tau", (-(&r1m1 * self.ltau)).as_ref());
+        g.put(0, "w_p", (-(&r1m1 * self.lw)).as_ref());
+        g.put(0, "x_w1", self.hw1.gamma.as_ref());
+        g.put(0, "v", r1.as_ref());
+        g.put(n1, "tau", self.hw2.h.as_ref());
+        g.put(n1, "x_w2", self.hw2.gamma.as_ref());
+        for (name, value) in [("w_p", self.w_p), ("x_w1", self.x_w1), ("x_w2", self.x_w2), ("v", self.v)] {
+            g.know(name, value);
+        }
+        r1m1
+    }
+}
+
+/// The game of Theorem 3.1 with the known column: x = [r; tau; w_p; x_w1; x_w2; v], z = [z1; z2].
+pub fn game(inp: &HinfInputs<'_>) -> Game {
+    let mut g = Game::new(inp.hw1.h.nrows() + inp.hw2.h.nrows(), Layout::new(&inp.blocks(true)));
+    inp.put_tracking_and_torque(&mut g);
+    g
+}
+
 /// Direct solve of the saddle system (3.58) with the known column: [r; tau] = -L1^-1 L2 [w_p; x_w1; x_w2; v] (dense LU).
 pub fn direct_solve(inp: &HinfInputs<'_>, gamma: f64) -> (Vec<f64>, Vec<f64>) {
-    let (p, b) = p_and_b(inp);
-    let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), gamma);
-    let l2 = assemble_l2(inp, p.as_ref(), b.as_ref());
-    let known: Vec<f64> = inp.w_p.iter().chain(inp.x_w1).chain(inp.x_w2).chain(inp.v).copied().collect();
-    let rhs = -(&l2 * col(&known));
-    let sol = l1.partial_piv_lu().solve(&rhs);
-    let nr = p.nrows();
-    let r = (0..nr).map(|k| sol[(k, 0)]).collect();
-    let tau = (nr..sol.nrows()).map(|k| sol[(k, 0)]).collect();
-    (r, tau)
+    let g = game(inp);
+    // An LU of a singular L1 yields non-finite entries, which the callers' comparisons report.
+    let x = g.direct_solve(gamma, "stationarity matrix L1 (3.49)").unwrap_or_else(|_| vec![f64::NAN; g.players()]);
+    (g.part(&x, "r").to_vec(), g.part(&x, "tau").to_vec())
+}
+
+/// Theorem 3.1 on the shared game.
+pub struct Hinf;
+
+impl Law for Hinf {
+    const NAME: &'static str = "hinf";
+    type Inputs<'a> = HinfInputs<'a>;
+    fn game(inp: &HinfInputs<'_>) -> Game {
+        game(inp)
+    }
+    fn gamma(inp: &HinfInputs<'_>, gamma_factor: f64) -> Result<f64, SynthesisError> {
+        let (n, l, i) = dims_of(inp);
+        let mut ws = HinfWorkspace::new(n, l, i, inp.hw1.h_t_gamma.ncols(), inp.hw2.h_t_gamma.ncols());
+        let (gamma_min, sqrt_lambda_max_p) = ws.prepare(inp)?;
+        Ok(gamma_factor * gamma_min.max(sqrt_lambda_max_p))
+    }
+    fn closed_form(inp: &HinfInputs<'_>, gamma: f64) -> Result<Vec<f64>, SynthesisError> {
+        let (r, tau) = closed_form(inp, gamma)?;
+        Ok(r.into_iter().chain(tau).collect())
+    }
+}
+
+/// (n, l, i) of the inputs: the horizon from W2, n and l from the sizes of H2 and M1.
+fn dims_of(inp: &HinfInputs<'_>) -> (usize, usize, usize) {
+    let i = inp.hw2.horizon;
+    (inp.hw2.h.ncols() / i, inp.m1.nrows() / (3 * i), i)
 }
 
 /// Closed form (3.64) with the known term at a given gamma (allocates a workspace): (r_wc, tau_opt).
-pub fn closed_form(inp: &HinfInputs<'_>, gamma: f64) -> Result<(Vec<f64>, Vec<f64>), HinfError> {
-    let ni = inp.ltau.ncols();
-    let (n, l) = (inp.hw2.h.nrows() / inp.hw2.horizon, inp.m1.nrows() / (3 * inp.hw2.horizon));
-    debug_assert_eq!(n * inp.hw2.horizon, ni);
-    let mut ws = HinfWorkspace::new(n, l, inp.hw2.horizon, inp.hw1.h_t_gamma.ncols(), inp.hw2.h_t_gamma.ncols());
+pub fn closed_form(inp: &HinfInputs<'_>, gamma: f64) -> Result<(Vec<f64>, Vec<f64>), SynthesisError> {
+    let (n, l, i) = dims_of(inp);
+    let mut ws = HinfWorkspace::new(n, l, i, inp.hw1.h_t_gamma.ncols(), inp.hw2.h_t_gamma.ncols());
     ws.prepare(inp)?;
     ws.solve_at(inp, gamma)?;
     Ok((ws.r_wc().to_vec(), ws.tau().to_vec()))
@@ -532,37 +593,6 @@ pub fn gamma_min_literal(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q2: MatRef<'_, 
     let inner = &pinv + b * &q2inv_bt;
     let outer = inner.partial_piv_lu().solve(&ip);
     sym_eigs(outer.as_ref()).last().copied().unwrap_or(0.0).sqrt()
-}
-
-/// Inertia of L1 (3.53)-(3.54) at gamma: eigenvalue extremes of the saddle conditions.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SaddleInertia {
-    /// lambda_max(A1 - A2 A3^-1 A2^T): (3.40) holds iff < 0.
-    pub schur_max: f64,
-    /// lambda_min(A3): (3.41) holds iff > 0.
-    pub a3_min: f64,
-    /// lambda_max(P - gamma^2 I): the disturbance block alone is concave iff < 0 (min-max saddle).
-    pub disturbance_max: f64,
-    /// lambda_min of the torque Hessian after eliminating r, A3 - A2^T A1^-1 A2 (meaningful when A1 < 0).
-    pub torque_min: f64,
-}
-
-/// Evaluate (3.40), (3.41) and the min-max condition P - gamma^2 I < 0 (allocating, for checks).
-pub fn saddle_inertia(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q2: MatRef<'_, f64>, gamma: f64) -> SaddleInertia {
-    let nr = p.nrows();
-    let mut a1 = p.to_owned();
-    for k in 0..nr {
-        a1[(k, k)] -= gamma * gamma;
-    }
-    let a2 = -(p * b);
-    let a3 = b.transpose() * p * b + q2;
-    let schur = &a1 - &a2 * a3.partial_piv_lu().solve(a2.transpose().to_owned());
-    let tors = &a3 - a2.transpose() * a1.partial_piv_lu().solve(&a2);
-    let e_s = sym_eigs(schur.as_ref());
-    let e_3 = sym_eigs(a3.as_ref());
-    let e_1 = sym_eigs(a1.as_ref());
-    let e_t = sym_eigs(tors.as_ref());
-    SaddleInertia { schur_max: *e_s.last().unwrap(), a3_min: e_3[0], disturbance_max: *e_1.last().unwrap(), torque_min: e_t[0] }
 }
 
 #[cfg(test)]
@@ -709,30 +739,6 @@ pub(crate) mod tests {
             }
         }
         println!("closed form vs direct solve: worst rel err {worst:.2e}, worst cond(L1) {worst_cond:.2e}");
-    }
-
-    #[test]
-    fn closed_form_equals_direct_solve_with_prototype_weights() {
-        // The default (prototype) weights: 1e4 on the position rows make P ill-conditioned.
-        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
-        let mut pr = Problem::random(&mut rng, 10);
-        pr.w = WeightDesign::default().build(2, 0.01, 10).unwrap();
-        pr.x_w1 = rng.vec(pr.w.w1.states());
-        pr.x_w2 = rng.vec(pr.w.w2.states());
-        let inp = pr.inputs();
-        let mut ws = pr.workspace(10);
-        let sc = ws.solve(&inp, 1.1).unwrap();
-        let (r_d, tau_d) = direct_solve(&inp, sc.gamma);
-        let (p, b) = p_and_b(&inp);
-        let l1 = assemble_l1(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), sc.gamma);
-        let c1 = cond(l1.as_ref());
-        let e_tau = rel_err(ws.tau(), &tau_d);
-        let e_r = rel_err(ws.r_wc(), &r_d);
-        // Normwise forward error of a backward-stable solve: <= c * size * eps * cond(L1); c = 10 is a
-        // safety factor for the max-norm used here.
-        let bound = 10.0 * l1.nrows() as f64 * f64::EPSILON * c1;
-        println!("prototype weights, i = 10: cond(L1) {c1:.2e}, tau rel err {e_tau:.2e}, r rel err {e_r:.2e}, bound {bound:.2e}");
-        assert!(e_tau < bound && e_r < bound);
     }
 
     /// Counts heap allocations made by the current thread (test binary only).
@@ -896,9 +902,9 @@ pub(crate) mod tests {
             // The thesis rule (3.29), below sqrt(lambda_max P): gamma^2 I - P is indefinite and the
             // closed form refuses it, but (3.40)-(3.41) hold and L1 is nonsingular.
             assert!(gamma < smax * (1.0 - 1e-9));
-            assert!(matches!(ws.solve_at(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+            assert!(matches!(ws.solve_at(&inp, gamma), Err(SynthesisError::NotPositiveDefinite { .. })));
             let (p, b) = p_and_b(&inp);
-            let mm = saddle_inertia(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref(), gamma);
+            let mm = game(&inp).inertia(gamma);
             assert!(mm.disturbance_max > 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0, "{mm:?}");
             ws.solve_stationary(&inp, gamma).unwrap();
             let (r_d, tau_d) = direct_solve(&inp, gamma);
@@ -945,7 +951,7 @@ pub(crate) mod tests {
         let (tau_ok, r_ok) = (ws.tau().to_vec(), ws.r_wc().to_vec());
         for gamma in [0.0, f64::NAN, f64::INFINITY] {
             let err = ws.solve_stationary(&inp, gamma).unwrap_err();
-            assert!(matches!(err, HinfError::Singular { .. }), "gamma = {gamma}: {err:?}");
+            assert!(matches!(err, SynthesisError::Singular { .. }), "gamma = {gamma}: {err:?}");
             let msg = err.to_string();
             assert!(msg.contains("L1") && msg.contains("singular"), "{msg}");
             // A failed call leaves the previous solution in place.
@@ -963,31 +969,29 @@ pub(crate) mod tests {
                 let inp = pr.inputs();
                 let mut ws = pr.workspace(i);
                 let (gmin, smax) = ws.prepare(&inp).unwrap();
-                let (p, b) = p_and_b(&inp);
-                let q2 = inp.hw2.q.as_ref();
                 // gamma_min^2 = lambda_max(P - P B A3^-1 B^T P) <= lambda_max(P): 1e-12 covers rounding of both SVDs.
                 assert!(gmin <= smax * (1.0 + 1e-12), "gamma_min {gmin} > sqrt(lambda_max P) {smax}");
                 let g2 = gmin * gmin;
                 // At gamma = (1 +- 0.01) gamma_min the largest eigenvalue of the Schur complement is exactly
                 // gamma_min^2 - gamma^2 = -0.0201 / +0.0199 gamma_min^2; eigenvalue rounding
                 // (~ eps ||P|| cond(A3)) is far below the 0.01 gamma_min^2 margin asserted.
-                let above = saddle_inertia(p.as_ref(), b.as_ref(), q2, 1.01 * gmin);
+                let above = game(&inp).inertia(1.01 * gmin);
                 assert!(above.schur_max < -0.01 * g2, "(3.40) fails above gamma_min: {above:?}");
                 assert!(above.a3_min > 0.0, "(3.41) fails: {above:?}");
                 assert!(((above.schur_max / g2) + 0.0201).abs() < 1e-6, "Schur max {above:?}");
-                let below = saddle_inertia(p.as_ref(), b.as_ref(), q2, 0.99 * gmin);
+                let below = game(&inp).inertia(0.99 * gmin);
                 assert!(below.schur_max > 0.01 * g2, "(3.40) holds below gamma_min: {below:?}");
                 // gamma^2 > lambda_max(P): the disturbance block alone is concave and the torque
                 // Hessian after eliminating r is positive definite (true min-max saddle).
                 let gamma = 1.1 * gmin.max(smax);
-                let mm = saddle_inertia(p.as_ref(), b.as_ref(), q2, gamma);
+                let mm = game(&inp).inertia(gamma);
                 assert!(mm.disturbance_max < 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0, "{mm:?}");
                 assert!(mm.torque_min > 0.0, "{mm:?}");
                 // Just above gamma_min but below sqrt(lambda_max P): only the max-min point, so the
                 // workspace refuses it (gamma^2 I - P not positive definite).
                 if 1.01 * gmin < smax * (1.0 - 1e-9) {
                     assert!(above.disturbance_max > 0.0);
-                    assert!(matches!(ws.solve_at(&inp, 1.01 * gmin), Err(HinfError::NotPositiveDefinite { .. })));
+                    assert!(matches!(ws.solve_at(&inp, 1.01 * gmin), Err(SynthesisError::NotPositiveDefinite { .. })));
                 }
                 println!(
                     "i = {i}: gamma_min = {gmin:.4e}, sqrt(lmax P) = {smax:.4e}, schur@1.01 = {:.3e} gmin^2, \

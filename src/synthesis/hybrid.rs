@@ -19,7 +19,7 @@
 //! ```
 //!
 //! With x = [r; f; tau; w_p; x_w1; x_w2; v; f_m] this is z = E x ((4.14) plus the columns of v
-//! and f_m, [`hybrid_game_matrix`]). With P = M2^T Q1 M2, B = M1 Ltau the stationarity conditions
+//! and f_m, [`hybrid_game`]). With P = M2^T Q1 M2, B = M1 Ltau the stationarity conditions
 //! (half gradient in [r; f; tau], (4.19)) are `L1f [r; f; tau] = -L2f [w_p; x_w1; x_w2; v; f_m]`:
 //!
 //! ```text
@@ -117,7 +117,7 @@
 //! of [`m3_from_jacobian`]; [`super::problem::ProblemWorkspace`] runs the law through them. The
 //! functions above it allocate and are the references for the tests.
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max, sigma_max_ws, sym_eigs, to_vec};
+use super::{add_identity, chol_solve_ws, chol_ws, col, identity, lambda_max_ws, sigma_max, sigma_max_ws, sym_eigs, to_vec};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -127,7 +127,9 @@ use faer::linalg::qr::no_pivoting::factor as qr;
 use faer::prelude::*;
 use faer::{Accum, Col, Conj, Mat, MatMut, MatRef, Par, Side};
 
-use super::hinf::{HinfError, HinfInputs};
+use super::game::{Game, Law, Layout, Role};
+use super::hinf::HinfInputs;
+use super::SynthesisError;
 use crate::kinematics::fill_block_diag;
 
 /// Everything the hybrid law needs at one sample: the H-infinity inputs plus M3 and the known force.
@@ -175,131 +177,68 @@ pub fn hybrid_gamma(g: &HybridGammas, gamma_factor: f64) -> f64 {
     gamma_factor * g.gamma_min_f.max(g.min_max_bound())
 }
 
-/// Sizes of the blocks of x = [r; f; tau; w_p; x_w1; x_w2; v; f_m].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct HybridLayout {
-    /// 3li (r and v).
-    pub nr: usize,
-    /// li (f and f_m).
-    pub nf: usize,
-    /// ni (tau).
-    pub nt: usize,
-    /// 4ni (w_p).
-    pub nwp: usize,
-    /// States of W1, W2.
-    pub nw: [usize; 2],
-}
-
-impl HybridLayout {
-    /// Players' length nr + nf + nt.
-    pub fn players(&self) -> usize {
-        self.nr + self.nf + self.nt
-    }
-    /// Known vector's length.
-    pub fn known(&self) -> usize {
-        self.nwp + self.nw[0] + self.nw[1] + self.nr + self.nf
+impl HybridInputs<'_> {
+    /// Check every size (without allocating); returns (3li, ni, li).
+    pub fn check(&self) -> (usize, usize, usize) {
+        let (nr, nt) = self.base.check();
+        let nf = self.m3.ncols();
+        assert_eq!(self.m3.nrows(), nt, "M3 size (rows: ni)");
+        assert_eq!(3 * nf, nr, "M3 size (columns: li)");
+        assert_eq!(self.f_known.len(), nf, "f_known length");
+        (nr, nt, nf)
     }
 }
 
-fn identity(n: usize) -> Mat<f64> {
-    Mat::identity(n, n)
+/// The blocks of x = [r; f; tau; w_p; x_w1; x_w2; v; f_m], every size checked.
+pub fn hybrid_layout(inp: &HybridInputs<'_>) -> Layout {
+    let (_, _, nf) = inp.check();
+    let mut blocks = inp.base.blocks(true);
+    blocks.insert(1, ("f", Role::Maximizer, nf));
+    blocks.push(("f_m", Role::Known, nf));
+    Layout::new(&blocks)
 }
 
-/// Check the sizes of the base inputs against (ni, 3li) from Ltau and M1; returns (nr, nt, ny).
-pub(crate) fn check_base(b: &HinfInputs<'_>) -> (usize, usize, usize) {
-    let nt = b.ltau.ncols();
-    let ny = b.ltau.nrows(); // 3ni
-    let nr = b.m1.nrows(); // 3li
-    assert_eq!(b.m1.shape(), (nr, ny), "M1 size");
-    assert_eq!(b.m2.shape(), (ny, nr), "M2 size");
-    assert_eq!(b.lw.shape(), (ny, 4 * nt), "Lw size");
-    assert_eq!(b.hw1.h.shape(), (ny, ny), "H1 size");
-    assert_eq!(b.hw1.gamma.shape(), (ny, b.x_w1.len()), "Gamma1 size");
-    assert_eq!(b.hw1.h_t_gamma.shape(), (ny, b.x_w1.len()), "H1^T Gamma1 size");
-    assert_eq!(b.hw2.h.ncols(), nt, "H2 size");
-    assert_eq!(b.hw2.q.shape(), (nt, nt), "Q2 size");
-    assert_eq!(b.hw2.gamma.shape(), (b.hw2.h.nrows(), b.x_w2.len()), "Gamma2 size");
-    assert_eq!(b.hw2.h_t_gamma.shape(), (nt, b.x_w2.len()), "H2^T Gamma2 size");
-    assert_eq!(b.w_p.len(), 4 * nt, "w_p length");
-    assert_eq!(b.v.len(), nr, "v length");
-    (nr, nt, ny)
-}
-
-/// Check every size; returns the layout.
-pub fn hybrid_layout(inp: &HybridInputs<'_>) -> HybridLayout {
-    let (nr, nt, _) = check_base(&inp.base);
-    let nf = inp.m3.ncols();
-    assert_eq!(inp.m3.nrows(), nt, "M3 size (rows: ni)");
-    assert_eq!(3 * nf, nr, "M3 size (columns: li)");
-    assert_eq!(inp.f_known.len(), nf, "f_known length");
-    HybridLayout { nr, nf, nt, nwp: 4 * nt, nw: [inp.base.x_w1.len(), inp.base.x_w2.len()] }
-}
-
-/// The known vector [w_p; x_w1; x_w2; v; f_m].
-pub fn hybrid_known_vector(inp: &HybridInputs<'_>) -> Vec<f64> {
+/// The game of Theorem 4.1: z = [z1; z2] = E x ((4.14) plus the v and f_m columns), the force
+/// entering the torque weight as H2 M3 (f + f_m).
+pub fn hybrid_game(inp: &HybridInputs<'_>) -> Game {
     let b = &inp.base;
-    b.w_p.iter().chain(b.x_w1).chain(b.x_w2).chain(b.v).chain(inp.f_known).copied().collect()
-}
-
-/// E of z = [z1; z2] = E x, x = [r; f; tau; w_p; x_w1; x_w2; v; f_m] ((4.14) plus the v and f_m columns).
-pub fn hybrid_game_matrix(inp: &HybridInputs<'_>) -> (Mat<f64>, HybridLayout) {
-    let lay = hybrid_layout(inp);
-    let b = &inp.base;
-    let (n1, n2) = (b.hw1.h.nrows(), b.hw2.h.nrows());
-    let (nr, nf, nt, nwp) = (lay.nr, lay.nf, lay.nt, lay.nwp);
-    let [nw1, nw2] = lay.nw;
-    let (c_f, c_t, c_wp) = (nr, nr + nf, nr + nf + nt);
-    let (c_x1, c_x2) = (c_wp + nwp, c_wp + nwp + nw1);
-    let (c_v, c_fm) = (c_x2 + nw2, c_x2 + nw2 + nr);
-    let r1 = b.hw1.h.as_ref() * b.m2; // R = H1 M2
-    let r1m1 = &r1 * b.m1;
+    let n1 = b.hw1.h.nrows();
+    let mut g = Game::new(n1 + b.hw2.h.nrows(), hybrid_layout(inp));
+    b.put_tracking_and_torque(&mut g);
     let h2m3 = b.hw2.h.as_ref() * inp.m3;
-    let mut e = Mat::zeros(n1 + n2, lay.players() + lay.known());
-    let mut z1 = e.as_mut().subrows_mut(0, n1);
-    z1.rb_mut().submatrix_mut(0, 0, n1, nr).copy_from(&r1);
-    z1.rb_mut().submatrix_mut(0, c_t, n1, nt).copy_from(-(&r1m1 * b.ltau));
-    z1.rb_mut().submatrix_mut(0, c_wp, n1, nwp).copy_from(-(&r1m1 * b.lw));
-    z1.rb_mut().submatrix_mut(0, c_x1, n1, nw1).copy_from(b.hw1.gamma.as_ref());
-    z1.rb_mut().submatrix_mut(0, c_v, n1, nr).copy_from(&r1);
-    let mut z2 = e.as_mut().subrows_mut(n1, n2);
-    z2.rb_mut().submatrix_mut(0, c_f, n2, nf).copy_from(&h2m3);
-    z2.rb_mut().submatrix_mut(0, c_t, n2, nt).copy_from(b.hw2.h.as_ref());
-    z2.rb_mut().submatrix_mut(0, c_x2, n2, nw2).copy_from(b.hw2.gamma.as_ref());
-    z2.rb_mut().submatrix_mut(0, c_fm, n2, nf).copy_from(&h2m3);
-    (e, lay)
-}
-
-/// (L1f, L2f) from the quadratic form E^T E - gamma^2 diag(I_r, I_f, 0): the block rows of the players.
-pub fn hybrid_stationarity_system(inp: &HybridInputs<'_>, gamma: f64) -> (Mat<f64>, Mat<f64>, HybridLayout) {
-    let (e, lay) = hybrid_game_matrix(inp);
-    let mut m = e.transpose() * &e;
-    for k in 0..lay.nr + lay.nf {
-        m[(k, k)] -= gamma * gamma;
-    }
-    let np = lay.players();
-    let l1 = m.as_ref().submatrix(0, 0, np, np).to_owned();
-    let l2 = m.as_ref().submatrix(0, np, np, lay.known()).to_owned();
-    (l1, l2, lay)
+    g.put(n1, "f", h2m3.as_ref());
+    g.put(n1, "f_m", h2m3.as_ref());
+    g.know("f_m", inp.f_known);
+    g
 }
 
 /// Direct solve of the saddle system from the cost: `[r; f; tau] = -L1f^-1 L2f [known]` (4.25), dense LU.
 ///
 /// Any gamma with L1f invertible: above the min-max bound the min-max saddle, between
 /// gamma_min_f and that bound the max-min point of (4.21) (the thesis rule). Fails with
-/// [`HinfError::Singular`] when the solution is not finite.
-pub fn hybrid_direct_solve(inp: &HybridInputs<'_>, gamma: f64) -> Result<HybridSolution, HinfError> {
-    let (l1, l2, lay) = hybrid_stationarity_system(inp, gamma);
-    let rhs = -(&l2 * col(&hybrid_known_vector(inp)));
-    let sol = l1.partial_piv_lu().solve(&rhs);
-    if !(0..sol.nrows()).all(|k| sol[(k, 0)].is_finite()) {
-        return Err(HinfError::Singular { stage: "hybrid stationarity matrix L1f (4.17)", gamma });
+/// [`SynthesisError::Singular`] when the solution is not finite.
+pub fn hybrid_direct_solve(inp: &HybridInputs<'_>, gamma: f64) -> Result<HybridSolution, SynthesisError> {
+    let g = hybrid_game(inp);
+    let x = g.direct_solve(gamma, "hybrid stationarity matrix L1f (4.17)")?;
+    Ok(HybridSolution { r: g.part(&x, "r").to_vec(), f: g.part(&x, "f").to_vec(), tau: g.part(&x, "tau").to_vec() })
+}
+
+/// Theorem 4.1 on the shared game.
+pub struct Hybrid;
+
+impl Law for Hybrid {
+    const NAME: &'static str = "hybrid";
+    type Inputs<'a> = HybridInputs<'a>;
+    fn game(inp: &HybridInputs<'_>) -> Game {
+        hybrid_game(inp)
     }
-    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
-    Ok(HybridSolution {
-        r: to_vec(sol.as_ref().subrows(0, nr)),
-        f: to_vec(sol.as_ref().subrows(nr, nf)),
-        tau: to_vec(sol.as_ref().subrows(nr + nf, nt)),
-    })
+    fn gamma(inp: &HybridInputs<'_>, gamma_factor: f64) -> Result<f64, SynthesisError> {
+        Ok(hybrid_gamma(&hybrid_gammas(inp)?, gamma_factor))
+    }
+    fn closed_form(inp: &HybridInputs<'_>, gamma: f64) -> Result<Vec<f64>, SynthesisError> {
+        let s = hybrid_closed_form(inp, gamma)?;
+        Ok(s.r.into_iter().chain(s.f).chain(s.tau).collect())
+    }
 }
 
 /// L1f (4.17) from its block formula.
@@ -327,8 +266,8 @@ pub fn assemble_l1_f(p: MatRef<'_, f64>, b: MatRef<'_, f64>, m3: MatRef<'_, f64>
 pub fn assemble_l2_f(inp: &HybridInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let lay = hybrid_layout(inp);
     let bi = &inp.base;
-    let (nr, nf, nt, nwp) = (lay.nr, lay.nf, lay.nt, lay.nwp);
-    let [nw1, nw2] = lay.nw;
+    let (nr, nf, nt, nwp) = (lay.len("r"), lay.len("f"), lay.len("tau"), lay.len("w_p"));
+    let [nw1, nw2] = [lay.len("x_w1"), lay.len("x_w2")];
     let pm1lw = p * (bi.m1 * bi.lw);
     let g1 = bi.m2.transpose() * bi.hw1.h_t_gamma.as_ref();
     let q2m3 = bi.hw2.q.as_ref() * inp.m3;
@@ -358,30 +297,31 @@ pub fn assemble_l2_f(inp: &HybridInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f
 ///
 /// Fails unless gamma^2 I - P > 0 and gamma^2 I - M3^T Q2 M3 > 0 (min-max saddle), and
 /// B^T Q~1 B + Q~2f > 0.
-pub fn hybrid_closed_form(inp: &HybridInputs<'_>, gamma: f64) -> Result<HybridSolution, HinfError> {
+pub fn hybrid_closed_form(inp: &HybridInputs<'_>, gamma: f64) -> Result<HybridSolution, SynthesisError> {
     let lay = hybrid_layout(inp);
     let bi = &inp.base;
-    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
+    let (nr, nf, nt) = (lay.len("r"), lay.len("f"), lay.len("tau"));
     let g2 = gamma * gamma;
     let q2 = bi.hw2.q.as_ref();
     let m3 = inp.m3;
     let p = bi.m2.transpose() * bi.hw1.q.as_ref() * bi.m2;
     let b = bi.m1 * bi.ltau;
     // Q~1 = g^2 (g^2 I - P)^-1 P (4.29); X = g^-2 Q~1.
-    let am = (g2 * identity(nr) - &p).llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - P" })?;
+    let am =
+        (g2 * identity(nr) - &p).llt(Side::Lower).map_err(|_| SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - P" })?;
     let x = am.solve(&p);
     let qt1 = g2 * &x;
     // D = g^2 I - M3^T Q2 M3; Q~2f = Q2 + Q2 M3 D^-1 M3^T Q2 (4.30); F2 = I + Q2 M3 D^-1 M3^T (4.32).
     let m3tq2 = m3.transpose() * q2; // nf x nt
     let d = (g2 * identity(nf) - &m3tq2 * m3)
         .llt(Side::Lower)
-        .map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - M3^T Q2 M3" })?;
+        .map_err(|_| SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - M3^T Q2 M3" })?;
     let dinv_m3tq2 = d.solve(&m3tq2);
     let qt2f = q2 + m3tq2.transpose() * &dinv_m3tq2;
     let f2 = identity(nt) + m3tq2.transpose() * d.solve(m3.transpose());
     let sg = (b.transpose() * &qt1 * &b + &qt2f)
         .llt(Side::Lower)
-        .map_err(|_| HinfError::NotPositiveDefinite { stage: "B^T Q~1 B + Q~2f" })?;
+        .map_err(|_| SynthesisError::NotPositiveDefinite { stage: "B^T Q~1 B + Q~2f" })?;
     // Known vectors: t1 = M1 Lw w_p - v, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2.
     let t1 = bi.m1 * (bi.lw * col(bi.w_p)) - col(bi.v);
     let gxv = bi.m2.transpose() * (bi.hw1.h_t_gamma.as_ref() * col(bi.x_w1));
@@ -397,10 +337,10 @@ pub fn hybrid_closed_form(inp: &HybridInputs<'_>, gamma: f64) -> Result<HybridSo
 }
 
 /// gamma_min_f (4.3) without P^-1 or Q2^-1, and the two parts of the min-max bound.
-pub fn hybrid_gammas(inp: &HybridInputs<'_>) -> Result<HybridGammas, HinfError> {
+pub fn hybrid_gammas(inp: &HybridInputs<'_>) -> Result<HybridGammas, SynthesisError> {
     let lay = hybrid_layout(inp);
     let bi = &inp.base;
-    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
+    let (nr, nf, nt) = (lay.len("r"), lay.len("f"), lay.len("tau"));
     let (n1, n2) = (bi.hw1.h.nrows(), bi.hw2.h.nrows());
     let r1 = bi.hw1.h.as_ref() * bi.m2; // R = H1 M2
     let h2m3 = bi.hw2.h.as_ref() * inp.m3;
@@ -434,64 +374,6 @@ pub fn gamma_min_f_literal(p: MatRef<'_, f64>, b: MatRef<'_, f64>, m3: MatRef<'_
     let c = s.llt(Side::Lower).expect("I + B M3 M3^T B^T > 0");
     let cl = c.L();
     sym_eigs((cl.transpose() * &x * cl).as_ref()).last().copied().unwrap_or(0.0).sqrt()
-}
-
-/// Saddle conditions of L1f at gamma (eigenvalue extremes): Lemma 3.5 with a = f, b = r, c = tau.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HybridInertia {
-    /// lambda_min(B^T P B + Q2): the minimum condition for tau (3.78) holds iff > 0.
-    pub a3_min: f64,
-    /// lambda_max of the f block after eliminating tau: the f-block condition holds iff < 0.
-    pub f_schur_max: f64,
-    /// lambda_max of the r block after eliminating tau and f, the left side of (4.21): holds iff < 0 (given the f-block condition).
-    pub r_schur_max: f64,
-    /// lambda_max of the [r; f] block after eliminating tau: both conditions iff < 0; equals gamma_min_f^2 - gamma^2.
-    pub schur_max: f64,
-    /// lambda_max(diag(P, M3^T Q2 M3) - gamma^2 I): the disturbance block alone is concave iff < 0 (min-max saddle).
-    pub disturbance_max: f64,
-    /// lambda_min of the torque block after eliminating [r; f] (meaningful when disturbance_max < 0).
-    pub torque_min: f64,
-    /// Positive eigenvalues of L1f: ni at a saddle (Haynsworth).
-    pub l1_positive: usize,
-    /// Negative eigenvalues of L1f: 3li + li at a saddle.
-    pub l1_negative: usize,
-    /// min |lambda(L1f)| / max |lambda(L1f)|: how clearly the counts are determined.
-    pub l1_min_rel: f64,
-}
-
-/// Evaluate the saddle conditions of the hybrid game and the inertia of L1f (4.17) at gamma (allocating, for checks).
-pub fn hybrid_saddle_inertia(inp: &HybridInputs<'_>, gamma: f64) -> HybridInertia {
-    let lay = hybrid_layout(inp);
-    let bi = &inp.base;
-    let p = bi.m2.transpose() * bi.hw1.q.as_ref() * bi.m2;
-    let b = bi.m1 * bi.ltau;
-    let (nr, nf, nt) = (lay.nr, lay.nf, lay.nt);
-    let nd = nr + nf;
-    let l1 = assemble_l1_f(p.as_ref(), b.as_ref(), inp.m3, bi.hw2.q.as_ref(), gamma);
-    let blk = |r0, c0, nrow, ncol| l1.as_ref().submatrix(r0, c0, nrow, ncol).to_owned();
-    let add = blk(0, 0, nd, nd);
-    let a2 = blk(0, nd, nd, nt);
-    let af = blk(nd, nd, nt, nt);
-    let schur = &add - &a2 * af.partial_piv_lu().solve(a2.transpose().to_owned());
-    let tors = &af - a2.transpose() * add.partial_piv_lu().solve(&a2);
-    let srr = schur.as_ref().submatrix(0, 0, nr, nr);
-    let srf = schur.as_ref().submatrix(0, nr, nr, nf);
-    let sff = schur.as_ref().submatrix(nr, nr, nf, nf);
-    let nested = srr - srf * sff.partial_piv_lu().solve(srf.transpose().to_owned());
-    let e_l1 = sym_eigs(l1.as_ref());
-    let amax = e_l1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let amin = e_l1.iter().fold(f64::INFINITY, |m, x| m.min(x.abs()));
-    HybridInertia {
-        a3_min: sym_eigs(af.as_ref())[0],
-        f_schur_max: *sym_eigs(sff).last().unwrap(),
-        r_schur_max: *sym_eigs(nested.as_ref()).last().unwrap(),
-        schur_max: *sym_eigs(schur.as_ref()).last().unwrap(),
-        disturbance_max: *sym_eigs(add.as_ref()).last().unwrap(),
-        torque_min: sym_eigs(tors.as_ref())[0],
-        l1_positive: e_l1.iter().filter(|&&x| x > 0.0).count(),
-        l1_negative: e_l1.iter().filter(|&&x| x < 0.0).count(),
-        l1_min_rel: amin / amax,
-    }
 }
 
 /// M3 = blockdiag(J^T, ..., J^T) (4.4), ni x li, from J (l x n) at the sample (the same q_k as M1, M2).
@@ -681,24 +563,23 @@ impl HybridWorkspace {
         let i = inp.base.hw2.horizon;
         let n2 = inp.base.hw2.h.nrows();
         assert!(
-            i > 0 && lay.nt.is_multiple_of(i) && lay.nf.is_multiple_of(i) && n2.is_multiple_of(i),
+            i > 0 && lay.len("tau").is_multiple_of(i) && lay.len("f").is_multiple_of(i) && n2.is_multiple_of(i),
             "sizes not multiples of the horizon {i}"
         );
-        Self::new(lay.nt / i, lay.nf / i, i, lay.nw, n2 / i)
+        Self::new(lay.len("tau") / i, lay.len("f") / i, i, [lay.len("x_w1"), lay.len("x_w2")], n2 / i)
     }
 
     fn check(&self, inp: &HybridInputs<'_>) {
-        let lay = hybrid_layout(inp);
-        let (nt, nf) = (self.n * self.i, self.l * self.i);
-        assert_eq!((lay.nt, lay.nf, lay.nr), (nt, nf, 3 * nf), "hybrid sizes (ni, li, 3li)");
-        assert_eq!(lay.nw, self.nw, "weight state sizes");
+        let (nr, nt, nf) = inp.check();
+        assert_eq!((nt, nf, nr), (self.n * self.i, self.l * self.i, 3 * self.l * self.i), "hybrid sizes (ni, li, 3li)");
+        assert_eq!([inp.base.x_w1.len(), inp.base.x_w2.len()], self.nw, "weight state sizes");
         assert_eq!(inp.base.hw2.h.nrows(), self.nz2 * self.i, "H2 rows");
     }
 
     /// B = M1 Ltau and the gamma bounds of [`hybrid_gammas`] (4.3): gamma_min_f =
     /// sigma_max((I - Pi_t) G_d) from a QR of G_t, sqrt(lambda_max P) = sigma_max(H1 M2) and
     /// sigma_max(H2 M3). Independent of gamma and of the known vectors.
-    pub fn prepare(&mut self, inp: &HybridInputs<'_>) -> Result<HybridGammas, HinfError> {
+    pub fn prepare(&mut self, inp: &HybridInputs<'_>) -> Result<HybridGammas, SynthesisError> {
         self.check(inp);
         self.prepared = false;
         let bi = &inp.base;
@@ -746,7 +627,7 @@ impl HybridWorkspace {
     ///
     /// Fails unless gamma^2 I - P > 0, gamma^2 I - M3^T Q2 M3 > 0 (min-max saddle) and
     /// B^T Q~1 B + Q~2f > 0; on failure the previous tau, r, f are kept.
-    pub fn solve_at(&mut self, inp: &HybridInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+    pub fn solve_at(&mut self, inp: &HybridInputs<'_>, gamma: f64) -> Result<(), SynthesisError> {
         self.check(inp);
         assert!(self.prepared, "HybridWorkspace::solve_at needs a successful prepare first");
         let bi = &inp.base;
@@ -915,15 +796,6 @@ pub(crate) mod tests {
         hinf::p_and_b(&inp.base)
     }
 
-    /// J = |E x|^2 - gamma^2 (|r|^2 + |f|^2) at x = [players; known].
-    fn cost(e: &Mat<f64>, lay: &HybridLayout, players: &[f64], known: &[f64], gamma: f64) -> f64 {
-        let x: Vec<f64> = players.iter().chain(known).copied().collect();
-        let z = e * col(&x);
-        let zz: f64 = (0..z.nrows()).map(|k| z[(k, 0)] * z[(k, 0)]).sum();
-        let dd: f64 = players[..lay.nr + lay.nf].iter().map(|x| x * x).sum();
-        zz - gamma * gamma * dd
-    }
-
     fn hinf_gammas(pr: &HybridProblem) -> (f64, f64) {
         let mut ws = HinfWorkspace::new(2, 2, pr.i, pr.base.w.w1.states(), pr.base.w.w2.states());
         ws.prepare(&pr.base.inputs()).unwrap()
@@ -937,7 +809,7 @@ pub(crate) mod tests {
             let pr = HybridProblem::random(&mut rng, i);
             let inp = pr.inputs();
             let gamma = 1.7;
-            let (l1, l2, _) = hybrid_stationarity_system(&inp, gamma);
+            let (l1, l2) = hybrid_game(&inp).stationarity(gamma);
             let (p, b) = p_b(&inp);
             let l1b = assemble_l1_f(p.as_ref(), b.as_ref(), inp.m3, inp.base.hw2.q.as_ref(), gamma);
             let l2b = assemble_l2_f(&inp, p.as_ref(), b.as_ref());
@@ -952,52 +824,6 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn closed_form_equals_direct_solve_and_is_a_min_max_saddle() {
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-        let (mut worst, mut worst_cond) = (0.0f64, 0.0f64);
-        for i in 3..=6 {
-            for _ in 0..4 {
-                let pr = HybridProblem::random(&mut rng, i);
-                let inp = pr.inputs();
-                let gs = hybrid_gammas(&inp).unwrap();
-                let gamma = hybrid_gamma(&gs, 1.1);
-                let cf = hybrid_closed_form(&inp, gamma).unwrap();
-                let ds = hybrid_direct_solve(&inp, gamma).unwrap();
-                let (l1, _, lay) = hybrid_stationarity_system(&inp, gamma);
-                let c1 = cond(l1.as_ref());
-                // Both solves are backward stable: forward errors ~ size cond(L1f) eps; cond < 1e5
-                // (asserted) and size < 120 give < 3e-9 worst case, ~1e-11 typically; 1e-9 per block.
-                assert!(c1 < 1e5, "cond(L1f) = {c1:e}");
-                let e_tau = rel_err(&cf.tau, &ds.tau);
-                let e_r = rel_err(&cf.r, &ds.r);
-                let e_f = rel_err(&cf.f, &ds.f);
-                assert!(e_tau < 1e-9 && e_r < 1e-9 && e_f < 1e-9, "i = {i}: tau {e_tau:e}, r {e_r:e}, f {e_f:e}");
-                worst = worst.max(e_tau).max(e_r).max(e_f);
-                worst_cond = worst_cond.max(c1);
-                // Saddle of the cost itself: J(d + dd, tau*) < J* < J(d*, tau* + dtau) for random
-                // unit perturbations (the differences are quadratic forms of size O(1) >> rounding).
-                let (e, _) = hybrid_game_matrix(&inp);
-                let known = hybrid_known_vector(&inp);
-                let x0 = all(&ds);
-                let j0 = cost(&e, &lay, &x0, &known, gamma);
-                for _ in 0..3 {
-                    let mut xd = x0.clone();
-                    for (x, d) in xd[..lay.nr + lay.nf].iter_mut().zip(rng.vec(lay.nr + lay.nf)) {
-                        *x += d;
-                    }
-                    assert!(cost(&e, &lay, &xd, &known, gamma) < j0, "not a maximum in (r, f)");
-                    let mut xt = x0.clone();
-                    for (x, d) in xt[lay.nr + lay.nf..].iter_mut().zip(rng.vec(lay.nt)) {
-                        *x += d;
-                    }
-                    assert!(cost(&e, &lay, &xt, &known, gamma) > j0, "not a minimum in tau");
-                }
-            }
-        }
-        println!("hybrid closed form vs direct solve: worst rel err {worst:.2e}, worst cond(L1f) {worst_cond:.2e}");
-    }
-
-    #[test]
     fn closed_form_equals_direct_solve_with_prototype_weights() {
         let mut rng = Rng(0x5851_F42D_4C95_7F2D);
         for i in [5, 10] {
@@ -1007,7 +833,7 @@ pub(crate) mod tests {
             let gamma = hybrid_gamma(&gs, 1.1);
             let cf = hybrid_closed_form(&inp, gamma).unwrap();
             let ds = hybrid_direct_solve(&inp, gamma).unwrap();
-            let (l1, _, _) = hybrid_stationarity_system(&inp, gamma);
+            let (l1, _) = hybrid_game(&inp).stationarity(gamma);
             let c1 = cond(l1.as_ref());
             let e = rel_err(&all(&cf), &all(&ds));
             let e_tau = rel_err(&cf.tau, &ds.tau);
@@ -1105,12 +931,12 @@ pub(crate) mod tests {
             let gs = hybrid_gammas(&inp).unwrap();
             let (gmin, bound) = (gs.gamma_min_f, gs.min_max_bound());
             let lay = hybrid_layout(&inp);
-            let (nd, nt) = (lay.nr + lay.nf, lay.nt);
+            let (nd, nt) = (lay.len("r") + lay.len("f"), lay.len("tau"));
             // (I - Pi_t) is a projector: gamma_min_f <= sigma_max(G_d); 1e-12 covers both SVDs.
             assert!(gmin <= bound * (1.0 + 1e-12), "{gmin} > {bound}");
             let g2 = gmin * gmin;
-            let above = hybrid_saddle_inertia(&inp, 1.01 * gmin);
-            let below = hybrid_saddle_inertia(&inp, 0.99 * gmin);
+            let above = hybrid_game(&inp).inertia(1.01 * gmin);
+            let below = hybrid_game(&inp).inertia(0.99 * gmin);
             // schur_max = gamma_min_f^2 - gamma^2 exactly: -0.0201 / +0.0199 gamma_min_f^2. Its rounding
             // is ~ eps ||P|| cond(A3) relative to g2; 1e-6 with cond(A3) printed (< 1e8 here).
             let (p, b) = p_b(&inp);
@@ -1120,23 +946,23 @@ pub(crate) mod tests {
             assert!(((below.schur_max / g2) - 0.0199).abs() < tol, "i = {i}: {below:?}, cond(A3) {ca3:e}");
             assert!(above.a3_min > 0.0 && below.a3_min > 0.0);
             // Lemma 3.5 one block at a time: the f-block condition and (4.21) hold above ...
-            assert!(above.f_schur_max < 0.0 && above.r_schur_max < 0.0, "{above:?}");
+            assert!(above.last_schur_max < 0.0 && above.first_schur_max < 0.0, "{above:?}");
             // ... and one of them fails below.
-            assert!(below.f_schur_max > 0.0 || below.r_schur_max > 0.0, "{below:?}");
+            assert!(below.last_schur_max > 0.0 || below.first_schur_max > 0.0, "{below:?}");
             // Inertia of L1f (Haynsworth): nt positive, nd negative above; one more positive below.
             assert_eq!((above.l1_positive, above.l1_negative), (nt, nd), "{above:?}");
             assert!(below.l1_positive > nt, "{below:?}");
             assert!(above.l1_min_rel > 1e-14 && below.l1_min_rel > 1e-14, "{above:?} {below:?}");
             // The true min-max saddle at hybrid_gamma: every condition.
             let gamma = hybrid_gamma(&gs, 1.1);
-            let mm = hybrid_saddle_inertia(&inp, gamma);
+            let mm = hybrid_game(&inp).inertia(gamma);
             assert!(mm.disturbance_max < 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0 && mm.torque_min > 0.0, "{mm:?}");
             assert_eq!((mm.l1_positive, mm.l1_negative), (nt, nd));
             // Between gamma_min_f and the min-max bound only the max-min point: the closed form refuses it,
             // the direct solve returns it.
             if 1.01 * gmin < bound * (1.0 - 1e-9) {
                 assert!(above.disturbance_max > 0.0);
-                assert!(matches!(hybrid_closed_form(&inp, 1.01 * gmin), Err(HinfError::NotPositiveDefinite { .. })));
+                assert!(matches!(hybrid_closed_form(&inp, 1.01 * gmin), Err(SynthesisError::NotPositiveDefinite { .. })));
                 hybrid_direct_solve(&inp, 1.01 * gmin).unwrap();
             }
             // The hinf bound gamma_min is not enough for the hybrid game: just above it, below gamma_min_f,
@@ -1144,7 +970,7 @@ pub(crate) mod tests {
             let (gmin_h, _) = hinf_gammas(&pr);
             if gmin > gmin_h * (1.0 + 1e-6) {
                 let mid = (gmin * gmin_h).sqrt();
-                let at = hybrid_saddle_inertia(&inp, mid);
+                let at = hybrid_game(&inp).inertia(mid);
                 assert!(at.schur_max > 0.0 && at.l1_positive > nt, "{at:?}");
             }
             println!(
@@ -1275,8 +1101,9 @@ pub(crate) mod tests {
     /// the reference scaled by beta (Corollary 4.1): R (beta r + v_beta - M1 yhat); the penalty is
     /// gamma^2 (beta^2 |r|^2 + alpha^2 |f|^2) when `penalize_scaled`, else gamma^2 (|r|^2 + |f|^2).
     fn scaled_direct_solve(inp: &HybridInputs<'_>, alpha: f64, beta: f64, gamma: f64, penalize_scaled: bool) -> HybridSolution {
-        let (mut e, lay) = hybrid_game_matrix(inp);
-        let (nr, nf) = (lay.nr, lay.nf);
+        let game = hybrid_game(inp);
+        let (mut e, lay) = (game.e().to_owned(), game.layout());
+        let (nr, nf) = (lay.len("r"), lay.len("f"));
         let c_fm = lay.players() + lay.known() - nf;
         for c in (nr..nr + nf).chain(c_fm..c_fm + nf) {
             for rr in 0..e.nrows() {
@@ -1299,11 +1126,11 @@ pub(crate) mod tests {
         let np = lay.players();
         let l1 = m.as_ref().submatrix(0, 0, np, np).to_owned();
         let l2 = m.as_ref().submatrix(0, np, np, lay.known()).to_owned();
-        let sol = l1.partial_piv_lu().solve(-(&l2 * col(&hybrid_known_vector(inp))));
+        let sol = l1.partial_piv_lu().solve(-(&l2 * col(game.known())));
         HybridSolution {
             r: to_vec(sol.as_ref().subrows(0, nr)),
             f: to_vec(sol.as_ref().subrows(nr, nf)),
-            tau: to_vec(sol.as_ref().subrows(nr + nf, lay.nt)),
+            tau: to_vec(sol.as_ref().subrows(nr + nf, lay.len("tau"))),
         }
     }
 
@@ -1547,7 +1374,7 @@ pub(crate) mod tests {
             let eg = eg.max(rel(gamma, gamma_d));
             ws.solve_at(&inp, gamma).unwrap();
             let cf = hybrid_closed_form(&inp, gamma_d).unwrap();
-            let (l1, _, _) = hybrid_stationarity_system(&inp, gamma_d);
+            let (l1, _) = hybrid_game(&inp).stationarity(gamma_d);
             let c1 = cond(l1.as_ref());
             let bound = if proto { 10.0 * l1.nrows() as f64 * f64::EPSILON * c1 } else { 1e-12 };
             if !proto {
@@ -1587,8 +1414,8 @@ pub(crate) mod tests {
         let good = ws_all(&ws);
         for gamma in [0.999 * gs.sqrt_lambda_max_p, 0.0, f64::NAN] {
             let err = ws.solve_at(&inp, gamma).unwrap_err();
-            assert!(matches!(err, HinfError::NotPositiveDefinite { stage: "gamma^2 I - P" }), "{gamma}: {err:?}");
-            assert!(matches!(hybrid_closed_form(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+            assert!(matches!(err, SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - P" }), "{gamma}: {err:?}");
+            assert!(matches!(hybrid_closed_form(&inp, gamma), Err(SynthesisError::NotPositiveDefinite { .. })));
             assert_eq!(ws_all(&ws), good);
         }
         // The force block alone: a larger M3 puts sigma_max(H2 M3) above sqrt(lambda_max P); between
@@ -1599,8 +1426,8 @@ pub(crate) mod tests {
         assert!(gs.sigma_max_h2m3 > gs.sqrt_lambda_max_p, "{gs:?}");
         let gamma = 0.5 * (gs.sigma_max_h2m3 + gs.sqrt_lambda_max_p);
         let err = ws.solve_at(&inp, gamma).unwrap_err();
-        assert!(matches!(err, HinfError::NotPositiveDefinite { stage: "gamma^2 I - M3^T Q2 M3" }), "{err:?}");
-        assert!(matches!(hybrid_closed_form(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+        assert!(matches!(err, SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - M3^T Q2 M3" }), "{err:?}");
+        assert!(matches!(hybrid_closed_form(&inp, gamma), Err(SynthesisError::NotPositiveDefinite { .. })));
         assert_eq!(ws_all(&ws), good);
     }
 
@@ -1691,7 +1518,7 @@ pub(crate) mod tests {
                 let g = hybrid_gammas(&hin).unwrap();
                 let gamma = hybrid_gamma(&g, 1.1);
                 let sol = hybrid_closed_form(&hin, gamma).unwrap();
-                let (l1, _, _) = hybrid_stationarity_system(&hin, gamma);
+                let (l1, _) = hybrid_game(&hin).stationarity(gamma);
                 let c1 = cond(l1.as_ref());
                 let bound = if proto { 10.0 * l1.nrows() as f64 * f64::EPSILON * c1 } else { 1e-12 };
                 if !proto {

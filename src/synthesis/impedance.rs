@@ -16,7 +16,7 @@
 //! ```
 //!
 //! With x = [r; tau; f; w_p; x_w1; x_w2; v] (the order of (4.39) plus v) this is z = E x
-//! ([`impedance_game_matrix`]); with P = M2^T Q1 M2, B = M1 Ltau the stationarity conditions
+//! ([`impedance_game`]); with P = M2^T Q1 M2, B = M1 Ltau the stationarity conditions
 //! (4.43) are `L1i [r; tau] = -L2i [f; w_p; x_w1; x_w2; v]`:
 //!
 //! ```text
@@ -77,12 +77,13 @@
 //! - Section 5.1: impedance control cannot be combined with bias removal (the arm would give way
 //!   under gravity); the controller must refuse that combination (not enforced here).
 
-use super::{col, to_vec};
+use super::{col, identity, to_vec};
 use faer::prelude::*;
 use faer::{Mat, MatRef, Side};
 
-use super::hinf::{HinfError, HinfInputs, HinfWorkspace};
-use super::hybrid::check_base;
+use super::game::{Game, Law, Layout, Role};
+use super::hinf::{HinfInputs, HinfWorkspace};
+use super::SynthesisError;
 
 /// Everything the impedance law needs at one sample: the H-infinity inputs plus M3 and the known force.
 #[derive(Clone, Copy, Debug)]
@@ -118,111 +119,64 @@ pub fn impedance_gamma(g: &ImpedanceGammas, gamma_factor: f64) -> f64 {
     gamma_factor * g.gamma_min.max(g.sqrt_lambda_max_p)
 }
 
-/// Sizes of the blocks of x = [r; tau; f; w_p; x_w1; x_w2; v].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ImpedanceLayout {
-    /// 3li (r and v).
-    pub nr: usize,
-    /// ni (tau).
-    pub nt: usize,
-    /// li (f).
-    pub nf: usize,
-    /// 4ni (w_p).
-    pub nwp: usize,
-    /// States of W1, W2.
-    pub nw: [usize; 2],
-}
-
-impl ImpedanceLayout {
-    /// Players' length nr + nt.
-    pub fn players(&self) -> usize {
-        self.nr + self.nt
-    }
-    /// Known vector's length.
-    pub fn known(&self) -> usize {
-        self.nf + self.nwp + self.nw[0] + self.nw[1] + self.nr
-    }
-}
-
-fn identity(n: usize) -> Mat<f64> {
-    Mat::identity(n, n)
-}
-
-/// Check every size; returns the layout.
-pub fn impedance_layout(inp: &ImpedanceInputs<'_>) -> ImpedanceLayout {
-    let (nr, nt, _) = check_base(&inp.base);
+/// The blocks of x = [r; tau; f; w_p; x_w1; x_w2; v], every size checked.
+pub fn impedance_layout(inp: &ImpedanceInputs<'_>) -> Layout {
+    let (nr, nt) = inp.base.check();
     let nf = inp.m3.ncols();
     assert_eq!(inp.m3.nrows(), nt, "M3 size (rows: ni)");
     assert_eq!(3 * nf, nr, "M3 size (columns: li)");
     assert_eq!(inp.f.len(), nf, "f length");
-    ImpedanceLayout { nr, nt, nf, nwp: 4 * nt, nw: [inp.base.x_w1.len(), inp.base.x_w2.len()] }
+    let mut blocks = inp.base.blocks(true);
+    blocks.insert(2, ("f", Role::Known, nf));
+    Layout::new(&blocks)
 }
 
-/// The known vector [f; w_p; x_w1; x_w2; v].
-pub fn impedance_known_vector(inp: &ImpedanceInputs<'_>) -> Vec<f64> {
+/// The game of Theorem 4.2: z = [z1; z2] = E x ((4.39) plus the v column), the measured force
+/// entering the torque weight as H2 M3 f.
+pub fn impedance_game(inp: &ImpedanceInputs<'_>) -> Game {
     let b = &inp.base;
-    inp.f.iter().chain(b.w_p).chain(b.x_w1).chain(b.x_w2).chain(b.v).copied().collect()
-}
-
-/// E of z = [z1; z2] = E x, x = [r; tau; f; w_p; x_w1; x_w2; v] ((4.39) plus the v column).
-pub fn impedance_game_matrix(inp: &ImpedanceInputs<'_>) -> (Mat<f64>, ImpedanceLayout) {
-    let lay = impedance_layout(inp);
-    let b = &inp.base;
-    let (n1, n2) = (b.hw1.h.nrows(), b.hw2.h.nrows());
-    let (nr, nt, nf, nwp) = (lay.nr, lay.nt, lay.nf, lay.nwp);
-    let [nw1, nw2] = lay.nw;
-    let (c_t, c_f, c_wp) = (nr, nr + nt, nr + nt + nf);
-    let (c_x1, c_x2) = (c_wp + nwp, c_wp + nwp + nw1);
-    let c_v = c_x2 + nw2;
-    let r1 = b.hw1.h.as_ref() * b.m2; // R = H1 M2
-    let r1m1 = &r1 * b.m1;
-    let mut e = Mat::zeros(n1 + n2, lay.players() + lay.known());
-    let mut z1 = e.as_mut().subrows_mut(0, n1);
-    z1.rb_mut().submatrix_mut(0, 0, n1, nr).copy_from(&r1);
-    z1.rb_mut().submatrix_mut(0, c_t, n1, nt).copy_from(-(&r1m1 * b.ltau));
-    z1.rb_mut().submatrix_mut(0, c_wp, n1, nwp).copy_from(-(&r1m1 * b.lw));
-    z1.rb_mut().submatrix_mut(0, c_x1, n1, nw1).copy_from(b.hw1.gamma.as_ref());
-    z1.rb_mut().submatrix_mut(0, c_v, n1, nr).copy_from(&r1);
-    let mut z2 = e.as_mut().subrows_mut(n1, n2);
-    z2.rb_mut().submatrix_mut(0, c_t, n2, nt).copy_from(b.hw2.h.as_ref());
-    z2.rb_mut().submatrix_mut(0, c_f, n2, nf).copy_from(b.hw2.h.as_ref() * inp.m3);
-    z2.rb_mut().submatrix_mut(0, c_x2, n2, nw2).copy_from(b.hw2.gamma.as_ref());
-    (e, lay)
-}
-
-/// (L1i, L2i) from the quadratic form E^T E - gamma^2 diag(I_r, 0): the block rows of the players.
-pub fn impedance_stationarity_system(inp: &ImpedanceInputs<'_>, gamma: f64) -> (Mat<f64>, Mat<f64>, ImpedanceLayout) {
-    let (e, lay) = impedance_game_matrix(inp);
-    let mut m = e.transpose() * &e;
-    for k in 0..lay.nr {
-        m[(k, k)] -= gamma * gamma;
-    }
-    let np = lay.players();
-    let l1 = m.as_ref().submatrix(0, 0, np, np).to_owned();
-    let l2 = m.as_ref().submatrix(0, np, np, lay.known()).to_owned();
-    (l1, l2, lay)
+    let n1 = b.hw1.h.nrows();
+    let mut g = Game::new(n1 + b.hw2.h.nrows(), impedance_layout(inp));
+    b.put_tracking_and_torque(&mut g);
+    g.put(n1, "f", (b.hw2.h.as_ref() * inp.m3).as_ref());
+    g.know("f", inp.f);
+    g
 }
 
 /// Direct solve of the saddle system from the cost: `[r; tau] = -L1i^-1 L2i [f; w_p; x_w1; x_w2; v]` (4.43), dense LU.
 ///
 /// Any gamma with L1i invertible (above gamma_min: the max-min point; above sqrt(lambda_max P):
-/// the min-max saddle). Fails with [`HinfError::Singular`] when the solution is not finite.
-pub fn impedance_direct_solve(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<ImpedanceSolution, HinfError> {
-    let (l1, l2, lay) = impedance_stationarity_system(inp, gamma);
-    let rhs = -(&l2 * col(&impedance_known_vector(inp)));
-    let sol = l1.partial_piv_lu().solve(&rhs);
-    if !(0..sol.nrows()).all(|k| sol[(k, 0)].is_finite()) {
-        return Err(HinfError::Singular { stage: "impedance stationarity matrix L1i (4.41)", gamma });
+/// the min-max saddle). Fails with [`SynthesisError::Singular`] when the solution is not finite.
+pub fn impedance_direct_solve(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<ImpedanceSolution, SynthesisError> {
+    let g = impedance_game(inp);
+    let x = g.direct_solve(gamma, "impedance stationarity matrix L1i (4.41)")?;
+    Ok(ImpedanceSolution { r: g.part(&x, "r").to_vec(), tau: g.part(&x, "tau").to_vec() })
+}
+
+/// Theorem 4.2 on the shared game.
+pub struct Impedance;
+
+impl Law for Impedance {
+    const NAME: &'static str = "impedance";
+    type Inputs<'a> = ImpedanceInputs<'a>;
+    fn game(inp: &ImpedanceInputs<'_>) -> Game {
+        impedance_game(inp)
     }
-    Ok(ImpedanceSolution { r: to_vec(sol.as_ref().subrows(0, lay.nr)), tau: to_vec(sol.as_ref().subrows(lay.nr, lay.nt)) })
+    fn gamma(inp: &ImpedanceInputs<'_>, gamma_factor: f64) -> Result<f64, SynthesisError> {
+        Ok(impedance_gamma(&impedance_gammas(inp)?, gamma_factor))
+    }
+    fn closed_form(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<Vec<f64>, SynthesisError> {
+        let s = impedance_closed_form(inp, gamma)?;
+        Ok(s.r.into_iter().chain(s.tau).collect())
+    }
 }
 
 /// L2i (4.42) with the column of v: columns [f | w_p | x_w1 | x_w2 | v] (L1i is [`super::hinf::assemble_l1`]).
 pub fn assemble_l2_i(inp: &ImpedanceInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f64>) -> Mat<f64> {
     let lay = impedance_layout(inp);
     let bi = &inp.base;
-    let (nr, nt, nf, nwp) = (lay.nr, lay.nt, lay.nf, lay.nwp);
-    let [nw1, nw2] = lay.nw;
+    let (nr, nt, nf, nwp) = (lay.len("r"), lay.len("tau"), lay.len("f"), lay.len("w_p"));
+    let [nw1, nw2] = [lay.len("x_w1"), lay.len("x_w2")];
     let pm1lw = p * (bi.m1 * bi.lw);
     let g1 = bi.m2.transpose() * bi.hw1.h_t_gamma.as_ref();
     let cols = [0, nf, nf + nwp, nf + nwp + nw1, nf + nwp + nw1 + nw2];
@@ -245,20 +199,21 @@ pub fn assemble_l2_i(inp: &ImpedanceInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_
 /// The closed form (4.36) with the known reference at a given gamma (module doc).
 ///
 /// Fails unless gamma^2 I - P > 0 (min-max saddle) and B^T Q~1 B + Q2 > 0.
-pub fn impedance_closed_form(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<ImpedanceSolution, HinfError> {
+pub fn impedance_closed_form(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<ImpedanceSolution, SynthesisError> {
     let lay = impedance_layout(inp);
     let bi = &inp.base;
     let g2 = gamma * gamma;
     let q2 = bi.hw2.q.as_ref();
     let p = bi.m2.transpose() * bi.hw1.q.as_ref() * bi.m2;
     let b = bi.m1 * bi.ltau;
-    let am =
-        (g2 * identity(lay.nr) - &p).llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - P" })?;
+    let am = (g2 * identity(lay.len("r")) - &p)
+        .llt(Side::Lower)
+        .map_err(|_| SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - P" })?;
     let x = am.solve(&p); // g^-2 Q~1
     let qt1 = g2 * &x; // Q~1 (3.62)
     let sg = (b.transpose() * &qt1 * &b + q2)
         .llt(Side::Lower)
-        .map_err(|_| HinfError::NotPositiveDefinite { stage: "B^T Q~1 B + Q2" })?;
+        .map_err(|_| SynthesisError::NotPositiveDefinite { stage: "B^T Q~1 B + Q2" })?;
     let t1 = bi.m1 * (bi.lw * col(bi.w_p)) - col(bi.v);
     let gxv = bi.m2.transpose() * (bi.hw1.h_t_gamma.as_ref() * col(bi.x_w1));
     let h2g2x = bi.hw2.h_t_gamma.as_ref() * col(bi.x_w2);
@@ -270,7 +225,7 @@ pub fn impedance_closed_form(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<Im
 }
 
 /// gamma_min_i (4.37) = gamma_min (3.29) in the safe form of hinf.rs, and sqrt(lambda_max P).
-pub fn impedance_gammas(inp: &ImpedanceInputs<'_>) -> Result<ImpedanceGammas, HinfError> {
+pub fn impedance_gammas(inp: &ImpedanceInputs<'_>) -> Result<ImpedanceGammas, SynthesisError> {
     impedance_layout(inp);
     let bi = &inp.base;
     let horizon = bi.hw2.horizon;
@@ -297,19 +252,6 @@ mod tests {
 
     fn with_force(pr: &HybridProblem, f: Vec<f64>) -> HybridProblem {
         HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: f, i: pr.i }
-    }
-
-    fn all(s: &ImpedanceSolution) -> Vec<f64> {
-        s.r.iter().chain(&s.tau).copied().collect()
-    }
-
-    /// J = |E x|^2 - gamma^2 |r|^2 at x = [players; known].
-    fn cost(e: &Mat<f64>, lay: &ImpedanceLayout, players: &[f64], known: &[f64], gamma: f64) -> f64 {
-        let x: Vec<f64> = players.iter().chain(known).copied().collect();
-        let z = e * col(&x);
-        let zz: f64 = (0..z.nrows()).map(|k| z[(k, 0)] * z[(k, 0)]).sum();
-        let dd: f64 = players[..lay.nr].iter().map(|x| x * x).sum();
-        zz - gamma * gamma * dd
     }
 
     #[test]
@@ -341,7 +283,7 @@ mod tests {
             let pr = HybridProblem::random(&mut rng, i);
             let inp = inputs(&pr);
             let gamma = 1.7;
-            let (l1, l2, _) = impedance_stationarity_system(&inp, gamma);
+            let (l1, l2) = impedance_game(&inp).stationarity(gamma);
             let (p, b) = hinf::p_and_b(&inp.base);
             let l1b = hinf::assemble_l1(p.as_ref(), b.as_ref(), inp.base.hw2.q.as_ref(), gamma);
             let l2b = assemble_l2_i(&inp, p.as_ref(), b.as_ref());
@@ -352,67 +294,6 @@ mod tests {
             worst = worst.max(e1).max(e2);
         }
         println!("impedance: E^T E blocks vs (4.41) = (3.49) and (4.42): worst rel diff {worst:.2e}");
-    }
-
-    #[test]
-    fn closed_form_equals_direct_solve_and_is_a_min_max_saddle() {
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-        let (mut worst, mut worst_cond) = (0.0f64, 0.0f64);
-        for i in 3..=6 {
-            for _ in 0..4 {
-                let pr = HybridProblem::random(&mut rng, i);
-                let inp = inputs(&pr);
-                let gamma = impedance_gamma(&impedance_gammas(&inp).unwrap(), 1.1);
-                let cf = impedance_closed_form(&inp, gamma).unwrap();
-                let ds = impedance_direct_solve(&inp, gamma).unwrap();
-                let (l1, _, lay) = impedance_stationarity_system(&inp, gamma);
-                let c1 = cond(l1.as_ref());
-                // Backward-stable solves: ~ size cond eps < 3e-9 worst case with cond < 1e5; 1e-9 per block.
-                assert!(c1 < 1e5, "cond(L1i) = {c1:e}");
-                let (e_tau, e_r) = (rel_err(&cf.tau, &ds.tau), rel_err(&cf.r, &ds.r));
-                assert!(e_tau < 1e-9 && e_r < 1e-9, "i = {i}: tau {e_tau:e}, r {e_r:e}");
-                worst = worst.max(e_tau).max(e_r);
-                worst_cond = worst_cond.max(c1);
-                let (e, _) = impedance_game_matrix(&inp);
-                let known = impedance_known_vector(&inp);
-                let x0 = all(&ds);
-                let j0 = cost(&e, &lay, &x0, &known, gamma);
-                for _ in 0..3 {
-                    let mut xd = x0.clone();
-                    for (x, d) in xd[..lay.nr].iter_mut().zip(rng.vec(lay.nr)) {
-                        *x += d;
-                    }
-                    assert!(cost(&e, &lay, &xd, &known, gamma) < j0, "not a maximum in r");
-                    let mut xt = x0.clone();
-                    for (x, d) in xt[lay.nr..].iter_mut().zip(rng.vec(lay.nt)) {
-                        *x += d;
-                    }
-                    assert!(cost(&e, &lay, &xt, &known, gamma) > j0, "not a minimum in tau");
-                }
-            }
-        }
-        println!("impedance closed form vs direct solve: worst rel err {worst:.2e}, worst cond(L1i) {worst_cond:.2e}");
-    }
-
-    #[test]
-    fn closed_form_equals_direct_solve_with_prototype_weights() {
-        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
-        for i in [5, 10] {
-            let pr = HybridProblem::prototype(&mut rng, i);
-            let inp = inputs(&pr);
-            let gs = impedance_gammas(&inp).unwrap();
-            let gamma = impedance_gamma(&gs, 1.1);
-            let cf = impedance_closed_form(&inp, gamma).unwrap();
-            let ds = impedance_direct_solve(&inp, gamma).unwrap();
-            let (l1, _, _) = impedance_stationarity_system(&inp, gamma);
-            let c1 = cond(l1.as_ref());
-            let e = rel_err(&all(&cf), &all(&ds));
-            let e_tau = rel_err(&cf.tau, &ds.tau);
-            // <= c size eps cond(L1i), c = 10 for the max norm.
-            let bound = 10.0 * l1.nrows() as f64 * f64::EPSILON * c1;
-            println!("impedance, prototype weights, i = {i}: cond(L1i) {c1:.2e}, rel err all {e:.2e}, tau {e_tau:.2e}, bound {bound:.2e}");
-            assert!(e < bound && e_tau < bound);
-        }
     }
 
     #[test]
@@ -482,12 +363,11 @@ mod tests {
                 let (gmin, smax) = (gs.gamma_min, gs.sqrt_lambda_max_p);
                 let g2 = gmin * gmin;
                 let (p, b) = hinf::p_and_b(&inp.base);
-                let q2 = inp.base.hw2.q.as_ref();
                 let (nr, nt) = (p.nrows(), b.ncols());
                 // The Hessian from the cost (E^T E) has the inertia of (3.53): nt positive, nr negative
                 // above gamma_min, one more positive below.
                 for (factor, above) in [(1.01, true), (0.99, false)] {
-                    let (l1, _, _) = impedance_stationarity_system(&inp, factor * gmin);
+                    let (l1, _) = impedance_game(&inp).stationarity(factor * gmin);
                     let e = sym_eigs(l1.as_ref());
                     let pos = e.iter().filter(|&&x| x > 0.0).count();
                     let amin = e.iter().fold(f64::INFINITY, |m, x| m.min(x.abs()));
@@ -498,7 +378,7 @@ mod tests {
                     } else {
                         assert!(pos > nt, "gamma = 0.99 gamma_min: {pos} positive");
                     }
-                    let si = hinf::saddle_inertia(p.as_ref(), b.as_ref(), q2, factor * gmin);
+                    let si = hinf::game(&inp.base).inertia(factor * gmin);
                     let expect = 1.0 - factor * factor; // schur_max / gamma_min^2
                     assert!((si.schur_max / g2 - expect).abs() < 1e-6, "{si:?}");
                     assert!(si.a3_min > 0.0);
@@ -506,10 +386,10 @@ mod tests {
                 // The thesis rule 1.1 gamma_min below the min-max bound: the closed form refuses it, the
                 // direct solve gives the max-min point.
                 if 1.1 * gmin < smax * (1.0 - 1e-9) {
-                    assert!(matches!(impedance_closed_form(&inp, 1.1 * gmin), Err(HinfError::NotPositiveDefinite { .. })));
+                    assert!(matches!(impedance_closed_form(&inp, 1.1 * gmin), Err(SynthesisError::NotPositiveDefinite { .. })));
                     impedance_direct_solve(&inp, 1.1 * gmin).unwrap();
                 }
-                let mm = hinf::saddle_inertia(p.as_ref(), b.as_ref(), q2, impedance_gamma(&gs, 1.1));
+                let mm = hinf::game(&inp.base).inertia(impedance_gamma(&gs, 1.1));
                 assert!(mm.disturbance_max < 0.0 && mm.schur_max < 0.0 && mm.torque_min > 0.0, "{mm:?}");
                 println!("i = {i}: gamma_min_i = gamma_min = {gmin:.5e}, sqrt(lmax P) = {smax:.5e}");
             }

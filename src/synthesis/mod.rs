@@ -1,5 +1,6 @@
 //! Control-law synthesis (thesis chapter 3): one module per law.
 
+pub mod game;
 pub mod h2;
 pub mod hinf;
 pub mod hybrid;
@@ -15,7 +16,31 @@ use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_uppe
 use faer::prelude::{Reborrow, ReborrowMut};
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
 
-use hinf::HinfError;
+/// Failures of a law's synthesis (every law: hinf, h2, robust, hybrid, impedance).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SynthesisError {
+    /// A matrix that must be symmetric positive definite was not.
+    #[error("synthesis: {stage} is not positive definite")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        stage: &'static str,
+    },
+    /// The symmetric eigenvalue decomposition behind gamma_min did not converge.
+    #[error("synthesis: eigenvalues of {stage} failed")]
+    Eigen {
+        /// Which matrix.
+        stage: &'static str,
+    },
+    /// A matrix that must be invertible was singular to working precision: an LU pivot was zero or
+    /// non-finite, or the solution was not finite (gamma at an eigenvalue of A1 - A2 A3^-1 A2^T).
+    #[error("synthesis: {stage} is singular (zero or non-finite LU pivot, or non-finite solution) at gamma = {gamma}")]
+    Singular {
+        /// Which matrix.
+        stage: &'static str,
+        /// The gamma it was assembled at.
+        gamma: f64,
+    },
+}
 
 /// A slice as a one-column matrix view.
 pub(crate) fn col(s: &[f64]) -> MatRef<'_, f64> {
@@ -38,10 +63,10 @@ pub(crate) fn sym_eigs(m: MatRef<'_, f64>) -> Vec<f64> {
 // Allocation-free building blocks of the law workspaces (`MemBuffer` sized by the caller).
 
 /// Cholesky factor of the symmetric positive definite `m` in its lower triangle.
-pub(crate) fn chol_ws(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<(), HinfError> {
+pub(crate) fn chol_ws(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static str) -> Result<(), SynthesisError> {
     llt::cholesky_in_place(m, LltRegularization::default(), Par::Seq, MemStack::new(mem), Default::default())
         .map(|_| ())
-        .map_err(|_| HinfError::NotPositiveDefinite { stage })
+        .map_err(|_| SynthesisError::NotPositiveDefinite { stage })
 }
 
 /// rhs <- (L L^T)^-1 rhs with L the lower triangle of `l`.
@@ -57,10 +82,10 @@ pub(crate) fn lambda_max_ws(
     s: &mut Col<f64>,
     mem: &mut MemBuffer,
     stage: &'static str,
-) -> Result<f64, HinfError> {
+) -> Result<f64, SynthesisError> {
     let mut s = s.as_mut().subrows_mut(0, a.nrows());
     evd::self_adjoint_evd(a, s.rb_mut().as_diagonal_mut(), None, Par::Seq, MemStack::new(mem), Default::default())
-        .map_err(|_| HinfError::Eigen { stage })?;
+        .map_err(|_| SynthesisError::Eigen { stage })?;
     Ok(s.iter().fold(0.0f64, |m, &x| m.max(x)))
 }
 
@@ -74,7 +99,7 @@ pub(crate) fn sigma_max_ws(
     s: &mut Col<f64>,
     mem: &mut MemBuffer,
     stage: &'static str,
-) -> Result<f64, HinfError> {
+) -> Result<f64, SynthesisError> {
     let k = a.nrows().min(a.ncols());
     if k == 0 {
         return Ok(0.0);
@@ -88,6 +113,11 @@ pub(crate) fn sigma_max_ws(
     Ok(lambda_max_ws(g.rb(), s, mem, stage)?.max(0.0).sqrt())
 }
 
+/// The n x n identity (the allocating reference functions).
+pub(crate) fn identity(n: usize) -> Mat<f64> {
+    Mat::identity(n, n)
+}
+
 /// m <- m + f I (its leading square part).
 pub(crate) fn add_identity(mut m: MatMut<'_, f64>, f: f64) {
     for k in 0..m.nrows().min(m.ncols()) {
@@ -97,7 +127,7 @@ pub(crate) fn add_identity(mut m: MatMut<'_, f64>, f: f64) {
 
 /// Largest singular value by a dense SVD (the law modules' reference functions); where faer's
 /// SVD does not converge, sqrt(lambda_max) of the smaller Gram matrix.
-pub(crate) fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, HinfError> {
+pub(crate) fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, SynthesisError> {
     if a.nrows() == 0 || a.ncols() == 0 {
         return Ok(0.0);
     }
@@ -105,7 +135,7 @@ pub(crate) fn sigma_max(a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, 
         return Ok(s.iter().fold(0.0f64, |m, x| m.max(x.abs())));
     }
     let g = if a.nrows() >= a.ncols() { a.transpose() * a } else { a * a.transpose() };
-    let e = g.self_adjoint_eigenvalues(Side::Lower).map_err(|_| HinfError::Eigen { stage })?;
+    let e = g.self_adjoint_eigenvalues(Side::Lower).map_err(|_| SynthesisError::Eigen { stage })?;
     Ok(e.iter().fold(0.0f64, |m, x| m.max(*x)).max(0.0).sqrt())
 }
 

@@ -18,9 +18,10 @@
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
-use super::hinf::{HinfError, HinfInputs, HinfScalars, HinfWorkspace};
+use super::hinf::{HinfInputs, HinfScalars, HinfWorkspace};
 use super::hybrid::{fill_m3, hybrid_gamma, HybridInputs, HybridWorkspace};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
+use super::SynthesisError;
 use crate::identification::Predictor;
 use crate::kinematics::{clamped_reference, fill_block_diag, tile, KinematicMaps, Kinematics, KinematicsError, N1Form};
 use crate::weights::{HorizonWeight, StateSpace, UncertaintyWeights, Weights};
@@ -98,7 +99,7 @@ pub enum ProblemError {
     #[error(transparent)]
     Kinematics(#[from] KinematicsError),
     #[error(transparent)]
-    Synthesis(#[from] HinfError),
+    Synthesis(#[from] SynthesisError),
 }
 
 /// What the synthesis of one sample reports besides the torque.

@@ -12,7 +12,7 @@
 //! `z1 = H1 e + Gamma1 x_w1`, `z2 = H2 tau + Gamma2 x_w2`, `z3 = H3 tau + Gamma3 x_w3`,
 //! `J = |z1|^2 + |z2|^2 + |z3|^2 - gamma^2 (|r|^2 + |s|^2)`, min over tau, max over (r, s).
 //! With `x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v]` this is `z = E x` ((3.85) plus the v
-//! column, [`game_matrix`]) and `J = x^T (E^T E - gamma^2 diag(I, I, 0, ..)) x`; the
+//! column, [`robust_game`]) and `J = x^T (E^T E - gamma^2 diag(I, I, 0, ..)) x`; the
 //! stationarity conditions (half gradient in [r; s; tau]) are
 //! `L1D [r; s; tau] = -L2D [w_p; x_w1; x_w2; x_w3; x_w4; v]`, where, with P = M2^T Q1 M2,
 //! B = M1 Ltau, G = M1 H4, Q23 = Q2 + Q3, Q3 = H3^T H3:
@@ -97,7 +97,7 @@
 //! is how x_w3 (fed the applied torque) and x_w4 (fed zero: s_wc is not fed back) move on after
 //! the torque is applied. The functions above it allocate and are the references for the tests.
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, sigma_max, sigma_max_ws, sym_eigs, to_vec};
+use super::{add_identity, chol_solve_ws, chol_ws, col, identity, sigma_max, sigma_max_ws, sym_eigs, to_vec};
 use faer::dyn_stack::{MemBuffer, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::evd::{self, ComputeEigenvectors};
@@ -106,7 +106,9 @@ use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatRef, Par, Side};
 
-use super::hinf::{HinfError, HinfInputs};
+use super::game::{Game, Law, Layout, Role};
+use super::hinf::HinfInputs;
+use super::SynthesisError;
 use crate::weights::{HorizonWeight, StateSpace};
 
 /// Everything the robust law needs at one sample: the H-infinity inputs plus W3, W4 and their states.
@@ -144,123 +146,63 @@ pub struct RobustGammas {
     pub sqrt_lambda_max_pw: f64,
 }
 
-/// Sizes of the blocks of x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct GameLayout {
-    /// 3li (r and v).
-    pub nr: usize,
-    /// ns (s).
-    pub ns: usize,
-    /// ni (tau).
-    pub nt: usize,
-    /// 4ni (w_p).
-    pub nwp: usize,
-    /// States of W1..W4.
-    pub nw: [usize; 4],
-}
-
-impl GameLayout {
-    /// Players' length nr + ns + nt.
-    pub fn players(&self) -> usize {
-        self.nr + self.ns + self.nt
-    }
-    /// Known vector's length.
-    pub fn known(&self) -> usize {
-        self.nwp + self.nw.iter().sum::<usize>() + self.nr
-    }
-}
-
-fn identity(n: usize) -> Mat<f64> {
-    Mat::identity(n, n)
-}
-
-/// Check every size against (n i, l i) taken from Ltau and M1; returns the layout.
-pub fn layout(inp: &RobustInputs<'_>) -> GameLayout {
+/// The blocks of x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v], every size checked.
+pub fn robust_layout(inp: &RobustInputs<'_>) -> Layout {
     let b = &inp.base;
-    let nt = b.ltau.ncols();
+    let (_, nt) = b.check();
     let ny = b.ltau.nrows(); // 3ni
-    let nr = b.m1.nrows(); // 3li
-    assert_eq!(b.m1.shape(), (nr, ny), "M1 size");
-    assert_eq!(b.m2.shape(), (ny, nr), "M2 size");
-    assert_eq!(b.lw.shape(), (ny, 4 * nt), "Lw size");
-    assert_eq!(b.hw1.h.shape(), (ny, ny), "H1 size");
-    assert_eq!(b.hw1.gamma.shape(), (ny, b.x_w1.len()), "Gamma1 size");
-    assert_eq!(b.hw1.h_t_gamma.shape(), (ny, b.x_w1.len()), "H1^T Gamma1 size");
-    assert_eq!(b.hw2.h.ncols(), nt, "H2 size");
-    assert_eq!(b.hw2.q.shape(), (nt, nt), "Q2 size");
-    assert_eq!(b.hw2.gamma.shape(), (b.hw2.h.nrows(), b.x_w2.len()), "Gamma2 size");
-    assert_eq!(b.hw2.h_t_gamma.shape(), (nt, b.x_w2.len()), "H2^T Gamma2 size");
     assert_eq!(inp.hw3.h.ncols(), nt, "H3 size");
     assert_eq!(inp.hw3.q.shape(), (nt, nt), "Q3 size");
     assert_eq!(inp.hw3.gamma.shape(), (inp.hw3.h.nrows(), inp.x_w3.len()), "Gamma3 size");
     assert_eq!(inp.hw3.h_t_gamma.shape(), (nt, inp.x_w3.len()), "H3^T Gamma3 size");
     assert_eq!(inp.hw4.h.nrows(), ny, "H4 size (rows: 3ni, the output space)");
     assert_eq!(inp.hw4.gamma.shape(), (ny, inp.x_w4.len()), "Gamma4 size");
-    assert_eq!(b.w_p.len(), 4 * nt, "w_p length");
-    assert_eq!(b.v.len(), nr, "v length");
-    GameLayout { nr, ns: inp.hw4.h.ncols(), nt, nwp: 4 * nt, nw: [b.x_w1.len(), b.x_w2.len(), inp.x_w3.len(), inp.x_w4.len()] }
+    let mut blocks = b.blocks(true);
+    blocks.insert(1, ("s", Role::Maximizer, inp.hw4.h.ncols()));
+    let v = blocks.len() - 1;
+    blocks.insert(v, ("x_w4", Role::Known, inp.x_w4.len()));
+    blocks.insert(v, ("x_w3", Role::Known, inp.x_w3.len()));
+    Layout::new(&blocks)
 }
 
-/// The known vector [w_p; x_w1; x_w2; x_w3; x_w4; v].
-pub fn known_vector(inp: &RobustInputs<'_>) -> Vec<f64> {
+/// The game of Theorem 3.3: z = [z1; z2; z3] = E x ((3.85) plus the v column), z3 = H3 tau + Gamma3 x_w3,
+/// the uncertainty entering the prediction as H4 s + Gamma4 x_w4.
+pub fn robust_game(inp: &RobustInputs<'_>) -> Game {
     let b = &inp.base;
-    b.w_p.iter().chain(b.x_w1).chain(b.x_w2).chain(inp.x_w3).chain(inp.x_w4).chain(b.v).copied().collect()
-}
-
-/// E of z = [z1; z2; z3] = E x, x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v] ((3.85) + v column).
-pub fn game_matrix(inp: &RobustInputs<'_>) -> (Mat<f64>, GameLayout) {
-    let lay = layout(inp);
-    let b = &inp.base;
-    let (n1, n2, n3) = (b.hw1.h.nrows(), b.hw2.h.nrows(), inp.hw3.h.nrows());
-    let [nw1, nw2, nw3, nw4] = lay.nw;
-    let (nr, ns, nt, nwp) = (lay.nr, lay.ns, lay.nt, lay.nwp);
-    let (c_s, c_t, c_wp) = (nr, nr + ns, nr + ns + nt);
-    let (c_x1, c_x2) = (c_wp + nwp, c_wp + nwp + nw1);
-    let (c_x3, c_x4) = (c_x2 + nw2, c_x2 + nw2 + nw3);
-    let c_v = c_x4 + nw4;
-    let r1 = b.hw1.h.as_ref() * b.m2; // R = H1 M2
-    let r1m1 = &r1 * b.m1;
-    let mut e = Mat::zeros(n1 + n2 + n3, lay.players() + lay.known());
-    let mut z1 = e.as_mut().subrows_mut(0, n1);
-    z1.rb_mut().submatrix_mut(0, 0, n1, nr).copy_from(&r1);
-    z1.rb_mut().submatrix_mut(0, c_s, n1, ns).copy_from(-(&r1m1 * inp.hw4.h.as_ref()));
-    z1.rb_mut().submatrix_mut(0, c_t, n1, nt).copy_from(-(&r1m1 * b.ltau));
-    z1.rb_mut().submatrix_mut(0, c_wp, n1, nwp).copy_from(-(&r1m1 * b.lw));
-    z1.rb_mut().submatrix_mut(0, c_x1, n1, nw1).copy_from(b.hw1.gamma.as_ref());
-    z1.rb_mut().submatrix_mut(0, c_x4, n1, nw4).copy_from(-(&r1m1 * inp.hw4.gamma.as_ref()));
-    z1.rb_mut().submatrix_mut(0, c_v, n1, nr).copy_from(&r1);
-    let mut z2 = e.as_mut().subrows_mut(n1, n2);
-    z2.rb_mut().submatrix_mut(0, c_t, n2, nt).copy_from(b.hw2.h.as_ref());
-    z2.rb_mut().submatrix_mut(0, c_x2, n2, nw2).copy_from(b.hw2.gamma.as_ref());
-    let mut z3 = e.as_mut().subrows_mut(n1 + n2, n3);
-    z3.rb_mut().submatrix_mut(0, c_t, n3, nt).copy_from(inp.hw3.h.as_ref());
-    z3.rb_mut().submatrix_mut(0, c_x3, n3, nw3).copy_from(inp.hw3.gamma.as_ref());
-    (e, lay)
-}
-
-/// (L1D, L2D) from the quadratic form E^T E - gamma^2 diag(I_r, I_s, 0): the block rows of the players.
-pub fn stationarity_system(inp: &RobustInputs<'_>, gamma: f64) -> (Mat<f64>, Mat<f64>, GameLayout) {
-    let (e, lay) = game_matrix(inp);
-    let mut m = e.transpose() * &e;
-    for k in 0..lay.nr + lay.ns {
-        m[(k, k)] -= gamma * gamma;
-    }
-    let np = lay.players();
-    let l1 = m.as_ref().submatrix(0, 0, np, np).to_owned();
-    let l2 = m.as_ref().submatrix(0, np, np, lay.known()).to_owned();
-    (l1, l2, lay)
+    let (n1, n2) = (b.hw1.h.nrows(), b.hw2.h.nrows());
+    let mut g = Game::new(n1 + n2 + inp.hw3.h.nrows(), robust_layout(inp));
+    let r1m1 = b.put_tracking_and_torque(&mut g);
+    g.put(0, "s", (-(&r1m1 * inp.hw4.h.as_ref())).as_ref());
+    g.put(0, "x_w4", (-(&r1m1 * inp.hw4.gamma.as_ref())).as_ref());
+    g.put(n1 + n2, "tau", inp.hw3.h.as_ref());
+    g.put(n1 + n2, "x_w3", inp.hw3.gamma.as_ref());
+    g.know("x_w3", inp.x_w3);
+    g.know("x_w4", inp.x_w4);
+    g
 }
 
 /// Direct solve of the saddle system from the cost: `[r; s; tau] = -L1D^-1 L2D [known]` (dense LU).
-pub fn robust_direct_solve(inp: &RobustInputs<'_>, gamma: f64) -> RobustSolution {
-    let (l1, l2, lay) = stationarity_system(inp, gamma);
-    let rhs = -(&l2 * col(&known_vector(inp)));
-    let sol = l1.partial_piv_lu().solve(&rhs);
-    let (nr, ns, nt) = (lay.nr, lay.ns, lay.nt);
-    RobustSolution {
-        r: to_vec(sol.as_ref().subrows(0, nr)),
-        s: to_vec(sol.as_ref().subrows(nr, ns)),
-        tau: to_vec(sol.as_ref().subrows(nr + ns, nt)),
+pub fn robust_direct_solve(inp: &RobustInputs<'_>, gamma: f64) -> Result<RobustSolution, SynthesisError> {
+    let g = robust_game(inp);
+    let x = g.direct_solve(gamma, "robust stationarity matrix L1D (3.87)")?;
+    Ok(RobustSolution { r: g.part(&x, "r").to_vec(), s: g.part(&x, "s").to_vec(), tau: g.part(&x, "tau").to_vec() })
+}
+
+/// Theorem 3.3 on the shared game.
+pub struct Robust;
+
+impl Law for Robust {
+    const NAME: &'static str = "robust";
+    type Inputs<'a> = RobustInputs<'a>;
+    fn game(inp: &RobustInputs<'_>) -> Game {
+        robust_game(inp)
+    }
+    fn gamma(inp: &RobustInputs<'_>, gamma_factor: f64) -> Result<f64, SynthesisError> {
+        Ok(robust_gamma(&gamma_min_delta(inp)?, gamma_factor))
+    }
+    fn closed_form(inp: &RobustInputs<'_>, gamma: f64) -> Result<Vec<f64>, SynthesisError> {
+        let s = robust_closed_form(inp, gamma)?;
+        Ok(s.r.into_iter().chain(s.s).chain(s.tau).collect())
     }
 }
 
@@ -300,10 +242,11 @@ pub fn assemble_l1_delta(
 
 /// L2D (3.88) with the column of v: columns [w_p | x_w1 | x_w2 | x_w3 | x_w4 | v].
 pub fn assemble_l2_delta(inp: &RobustInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'_, f64>, g: MatRef<'_, f64>) -> Mat<f64> {
-    let lay = layout(inp);
+    let lay = robust_layout(inp);
     let bi = &inp.base;
-    let (nr, ns, nt, nwp) = (lay.nr, lay.ns, lay.nt, lay.nwp);
-    let [nw1, nw2, nw3, nw4] = lay.nw;
+    let (nr, ns, nt, nwp) = (lay.len("r"), lay.len("s"), lay.len("tau"), lay.len("w_p"));
+    let [nw1, nw2, nw3] = [lay.len("x_w1"), lay.len("x_w2"), lay.len("x_w3")];
+    let nw4 = lay.len("x_w4");
     let pm1lw = p * (bi.m1 * bi.lw);
     let g1 = bi.m2.transpose() * bi.hw1.h_t_gamma.as_ref();
     let pm1g4 = p * (bi.m1 * inp.hw4.gamma.as_ref());
@@ -336,10 +279,10 @@ pub fn assemble_l2_delta(inp: &RobustInputs<'_>, p: MatRef<'_, f64>, b: MatRef<'
 /// The closed form (module doc) at a given gamma: (3.64) with Q~1 -> Q~D, Q2 -> Q2 + Q3, and the
 /// known terms of x_w3, x_w4, v. Fails unless gamma^2 I - W^T P W > 0 (min-max saddle) and
 /// B^T Q~D B + Q2 + Q3 > 0.
-pub fn robust_closed_form(inp: &RobustInputs<'_>, gamma: f64) -> Result<RobustSolution, HinfError> {
-    let lay = layout(inp);
+pub fn robust_closed_form(inp: &RobustInputs<'_>, gamma: f64) -> Result<RobustSolution, SynthesisError> {
+    let lay = robust_layout(inp);
     let bi = &inp.base;
-    let (nr, ns) = (lay.nr, lay.ns);
+    let (nr, ns) = (lay.len("r"), lay.len("s"));
     let g2 = gamma * gamma;
     let (p, b, g, q23) = p_b_g_q23(inp);
     // W = [I, -G]; Aw = g^2 I - W^T P W.
@@ -348,7 +291,7 @@ pub fn robust_closed_form(inp: &RobustInputs<'_>, gamma: f64) -> Result<RobustSo
     w.as_mut().submatrix_mut(0, nr, nr, ns).copy_from(-&g);
     let pw = &p * &w;
     let aw = g2 * identity(nr + ns) - w.transpose() * &pw;
-    let aw = aw.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "gamma^2 I - W^T P W" })?;
+    let aw = aw.llt(Side::Lower).map_err(|_| SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - W^T P W" })?;
     // Q~D = P + P W Aw^-1 W^T P = (P^-1 - g^-2 S)^-1; F = g^-2 Q~D S + I = I + P W Aw^-1 W^T.
     let aw_wt = aw.solve(w.transpose()); // Aw^-1 W^T
     let pz = &pw * &aw_wt; // P W Aw^-1 W^T
@@ -356,7 +299,7 @@ pub fn robust_closed_form(inp: &RobustInputs<'_>, gamma: f64) -> Result<RobustSo
     let s = identity(nr) + &g * g.transpose();
     let f = (1.0 / g2) * (&qt * &s) + identity(nr);
     let sg = b.transpose() * &qt * &b + &q23;
-    let sg = sg.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "B^T Q~D B + Q2 + Q3" })?;
+    let sg = sg.llt(Side::Lower).map_err(|_| SynthesisError::NotPositiveDefinite { stage: "B^T Q~D B + Q2 + Q3" })?;
     // Known vectors.
     let t1 = bi.m1 * (bi.lw * col(bi.w_p)) + bi.m1 * (inp.hw4.gamma.as_ref() * col(inp.x_w4)) - col(bi.v);
     let gxv = bi.m2.transpose() * (bi.hw1.h_t_gamma.as_ref() * col(bi.x_w1));
@@ -372,10 +315,10 @@ pub fn robust_closed_form(inp: &RobustInputs<'_>, gamma: f64) -> Result<RobustSo
 }
 
 /// gamma_min_Delta (3.94) without P^-1, and the min-max bound sqrt(lambda_max(W^T P W)).
-pub fn gamma_min_delta(inp: &RobustInputs<'_>) -> Result<RobustGammas, HinfError> {
-    let lay = layout(inp);
+pub fn gamma_min_delta(inp: &RobustInputs<'_>) -> Result<RobustGammas, SynthesisError> {
+    let lay = robust_layout(inp);
     let bi = &inp.base;
-    let (nr, ns) = (lay.nr, lay.ns);
+    let (nr, ns) = (lay.len("r"), lay.len("s"));
     let r1 = bi.hw1.h.as_ref() * bi.m2; // R = H1 M2
     let b = bi.m1 * bi.ltau;
     let g = bi.m1 * inp.hw4.h.as_ref();
@@ -383,12 +326,12 @@ pub fn gamma_min_delta(inp: &RobustInputs<'_>) -> Result<RobustGammas, HinfError
     rw.as_mut().submatrix_mut(0, 0, r1.nrows(), nr).copy_from(&r1);
     rw.as_mut().submatrix_mut(0, nr, r1.nrows(), ns).copy_from(-(&r1 * &g));
     let q23 = bi.hw2.q.as_ref() + inp.hw3.q.as_ref();
-    let l23 = q23.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "Q2 + Q3" })?;
+    let l23 = q23.llt(Side::Lower).map_err(|_| SynthesisError::NotPositiveDefinite { stage: "Q2 + Q3" })?;
     // K^T = L23^-1 (R B)^T, K K^T = R B Q23^-1 B^T R^T.
     let mut kt = (&r1 * &b).transpose().to_owned();
     solve_lower_triangular_in_place(l23.L(), kt.as_mut(), Par::Seq);
     let gx = identity(r1.nrows()) + kt.transpose() * &kt;
-    let lx = gx.llt(Side::Lower).map_err(|_| HinfError::NotPositiveDefinite { stage: "I + K K^T" })?;
+    let lx = gx.llt(Side::Lower).map_err(|_| SynthesisError::NotPositiveDefinite { stage: "I + K K^T" })?;
     let mut y = rw.clone();
     solve_lower_triangular_in_place(lx.L(), y.as_mut(), Par::Seq);
     Ok(RobustGammas {
@@ -528,16 +471,18 @@ impl RobustWorkspace {
         }
     }
 
-    /// A workspace sized for `inp` (allocating; checks the sizes as [`layout`] does). The horizon
+    /// A workspace sized for `inp` (allocating; checks the sizes as [`robust_layout`] does). The horizon
     /// is taken from W2's horizon matrices.
     pub fn for_inputs(inp: &RobustInputs<'_>) -> Self {
-        let lay = layout(inp);
+        let lay = robust_layout(inp);
         let i = inp.base.hw2.horizon;
+        let (nr, ns, nt) = (lay.len("r"), lay.len("s"), lay.len("tau"));
         assert!(
-            i > 0 && lay.nt.is_multiple_of(i) && lay.nr.is_multiple_of(3 * i) && lay.ns.is_multiple_of(i),
+            i > 0 && nt.is_multiple_of(i) && nr.is_multiple_of(3 * i) && ns.is_multiple_of(i),
             "sizes not multiples of the horizon {i}"
         );
-        Self::new(lay.nt / i, lay.nr / (3 * i), i, lay.nw, lay.ns / i)
+        let nw = [lay.len("x_w1"), lay.len("x_w2"), lay.len("x_w3"), lay.len("x_w4")];
+        Self::new(nt / i, nr / (3 * i), i, nw, ns / i)
     }
 
     fn check(&self, inp: &RobustInputs<'_>) {
@@ -568,7 +513,7 @@ impl RobustWorkspace {
     /// bounds of [`gamma_min_delta`]: gamma_min_Delta in the safe form
     /// sigma_max(chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]) and the min-max bound
     /// sigma_max(H1 M2 [I, -M1 H4]). Independent of gamma and of the known vectors.
-    pub fn prepare(&mut self, inp: &RobustInputs<'_>) -> Result<RobustGammas, HinfError> {
+    pub fn prepare(&mut self, inp: &RobustInputs<'_>) -> Result<RobustGammas, SynthesisError> {
         self.check(inp);
         self.prepared = false;
         let bi = &inp.base;
@@ -611,7 +556,7 @@ impl RobustWorkspace {
     ///
     /// Fails unless gamma^2 I - W^T P W > 0 (gamma above the min-max bound, Cholesky) and
     /// B^T Q~D B + Q2 + Q3 > 0; on failure the previous tau, r, s are kept.
-    pub fn solve_at(&mut self, inp: &RobustInputs<'_>, gamma: f64) -> Result<(), HinfError> {
+    pub fn solve_at(&mut self, inp: &RobustInputs<'_>, gamma: f64) -> Result<(), SynthesisError> {
         self.check(inp);
         assert!(self.prepared, "RobustWorkspace::solve_at needs a successful prepare first");
         let bi = &inp.base;
@@ -778,67 +723,6 @@ pub fn gamma_min_delta_literal(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q23: MatR
     sym_eigs((cl.transpose() * &x * cl).as_ref()).last().copied().unwrap_or(0.0).sqrt()
 }
 
-/// Saddle conditions of L1D at gamma (eigenvalue extremes), Lemma 3.5 with a = r, b = s, c = tau.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobustInertia {
-    /// lambda_min(A_f), A_f = B^T P B + Q2 + Q3: (3.78) holds iff > 0.
-    pub a3_min: f64,
-    /// lambda_max(A_c - A_e A_f^-1 A_e^T): (3.79) holds iff < 0 (-inf without s).
-    pub s_schur_max: f64,
-    /// lambda_max of the left side of (3.80): holds iff < 0 (given (3.79)).
-    pub r_schur_max: f64,
-    /// lambda_max of the [r; s] block after eliminating tau, W^T X W - gamma^2 I: (3.79) and (3.80)
-    /// together iff < 0; equals gamma_min_Delta^2 - gamma^2.
-    pub schur_max: f64,
-    /// lambda_max(W^T P W - gamma^2 I): the disturbance block alone is concave iff < 0 (min-max saddle).
-    pub disturbance_max: f64,
-    /// lambda_min of the torque block after eliminating [r; s] (meaningful when disturbance_max < 0).
-    pub torque_min: f64,
-    /// Positive eigenvalues of L1D: ni at a saddle (Haynsworth: In(L1D) = In(A_f) + In(Schur)).
-    pub l1_positive: usize,
-    /// Negative eigenvalues of L1D: 3li + ns at a saddle.
-    pub l1_negative: usize,
-    /// min |lambda(L1D)| / max |lambda(L1D)|: how clearly the counts are determined.
-    pub l1_min_rel: f64,
-}
-
-/// Evaluate (3.78)-(3.80), the min-max condition and the inertia of L1D (3.87) at gamma (allocating, for checks).
-pub fn robust_saddle_inertia(inp: &RobustInputs<'_>, gamma: f64) -> RobustInertia {
-    let (p, b, g, q23) = p_b_g_q23(inp);
-    let (nr, ns, nt) = (p.nrows(), g.ncols(), b.ncols());
-    let nd = nr + ns;
-    let l1 = assemble_l1_delta(p.as_ref(), b.as_ref(), g.as_ref(), q23.as_ref(), gamma);
-    let blk = |r0, c0, nrow, ncol| l1.as_ref().submatrix(r0, c0, nrow, ncol).to_owned();
-    let add = blk(0, 0, nd, nd);
-    let a2 = blk(0, nd, nd, nt);
-    let af = blk(nd, nd, nt, nt);
-    let schur = &add - &a2 * af.partial_piv_lu().solve(a2.transpose().to_owned());
-    let tors = &af - a2.transpose() * add.partial_piv_lu().solve(&a2);
-    let (s_schur_max, r_schur_max) = if ns == 0 {
-        (f64::NEG_INFINITY, *sym_eigs(schur.as_ref()).last().unwrap())
-    } else {
-        let srr = schur.as_ref().submatrix(0, 0, nr, nr);
-        let srs = schur.as_ref().submatrix(0, nr, nr, ns);
-        let sss = schur.as_ref().submatrix(nr, nr, ns, ns);
-        let nested = srr - srs * sss.partial_piv_lu().solve(srs.transpose().to_owned());
-        (*sym_eigs(sss).last().unwrap(), *sym_eigs(nested.as_ref()).last().unwrap())
-    };
-    let e_l1 = sym_eigs(l1.as_ref());
-    let amax = e_l1.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let amin = e_l1.iter().fold(f64::INFINITY, |m, x| m.min(x.abs()));
-    RobustInertia {
-        a3_min: sym_eigs(af.as_ref())[0],
-        s_schur_max,
-        r_schur_max,
-        schur_max: *sym_eigs(schur.as_ref()).last().unwrap(),
-        disturbance_max: *sym_eigs(add.as_ref()).last().unwrap(),
-        torque_min: sym_eigs(tors.as_ref())[0],
-        l1_positive: e_l1.iter().filter(|&&x| x > 0.0).count(),
-        l1_negative: e_l1.iter().filter(|&&x| x < 0.0).count(),
-        l1_min_rel: amin / amax,
-    }
-}
-
 /// A weight that is identically zero (H = 0, Gamma = 0) with ny outputs, nu inputs and nx states over horizon i:
 /// "no W3" or "no W4".
 pub fn zero_horizon_weight(ny: usize, nu: usize, nx: usize, horizon: usize) -> HorizonWeight {
@@ -852,7 +736,7 @@ pub fn zero_horizon_weight(ny: usize, nu: usize, nx: usize, horizon: usize) -> H
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
     use crate::synthesis::hinf::{self, HinfWorkspace};
@@ -883,8 +767,8 @@ mod tests {
     }
 
     /// A random hinf problem (2R arm) plus random W3 (n -> n on tau) and W4 (3n -> 3n, s to y).
-    struct RobustProblem {
-        base: Problem,
+    pub(crate) struct RobustProblem {
+        pub(crate) base: Problem,
         hw3: HorizonWeight,
         hw4: HorizonWeight,
         x_w3: Vec<f64>,
@@ -892,7 +776,7 @@ mod tests {
     }
 
     impl RobustProblem {
-        fn random(rng: &mut Rng, i: usize) -> Self {
+        pub(crate) fn random(rng: &mut Rng, i: usize) -> Self {
             let n = 2;
             let base = Problem::random(rng, i);
             let w3 = torque_weight(n, first_order(rng), 0.01).unwrap();
@@ -905,7 +789,7 @@ mod tests {
             Self { base, hw3, hw4, x_w3, x_w4 }
         }
 
-        fn inputs(&self) -> RobustInputs<'_> {
+        pub(crate) fn inputs(&self) -> RobustInputs<'_> {
             RobustInputs { base: self.base.inputs(), hw3: &self.hw3, hw4: &self.hw4, x_w3: &self.x_w3, x_w4: &self.x_w4 }
         }
 
@@ -940,15 +824,6 @@ mod tests {
         sol.r.iter().chain(&sol.s).chain(&sol.tau).copied().collect()
     }
 
-    /// J = |E x|^2 - gamma^2 (|r|^2 + |s|^2) at x = [players; known].
-    fn cost(e: &Mat<f64>, lay: &GameLayout, players: &[f64], known: &[f64], gamma: f64) -> f64 {
-        let x: Vec<f64> = players.iter().chain(known).copied().collect();
-        let z = e * col(&x);
-        let zz: f64 = (0..z.nrows()).map(|k| z[(k, 0)] * z[(k, 0)]).sum();
-        let dd: f64 = players[..lay.nr + lay.ns].iter().map(|x| x * x).sum();
-        zz - gamma * gamma * dd
-    }
-
     #[test]
     fn stationarity_system_from_the_cost_equals_3_87_and_3_88() {
         let mut rng = Rng(0xA076_1D64_78BD_642F);
@@ -957,7 +832,7 @@ mod tests {
             let pr = RobustProblem::random(&mut rng, i);
             let inp = pr.inputs();
             let gamma = 1.7;
-            let (l1, l2, _) = stationarity_system(&inp, gamma);
+            let (l1, l2) = robust_game(&inp).stationarity(gamma);
             let (p, b, g, q23) = p_b_g_q23(&inp);
             let l1b = assemble_l1_delta(p.as_ref(), b.as_ref(), g.as_ref(), q23.as_ref(), gamma);
             let l2b = assemble_l2_delta(&inp, p.as_ref(), b.as_ref(), g.as_ref());
@@ -972,76 +847,6 @@ mod tests {
     }
 
     #[test]
-    fn closed_form_equals_direct_solve_and_is_a_min_max_saddle() {
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-        let (mut worst, mut worst_cond) = (0.0f64, 0.0f64);
-        for i in 3..=6 {
-            for _ in 0..4 {
-                let pr = RobustProblem::random(&mut rng, i);
-                let inp = pr.inputs();
-                let gs = gamma_min_delta(&inp).unwrap();
-                let gamma = robust_gamma(&gs, 1.1);
-                let cf = robust_closed_form(&inp, gamma).unwrap();
-                let ds = robust_direct_solve(&inp, gamma);
-                let (l1, _, lay) = stationarity_system(&inp, gamma);
-                let c1 = cond(l1.as_ref());
-                // Both solves are backward stable: forward errors ~ size * cond(L1D) * eps; with
-                // cond(L1D) < 1e5 (asserted) and size < 250 that is < 6e-9 in the worst case and
-                // ~1e-11 typically; 1e-9 on the max-norm relative error of each block.
-                assert!(c1 < 1e5, "cond(L1D) = {c1:e}");
-                let e_tau = rel_err(&cf.tau, &ds.tau);
-                let e_r = rel_err(&cf.r, &ds.r);
-                let e_s = rel_err(&cf.s, &ds.s);
-                assert!(e_tau < 1e-9 && e_r < 1e-9 && e_s < 1e-9, "i = {i}: tau {e_tau:e}, r {e_r:e}, s {e_s:e}");
-                worst = worst.max(e_tau).max(e_r).max(e_s);
-                worst_cond = worst_cond.max(c1);
-                // Saddle of the cost itself: J(w + dw, tau*) < J* < J(w*, tau* + dtau) for random
-                // unit perturbations (the differences are dw^T A dw and dtau^T A dtau exactly, far
-                // above the rounding of J, ~eps |z|^2).
-                let (e, _) = game_matrix(&inp);
-                let known = known_vector(&inp);
-                let x0 = all(&ds);
-                let j0 = cost(&e, &lay, &x0, &known, gamma);
-                for _ in 0..3 {
-                    let mut xd = x0.clone();
-                    for (x, d) in xd[..lay.nr + lay.ns].iter_mut().zip(rng.vec(lay.nr + lay.ns)) {
-                        *x += d;
-                    }
-                    assert!(cost(&e, &lay, &xd, &known, gamma) < j0, "not a maximum in (r, s)");
-                    let mut xt = x0.clone();
-                    for (x, d) in xt[lay.nr + lay.ns..].iter_mut().zip(rng.vec(lay.nt)) {
-                        *x += d;
-                    }
-                    assert!(cost(&e, &lay, &xt, &known, gamma) > j0, "not a minimum in tau");
-                }
-            }
-        }
-        println!("robust closed form vs direct solve: worst rel err {worst:.2e}, worst cond(L1D) {worst_cond:.2e}");
-    }
-
-    #[test]
-    fn closed_form_equals_direct_solve_with_prototype_weights() {
-        // Prototype W1 (1e4 on the position rows): P is ill-conditioned; bound from cond(L1D).
-        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
-        let mut pr = RobustProblem::random(&mut rng, 10);
-        pr.base.w = WeightDesign::default().build(2, 0.01, 10).unwrap();
-        pr.base.x_w1 = rng.vec(pr.base.w.w1.states());
-        pr.base.x_w2 = rng.vec(pr.base.w.w2.states());
-        let inp = pr.inputs();
-        let gamma = robust_gamma(&gamma_min_delta(&inp).unwrap(), 1.1);
-        let cf = robust_closed_form(&inp, gamma).unwrap();
-        let ds = robust_direct_solve(&inp, gamma);
-        let (l1, _, _) = stationarity_system(&inp, gamma);
-        let c1 = cond(l1.as_ref());
-        let e = rel_err(&all(&cf), &all(&ds));
-        let e_tau = rel_err(&cf.tau, &ds.tau);
-        // Normwise forward error of a backward-stable solve <= c size eps cond(L1D), c = 10 for the max norm.
-        let bound = 10.0 * l1.nrows() as f64 * f64::EPSILON * c1;
-        println!("prototype weights, i = 10: cond(L1D) {c1:.2e}, rel err all {e:.2e}, tau {e_tau:.2e}, bound {bound:.2e}");
-        assert!(e < bound && e_tau < bound);
-    }
-
-    #[test]
     fn saddle_inertia_around_gamma_min_delta() {
         let mut rng = Rng(0xD1B5_4A32_D192_ED03);
         for i in 3..=5 {
@@ -1050,24 +855,24 @@ mod tests {
                 let inp = pr.inputs();
                 let gs = gamma_min_delta(&inp).unwrap();
                 let (gmin, smax) = (gs.gamma_min_delta, gs.sqrt_lambda_max_pw);
-                let lay = layout(&inp);
-                let (nd, nt) = (lay.nr + lay.ns, lay.nt);
+                let lay = robust_layout(&inp);
+                let (nd, nt) = (lay.len("r") + lay.len("s"), lay.len("tau"));
                 // X <= P, so gamma_min_Delta <= the min-max bound; 1e-12 covers both SVDs' rounding.
                 assert!(gmin <= smax * (1.0 + 1e-12), "{gmin} > {smax}");
                 let g2 = gmin * gmin;
                 let caf = cond_af(&inp);
                 assert!(caf < 1e4, "cond(A_f) = {caf:e}");
-                let above = robust_saddle_inertia(&inp, 1.01 * gmin);
-                let below = robust_saddle_inertia(&inp, 0.99 * gmin);
+                let above = robust_game(&inp).inertia(1.01 * gmin);
+                let below = robust_game(&inp).inertia(0.99 * gmin);
                 // schur_max = gamma_min_Delta^2 - gamma^2 exactly: -0.0201 / +0.0199 gamma_min_Delta^2.
                 // Its rounding (~ eps ||P|| cond(A_f), cond(A_f) < 1e4 here) is below 1e-6 of g2.
                 assert!(((above.schur_max / g2) + 0.0201).abs() < 1e-6, "{above:?}");
                 assert!(((below.schur_max / g2) - 0.0199).abs() < 1e-6, "{below:?}");
                 assert!(above.a3_min > 0.0 && below.a3_min > 0.0);
                 // Lemma 3.5 one block at a time: (3.79) and (3.80) both hold above.
-                assert!(above.s_schur_max < 0.0 && above.r_schur_max < 0.0, "{above:?}");
+                assert!(above.last_schur_max < 0.0 && above.first_schur_max < 0.0, "{above:?}");
                 // Below, (3.79)-(3.80) fail: the Schur complement has a positive eigenvalue.
-                assert!(below.s_schur_max > 0.0 || below.r_schur_max > 0.0, "{below:?}");
+                assert!(below.last_schur_max > 0.0 || below.first_schur_max > 0.0, "{below:?}");
                 // Inertia of L1D (Haynsworth): exactly nt positive, nd negative above; one more
                 // positive below. l1_min_rel > 1e-10 means no count is decided by rounding (~1e-14).
                 assert_eq!((above.l1_positive, above.l1_negative), (nt, nd), "{above:?}");
@@ -1075,14 +880,14 @@ mod tests {
                 assert!(above.l1_min_rel > 1e-10 && below.l1_min_rel > 1e-10, "{above:?} {below:?}");
                 // The true min-max saddle at robust_gamma: every condition.
                 let gamma = robust_gamma(&gs, 1.1);
-                let mm = robust_saddle_inertia(&inp, gamma);
+                let mm = robust_game(&inp).inertia(gamma);
                 assert!(mm.disturbance_max < 0.0 && mm.schur_max < 0.0 && mm.a3_min > 0.0 && mm.torque_min > 0.0, "{mm:?}");
                 assert_eq!((mm.l1_positive, mm.l1_negative), (nt, nd));
                 // Between gamma_min_Delta and the min-max bound: only the max-min point; the closed
                 // form refuses it.
                 if 1.01 * gmin < smax * (1.0 - 1e-9) {
                     assert!(above.disturbance_max > 0.0);
-                    assert!(matches!(robust_closed_form(&inp, 1.01 * gmin), Err(HinfError::NotPositiveDefinite { .. })));
+                    assert!(matches!(robust_closed_form(&inp, 1.01 * gmin), Err(SynthesisError::NotPositiveDefinite { .. })));
                 }
                 println!(
                     "i = {i}: gamma_min_D {gmin:.4e}, min-max bound {smax:.4e}, schur@1.01 {:.4e} g2, schur@0.99 {:.4e} g2, \
@@ -1175,8 +980,8 @@ mod tests {
                 let off = (th - gs.gamma_min_delta).abs() / gs.gamma_min_delta;
                 let caf = cond_af(&inp);
                 assert!(caf < 1e4, "cond(A_f) = {caf:e}");
-                let at_safe = robust_saddle_inertia(&inp, gs.gamma_min_delta).schur_max / gs.gamma_min_delta.powi(2);
-                let at_thesis = robust_saddle_inertia(&inp, th).schur_max / (th * th);
+                let at_safe = robust_game(&inp).inertia(gs.gamma_min_delta).schur_max / gs.gamma_min_delta.powi(2);
+                let at_thesis = robust_game(&inp).inertia(th).schur_max / (th * th);
                 // at_safe is rounding: eigenvalues of a Schur complement formed with an LU of A_f,
                 // ~ eps cond(A_f) (cond(A_f) < 1e4 here), so < 1e-11 (measured below 1e-14); the
                 // thesis' point must be 100 times further from the crossing than that bound.
@@ -1205,7 +1010,7 @@ mod tests {
                 let n4t = m1 * (h4.transpose() * h4) * m1.transpose();
                 let lr = gamma_min_delta_literal(p.as_ref(), b.as_ref(), q23.as_ref(), n4r.as_ref());
                 let lt = gamma_min_delta_literal(p.as_ref(), b.as_ref(), q23.as_ref(), n4t.as_ref());
-                let sch = robust_saddle_inertia(&lpi, lt).schur_max / (lt * lt);
+                let sch = robust_game(&lpi).inertia(lt).schur_max / (lt * lt);
                 assert!((gl - lr).abs() < 1e-8 * lr, "low-pass W4: safe {gl} vs (3.94) {lr}");
                 assert!(sch.abs() > 1e-9, "{sch:e}");
                 println!("i = {i}: low-pass W4: safe {gl:.6e} = (3.94) H4 H4^T {lr:.6e}; thesis Q4 {lt:.6e} ({:+.2e} rel, schur there {sch:+.2e} g^2)", (lt - gl) / gl);
@@ -1262,7 +1067,7 @@ mod tests {
                 let (r_h, tau_h) = hinf::closed_form(&inp.base, gamma).unwrap();
                 let (r_hd, tau_hd) = hinf::direct_solve(&inp.base, gamma);
                 let cf = robust_closed_form(&inp, gamma).unwrap();
-                let ds = robust_direct_solve(&inp, gamma);
+                let ds = robust_direct_solve(&inp, gamma).unwrap();
                 let (p, b) = hinf::p_and_b(&inp.base);
                 let c1 = cond(hinf::assemble_l1(p.as_ref(), b.as_ref(), inp.base.hw2.q.as_ref(), gamma).as_ref());
                 // Same mathematics, different operation order: size cond(L1) eps < 1e-9 for cond < 1e5.
@@ -1325,8 +1130,8 @@ mod tests {
             let gamma = robust_gamma(&gs, 1.1);
             ws.solve_at(&inp, gamma).unwrap();
             let cf = robust_closed_form(&inp, gamma).unwrap();
-            let ds = robust_direct_solve(&inp, gamma);
-            let (l1, _, _) = stationarity_system(&inp, gamma);
+            let ds = robust_direct_solve(&inp, gamma).unwrap();
+            let (l1, _) = robust_game(&inp).stationarity(gamma);
             let c1 = cond(l1.as_ref());
             let unit = l1.nrows() as f64 * f64::EPSILON * c1;
             let bound = 10.0 * unit;
@@ -1371,8 +1176,8 @@ mod tests {
         // Just below the min-max bound gamma^2 I - W^T P W is indefinite; so is it at NaN.
         for gamma in [0.999 * gs.sqrt_lambda_max_pw, 0.0, f64::NAN] {
             let err = ws.solve_at(&inp, gamma).unwrap_err();
-            assert!(matches!(err, HinfError::NotPositiveDefinite { stage: "gamma^2 I - W^T P W" }), "{gamma}: {err:?}");
-            assert!(matches!(robust_closed_form(&inp, gamma), Err(HinfError::NotPositiveDefinite { .. })));
+            assert!(matches!(err, SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - W^T P W" }), "{gamma}: {err:?}");
+            assert!(matches!(robust_closed_form(&inp, gamma), Err(SynthesisError::NotPositiveDefinite { .. })));
             assert_eq!(ws_all(&ws), good);
         }
     }
