@@ -14,14 +14,15 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion};
 use mfosc::controller::{Controller, Inputs, SampleOutput};
-use mfosc::fmu::{read_config, MfoscPlanar2R};
+use mfosc::kinematics::Planar2R;
+use mfosc::fmu::{read_config, read_robot, MfoscPlanar2R};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::variables::{LAW, SAMPLE_TIME};
 use mfosc_fmi2::Model;
 
 /// The controller in closed loop with the synthetic arm.
 struct Loop {
-    controller: Controller,
+    controller: Controller<Planar2R>,
     arm: Arm2R,
     q: [f64; 2],
     qd: [f64; 2],
@@ -38,7 +39,7 @@ impl Loop {
         v.set_i(LAW, law);
         v.set_r(SAMPLE_TIME, dt);
         let config = read_config(&v).expect("the default parameters are valid");
-        let controller = Controller::new(config).expect("valid configuration");
+        let controller = Controller::new(config, read_robot(&v).expect("valid link lengths")).expect("valid configuration");
         let q: [f64; 2] = [0.7, 1.5];
         let centre = [q[0].cos() + (q[0] + q[1]).cos(), q[0].sin() + (q[0] + q[1]).sin()];
         Loop { controller, arm: Arm2R::default(), q, qd: [0.0; 2], qdd: [0.0; 2], dt, k: 0, centre, out: SampleOutput::default() }
@@ -57,7 +58,7 @@ impl Loop {
         let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 2], f: &[0.0; 2] };
         self.controller.sample(&inputs, &mut self.out).expect("finite inputs");
         self.controller.commit(&inputs, &self.out).expect("commit");
-        let tau = self.out.tau;
+        let tau = [self.out.tau[0], self.out.tau[1]];
         let (q, qd) = self.arm.step(self.q, self.qd, tau, self.dt);
         self.q = q;
         self.qd = qd;

@@ -13,7 +13,9 @@
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::interaction::{ForceLoop, ReferenceOffset};
-use crate::kinematics::{Kinematics, N1Form, Planar2R};
+use crate::kinematics::{
+    zeros, Dims, JointState, JointVector, Kinematics, N1Form, Robot, TaskState, TaskVector, MAX_DOF, MAX_JOINTS,
+};
 use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
 use crate::synthesis::robust::advance_robust_weight_states;
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
@@ -63,7 +65,10 @@ impl Sampling {
 /// Everything the controller is configured with, validated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControllerConfig {
-    pub link_length: [f64; 2],
+    /// Actuated joints n of the robot (its [`Kinematics::joints`]).
+    pub joints: usize,
+    /// Operational-space coordinates l of the robot (its [`Kinematics::dof`]).
+    pub dof: usize,
     pub sample_time: f64,
     pub horizon: usize,
     pub window: usize,
@@ -74,7 +79,8 @@ pub struct ControllerConfig {
     pub excitation_time: f64,
     pub settle_time: f64,
     pub excitation: ExcitationConfig,
-    pub tau_max: [f64; 2],
+    /// Torque limit per joint (n).
+    pub tau_max: Vec<f64>,
     pub law: Law,
     pub gamma_factor: f64,
     pub lambda_fixed: f64,
@@ -92,7 +98,7 @@ pub struct ControllerConfig {
     /// Dither in control: this fraction of the excitation amplitude, as a PRBS, added to the law's torque.
     pub dither: f64,
     /// f_d of (4.1): the force the end-effector should exert (N), hybrid law.
-    pub f_desired: [f64; 2],
+    pub f_desired: Vec<f64>,
     /// alpha of Theorem 4.3 / Corollary 4.2: the measured force is scaled by it (hybrid, impedance).
     pub force_scale: f64,
     /// beta of Corollary 4.1: the reference is scaled by it before the law sees it.
@@ -120,7 +126,7 @@ pub struct ControllerConfig {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
     #[error("parameter {name} = {value} must be {requirement}")]
-    Invalid { name: &'static str, value: String, requirement: Cow<'static, str> },
+    Invalid { name: Cow<'static, str>, value: String, requirement: Cow<'static, str> },
     #[error("parameter law = {0} is not one of hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6")]
     UnknownLaw(i32),
     #[error(
@@ -131,18 +137,20 @@ pub enum ConfigError {
     UnknownItem { name: &'static str, value: i32, items: &'static str },
     #[error("identification parameters: {0}")]
     Identification(String),
+    #[error("the robot has {joints} joints and {dof} operational coordinates; the controller is configured for {config_joints} and {config_dof}")]
+    RobotMismatch { joints: usize, dof: usize, config_joints: usize, config_dof: usize },
 }
 
-fn require(
+pub(crate) fn require(
     ok: bool,
-    name: &'static str,
+    name: impl Into<Cow<'static, str>>,
     value: impl ToString,
     requirement: impl Into<Cow<'static, str>>,
 ) -> Result<(), ConfigError> {
     if ok {
         Ok(())
     } else {
-        Err(ConfigError::Invalid { name, value: value.to_string(), requirement: requirement.into() })
+        Err(ConfigError::Invalid { name: name.into(), value: value.to_string(), requirement: requirement.into() })
     }
 }
 
@@ -156,7 +164,7 @@ impl ControllerConfig {
     /// window, Gram matrix and solver workspaces) and the law's horizon matrices (checked
     /// against the allocator in tests/memory_budget.rs).
     pub fn memory_estimate(&self) -> u64 {
-        let (n, l, i) = (2u64, 2u64, self.horizon as u64);
+        let (n, l, i) = (self.joints as u64, self.dof as u64, self.horizon as u64);
         let horizon = (3 * l + 4 * n).saturating_mul(i);
         let law = horizon.saturating_mul(horizon).saturating_mul(16);
         self.identification.memory_estimate().saturating_add(law.saturating_mul(8)).saturating_add(1 << 20)
@@ -189,7 +197,7 @@ impl ControllerConfig {
         let bytes = self.memory_estimate();
         if bytes > MEMORY_BUDGET {
             return Err(ConfigError::Invalid {
-                name: "horizon, window",
+                name: "horizon, window".into(),
                 value: format!(
                     "{}, {} ({} needs about {} MB)",
                     self.horizon,
@@ -212,14 +220,24 @@ impl ControllerConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         // The identifier's sizes first: a forged state could carry any, and everything else is
         // sized from them.
+        require((1..=MAX_JOINTS).contains(&self.joints), "joints", self.joints, format!("in 1..={MAX_JOINTS}"))?;
+        require(
+            (1..=self.joints.min(MAX_DOF)).contains(&self.dof),
+            "dof",
+            self.dof,
+            format!("in 1..={} (at most the joints and {MAX_DOF})", self.joints.min(MAX_DOF)),
+        )?;
         let id = &self.identification;
-        if (id.joints, id.horizon, id.window) != (2, self.horizon, self.window) {
-            return Err(ConfigError::Identification("sizes disagree with horizon and window".into()));
+        if (id.joints, id.horizon, id.window) != (self.joints, self.horizon, self.window) {
+            return Err(ConfigError::Identification("sizes disagree with joints, horizon and window".into()));
         }
         self.validate_sizes()?;
-        for (k, &l) in self.link_length.iter().enumerate() {
-            require(l > 0.0 && l.is_finite(), ["link_length[1]", "link_length[2]"][k], l, "> 0")?;
-        }
+        let per = |name: &str, len: usize, want: usize, what: &'static str| {
+            require(len == want, name.to_string(), format!("{len} values"), format!("{want} values, one per {what}"))
+        };
+        per("tau_max", self.tau_max.len(), self.joints, "joint")?;
+        per("excitation_amplitude", self.excitation.amplitude.len(), self.joints, "joint")?;
+        per("f_desired", self.f_desired.len(), self.dof, "operational coordinate")?;
         require(self.sample_time > 0.0 && self.sample_time.is_finite(), "sample_time", self.sample_time, "> 0")?;
         require(
             id.rank_tolerance > 0.0 && id.rank_tolerance < 1.0,
@@ -247,12 +265,12 @@ impl ControllerConfig {
             "<= excitation_time - settle_time (the taper ends the PRBS part)",
         )?;
         for (k, &t) in self.tau_max.iter().enumerate() {
-            require(t > 0.0 && t.is_finite(), ["tau_max[1]", "tau_max[2]"][k], t, "> 0")?;
+            require(t > 0.0 && t.is_finite(), format!("tau_max[{}]", k + 1), t, "> 0")?;
         }
         for (k, &a) in self.excitation.amplitude.iter().enumerate() {
             require(
                 a <= self.tau_max[k],
-                ["excitation_amplitude[1]", "excitation_amplitude[2]"][k],
+                format!("excitation_amplitude[{}]", k + 1),
                 a,
                 "<= tau_max of its joint (the excitation must respect the torque limits)",
             )?;
@@ -261,7 +279,11 @@ impl ControllerConfig {
         require(self.d_max > 0.0, "d_max", self.d_max, "> 0")?;
         for (name, w) in [("w1_position", &self.weights.w1_position), ("w2", &self.weights.w2)] {
             let ChannelWeight::FirstOrder { gain, zero, pole } = *w else {
-                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a first-order weight".into() });
+                return Err(ConfigError::Invalid {
+                    name: name.into(),
+                    value: format!("{w:?}"),
+                    requirement: "a first-order weight".into(),
+                });
             };
             // Tustin maps s = -pole to z = (2 - pole dt)/(2 + pole dt): a pole or zero at or
             // beyond the Nyquist rate folds onto z <= 0.
@@ -278,17 +300,21 @@ impl ControllerConfig {
             [("w1_velocity_gain", &self.weights.w1_velocity), ("w1_acceleration_gain", &self.weights.w1_acceleration)]
         {
             let ChannelWeight::Constant { gain } = *w else {
-                return Err(ConfigError::Invalid { name, value: format!("{w:?}"), requirement: "a constant weight".into() });
+                return Err(ConfigError::Invalid {
+                    name: name.into(),
+                    value: format!("{w:?}"),
+                    requirement: "a constant weight".into(),
+                });
             };
             require(gain > 0.0, name, gain, "> 0")?;
         }
-        self.weights.build(2, self.sample_time, self.horizon).map_err(|e| ConfigError::Invalid {
-            name: "w1_position, w2",
+        self.weights.build(self.joints, self.sample_time, self.horizon).map_err(|e| ConfigError::Invalid {
+            name: "w1_position, w2".into(),
             value: e.to_string(),
             requirement: "valid weights".into(),
         })?;
-        self.uncertainty.build(2, self.sample_time, self.horizon).map_err(|e| ConfigError::Invalid {
-            name: "w3, w4",
+        self.uncertainty.build(self.joints, self.sample_time, self.horizon).map_err(|e| ConfigError::Invalid {
+            name: "w3, w4".into(),
             value: e.to_string(),
             requirement: "valid weights".into(),
         })?;
@@ -308,7 +334,7 @@ impl ControllerConfig {
         )?;
         if self.law == Law::Impedance && self.bias_removal {
             return Err(ConfigError::Invalid {
-                name: "bias_removal",
+                name: "bias_removal".into(),
                 value: "true".into(),
                 requirement: "false with law = impedance: impedance control cannot be combined with bias removal \
                               (thesis Section 5.1: the joint torques are mainly gravity, the arm would lose its stiffness and collapse)".into(),
@@ -316,7 +342,7 @@ impl ControllerConfig {
         }
         if self.bias_removal && matches!(self.law, Law::Robust | Law::Hybrid) {
             return Err(ConfigError::Invalid {
-                name: "bias_removal",
+                name: "bias_removal".into(),
                 value: "true".into(),
                 requirement: "false with law = robust or hybrid: the known torque offset tau_g - tau of bias removal (5.1) \
                               exists in the hinf and h2 laws only (use law = bias_removal, Proposition 5.1 on hinf)"
@@ -344,12 +370,19 @@ impl ControllerConfig {
     /// The force loop of the configured law (src/interaction.rs).
     pub fn force_loop(&self) -> ForceLoop {
         match self.law {
-            Law::Hybrid if self.force_loop => ForceLoop::Hybrid { f_desired: self.f_desired, damping: self.admittance_damping },
+            Law::Hybrid if self.force_loop => {
+                ForceLoop::Hybrid { f_desired: self.f_desired.iter().copied().collect(), damping: self.admittance_damping }
+            }
             Law::Impedance if self.force_loop => {
                 ForceLoop::Impedance { stiffness: self.impedance_stiffness, damping: self.admittance_damping }
             }
             _ => ForceLoop::Off,
         }
+    }
+
+    /// The problem's sizes: the robot's n and l, the horizon.
+    pub fn dims(&self) -> Dims {
+        Dims { n: self.joints, l: self.dof, i: self.horizon }
     }
 
     fn problem_setup(&self, synthesis: Synthesis) -> ProblemSetup {
@@ -381,14 +414,17 @@ pub struct Inputs<'a> {
 /// What a sample publishes.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SampleOutput {
-    pub tau: [f64; 2],
+    /// tau_opt (n).
+    pub tau: JointVector,
     pub lambda: f64,
     pub mode: i32,
     pub gamma: f64,
     pub gamma_min: f64,
     pub rank: i32,
-    pub y_pred: [f64; 6],
-    pub x: [f64; 6],
+    /// The y predicted for the next sample (3n).
+    pub y_pred: JointState,
+    /// The operational state [x; xdot; xddot] of the measured y (3l).
+    pub x: TaskState,
     pub prediction_error: f64,
     /// |x_r - x| of the position rows (m).
     pub tracking_error: f64,
@@ -420,6 +456,8 @@ impl SampleOutput {
 pub enum SampleError {
     #[error("input {name} = {value} is not finite")]
     NonFiniteInput { name: String, value: f64 },
+    #[error("input {name} has {len} values, the robot needs {expected}")]
+    InputSize { name: &'static str, len: usize, expected: usize },
     #[error("identification: {0}")]
     Identification(String),
 }
@@ -446,20 +484,21 @@ pub struct CommitReport {
     pub refresh: Option<RefreshOutcome>,
 }
 
-/// The controller of one FMU instance.
+/// The controller of one FMU instance, for the robot `K` (its kinematics only).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Controller {
+#[serde(bound = "")]
+pub struct Controller<K: Robot> {
     pub config: ControllerConfig,
-    kinematics: Planar2R,
+    kinematics: K,
     excitation: Excitation,
     /// Samples committed so far.
     k: u64,
     /// The torque of the last committed sample (held over the interval that ends now).
-    last_tau: Option<[f64; 2]>,
+    last_tau: Option<JointVector>,
     /// The subspace predictor, fed (tau_k, y_{k+1}) pairs (thesis chapter 2).
     identifier: Identifier,
     /// The prediction published with the last committed sample, for `prediction_error`.
-    last_prediction: Option<[f64; 6]>,
+    last_prediction: Option<JointState>,
     /// Scratch for w_p (4in): no allocation per sample.
     w_p: Vec<f64>,
     no_predictor_reported: bool,
@@ -478,7 +517,7 @@ pub struct Controller {
     saturated_time: f64,
     /// The alarm flags of the last committed sample.
     alarm: i32,
-    /// With `reference_preview = lead`: the last `horizon` reference inputs, oldest first (6 each).
+    /// With `reference_preview = lead`: the last `horizon` reference inputs, oldest first (3l each).
     #[serde(default)]
     reference_lead: Vec<f64>,
     /// The force loop's offset of the reference at the last committed sample.
@@ -511,7 +550,7 @@ struct LawScratch {
     w2_in: Vec<f64>,
     f_k: Vec<f64>,
     r_law: Vec<f64>,
-    /// The preview of `lead` (6 i).
+    /// The preview of `lead` (3l i).
     preview: Vec<f64>,
     /// The synthesis failure of the last `sample`, reported at commit.
     failure: Option<String>,
@@ -531,23 +570,22 @@ impl std::fmt::Debug for Scratch {
 }
 
 impl LawScratch {
-    fn new(config: &ControllerConfig, kinematics: &Planar2R) -> Self {
-        let weights =
-            config.weights.build(2, config.sample_time, config.horizon).expect("weights were validated with the configuration");
+    fn new<K: Kinematics>(config: &ControllerConfig, kinematics: &K) -> Self {
+        let Dims { n, l, i } = config.dims();
+        let weights = config.weights.build(n, config.sample_time, i).expect("weights were validated with the configuration");
         let uncertainty = config
             .uncertainty
-            .build(2, config.sample_time, config.horizon)
+            .build(n, config.sample_time, i)
             .expect("uncertainty weights were validated with the configuration");
         let setup = config.problem_setup(config.synthesis());
         let problem = ProblemWorkspace::new(kinematics, &weights, Some(&uncertainty), setup);
-        let (ni, li) = (2 * config.horizon, 2 * config.horizon);
         LawScratch {
-            force: vec![0.0; li],
-            offset: vec![0.0; ni],
-            w2_in: vec![0.0; 2],
-            f_k: vec![0.0; 2],
-            r_law: vec![0.0; 6],
-            preview: vec![0.0; 6 * config.horizon],
+            force: vec![0.0; l * i],
+            offset: vec![0.0; n * i],
+            w2_in: vec![0.0; n],
+            f_k: vec![0.0; l],
+            r_law: vec![0.0; 3 * l],
+            preview: vec![0.0; 3 * l * i],
             x_w3_next: vec![0.0; uncertainty.w3.states()],
             x_w4_next: vec![0.0; uncertainty.w4.states()],
             uncertainty,
@@ -570,12 +608,21 @@ fn advance(w: &StateSpace, x: &[f64], u: &[f64], next: &mut [f64]) {
     }
 }
 
-impl Controller {
-    pub fn new(config: ControllerConfig) -> Result<Self, ConfigError> {
+impl<K: Robot> Controller<K> {
+    /// The controller of `config` for the robot of `kinematics` (its sizes must be the
+    /// configuration's joints and dof).
+    pub fn new(config: ControllerConfig, kinematics: K) -> Result<Self, ConfigError> {
         config.validate()?;
+        if (kinematics.joints(), kinematics.dof()) != (config.joints, config.dof) {
+            return Err(ConfigError::RobotMismatch {
+                joints: kinematics.joints(),
+                dof: kinematics.dof(),
+                config_joints: config.joints,
+                config_dof: config.dof,
+            });
+        }
         let identifier =
             Identifier::new(config.identification.clone()).map_err(|e| ConfigError::Identification(e.to_string()))?;
-        let kinematics = Planar2R::new(config.link_length[0], config.link_length[1]);
         let scratch = LawScratch::new(&config, &kinematics);
         Ok(Controller {
             x_w1: vec![0.0; scratch.x_w1_next.len()],
@@ -587,7 +634,7 @@ impl Controller {
             saturated_time: 0.0,
             alarm: 0,
             reference_lead: Vec::new(),
-            reference_offset: ReferenceOffset::default(),
+            reference_offset: ReferenceOffset::zero(config.dof),
             kinematics,
             excitation: Excitation::new(config.excitation.clone()),
             k: 0,
@@ -598,6 +645,16 @@ impl Controller {
             no_predictor_reported: false,
             config,
         })
+    }
+
+    /// The robot's kinematics.
+    pub fn kinematics(&self) -> &K {
+        &self.kinematics
+    }
+
+    /// The problem's sizes.
+    pub fn dims(&self) -> Dims {
+        self.config.dims()
     }
 
     /// The identification engine.
@@ -615,15 +672,15 @@ impl Controller {
     /// Fill w_p (2.14) for this sample: the window's newest i - 1 pairs and the pair
     /// (tau_{k-1}, y_k) that this sample will commit. False before the first committed sample.
     fn fill_past(&mut self, y: &[f64]) -> Result<bool, IdentificationError> {
-        let (n, i) = (2, self.config.horizon);
-        let Some(last_tau) = self.last_tau.filter(|_| self.identifier.window().len() >= i) else {
+        let Dims { n, i, .. } = self.dims();
+        let Some(last_tau) = self.last_tau.as_ref().filter(|_| self.identifier.window().len() >= i) else {
             return Ok(false);
         };
         let ni = n * i;
         let w = &mut self.w_p;
         self.identifier.window().past_vector(w)?;
         w.copy_within(n..ni, 0);
-        w[ni - n..ni].copy_from_slice(&last_tau);
+        w[ni - n..ni].copy_from_slice(last_tau);
         w.copy_within(ni + 3 * n..4 * ni, ni);
         w[4 * ni - 3 * n..].copy_from_slice(y);
         Ok(true)
@@ -647,7 +704,7 @@ impl Controller {
         if self.config.reference_preview != ReferencePreview::Lead || self.reference_lead.is_empty() {
             return r;
         }
-        &self.reference_lead[..6]
+        &self.reference_lead[..3 * self.config.dof]
     }
 
     /// The reference the law tracks at t_k (3l): reference_scale times the current reference,
@@ -663,10 +720,11 @@ impl Controller {
     /// (B[0] = r(t_k) once full), block m is B[m] for m < i and the current input for m = i
     /// (while the buffer fills, the current input stands in for the missing ones).
     fn lead_preview(&self, r: &[f64], out: &mut [f64]) {
-        let have = self.reference_lead.len() / 6;
-        for (m, block) in (1..).zip(out.chunks_exact_mut(6)) {
+        let s = 3 * self.config.dof;
+        let have = self.reference_lead.len() / s;
+        for (m, block) in (1..).zip(out.chunks_exact_mut(s)) {
             if m < have {
-                block.copy_from_slice(&self.reference_lead[6 * m..6 * m + 6]);
+                block.copy_from_slice(&self.reference_lead[s * m..s * m + s]);
             } else {
                 block.copy_from_slice(r);
             }
@@ -696,18 +754,13 @@ impl Controller {
 
     /// The known torque offset over the horizon, held (n i): M3 f (impedance; the hybrid law
     /// gets its force as the known force instead) plus tau_g - tau_{k-1} with bias removal (5.1).
-    fn fill_offset(
-        config: &ControllerConfig,
-        bias: bool,
-        j: [[f64; 2]; 2],
-        inputs: &Inputs,
-        last_tau: [f64; 2],
-        sc: &mut LawScratch,
-    ) {
-        let mut d = [0.0; 2];
+    fn fill_offset(config: &ControllerConfig, bias: bool, inputs: &Inputs, last_tau: &[f64], sc: &mut LawScratch) {
+        let (n, l) = (config.joints, config.dof);
+        let mut d: JointVector = zeros(n);
         if config.law == Law::Impedance {
+            let j = sc.problem.jacobian();
             for (c, dc) in d.iter_mut().enumerate() {
-                *dc = (0..2).map(|r| j[r][c] * sc.f_k[r]).sum();
+                *dc = (0..l).map(|r| j[(r, c)] * sc.f_k[r]).sum();
             }
         }
         if bias {
@@ -715,22 +768,16 @@ impl Controller {
                 *dc += inputs.tau_g[c] - last_tau[c];
             }
         }
-        for chunk in sc.offset.chunks_exact_mut(2) {
+        for chunk in sc.offset.chunks_exact_mut(n) {
             chunk.copy_from_slice(&d);
         }
-        for chunk in sc.force.chunks_exact_mut(2) {
+        for chunk in sc.force.chunks_exact_mut(l) {
             chunk.copy_from_slice(&sc.f_k);
         }
     }
 
     /// The law's torque for this sample into `tau` (first n of tau_opt), or why it failed.
-    fn law_torque(
-        &mut self,
-        inputs: &Inputs,
-        last_tau: [f64; 2],
-        tau: &mut [f64; 2],
-        out: &mut SampleOutput,
-    ) -> Result<(), String> {
+    fn law_torque(&mut self, inputs: &Inputs, last_tau: &[f64], tau: &mut [f64], out: &mut SampleOutput) -> Result<(), String> {
         self.scratch();
         let bias = self.bias_removal();
         let lead = self.config.reference_preview == ReferencePreview::Lead;
@@ -739,11 +786,8 @@ impl Controller {
             self.lead_preview(inputs.r, &mut sc.preview);
             sc.preview.iter_mut().for_each(|p| *p *= self.config.reference_scale);
             // block m is t_k + m dt: the offset moves on at its rate, as `extrapolate` would have it
-            let off = out.reference_offset;
-            for (m, block) in (1..).zip(sc.preview.chunks_exact_mut(6)) {
-                let dt = m as f64 * self.config.sample_time;
-                let moved = ReferenceOffset { position: [0, 1].map(|c| off.position[c] + dt * off.velocity[c]), ..off };
-                moved.apply(block);
+            for (m, block) in (1..).zip(sc.preview.chunks_exact_mut(3 * self.config.dof)) {
+                out.reference_offset.moved(m as f64 * self.config.sample_time).apply(block);
             }
             sc.problem.set_preview(&sc.preview);
         }
@@ -756,10 +800,10 @@ impl Controller {
     fn law_torque_with(
         &self,
         inputs: &Inputs,
-        tau: &mut [f64; 2],
+        tau: &mut [f64],
         out: &mut SampleOutput,
         bias: bool,
-        last_tau: [f64; 2],
+        last_tau: &[f64],
         sc: &mut LawScratch,
     ) -> Result<(), String> {
         let predictor = self.identifier.predictor().ok_or("no predictor (a restored state without one)")?;
@@ -767,9 +811,7 @@ impl Controller {
         sc.problem.error_input(&sc.r_law, &mut sc.e);
         advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
         Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
-        let j = sc.problem.jacobian();
-        let j = [[j[(0, 0)], j[(0, 1)]], [j[(1, 0)], j[(1, 1)]]];
-        Self::fill_offset(&self.config, bias, j, inputs, last_tau, sc);
+        Self::fill_offset(&self.config, bias, inputs, last_tau, sc);
         sc.problem.set_torque_offset(&sc.offset);
         let s = sc
             .problem
@@ -784,7 +826,7 @@ impl Controller {
                 Some(&sc.force),
             )
             .map_err(|e| e.to_string())?;
-        let t = &sc.problem.tau()[..2];
+        let t = &sc.problem.tau()[..self.config.joints];
         if t.iter().any(|v| !v.is_finite()) {
             return Err(format!("the synthesized torque {t:?} is not finite"));
         }
@@ -796,15 +838,17 @@ impl Controller {
 
     /// Check the internal state against the configuration (a deserialized FMU state).
     pub fn validate_state(&self) -> Result<(), String> {
-        let n = self.config.link_length.len();
-        if self.excitation.config != self.config.excitation || self.kinematics.link_length != self.config.link_length {
+        let Dims { n, l, i } = self.dims();
+        if self.excitation.config != self.config.excitation
+            || (self.kinematics.joints(), self.kinematics.dof()) != (self.config.joints, self.config.dof)
+        {
             return Err("controller state disagrees with its configuration".into());
         }
         if self.identifier.config() != &self.config.identification {
             return Err("controller state: identifier disagrees with the configuration".into());
         }
-        let w = self.config.weights.build(2, self.config.sample_time, self.config.horizon).map_err(|e| e.to_string())?;
-        let u = self.config.uncertainty.build(2, self.config.sample_time, self.config.horizon).map_err(|e| e.to_string())?;
+        let w = self.config.weights.build(n, self.config.sample_time, i).map_err(|e| e.to_string())?;
+        let u = self.config.uncertainty.build(n, self.config.sample_time, i).map_err(|e| e.to_string())?;
         if self.x_w1.len() != w.w1.states()
             || self.x_w2.len() != w.w2.states()
             || self.x_w3.len() != u.w3.states()
@@ -815,11 +859,19 @@ impl Controller {
         if self.in_control && self.identifier.predictor().is_none() {
             return Err("controller state: in control without a predictor".into());
         }
-        if self.w_p.len() != 8 * self.config.horizon {
+        if self.w_p.len() != 4 * n * i {
             return Err("controller state: the past vector has the wrong size".into());
         }
-        if !self.reference_lead.len().is_multiple_of(6) || self.reference_lead.len() > 6 * self.config.horizon {
+        if !self.reference_lead.len().is_multiple_of(3 * l) || self.reference_lead.len() > 3 * l * i {
             return Err("controller state: the reference buffer has the wrong size".into());
+        }
+        let sized = |v: Option<&[f64]>, len: usize| v.is_none_or(|v| v.len() == len);
+        if !sized(self.last_tau.as_deref(), n)
+            || !sized(self.last_prediction.as_deref(), 3 * n)
+            || !sized(Some(&self.reference_offset.position), l)
+            || !sized(Some(&self.reference_offset.velocity), l)
+        {
+            return Err("controller state: the last torque, prediction or force loop offset has the wrong size".into());
         }
         if self.x_w1.iter().chain(&self.x_w2).chain(&self.x_w3).chain(&self.x_w4).any(|x| !x.is_finite())
             || !self.saturated_time.is_finite()
@@ -840,9 +892,15 @@ impl Controller {
         self.k
     }
 
-    /// Refuse a non-finite input, naming it.
-    fn check_inputs(inputs: &Inputs) -> Result<(), SampleError> {
-        for (name, values) in [("r", inputs.r), ("y", inputs.y), ("tau_g", inputs.tau_g), ("f", inputs.f)] {
+    /// Refuse an input of the wrong size or not finite, naming it.
+    fn check_inputs(&self, inputs: &Inputs) -> Result<(), SampleError> {
+        let Dims { n, l, .. } = self.dims();
+        for (name, values, len) in
+            [("r", inputs.r, 3 * l), ("y", inputs.y, 3 * n), ("tau_g", inputs.tau_g, n), ("f", inputs.f, l)]
+        {
+            if values.len() != len {
+                return Err(SampleError::InputSize { name, len: values.len(), expected: len });
+            }
             if let Some((i, &v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Err(SampleError::NonFiniteInput { name: format!("{name}[{}]", i + 1), value: v });
             }
@@ -852,10 +910,13 @@ impl Controller {
 
     /// The diagnostics of the measurement of the current sample, before it is committed: x,
     /// tracking_error, and prediction_error against `prediction` (the y predicted for it).
-    fn diagnose(&self, measured: &Inputs, prediction: Option<[f64; 6]>, out: &mut SampleOutput) {
+    fn diagnose(&self, measured: &Inputs, prediction: Option<&[f64]>, out: &mut SampleOutput) {
+        out.x = zeros(3 * self.config.dof);
         self.kinematics.operational_state(measured.y, &mut out.x);
         let r_now = self.current_reference(measured.r);
-        out.tracking_error = ((r_now[0] - out.x[0]).powi(2) + (r_now[1] - out.x[1]).powi(2)).sqrt();
+        // the position rows (the first three of a pose)
+        let rows = self.config.dof.min(3);
+        out.tracking_error = (0..rows).map(|c| (r_now[c] - out.x[c]).powi(2)).sum::<f64>().sqrt();
         out.prediction_error = match prediction {
             Some(p) => p.iter().zip(measured.y).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt(),
             None => 0.0,
@@ -865,11 +926,11 @@ impl Controller {
     /// Compute the sample at the current time from the inputs (no state changes but scratch):
     /// the torque from the y set now (`sampling = direct_feedthrough`).
     pub fn sample(&mut self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
-        Self::check_inputs(inputs)?;
-        self.diagnose(inputs, self.last_prediction, out);
-        let tau_under_sensor = self.last_tau.unwrap_or([0.0; 2]);
-        let has_past = self.torque_sample(inputs, tau_under_sensor, out)?;
-        out.y_pred = [0.0; 6];
+        self.check_inputs(inputs)?;
+        self.diagnose(inputs, self.last_prediction.as_deref(), out);
+        let tau_under_sensor = self.recorded_torque();
+        let has_past = self.torque_sample(inputs, &tau_under_sensor, out)?;
+        out.y_pred = zeros(3 * self.config.joints);
         out.has_prediction = false;
         if let (true, Some(p)) = (has_past, self.identifier.predictor()) {
             p.predict_next(&self.w_p, &out.tau, &mut out.y_pred).map_err(|e| SampleError::Identification(e.to_string()))?;
@@ -890,15 +951,15 @@ impl Controller {
         published: &SampleOutput,
         out: &mut SampleOutput,
     ) -> Result<CommitReport, SampleError> {
-        Self::check_inputs(inputs)?;
-        self.diagnose(inputs, published.has_prediction.then_some(published.y_pred), out);
-        let tau_under_sensor = self.last_tau.unwrap_or([0.0; 2]);
+        self.check_inputs(inputs)?;
+        self.diagnose(inputs, published.has_prediction.then_some(&published.y_pred[..]), out);
+        let tau_under_sensor = self.recorded_torque();
         let report = self.commit(inputs, published)?;
         let dt = self.config.sample_time;
         // y_k+1: the one-step prediction (2.14) from the window, which now ends with
         // (tau_k-1, y_k), and the committed tau_k; before a predictor exists, y_k extrapolated
         // at constant acceleration over the sample (docs/sampling.md).
-        let mut y_next = [0.0; 6];
+        let mut y_next: JointState = zeros(3 * self.config.joints);
         let predicted = match self.identifier.predictor() {
             Some(p) if self.identifier.window().len() >= self.config.horizon => {
                 p.predict_next_from_window(self.identifier.window(), &published.tau, &mut y_next)
@@ -910,15 +971,17 @@ impl Controller {
         if !predicted {
             taylor_shift(inputs.y, dt, &mut y_next);
         }
-        let mut r_law = [0.0; 6];
-        r_law.copy_from_slice(inputs.r);
+        let mut r_law: TaskState = inputs.r.iter().copied().collect();
         if self.config.reference_preview == ReferencePreview::Extrapolate {
             // r(t_k+1) from [x_r; xdot_r; xddot_r] at t_k, as the preview extrapolates it
             taylor_shift(inputs.r, dt, &mut r_law);
         }
         let view = Inputs { r: &r_law, y: &y_next, tau_g: inputs.tau_g, f: inputs.f };
-        self.torque_sample(&view, tau_under_sensor, out)?;
-        out.y_pred = if predicted { y_next } else { [0.0; 6] };
+        self.torque_sample(&view, &tau_under_sensor, out)?;
+        if !predicted {
+            y_next.iter_mut().for_each(|v| *v = 0.0);
+        }
+        out.y_pred = y_next;
         out.has_prediction = predicted;
         Ok(report)
     }
@@ -928,23 +991,24 @@ impl Controller {
     /// `law.tau_g` was measured (bias removal). Sets mode, tau, saturation, lambda, gamma,
     /// reference_offset, rank and alarm (which reads `out.tracking_error`). Returns whether
     /// the past vector w_p of this sample exists.
-    fn torque_sample(&mut self, law: &Inputs, tau_under_sensor: [f64; 2], out: &mut SampleOutput) -> Result<bool, SampleError> {
+    fn torque_sample(&mut self, law: &Inputs, tau_under_sensor: &[f64], out: &mut SampleOutput) -> Result<bool, SampleError> {
         let has_past = self.fill_past(law.y).map_err(|e| SampleError::Identification(e.to_string()))?;
         out.mode = MODE_EXCITATION;
         out.gamma = 0.0;
         out.gamma_min = 0.0;
-        let mut tau = [0.0; 2];
+        let mut tau: JointVector = zeros(self.config.joints);
         let control = self.control_due() && has_past;
-        out.reference_offset = ReferenceOffset::default();
+        out.reference_offset = ReferenceOffset::zero(self.config.dof);
         if control {
             out.mode = MODE_CONTROL;
-            let f_e = [-law.f[0], -law.f[1]];
+            let f_e: TaskVector = law.f.iter().map(|f| -f).collect();
             out.reference_offset = self.reference_offset.next(&self.config.force_loop(), &f_e, self.config.sample_time);
             let failure = self.law_torque(law, tau_under_sensor, &mut tau, out).err();
             if failure.is_some() {
                 out.mode = MODE_FALLBACK;
                 // the joint hold holds the arm: the force loop holds its offset, no wind-up
-                out.reference_offset = ReferenceOffset { position: self.reference_offset.position, velocity: [0.0; 2] };
+                out.reference_offset =
+                    ReferenceOffset { position: self.reference_offset.position.clone(), velocity: zeros(self.config.dof) };
             } else if self.config.dither > 0.0 {
                 self.excitation.dither(self.config.dither, &mut tau);
             }
@@ -957,7 +1021,7 @@ impl Controller {
             self.excitation.torque(self.time(), law.y, &mut tau);
         }
         out.saturated = false;
-        for (t, max) in tau.iter_mut().zip(self.config.tau_max) {
+        for (t, &max) in tau.iter_mut().zip(&self.config.tau_max) {
             if t.abs() > max {
                 *t = t.clamp(-max, max);
                 out.saturated = true;
@@ -981,8 +1045,8 @@ impl Controller {
 
     /// The torque recorded as applied over the last committed sample's interval (zero before
     /// the first commit): what the identification window pairs with the y that follows.
-    pub fn recorded_torque(&self) -> [f64; 2] {
-        self.last_tau.unwrap_or([0.0; 2])
+    pub fn recorded_torque(&self) -> JointVector {
+        self.last_tau.clone().unwrap_or_else(|| zeros(self.config.joints))
     }
 
     /// Commit the sample computed by [`Controller::sample`] for these inputs: record the
@@ -995,14 +1059,14 @@ impl Controller {
         if control {
             // x_w1 <- A1 x_w1 + B1 e_k (6.1), recomputed from the inputs: the scratch of `sample`
             // is not part of the FMU state.
-            let mut r_law = [0.0; 6];
+            let mut r_law: TaskState = zeros(3 * self.config.dof);
             self.law_reference(inputs.r, &out.reference_offset, &mut r_law);
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
             sc.problem.error_input(&r_law, &mut sc.e);
             advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
             self.x_w1.copy_from_slice(&sc.x_w1_next);
-            self.reference_offset = out.reference_offset;
+            self.reference_offset.clone_from(&out.reference_offset);
             // The committed sample decides (with direct feedthrough a sample may have been
             // recomputed since the one the master read): its mode, with the last message.
             let failure = sc.failure.take();
@@ -1042,8 +1106,8 @@ impl Controller {
                 // J(q_k) is in the maps (updated above for this sample); f_k as the law used it.
                 Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
                 let j = sc.problem.jacobian();
-                for c in 0..2 {
-                    sc.w2_in[c] += (0..2).map(|r| j[(r, c)] * sc.f_k[r]).sum::<f64>();
+                for (c, w) in sc.w2_in.iter_mut().enumerate() {
+                    *w += (0..j.nrows()).map(|r| j[(r, c)] * sc.f_k[r]).sum::<f64>();
                 }
             }
             advance(&sc.weights.w2, &self.x_w2, &sc.w2_in, &mut sc.x_w2_next);
@@ -1053,8 +1117,8 @@ impl Controller {
             self.x_w3.copy_from_slice(&sc.x_w3_next);
             self.x_w4.copy_from_slice(&sc.x_w4_next);
         }
-        if let Some(tau) = self.last_tau {
-            self.identifier.push(&tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+        if let Some(tau) = &self.last_tau {
+            self.identifier.push(tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
             let due = self.k.is_multiple_of(self.config.predictor_period as u64);
             if self.identifier.window().is_full() && due && self.refresh_allowed(t) {
                 let outcome = self.identifier.refresh().map_err(|e| SampleError::Identification(e.to_string()))?;
@@ -1063,16 +1127,16 @@ impl Controller {
         }
         if self.config.reference_preview == ReferencePreview::Lead {
             // keep the last `horizon` inputs; allocation only while the buffer fills
-            let cap = 6 * self.config.horizon;
+            let (s, cap) = (3 * self.config.dof, 3 * self.config.dof * self.config.horizon);
             if self.reference_lead.len() == cap {
-                self.reference_lead.copy_within(6.., 0);
-                self.reference_lead[cap - 6..].copy_from_slice(inputs.r);
+                self.reference_lead.copy_within(s.., 0);
+                self.reference_lead[cap - s..].copy_from_slice(inputs.r);
             } else {
                 self.reference_lead.extend_from_slice(inputs.r);
             }
         }
-        self.last_prediction = out.has_prediction.then_some(out.y_pred);
-        self.last_tau = Some(out.tau);
+        self.last_prediction = out.has_prediction.then(|| out.y_pred.clone());
+        self.last_tau = Some(out.tau.clone());
         self.excitation.commit(inputs.y);
         self.k += 1;
         if !self.in_control

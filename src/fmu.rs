@@ -14,10 +14,10 @@
 //! communication step of m sample times runs m samples on inputs held over the internal ones:
 //! a closed loop uses a communication step equal to `sample_time`.
 
-use crate::controller::{ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling};
+use crate::controller::{require, ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
-use crate::kinematics::N1Form;
+use crate::kinematics::{Kinematics, N1Form, Planar2R};
 use crate::synthesis::problem::{GammaRule, ReferencePreview};
 use crate::variables::*;
 use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
@@ -67,7 +67,7 @@ pub const STEP_MULTIPLE_TOLERANCE: f64 = 1e-9;
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct MfoscPlanar2R {
-    controller: Option<Controller>,
+    controller: Option<Controller<Planar2R>>,
     /// The sample whose outputs are published: with one-sample delay the one the next doStep
     /// commits; with direct feedthrough the one computed for the inputs last seen.
     pending: Option<SampleOutput>,
@@ -97,7 +97,7 @@ fn enum_choice(v: &Values, e: Block) -> Result<i32, ConfigError> {
     if value != default && value != twin {
         let name = |x| EnumType::name_of(ty, x).unwrap_or("?");
         return Err(ConfigError::Invalid {
-            name: table.get(code.vr).map_or("?", |s| s.decl.name),
+            name: table.get(code.vr).map_or("?", |s| s.decl.name).into(),
             value: format!(
                 "{twin} ({}) while {} = {value} ({})",
                 name(twin),
@@ -110,8 +110,18 @@ fn enum_choice(v: &Values, e: Block) -> Result<i32, ConfigError> {
     Ok(twin)
 }
 
-/// Read and validate the configuration from the parameters.
+/// The arm of the `link_length` parameters, validated.
+pub fn read_robot(v: &Values) -> Result<Planar2R, ConfigError> {
+    let l = v.real(LINK_LENGTH);
+    for (k, &lk) in l.iter().enumerate() {
+        require(lk > 0.0 && lk.is_finite(), format!("link_length[{}]", k + 1), lk, "> 0")?;
+    }
+    Ok(Planar2R::new(l[0], l[1]))
+}
+
+/// Read and validate the configuration from the parameters (sized for the arm of [`read_robot`]).
 pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
+    let robot = read_robot(v)?;
     let sample_time = v.r(SAMPLE_TIME);
     let excitation_time = v.r(EXCITATION_TIME);
     let settle_time = v.r(SETTLE_TIME);
@@ -148,7 +158,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         other => return Err(ConfigError::UnknownItem { name: "gamma_rule", value: other, items: "saddle=1, thesis=2" }),
     };
     let (horizon, window) = (v.i(HORIZON).max(1) as usize, v.i(WINDOW).max(1) as usize);
-    let mut identification = IdentificationConfig::new(2, horizon, window);
+    let mut identification = IdentificationConfig::new(robot.joints(), horizon, window);
     identification.method = method;
     identification.rank_tolerance = v.r(RANK_TOLERANCE);
     identification.rebuild_period = v.i(GRAM_REBUILD_PERIOD).max(0) as usize;
@@ -160,7 +170,8 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
     // (docs/design.md, "Control"; measured in docs/results.md).
     let w1_scale = if v.b(W1_SAMPLE_TIME_SCALING) { W1_DESIGN_SAMPLE_TIME / sample_time } else { 1.0 };
     let config = ControllerConfig {
-        link_length: v.real2(LINK_LENGTH),
+        joints: robot.joints(),
+        dof: robot.dof(),
         sample_time,
         horizon,
         window,
@@ -178,7 +189,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
             hold_gains: v.real2(HOLD_GAINS),
             settle_gains: v.real2(SETTLE_GAINS),
         },
-        tau_max: v.real2(TAU_MAX),
+        tau_max: v.real(TAU_MAX).to_vec(),
         law,
         gamma_factor: v.r(GAMMA_FACTOR),
         lambda_fixed: v.r(LAMBDA_FIXED),
@@ -200,7 +211,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         reference_preview,
         gamma_rule,
         dither: v.r(DITHER),
-        f_desired: v.real2(F_DESIRED),
+        f_desired: v.real(F_DESIRED).to_vec(),
         force_scale: v.r(FORCE_SCALE),
         reference_scale: v.r(REFERENCE_SCALE),
         bias_removal: v.b(BIAS_REMOVAL),
@@ -220,7 +231,7 @@ fn inputs(v: &Values) -> Inputs<'_> {
 }
 
 /// A sample for the inputs set in `v`, not committed ([`Controller::sample`]).
-fn sample_now(controller: &mut Controller, v: &Values) -> Result<SampleOutput, ModelError> {
+fn sample_now(controller: &mut Controller<Planar2R>, v: &Values) -> Result<SampleOutput, ModelError> {
     let mut out = SampleOutput::default();
     controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
     Ok(out)
@@ -276,10 +287,11 @@ pub fn samples_in_step(step: f64, sample_time: f64) -> Result<u64, String> {
 impl MfoscPlanar2R {
     /// The controller of the current parameters, built when they changed. An impossible
     /// parameter is refused without changing the instance's state, so that it can be corrected.
-    fn controller(&mut self, v: &Values, ctx: &Context) -> Result<&mut Controller, ModelError> {
+    fn controller(&mut self, v: &Values, ctx: &Context) -> Result<&mut Controller<Planar2R>, ModelError> {
         if ctx.parameters_changed || self.controller.is_none() {
-            let config = read_config(v).map_err(|e| ModelError::refused(e.to_string()))?;
-            self.controller = Some(Controller::new(config).map_err(|e| ModelError::refused(e.to_string()))?);
+            let refused = |e: ConfigError| ModelError::refused(e.to_string());
+            let (robot, config) = (read_robot(v).map_err(refused)?, read_config(v).map_err(refused)?);
+            self.controller = Some(Controller::new(config, robot).map_err(refused)?);
             self.pending = None;
         }
         Ok(self.controller.as_mut().expect("just built"))
@@ -292,7 +304,7 @@ const DUMP_PART: usize = 1500;
 /// Debug log of a refresh; at an accepted one also the window it came from (full precision,
 /// in parts of DUMP_PART bytes: "dump K part p of P: ..."), so that a test can recompute
 /// (2.13) independently.
-fn log_refresh(ctx: &Context, controller: &Controller, outcome: &RefreshOutcome) {
+fn log_refresh(ctx: &Context, controller: &Controller<Planar2R>, outcome: &RefreshOutcome) {
     let k = controller.samples();
     match outcome {
         RefreshOutcome::Accepted { rank } => {
@@ -317,7 +329,7 @@ fn log_refresh(ctx: &Context, controller: &Controller, outcome: &RefreshOutcome)
 }
 
 /// Log what the committed sample at time `t_sample` reports; true if it was a warning.
-fn log_event(ctx: &Context, controller: &Controller, event: &Event, t_sample: f64) -> bool {
+fn log_event(ctx: &Context, controller: &Controller<Planar2R>, event: &Event, t_sample: f64) -> bool {
     // The end of the excitation is reported at the time it is over (after the last excitation
     // sample); everything else at the time of the sample.
     let t = match event {
@@ -401,7 +413,9 @@ impl Model for MfoscPlanar2R {
             }
         }
         match &self.controller {
-            Some(c) if c.config != config => Err("the controller's configuration disagrees with the parameter values".into()),
+            Some(c) if c.config != config || c.kinematics() != &read_robot(v).map_err(|e| e.to_string())? => {
+                Err("the controller's configuration disagrees with the parameter values".into())
+            }
             Some(c) => c.validate_state(),
             None => Ok(()),
         }

@@ -22,33 +22,48 @@
 //! track the moved reference: at 10 ms the laws hold contact with a 1e3 N/m wall and lose it
 //! with a 1e4 N/m one, docs/results.md).
 
+use crate::kinematics::{zeros, TaskVector};
 use serde::{Deserialize, Serialize};
 
 /// Which force loop runs, with its gains.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum ForceLoop {
     /// The thesis' laws as written: no reference offset.
     Off,
     /// Force regulation in the components with f_d != 0 (N); `damping` B (N s/m).
-    Hybrid { f_desired: [f64; 2], damping: f64 },
+    Hybrid { f_desired: TaskVector, damping: f64 },
     /// Compliance: `stiffness` K (N/m) and `damping` B (N s/m) of the reference.
     Impedance { stiffness: f64, damping: f64 },
 }
 
-/// The offset the force loop adds to the reference position (m) and velocity (m/s).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+/// The offset the force loop adds to the reference position (m) and velocity (m/s), l each
+/// (empty: no offset).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceOffset {
-    pub position: [f64; 2],
-    pub velocity: [f64; 2],
+    pub position: TaskVector,
+    pub velocity: TaskVector,
 }
 
 impl ReferenceOffset {
+    /// No offset, in l coordinates.
+    pub fn zero(l: usize) -> Self {
+        ReferenceOffset { position: zeros(l), velocity: zeros(l) }
+    }
+
+    /// The offset `dt` later, moving on at its velocity.
+    pub fn moved(&self, dt: f64) -> Self {
+        let position = self.position.iter().zip(&self.velocity).map(|(p, v)| p + dt * v).collect();
+        ReferenceOffset { position, velocity: self.velocity.clone() }
+    }
+
     /// The offset at this sample from the one of the last sample and the force the
-    /// end-effector exerts now, f_e (N; the environment's force on it is -f_e).
+    /// end-effector exerts now, f_e (N, l; the environment's force on it is -f_e). An empty
+    /// offset is the zero one.
     pub fn next(&self, law: &ForceLoop, f_e: &[f64], dt: f64) -> ReferenceOffset {
-        let mut position = self.position;
-        match *law {
-            ForceLoop::Off => position = [0.0; 2],
+        let last = if self.position.is_empty() { zeros(f_e.len()) } else { self.position.clone() };
+        let mut position = last.clone();
+        match law {
+            ForceLoop::Off => position.iter_mut().for_each(|p| *p = 0.0),
             ForceLoop::Hybrid { f_desired, damping } => {
                 for (c, p) in position.iter_mut().enumerate() {
                     let fd = f_desired[c];
@@ -65,21 +80,22 @@ impl ReferenceOffset {
                     };
                 }
             }
-            ForceLoop::Impedance { stiffness, damping } => {
+            &ForceLoop::Impedance { stiffness, damping } => {
                 for (c, p) in position.iter_mut().enumerate() {
                     *p = (*p - dt * f_e[c] / damping) / (1.0 + dt * stiffness / damping);
                 }
             }
         }
-        let velocity = [0, 1].map(|c| (position[c] - self.position[c]) / dt);
+        let velocity = position.iter().zip(&last).map(|(p, l)| (p - l) / dt).collect();
         ReferenceOffset { position, velocity }
     }
 
-    /// Add the offset to a reference [x; xdot; xddot] (3l = 6 values).
+    /// Add the offset to a reference [x; xdot; xddot] (3l values).
     pub fn apply(&self, r: &mut [f64]) {
-        for c in 0..2 {
-            r[c] += self.position[c];
-            r[2 + c] += self.velocity[c];
+        let l = r.len() / 3;
+        for (c, (p, v)) in self.position.iter().zip(&self.velocity).enumerate() {
+            r[c] += p;
+            r[l + c] += v;
         }
     }
 
@@ -94,6 +110,10 @@ mod tests {
     use super::*;
 
     const DT: f64 = 0.01;
+
+    fn tv(v: &[f64]) -> TaskVector {
+        v.iter().copied().collect()
+    }
 
     /// The loop closed on a wall of stiffness k along x, the law tracking the moved reference
     /// exactly: x = x_r + p, f_e = k (x - x_wall) in contact.
@@ -110,9 +130,9 @@ mod tests {
 
     #[test]
     fn off_never_moves_the_reference() {
-        let off = ReferenceOffset { position: [0.1, -0.2], velocity: [1.0, 2.0] };
+        let off = ReferenceOffset { position: tv(&[0.1, -0.2]), velocity: tv(&[1.0, 2.0]) };
         let next = off.next(&ForceLoop::Off, &[50.0, -3.0], DT);
-        assert_eq!(next.position, [0.0; 2]);
+        assert_eq!(next.position.as_slice(), &[0.0; 2]);
         let mut r = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
         ReferenceOffset::default().apply(&mut r);
         assert_eq!(r, [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
@@ -122,7 +142,7 @@ mod tests {
     fn hybrid_settles_the_contact_force_at_f_desired() {
         // reference 3 cm behind a 1e3 N/m wall: 30 N without the loop; B = 500: time constant
         // B / k = 0.5 s, so 10 s leave exp(-20) of the initial error
-        let law = ForceLoop::Hybrid { f_desired: [10.0, 0.0], damping: 500.0 };
+        let law = ForceLoop::Hybrid { f_desired: tv(&[10.0, 0.0]), damping: 500.0 };
         let (off, f_e) = settle(law, 1e3, 0.03, 0.0, 1000);
         assert!((f_e - 10.0).abs() < 1e-6, "{f_e}");
         assert!((off.position[0] + 0.02).abs() < 1e-9, "{off:?}");
@@ -132,17 +152,17 @@ mod tests {
     #[test]
     fn hybrid_never_pushes_past_the_reference() {
         // the reference 1 mm behind the surface: 1 N < f_d, the loop must not advance it
-        let law = ForceLoop::Hybrid { f_desired: [10.0, 0.0], damping: 500.0 };
-        let (off, f_e) = settle(law, 1e3, 0.001, 0.0, 500);
+        let law = ForceLoop::Hybrid { f_desired: tv(&[10.0, 0.0]), damping: 500.0 };
+        let (off, f_e) = settle(law.clone(), 1e3, 0.001, 0.0, 500);
         assert_eq!(off.position[0], 0.0);
         assert!((f_e - 1.0).abs() < 1e-12);
         // free space after a retreat: the offset returns to the reference at rate f_d / B
-        let retreated = ReferenceOffset { position: [-0.01, 0.0], velocity: [0.0; 2] };
+        let retreated = ReferenceOffset { position: tv(&[-0.01, 0.0]), velocity: tv(&[0.0; 2]) };
         let next = retreated.next(&law, &[0.0, 0.0], DT);
         assert!((next.position[0] - (-0.01 + DT * 10.0 / 500.0)).abs() < 1e-15);
         assert!((next.velocity[0] - 10.0 / 500.0).abs() < 1e-12);
         // a negative f_d retreats the other way
-        let neg = ForceLoop::Hybrid { f_desired: [-10.0, 0.0], damping: 500.0 };
+        let neg = ForceLoop::Hybrid { f_desired: tv(&[-10.0, 0.0]), damping: 500.0 };
         let next = ReferenceOffset::default().next(&neg, &[-30.0, 0.0], DT);
         assert!(next.position[0] > 0.0);
         assert_eq!(ReferenceOffset::default().next(&neg, &[0.0, 0.0], DT).position[0], 0.0);
@@ -165,7 +185,7 @@ mod tests {
     fn impedance_is_stable_for_any_stiffness_step() {
         // implicit in K: a huge K dt / B still decays without sign flips
         let law = ForceLoop::Impedance { stiffness: 1e6, damping: 1.0 };
-        let mut off = ReferenceOffset { position: [0.1, -0.1], velocity: [0.0; 2] };
+        let mut off = ReferenceOffset { position: tv(&[0.1, -0.1]), velocity: tv(&[0.0; 2]) };
         for _ in 0..10 {
             let next = off.next(&law, &[0.0, 0.0], DT);
             assert!(next.position[0] >= 0.0 && next.position[0] < off.position[0]);
@@ -176,7 +196,7 @@ mod tests {
 
     #[test]
     fn apply_adds_position_and_velocity_rows() {
-        let off = ReferenceOffset { position: [0.1, 0.2], velocity: [0.3, 0.4] };
+        let off = ReferenceOffset { position: tv(&[0.1, 0.2]), velocity: tv(&[0.3, 0.4]) };
         let mut r = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
         off.apply(&mut r);
         assert_eq!(r, [1.1, 1.2, 1.3, 1.4, 1.0, 1.0]);

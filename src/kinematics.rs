@@ -12,6 +12,7 @@
 //! Conventions: `y = [q; qdot; qddot]` (3n), operational state `[x; xdot; xddot]` (3l), a
 //! horizon vector stacks i samples of these in time order.
 
+use arrayvec::ArrayVec;
 use faer::linalg::matmul::matmul;
 use faer::prelude::*;
 use faer::{Accum, Mat};
@@ -27,6 +28,42 @@ pub enum KinematicsError {
         lambda: f64,
     },
 }
+
+/// The most operational-space coordinates l a controller handles (a full pose).
+pub const MAX_DOF: usize = 6;
+pub use crate::identification::MAX_JOINTS;
+
+/// A joint-space vector (n <= [`MAX_JOINTS`]) held inline: per-sample values without allocation.
+pub type JointVector = ArrayVec<f64, MAX_JOINTS>;
+/// `y = [q; qdot; qddot]` (3n) held inline.
+pub type JointState = ArrayVec<f64, { 3 * MAX_JOINTS }>;
+/// An operational-space vector (l <= [`MAX_DOF`]) held inline.
+pub type TaskVector = ArrayVec<f64, MAX_DOF>;
+/// `[x; xdot; xddot]` (3l) held inline.
+pub type TaskState = ArrayVec<f64, { 3 * MAX_DOF }>;
+
+/// `len` zeros in an inline vector (panics if `len` exceeds its capacity: sizes are validated
+/// against [`MAX_JOINTS`] and [`MAX_DOF`] when a controller is built).
+pub fn zeros<const C: usize>(len: usize) -> ArrayVec<f64, C> {
+    (0..len).map(|_| 0.0).collect()
+}
+
+/// The sizes of a controller's problem: n joints, l operational coordinates, horizon i.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Dims {
+    /// Actuated joints n.
+    pub n: usize,
+    /// Operational-space coordinates l (l <= n).
+    pub l: usize,
+    /// Prediction horizon i.
+    pub i: usize,
+}
+
+/// A robot a controller can drive: its kinematics, comparable and serializable (the FMU state
+/// holds it and checks it against the parameters).
+pub trait Robot: Kinematics + Clone + std::fmt::Debug + PartialEq + Serialize + serde::de::DeserializeOwned {}
+
+impl<T: Kinematics + Clone + std::fmt::Debug + PartialEq + Serialize + serde::de::DeserializeOwned> Robot for T {}
 
 /// Largest `l * n` that [`Kinematics::operational_state`] handles with its stack buffers.
 pub const MAX_STACK_JACOBIAN_ENTRIES: usize = 256;
@@ -123,6 +160,70 @@ impl Kinematics for Planar2R {
         jd[(1, 0)] = -l1 * s1 * w1 - l2 * s12 * w12;
         jd[(0, 1)] = -l2 * c12 * w12;
         jd[(1, 1)] = -l2 * s12 * w12;
+    }
+}
+
+/// Planar serial arm of any number of revolute joints, end-effector position in the plane
+/// (l = 2): with n > 2 a redundant arm. x = sum_k L_k [cos a_k; sin a_k], a_k = q_1 + ... + q_k.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanarChain {
+    /// Link lengths in m, base first.
+    pub link_length: Vec<f64>,
+}
+
+impl PlanarChain {
+    /// The arm with the given link lengths (m), base first.
+    pub fn new(link_length: Vec<f64>) -> Self {
+        Self { link_length }
+    }
+}
+
+impl Kinematics for PlanarChain {
+    fn joints(&self) -> usize {
+        self.link_length.len()
+    }
+    fn dof(&self) -> usize {
+        2
+    }
+    fn forward(&self, q: &[f64], x: &mut [f64]) {
+        let mut a = 0.0;
+        x[0] = 0.0;
+        x[1] = 0.0;
+        for (qk, lk) in q.iter().zip(&self.link_length) {
+            a += qk;
+            x[0] += lk * a.cos();
+            x[1] += lk * a.sin();
+        }
+    }
+    fn jacobian(&self, q: &[f64], mut j: MatMut<'_, f64>) {
+        // column c: the links from c on turn with joint c
+        for c in 0..self.joints() {
+            let (mut jx, mut jy, mut a) = (0.0, 0.0, 0.0);
+            for (k, (qk, lk)) in q.iter().zip(&self.link_length).enumerate() {
+                a += qk;
+                if k >= c {
+                    jx -= lk * a.sin();
+                    jy += lk * a.cos();
+                }
+            }
+            j[(0, c)] = jx;
+            j[(1, c)] = jy;
+        }
+    }
+    fn jacobian_dot(&self, q: &[f64], qd: &[f64], mut jd: MatMut<'_, f64>) {
+        for c in 0..self.joints() {
+            let (mut x, mut y, mut a, mut w) = (0.0, 0.0, 0.0, 0.0);
+            for (k, lk) in self.link_length.iter().enumerate() {
+                a += q[k];
+                w += qd[k];
+                if k >= c {
+                    x -= lk * a.cos() * w;
+                    y -= lk * a.sin() * w;
+                }
+            }
+            jd[(0, c)] = x;
+            jd[(1, c)] = y;
+        }
     }
 }
 
@@ -511,57 +612,6 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    /// A redundant planar 3R arm (n = 3, l = 2), only for the tests of the redundant case.
-    struct Planar3R([f64; 3]);
-
-    impl Kinematics for Planar3R {
-        fn joints(&self) -> usize {
-            3
-        }
-        fn dof(&self) -> usize {
-            2
-        }
-        fn forward(&self, q: &[f64], x: &mut [f64]) {
-            let mut a = 0.0;
-            x[0] = 0.0;
-            x[1] = 0.0;
-            for (qk, lk) in q.iter().zip(&self.0) {
-                a += qk;
-                x[0] += lk * a.cos();
-                x[1] += lk * a.sin();
-            }
-        }
-        fn jacobian(&self, q: &[f64], mut j: MatMut<'_, f64>) {
-            for c in 0..3 {
-                let (mut jx, mut jy, mut a) = (0.0, 0.0, 0.0);
-                for (k, (qk, lk)) in q.iter().zip(&self.0).enumerate() {
-                    a += qk;
-                    if k >= c {
-                        jx -= lk * a.sin();
-                        jy += lk * a.cos();
-                    }
-                }
-                j[(0, c)] = jx;
-                j[(1, c)] = jy;
-            }
-        }
-        fn jacobian_dot(&self, q: &[f64], qd: &[f64], mut jd: MatMut<'_, f64>) {
-            for c in 0..3 {
-                let (mut x, mut y, mut a, mut w) = (0.0, 0.0, 0.0, 0.0);
-                for k in 0..3 {
-                    a += q[k];
-                    w += qd[k];
-                    if k >= c {
-                        x -= self.0[k] * a.cos() * w;
-                        y -= self.0[k] * a.sin() * w;
-                    }
-                }
-                jd[(0, c)] = x;
-                jd[(1, c)] = y;
-            }
-        }
-    }
-
     fn jac_of<K: Kinematics>(k: &K, q: &[f64]) -> Mat<f64> {
         let mut j = Mat::zeros(k.dof(), k.joints());
         k.jacobian(q, j.as_mut());
@@ -656,12 +706,21 @@ mod tests {
     }
 
     #[test]
-    fn planar3r_test_arm_is_consistent() {
-        // the redundant test arm used below must itself be right (same bound as above, L = 3 m)
-        let arm = Planar3R([1.0, 0.8, 0.5]);
+    fn planar_chain_matches_differences_and_the_2r_arm() {
+        // the redundant arm (same bound as above, L = 2.3 m)
+        let arm = PlanarChain::new(vec![1.0, 0.8, 0.5]);
         let (ej, ejd) = fd_errors(&arm, &[0.3, 0.9, -0.4], &[0.7, -1.1, 0.5], 1e-5);
         assert!(ej < 1e-9, "{ej}");
         assert!(ejd < 1e-8, "{ejd}");
+        // two links: the 2R arm's closed forms, to rounding
+        let (chain, arm2) = (PlanarChain::new(vec![0.9, 0.6]), Planar2R::new(0.9, 0.6));
+        let (q, qd) = ([0.4, -1.2], [0.8, 0.3]);
+        let (mut x, mut x2) = ([0.0; 2], [0.0; 2]);
+        chain.forward(&q, &mut x);
+        arm2.forward(&q, &mut x2);
+        let dj = max_abs((jac_of(&chain, &q) - jac_of(&arm2, &q)).as_ref());
+        let djd = max_abs((jd_of(&chain, &q, &qd) - jd_of(&arm2, &q, &qd)).as_ref());
+        assert!((x[0] - x2[0]).abs().max((x[1] - x2[1]).abs()).max(dj).max(djd) < 1e-15);
     }
 
     /// q(t) = q0 + a sin(w t) + b t^2 and its analytic derivatives.
@@ -811,7 +870,7 @@ mod tests {
     fn n2_for_a_redundant_arm_is_a_right_inverse_and_a_projector() {
         // l = 2 < n = 3: N1 N2 -> I (3l) on the reachable operational rows; N2 N1 -> the projector
         // diag(J+J, J+J, J+J) plus J+ Jdot (I - J+J) in the acceleration row, idempotent.
-        let arm = Planar3R([1.0, 0.8, 0.5]);
+        let arm = PlanarChain::new(vec![1.0, 0.8, 0.5]);
         let mut maps = KinematicMaps::for_kinematics(&arm);
         maps.update(&arm, N1Form::Affine, 1e-7, &[0.3, 0.9, -0.4], &[0.7, -1.1, 0.5]).unwrap();
         let right = product(maps.n1.as_ref(), maps.n2.as_ref());

@@ -5,7 +5,7 @@
 //! through its excitation until the predictor has been refreshed, for each solver.
 
 use mfosc::controller::{Controller, Inputs, SampleOutput};
-use mfosc::fmu::{read_config, MfoscPlanar2R};
+use mfosc::fmu::{read_config, read_robot, MfoscPlanar2R};
 use mfosc::variables::{HORIZON, PREDICTOR_METHOD, WINDOW};
 use mfosc_fmi2::Model;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -67,7 +67,7 @@ fn measure(horizon: i32, window: i32, method: i32) -> (usize, u64) {
     let base = LIVE.load(Ordering::Relaxed);
     PEAK.store(base, Ordering::Relaxed);
     {
-        let mut controller = Controller::new(config).unwrap();
+        let mut controller = Controller::new(config, read_robot(&v).unwrap()).unwrap();
         let r = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
         let (tau_g, f) = ([0.0; 2], [0.0; 2]);
         for k in 0..samples {
