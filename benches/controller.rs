@@ -14,9 +14,9 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion};
 use mfosc::controller::{Controller, Inputs, SampleOutput};
-use mfosc::kinematics::Planar2R;
 use mfosc::fmu::{read_config, read_robot, MfoscPlanar2R};
 use mfosc::identification::synthetic::Arm2R;
+use mfosc::kinematics::Planar2R;
 use mfosc::variables::{LAW, SAMPLE_TIME};
 use mfosc_fmi2::Model;
 

@@ -16,7 +16,7 @@ use crate::interaction::{ForceLoop, ReferenceOffset};
 use crate::kinematics::{
     zeros, Dims, JointState, JointVector, Kinematics, N1Form, Robot, TaskState, TaskVector, MAX_DOF, MAX_JOINTS,
 };
-use crate::synthesis::problem::{GammaRule, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
+use crate::synthesis::problem::{GammaRule, PostureGains, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
 use crate::synthesis::robust::advance_robust_weight_states;
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
 use crate::weights::{ChannelWeight, StateSpace, UncertaintyDesign, UncertaintyWeights, WeightDesign, Weights};
@@ -120,7 +120,14 @@ pub struct ControllerConfig {
     pub alarm_error: f64,
     /// When the torque is computed.
     pub sampling: Sampling,
+    /// The posture term of a redundant arm (n > l; docs/design.md, "Redundancy"): the
+    /// self-motion held at the posture the excitation held. Unused when n = l.
+    pub posture: PostureGains,
 }
+
+/// The posture gains a controller gets unless told otherwise: on the planar 3R arm of
+/// tests/planar3r.rs it tracks for kq from 10 to 1e4 and diverges below 3 (docs/design.md, "Redundancy").
+pub const DEFAULT_POSTURE: PostureGains = PostureGains { kq: 100.0, kqd: 10.0 };
 
 /// A parameter the controller cannot work with.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -352,6 +359,21 @@ impl ControllerConfig {
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
         require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
         require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
+        let PostureGains { kq, kqd } = self.posture;
+        require(kq >= 0.0 && kq.is_finite(), "posture kq", kq, ">= 0")?;
+        require(kqd >= 0.0 && kqd.is_finite(), "posture kqd", kqd, ">= 0")?;
+        if self.joints > self.dof && matches!(self.law, Law::Robust | Law::Hybrid) {
+            return Err(ConfigError::Invalid {
+                name: "law".into(),
+                value: self.law.name().into(),
+                requirement: format!(
+                    "hinf, h2, impedance or bias_removal for a redundant arm ({} joints, {} coordinates): \
+                     only their games hold the posture term that keeps the self-motion in place",
+                    self.joints, self.dof
+                )
+                .into(),
+            });
+        }
         Ok(())
     }
 
@@ -396,6 +418,7 @@ impl ControllerConfig {
             d_max: self.d_max,
             sample_time: self.sample_time,
             horizon: self.horizon,
+            posture: self.posture,
         }
     }
 }
@@ -641,7 +664,7 @@ impl<K: Robot> Controller<K> {
             last_tau: None,
             identifier,
             last_prediction: None,
-            w_p: vec![0.0; 8 * config.horizon],
+            w_p: vec![0.0; 4 * config.joints * config.horizon],
             no_predictor_reported: false,
             config,
         })
@@ -808,6 +831,8 @@ impl<K: Robot> Controller<K> {
     ) -> Result<(), String> {
         let predictor = self.identifier.predictor().ok_or("no predictor (a restored state without one)")?;
         sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| e.to_string())?;
+        // the posture: where the excitation held the arm
+        sc.problem.set_posture(self.excitation.q0(&inputs.y[..self.config.joints]));
         sc.problem.error_input(&sc.r_law, &mut sc.e);
         advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
         Self::sample_force(&self.config, inputs.f, &mut sc.f_k);

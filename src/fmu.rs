@@ -14,7 +14,9 @@
 //! communication step of m sample times runs m samples on inputs held over the internal ones:
 //! a closed loop uses a communication step equal to `sample_time`.
 
-use crate::controller::{require, ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling};
+use crate::controller::{
+    require, ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling, DEFAULT_POSTURE,
+};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::kinematics::{Kinematics, N1Form, Planar2R};
@@ -221,6 +223,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
         alarm_saturation_time: v.r(ALARM_SATURATION_TIME),
         alarm_error: v.r(ALARM_ERROR),
         sampling,
+        posture: DEFAULT_POSTURE,
     };
     config.validate()?;
     Ok(config)

@@ -304,6 +304,27 @@ pub fn assemble_n1(
     }
 }
 
+/// The damping of the pseudo-inverse in [`null_space_projector`]: small against the singular
+/// values of an arm's Jacobian away from singularities (m), large enough for a Cholesky at them.
+pub const NULL_SPACE_DAMPING: f64 = 1e-6;
+
+/// Pn = I - J^+ J (n x n), the projector on the self-motions of a redundant arm (J Pn = 0),
+/// with J^+ the pseudo-inverse damped by [`NULL_SPACE_DAMPING`]; `jstar` (n x l) and `g`
+/// (l x l) are workspaces. Zero when n = l away from singularities. No allocation.
+pub fn null_space_projector(
+    j: MatRef<'_, f64>,
+    mut pn: MatMut<'_, f64>,
+    mut jstar: MatMut<'_, f64>,
+    g: MatMut<'_, f64>,
+) -> Result<(), KinematicsError> {
+    dls_inverse(j, NULL_SPACE_DAMPING, jstar.rb_mut(), g)?;
+    matmul(pn.rb_mut(), Accum::Replace, jstar.as_ref(), j, -1.0, Par::Seq);
+    for k in 0..pn.nrows() {
+        pn[(k, k)] += 1.0;
+    }
+    Ok(())
+}
+
 /// Damped least-squares inverse J* = J^T (J J^T + lambda^2 I)^-1 (3.21) into `jstar` (n x l); `g` is an l x l workspace.
 ///
 /// Solved by an in-place Cholesky of J J^T + lambda^2 I (l x l), no allocation. Its singular

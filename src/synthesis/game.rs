@@ -366,6 +366,14 @@ pub(crate) mod tests {
                 note(Impedance::NAME, check_law::<Impedance>(&ip, &mut rng));
             }
         }
+        // A redundant arm with the posture term (hinf and h2 hold it; impedance is hinf's game).
+        for i in [3, 5] {
+            for (kq, kqd) in [(1e-2, 1e-2), (30.0, 3.0)] {
+                let hp = Problem::redundant(&mut rng, i, kq, kqd);
+                note("hinf + posture", check_law::<Hinf>(&hp.inputs(), &mut rng));
+                note("h2 + posture", check_law::<H2>(&hp.inputs(), &mut rng));
+            }
+        }
         // The default (prototype) weights, 1e4 on the position rows: P ill-conditioned.
         let prototype = |p: &mut Problem, rng: &mut Rng, i: usize| {
             p.w = crate::weights::WeightDesign::default().build(2, 0.01, i).unwrap();

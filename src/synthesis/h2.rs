@@ -12,7 +12,7 @@ use faer::prelude::*;
 use faer::MatRef;
 
 use super::game::{Game, Law, Layout};
-use super::hinf::{p_and_b, HinfInputs};
+use super::hinf::{p_and_b, HinfInputs, HinfWorkspace};
 use super::SynthesisError;
 
 /// (3.65) exactly: tau = -(B^T P B + Q2)^-1 B^T P M1 Lw w_p with P = M2^T Q1 M2, B = M1 Ltau.
@@ -33,21 +33,28 @@ pub fn h2_as_written(
     to_vec(a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs).as_ref())
 }
 
-/// H2 with the reference preview and the weight states: closed form (3.65 extended), Cholesky of B^T P B + Q2.
+/// H2 with the reference preview and the weight states: closed form (3.65 extended), Cholesky of
+/// B^T P B + Q2 (+ (Kn Ltau)^T Kn Ltau with the posture term), dense.
 pub fn h2_closed_form(inp: &HinfInputs<'_>) -> Vec<f64> {
     let (p, b) = p_and_b(inp);
-    let a3 = b.transpose() * &p * &b + inp.hw2.q.as_ref();
-    let a = inp.m1 * (inp.lw * col(inp.w_p));
+    let mut a3 = b.transpose() * &p * &b + inp.hw2.q.as_ref();
+    let lw_wp = inp.lw * col(inp.w_p);
+    let a = inp.m1 * &lw_wp;
     let gxv = inp.m2.transpose() * (inp.hw1.h_t_gamma.as_ref() * col(inp.x_w1));
     let u = &p * (&a - col(inp.v)) - &gxv;
-    let rhs = -(b.transpose() * &u + inp.hw2.h_t_gamma.as_ref() * col(inp.x_w2));
+    let mut rhs = -(b.transpose() * &u + inp.hw2.h_t_gamma.as_ref() * col(inp.x_w2));
+    if let Some(posture) = &inp.posture {
+        let kl = posture.kn * inp.ltau;
+        a3 += kl.transpose() * &kl;
+        rhs -= kl.transpose() * (posture.kn * (&lw_wp - col(posture.y_ref)));
+    }
     to_vec(a3.llt(faer::Side::Lower).expect("B^T P B + Q2 > 0").solve(&rhs).as_ref())
 }
 
 /// The game of the H2 law: that of Theorem 3.1 without the disturbance r (gamma -> infinity),
 /// x = [tau; w_p; x_w1; x_w2; v].
 pub fn h2_game(inp: &HinfInputs<'_>) -> Game {
-    let mut g = Game::new(inp.hw1.h.nrows() + inp.hw2.h.nrows(), Layout::new(&inp.blocks(false)));
+    let mut g = Game::new(inp.shared_rows(), Layout::new(&inp.blocks(false)));
     inp.put_tracking_and_torque(&mut g);
     g
 }
@@ -69,16 +76,22 @@ impl Law for H2 {
     fn gamma(_: &HinfInputs<'_>, _: f64) -> Result<f64, SynthesisError> {
         Ok(0.0)
     }
+    /// The workspace's allocation-free form, the one the controller runs.
     fn closed_form(inp: &HinfInputs<'_>, _: f64) -> Result<Vec<f64>, SynthesisError> {
-        Ok(h2_closed_form(inp))
+        let i = inp.hw2.horizon;
+        let (n, l) = (inp.hw2.h.ncols() / i, inp.m1.nrows() / (3 * i));
+        let mut ws = HinfWorkspace::new(n, l, i, inp.hw1.h_t_gamma.ncols(), inp.hw2.h_t_gamma.ncols());
+        ws.prepare(inp)?;
+        ws.solve_h2(inp)?;
+        Ok(ws.tau().to_vec())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::synthesis::hinf::closed_form;
     use crate::synthesis::hinf::tests::{cond, rel_err, Problem, Rng};
-    use crate::synthesis::hinf::{closed_form, HinfWorkspace};
 
     #[test]
     fn h2_closed_form_equals_direct_solve_and_hessian_is_positive() {
@@ -124,9 +137,11 @@ mod tests {
     fn workspace_h2_equals_the_closed_form() {
         let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
         for i in 3..=5 {
-            let pr = Problem::random(&mut rng, i);
+            // the 2R arm, and the redundant 3R arm with the posture term
+            let (pr, n) =
+                if i == 5 { (Problem::redundant(&mut rng, i, 100.0, 10.0), 3) } else { (Problem::random(&mut rng, i), 2) };
             let inp = pr.inputs();
-            let mut ws = HinfWorkspace::new(2, 2, i, pr.w.w1.states(), pr.w.w2.states());
+            let mut ws = HinfWorkspace::new(n, 2, i, pr.w.w1.states(), pr.w.w2.states());
             ws.prepare(&inp).unwrap();
             ws.solve_h2(&inp).unwrap();
             // Same formula, Cholesky in both: rounding times cond(A3) < 1e6 (checked above), 1e-9.

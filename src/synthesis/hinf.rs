@@ -66,6 +66,22 @@ pub struct HinfInputs<'a> {
     pub x_w2: &'a [f64],
     /// Known column v = r_known - tile(c) (3li); zero for the thesis law.
     pub v: &'a [f64],
+    /// The posture term of a redundant arm (n > l), or none.
+    pub posture: Option<Posture<'a>>,
+}
+
+/// The posture term of a redundant arm (not in the thesis; docs/design.md, "Redundancy"): the
+/// torque player also pays z3 = Kn (y_ref - yhat_f), yhat_f = Lw w_p + Ltau tau, with
+/// Kn = I_i (x) blkdiag(kq Pn, kqd Pn, 0) and Pn = I - J^+ J the null-space projector, so that
+/// the self-motion the operational error does not see is held near the posture y_ref. The
+/// disturbance does not enter z3: the closed form (3.64) keeps its shape with
+/// Q2 + (Kn Ltau)^T Kn Ltau for Q2 and (Kn Ltau)^T Kn (Lw w_p - y_ref) beside H2^T Gamma2 x_w2.
+#[derive(Clone, Copy, Debug)]
+pub struct Posture<'a> {
+    /// Kn (3ni x 3ni).
+    pub kn: MatRef<'a, f64>,
+    /// y_ref = [q_posture; 0; 0] over the horizon (3ni).
+    pub y_ref: &'a [f64],
 }
 
 /// Scalars of one synthesis; tau_opt and r_wc are read from the workspace.
@@ -119,6 +135,10 @@ pub struct HinfWorkspace {
     h2g2x: Mat<f64>,
     /// Known torque offset d over the horizon (ni): z2 = H2 (tau + d) + Gamma2 x_w2; zero unless set.
     offset: Mat<f64>,
+    /// Q2 plus the posture term's (Kn Ltau)^T Kn Ltau (ni x ni), Kn Ltau (3ni x ni), Kn (Lw w_p - y_ref) (3ni).
+    q2e: Mat<f64>,
+    kn_ltau: Mat<f64>,
+    kn_res: Mat<f64>,
     t1: Mat<f64>,
     u: Mat<f64>,
     tau: Mat<f64>,
@@ -183,6 +203,9 @@ impl HinfWorkspace {
             gxv: Mat::zeros(x3, 1),
             h2g2x: Mat::zeros(ni, 1),
             offset: Mat::zeros(ni, 1),
+            q2e: Mat::zeros(ni, ni),
+            kn_ltau: Mat::zeros(y3, ni),
+            kn_res: Mat::zeros(y3, 1),
             t1: Mat::zeros(x3, 1),
             u: Mat::zeros(x3, 1),
             tau: Mat::zeros(ni, 1),
@@ -209,12 +232,22 @@ impl HinfWorkspace {
         assert_eq!(inp.x_w1.len(), self.nw1, "x_w1 length");
         assert_eq!(inp.x_w2.len(), self.nw2, "x_w2 length");
         assert_eq!(inp.v.len(), 3 * li, "v length");
+        if let Some(p) = &inp.posture {
+            assert_eq!(p.kn.shape(), (3 * ni, 3 * ni), "Kn size");
+            assert_eq!(p.y_ref.len(), 3 * ni, "y_ref length");
+        }
     }
 
     /// P, B, A3 and gamma_min (3.29) in the safe form, sqrt(lambda_max P); independent of gamma.
     pub fn prepare(&mut self, inp: &HinfInputs<'_>) -> Result<(f64, f64), SynthesisError> {
         self.check(inp);
-        let q2 = inp.hw2.q.as_ref();
+        // Q2, plus (Kn Ltau)^T Kn Ltau with the posture term.
+        self.q2e.copy_from(inp.hw2.q.as_ref());
+        if let Some(posture) = &inp.posture {
+            matmul(self.kn_ltau.as_mut(), Accum::Replace, posture.kn, inp.ltau, 1.0, Par::Seq);
+            matmul(self.q2e.as_mut(), Accum::Add, self.kn_ltau.transpose(), self.kn_ltau.as_ref(), 1.0, Par::Seq);
+        }
+        let q2 = self.q2e.as_ref();
         matmul(self.r1.as_mut(), Accum::Replace, inp.hw1.h.as_ref(), inp.m2, 1.0, Par::Seq); // R = H1 M2
         matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq); // P = R^T R
         matmul(self.b.as_mut(), Accum::Replace, inp.m1, inp.ltau, 1.0, Par::Seq); // B = M1 Ltau
@@ -257,7 +290,7 @@ impl HinfWorkspace {
         scale(self.qt.as_mut(), g2);
         // Sg = B^T Q~1 B + Q2 (3.64).
         matmul(self.qtb.as_mut(), Accum::Replace, self.qt.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
-        self.sg.copy_from(inp.hw2.q.as_ref());
+        self.sg.copy_from(self.q2e.as_ref());
         matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
         chol_ws(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q2")?;
         // Known vectors a = M1 Lw w_p, gxv, h2g2x and t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
@@ -397,7 +430,8 @@ impl HinfWorkspace {
         self.offset.col_as_slice_mut(0).copy_from_slice(d);
     }
 
-    /// a = M1 Lw w_p, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2 + Q2 d, t1 = a - v.
+    /// a = M1 Lw w_p, gxv = M2^T H1^T Gamma1 x_w1, h2g2x = H2^T Gamma2 x_w2 + Q2 d (+ the
+    /// posture term's (Kn Ltau)^T Kn (Lw w_p - y_ref)), t1 = a - v.
     fn known_vectors(&mut self, inp: &HinfInputs<'_>) {
         matmul(self.lw_wp.as_mut(), Accum::Replace, inp.lw, col(inp.w_p), 1.0, Par::Seq);
         matmul(self.a.as_mut(), Accum::Replace, inp.m1, self.lw_wp.as_ref(), 1.0, Par::Seq);
@@ -405,6 +439,12 @@ impl HinfWorkspace {
         matmul(self.gxv.as_mut(), Accum::Replace, inp.m2.transpose(), self.h1g1x.as_ref(), 1.0, Par::Seq);
         matmul(self.h2g2x.as_mut(), Accum::Replace, inp.hw2.h_t_gamma.as_ref(), col(inp.x_w2), 1.0, Par::Seq);
         matmul(self.h2g2x.as_mut(), Accum::Add, inp.hw2.q.as_ref(), self.offset.as_ref(), 1.0, Par::Seq);
+        if let Some(posture) = &inp.posture {
+            // the posture term's gradient in tau: (Kn Ltau)^T Kn (Lw w_p - y_ref)
+            matmul(self.kn_res.as_mut(), Accum::Replace, posture.kn, self.lw_wp.as_ref(), 1.0, Par::Seq);
+            matmul(self.kn_res.as_mut(), Accum::Add, posture.kn, col(posture.y_ref), -1.0, Par::Seq);
+            matmul(self.h2g2x.as_mut(), Accum::Add, self.kn_ltau.transpose(), self.kn_res.as_ref(), 1.0, Par::Seq);
+        }
         for k in 0..self.t1.nrows() {
             self.t1[(k, 0)] = self.a[(k, 0)] - inp.v[k];
         }
@@ -490,7 +530,16 @@ impl HinfInputs<'_> {
         assert_eq!(self.hw2.h_t_gamma.shape(), (nt, self.x_w2.len()), "H2^T Gamma2 size");
         assert_eq!(self.w_p.len(), 4 * nt, "w_p length");
         assert_eq!(self.v.len(), nr, "v length");
+        if let Some(p) = &self.posture {
+            assert_eq!(p.kn.shape(), (ny, ny), "Kn size");
+            assert_eq!(p.y_ref.len(), ny, "y_ref length");
+        }
         (nr, nt)
+    }
+
+    /// The rows of the shared game: z1, z2 and, with the posture term, z3.
+    pub(crate) fn shared_rows(&self) -> usize {
+        self.hw1.h.nrows() + self.hw2.h.nrows() + self.posture.map_or(0, |p| p.kn.nrows())
     }
 
     /// The blocks every law's game shares: the maximizer r (unless `with_r` is false: the H2
@@ -505,6 +554,9 @@ impl HinfInputs<'_> {
             ("x_w2", Role::Known, self.x_w2.len()),
             ("v", Role::Known, nr),
         ];
+        if let Some(p) = &self.posture {
+            b.push(("y_ref", Role::Known, p.y_ref.len()));
+        }
         if !with_r {
             b.remove(0);
         }
@@ -512,8 +564,9 @@ impl HinfInputs<'_> {
     }
 
     /// Rows of z1 = H1 M2 (r + v - M1 (Lw w_p + Ltau tau)) + Gamma1 x_w1 (from row 0) and
-    /// z2 = H2 tau + Gamma2 x_w2 (from row n1), and the known values: the part of the game every
-    /// law shares. Returns R M1 = H1 M2 M1 for the caller's further columns of z1.
+    /// z2 = H2 tau + Gamma2 x_w2 (from row n1), with the posture term z3 = Kn (y_ref - Lw w_p -
+    /// Ltau tau) (from row n1 + n2), and the known values: the part of the game every law
+    /// shares ([`Self::shared_rows`] rows). Returns R M1 = H1 M2 M1 for the caller's further columns of z1.
     pub(crate) fn put_tracking_and_torque(&self, g: &mut Game) -> Mat<f64> {
         let r1 = self.hw1.h.as_ref() * self.m2; // R = H1 M2
         let r1m1 = &r1 * self.m1;
@@ -530,13 +583,20 @@ impl HinfInputs<'_> {
         for (name, value) in [("w_p", self.w_p), ("x_w1", self.x_w1), ("x_w2", self.x_w2), ("v", self.v)] {
             g.know(name, value);
         }
+        if let Some(p) = &self.posture {
+            let n3 = n1 + self.hw2.h.nrows();
+            g.put(n3, "tau", (-(p.kn * self.ltau)).as_ref());
+            g.put(n3, "w_p", (-(p.kn * self.lw)).as_ref());
+            g.put(n3, "y_ref", p.kn);
+            g.know("y_ref", p.y_ref);
+        }
         r1m1
     }
 }
 
 /// The game of Theorem 3.1 with the known column: x = [r; tau; w_p; x_w1; x_w2; v], z = [z1; z2].
 pub fn game(inp: &HinfInputs<'_>) -> Game {
-    let mut g = Game::new(inp.hw1.h.nrows() + inp.hw2.h.nrows(), Layout::new(&inp.blocks(true)));
+    let mut g = Game::new(inp.shared_rows(), Layout::new(&inp.blocks(true)));
     inp.put_tracking_and_torque(&mut g);
     g
 }
@@ -598,7 +658,7 @@ pub fn gamma_min_literal(p: MatRef<'_, f64>, b: MatRef<'_, f64>, q2: MatRef<'_, 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::kinematics::{fill_block_diag, KinematicMaps, N1Form, Planar2R};
+    use crate::kinematics::{fill_block_diag, KinematicMaps, Kinematics, N1Form, Planar2R};
     use crate::weights::{ChannelWeight, WeightDesign, Weights};
 
     /// Deterministic xorshift64* generator: uniform in [lo, hi).
@@ -627,6 +687,7 @@ pub(crate) mod tests {
     }
 
     /// One random, well-conditioned problem: 2R arm at random q, random stable weights and predictor.
+    #[derive(Clone)]
     pub(crate) struct Problem {
         pub(crate) m1: Mat<f64>,
         pub(crate) m2: Mat<f64>,
@@ -637,17 +698,28 @@ pub(crate) mod tests {
         pub(crate) x_w1: Vec<f64>,
         pub(crate) x_w2: Vec<f64>,
         pub(crate) v: Vec<f64>,
+        /// The posture term's Kn and y_ref, or none.
+        pub(crate) posture: Option<(Mat<f64>, Vec<f64>)>,
     }
 
     impl Problem {
+        /// A random sample on the 2R arm (1, 0.8).
         pub(crate) fn random(rng: &mut Rng, i: usize) -> Self {
-            let (n, l) = (2, 2);
-            let arm = Planar2R::new(1.0, 0.8);
-            let mut maps = KinematicMaps::for_kinematics(&arm);
-            // q2 away from the singularity q2 = 0, pi so that M2 has full column rank.
-            let q = [rng.uniform(-3.0, 3.0), rng.uniform(0.4, 2.6)];
-            let qd = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
-            maps.update(&arm, N1Form::Affine, 0.1, &q, &qd).unwrap();
+            Self::on_arm(rng, i, &Planar2R::new(1.0, 0.8), None)
+        }
+
+        /// A random sample on the redundant 3R arm (1, 0.8, 0.5) with the posture term of gains (kq, kqd).
+        pub(crate) fn redundant(rng: &mut Rng, i: usize, kq: f64, kqd: f64) -> Self {
+            Self::on_arm(rng, i, &crate::kinematics::PlanarChain::new(vec![1.0, 0.8, 0.5]), Some((kq, kqd)))
+        }
+
+        fn on_arm<K: Kinematics>(rng: &mut Rng, i: usize, arm: &K, posture: Option<(f64, f64)>) -> Self {
+            let (n, l) = (arm.joints(), arm.dof());
+            let mut maps = KinematicMaps::for_kinematics(arm);
+            // the outer joints away from the singularities 0, pi so that M2 has full column rank.
+            let q: Vec<f64> = (0..n).map(|k| if k == 0 { rng.uniform(-3.0, 3.0) } else { rng.uniform(0.4, 2.6) }).collect();
+            let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+            maps.update(arm, N1Form::Affine, 0.1, &q, &qd).unwrap();
             let mut m1 = Mat::zeros(3 * l * i, 3 * n * i);
             let mut m2 = Mat::zeros(3 * n * i, 3 * l * i);
             fill_block_diag(maps.n1.as_ref(), i, m1.as_mut());
@@ -671,6 +743,16 @@ pub(crate) mod tests {
                 x_w2: rng.vec(nw2),
                 v: rng.vec(3 * l * i),
                 w,
+                posture: posture.map(|(kq, kqd)| {
+                    let (mut pn, mut jplus, mut g) = (Mat::zeros(n, n), Mat::zeros(n, l), Mat::zeros(l, l));
+                    crate::kinematics::null_space_projector(maps.j.as_ref(), pn.as_mut(), jplus.as_mut(), g.as_mut()).unwrap();
+                    let mut nn = Mat::zeros(3 * n, 3 * n);
+                    nn.as_mut().submatrix_mut(0, 0, n, n).copy_from(&pn * kq);
+                    nn.as_mut().submatrix_mut(n, n, n, n).copy_from(&pn * kqd);
+                    let mut kn = Mat::zeros(3 * ni, 3 * ni);
+                    fill_block_diag(nn.as_ref(), i, kn.as_mut());
+                    (kn, rng.vec(3 * ni))
+                }),
             }
         }
 
@@ -686,11 +768,13 @@ pub(crate) mod tests {
                 x_w1: &self.x_w1,
                 x_w2: &self.x_w2,
                 v: &self.v,
+                posture: self.posture.as_ref().map(|(kn, y_ref)| Posture { kn: kn.as_ref(), y_ref }),
             }
         }
 
         fn workspace(&self, i: usize) -> HinfWorkspace {
-            HinfWorkspace::new(2, 2, i, self.w.w1.states(), self.w.w2.states())
+            let n = self.ltau.ncols() / i;
+            HinfWorkspace::new(n, self.m1.nrows() / (3 * i), i, self.w.w1.states(), self.w.w2.states())
         }
     }
 
@@ -766,7 +850,15 @@ pub(crate) mod tests {
     #[test]
     fn workspace_solve_does_not_allocate() {
         let mut rng = Rng(0x3C6E_F372_FE94_F82B);
-        let pr = Problem::random(&mut rng, 10);
+        let plain = Problem::random(&mut rng, 10);
+        let redundant = Problem::redundant(&mut rng, 10, 100.0, 10.0);
+        for pr in [plain, redundant] {
+            solve_without_allocating(&pr);
+        }
+    }
+
+    /// The workspace's solves, after their first call, allocate nothing (with or without the posture term).
+    fn solve_without_allocating(pr: &Problem) {
         let inp = pr.inputs();
         let mut ws = pr.workspace(10);
         // First calls: faer's per-thread matmul scratch (the LU's updates are matmuls too).

@@ -191,6 +191,7 @@ impl HybridInputs<'_> {
 
 /// The blocks of x = [r; f; tau; w_p; x_w1; x_w2; v; f_m], every size checked.
 pub fn hybrid_layout(inp: &HybridInputs<'_>) -> Layout {
+    assert!(inp.base.posture.is_none(), "no posture term in this law's game");
     let (_, _, nf) = inp.check();
     let mut blocks = inp.base.blocks(true);
     blocks.insert(1, ("f", Role::Maximizer, nf));
@@ -769,17 +770,7 @@ pub(crate) mod tests {
 
         pub(crate) fn clone_base(&self) -> Problem {
             let b = &self.base;
-            Problem {
-                m1: b.m1.clone(),
-                m2: b.m2.clone(),
-                lw: b.lw.clone(),
-                ltau: b.ltau.clone(),
-                w: b.w.clone(),
-                w_p: b.w_p.clone(),
-                x_w1: b.x_w1.clone(),
-                x_w2: b.x_w2.clone(),
-                v: b.v.clone(),
-            }
+            b.clone()
         }
 
         /// The same problem with M3 scaled by eps.
@@ -1455,6 +1446,7 @@ pub(crate) mod tests {
             d_max: 0.05,
             sample_time: 0.01,
             horizon: i,
+            posture: Default::default(),
         };
         let ws = ProblemWorkspace::new(&arm, w, None, setup);
         (arm, ws)
@@ -1480,7 +1472,19 @@ pub(crate) mod tests {
         x_w2: &'a [f64],
     ) -> HinfInputs<'a> {
         let (m1, m2, v) = ws.last_horizon_inputs();
-        HinfInputs { m1, m2, lw: pred.lw.as_ref(), ltau: pred.ltau.as_ref(), hw1: &w.hw1, hw2: &w.hw2, w_p, x_w1, x_w2, v }
+        HinfInputs {
+            m1,
+            m2,
+            lw: pred.lw.as_ref(),
+            ltau: pred.ltau.as_ref(),
+            hw1: &w.hw1,
+            hw2: &w.hw2,
+            w_p,
+            x_w1,
+            x_w2,
+            v,
+            posture: None,
+        }
     }
 
     fn predictor_of(pr: &Problem, i: usize) -> Predictor {
@@ -1694,6 +1698,7 @@ pub(crate) mod tests {
                 x_w1: &x_w1,
                 x_w2: &x_w2,
                 v: &v,
+                posture: None,
             };
             let dense = || {
                 let m3 = m3_from_jacobian(j.as_ref(), i);

@@ -136,7 +136,7 @@ pub fn impedance_layout(inp: &ImpedanceInputs<'_>) -> Layout {
 pub fn impedance_game(inp: &ImpedanceInputs<'_>) -> Game {
     let b = &inp.base;
     let n1 = b.hw1.h.nrows();
-    let mut g = Game::new(n1 + b.hw2.h.nrows(), impedance_layout(inp));
+    let mut g = Game::new(b.shared_rows(), impedance_layout(inp));
     b.put_tracking_and_torque(&mut g);
     g.put(n1, "f", (b.hw2.h.as_ref() * inp.m3).as_ref());
     g.know("f", inp.f);

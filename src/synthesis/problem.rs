@@ -18,12 +18,14 @@
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
-use super::hinf::{HinfInputs, HinfScalars, HinfWorkspace};
+use super::hinf::{HinfInputs, HinfScalars, HinfWorkspace, Posture};
 use super::hybrid::{fill_m3, hybrid_gamma, HybridInputs, HybridWorkspace};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use super::SynthesisError;
 use crate::identification::Predictor;
-use crate::kinematics::{clamped_reference, fill_block_diag, tile, KinematicMaps, Kinematics, KinematicsError, N1Form};
+use crate::kinematics::{
+    clamped_reference, fill_block_diag, null_space_projector, tile, KinematicMaps, Kinematics, KinematicsError, N1Form,
+};
 use crate::weights::{HorizonWeight, StateSpace, UncertaintyWeights, Weights};
 
 /// Where the law's known reference over the horizon comes from (`reference_preview`).
@@ -91,6 +93,30 @@ pub struct ProblemSetup {
     pub d_max: f64,
     pub sample_time: f64,
     pub horizon: usize,
+    /// The posture term of a redundant arm ([`Posture`]); used only where n > l, by the hinf and h2 laws.
+    pub posture: PostureGains,
+}
+
+/// The gains of the posture term (docs/design.md, "Redundancy"): Kn = I_i (x) blkdiag(kq Pn, kqd Pn, 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PostureGains {
+    /// kq, on q - q_posture.
+    pub kq: f64,
+    /// kqd, on qdot.
+    pub kqd: f64,
+}
+
+/// The posture term's per-sample matrices (n > l only).
+struct PostureWork {
+    gains: PostureGains,
+    /// Pn (n x n), blkdiag(kq Pn, kqd Pn, 0) (3n x 3n), Kn (3ni x 3ni), y_ref (3ni).
+    pn: Mat<f64>,
+    nn: Mat<f64>,
+    kn: Mat<f64>,
+    y_ref: Vec<f64>,
+    /// Workspaces of the projector: J^+ (n x l), l x l.
+    jplus: Mat<f64>,
+    g: Mat<f64>,
 }
 
 /// Why a sample could not be synthesized.
@@ -110,7 +136,7 @@ pub struct SampleSynthesis {
     pub gamma_min: f64,
 }
 
-/// Preallocated workspace of the per-sample problem for a 2-joint, 2-DOF arm; no allocation per sample.
+/// Preallocated workspace of the per-sample problem of an arm of n joints and l DOF; no allocation per sample.
 pub struct ProblemWorkspace {
     setup: ProblemSetup,
     maps: KinematicMaps,
@@ -133,6 +159,8 @@ pub struct ProblemWorkspace {
     m3: Mat<f64>,
     /// The hybrid law's workspace, only for `Synthesis::Hybrid`.
     hybrid: Option<HybridWorkspace>,
+    /// The posture term, for a redundant arm under the hinf or h2 law with a gain set.
+    posture: Option<PostureWork>,
 }
 
 /// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
@@ -172,6 +200,19 @@ impl ProblemWorkspace {
         let hybrid =
             (setup.synthesis == Synthesis::Hybrid).then(|| HybridWorkspace::new(n, l, i, [nw1, nw2], weights.w2.outputs()));
         let m3 = if hybrid.is_some() { Mat::zeros(n * i, l * i) } else { Mat::zeros(0, 0) };
+        let gains = setup.posture;
+        let posture = (n > l
+            && matches!(setup.synthesis, Synthesis::Hinf | Synthesis::H2)
+            && (gains.kq > 0.0 || gains.kqd > 0.0))
+            .then(|| PostureWork {
+                gains,
+                pn: Mat::zeros(n, n),
+                nn: Mat::zeros(3 * n, 3 * n),
+                kn: Mat::zeros(3 * n * i, 3 * n * i),
+                y_ref: vec![0.0; 3 * n * i],
+                jplus: Mat::zeros(n, l),
+                g: Mat::zeros(l, l),
+            });
         Self {
             setup,
             maps: KinematicMaps::for_kinematics(kin),
@@ -188,6 +229,24 @@ impl ProblemWorkspace {
             robust,
             m3,
             hybrid,
+            posture,
+        }
+    }
+
+    /// Whether the posture term is in the game (a redundant arm under hinf or h2 with a gain).
+    pub fn has_posture(&self) -> bool {
+        self.posture.is_some()
+    }
+
+    /// The posture q_posture (n) of the posture term: y_ref = [q_posture; 0; 0] at every step of
+    /// the horizon. Ignored without the term.
+    pub fn set_posture(&mut self, q: &[f64]) {
+        if let Some(p) = &mut self.posture {
+            let n = q.len();
+            for block in p.y_ref.chunks_exact_mut(3 * n) {
+                block[..n].copy_from_slice(q);
+                block[n..].fill(0.0);
+            }
         }
     }
 
@@ -298,6 +357,18 @@ impl ProblemWorkspace {
             Some((h1, h2)) => (h1, h2, &[][..], &[][..]),
             None => (&weights.hw1, &weights.hw2, x_w1, x_w2),
         };
+        if let Some(p) = &mut self.posture {
+            // Kn = I_i (x) blkdiag(kq Pn, kqd Pn, 0) at J(q_k)
+            let n = p.pn.nrows();
+            null_space_projector(self.maps.j.as_ref(), p.pn.as_mut(), p.jplus.as_mut(), p.g.as_mut())?;
+            for c in 0..n {
+                for r in 0..n {
+                    p.nn[(r, c)] = p.gains.kq * p.pn[(r, c)];
+                    p.nn[(n + r, n + c)] = p.gains.kqd * p.pn[(r, c)];
+                }
+            }
+            fill_block_diag(p.nn.as_ref(), i, p.kn.as_mut());
+        }
         let inputs = HinfInputs {
             m1: self.m1.as_ref(),
             m2: self.m2.as_ref(),
@@ -309,6 +380,7 @@ impl ProblemWorkspace {
             x_w1,
             x_w2,
             v: &self.v,
+            posture: self.posture.as_ref().map(|p| Posture { kn: p.kn.as_ref(), y_ref: &p.y_ref }),
         };
         if self.setup.synthesis == Synthesis::Robust {
             let (u, x_w3, x_w4) = robust.expect("the robust law needs W3, W4 and their states");
@@ -396,6 +468,7 @@ mod tests {
             d_max: 0.05,
             sample_time: 0.01,
             horizon: 4,
+            posture: PostureGains::default(),
         }
     }
 
@@ -480,6 +553,7 @@ mod tests {
             x_w1: &x_w1,
             x_w2: &x_w2,
             v: &v,
+            posture: None,
         };
         let (_, expect) = closed_form(&inputs, s.gamma).unwrap();
         let e = rel_err(&tau, &expect);

@@ -148,6 +148,7 @@ pub struct RobustGammas {
 
 /// The blocks of x = [r; s; tau; w_p; x_w1; x_w2; x_w3; x_w4; v], every size checked.
 pub fn robust_layout(inp: &RobustInputs<'_>) -> Layout {
+    assert!(inp.base.posture.is_none(), "no posture term in this law's game");
     let b = &inp.base;
     let (_, nt) = b.check();
     let ny = b.ltau.nrows(); // 3ni
@@ -795,17 +796,7 @@ pub(crate) mod tests {
 
         fn with_scaled_w3_w4(&self, e3: f64, e4: f64) -> Self {
             Self {
-                base: Problem {
-                    m1: self.base.m1.clone(),
-                    m2: self.base.m2.clone(),
-                    lw: self.base.lw.clone(),
-                    ltau: self.base.ltau.clone(),
-                    w: self.base.w.clone(),
-                    w_p: self.base.w_p.clone(),
-                    x_w1: self.base.x_w1.clone(),
-                    x_w2: self.base.x_w2.clone(),
-                    v: self.base.v.clone(),
-                },
+                base: self.base.clone(),
                 hw3: scaled(&self.hw3, e3),
                 hw4: scaled(&self.hw4, e4),
                 x_w3: self.x_w3.clone(),
