@@ -462,6 +462,13 @@ pub struct SampleOutput {
 }
 
 impl SampleOutput {
+    /// Whether its vectors have the sizes of a robot of n joints and l coordinates (a restored
+    /// state is checked with this).
+    pub fn has_dims(&self, d: Dims) -> bool {
+        let o = &self.reference_offset;
+        (self.tau.len(), self.y_pred.len(), self.x.len(), o.position.len(), o.velocity.len()) == (d.n, 3 * d.n, 3 * d.l, d.l, d.l)
+    }
+
     /// Every number in it is finite (a restored state is checked with this).
     pub fn is_finite(&self) -> bool {
         [self.lambda, self.gamma, self.gamma_min, self.prediction_error, self.tracking_error]
@@ -507,12 +514,24 @@ pub struct CommitReport {
     pub refresh: Option<RefreshOutcome>,
 }
 
-/// The controller of one FMU instance, for the robot `K` (its kinematics only).
+/// The controller of one FMU instance, for the robot `K` (its kinematics only): its
+/// configuration, its state (what a sample changes and the FMU state serializes) and its
+/// scratch (derived from the configuration, preallocated, rebuilt after a restore).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(bound = "")]
 pub struct Controller<K: Robot> {
     pub config: ControllerConfig,
     kinematics: K,
+    state: State,
+    /// Weights, law workspace and per-sample scratch: rebuilt from the configuration (not
+    /// part of the FMU state), allocated at construction and after a state is restored.
+    #[serde(skip)]
+    scratch: Scratch,
+}
+
+/// What a committed sample changes: the controller's part of the FMU state.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct State {
     excitation: Excitation,
     /// Samples committed so far.
     k: u64,
@@ -522,8 +541,6 @@ pub struct Controller<K: Robot> {
     identifier: Identifier,
     /// The prediction published with the last committed sample, for `prediction_error`.
     last_prediction: Option<JointState>,
-    /// Scratch for w_p (4in): no allocation per sample.
-    w_p: Vec<f64>,
     no_predictor_reported: bool,
     /// The law runs (mode 1 or 2) from the first sample after the excitation with a predictor.
     in_control: bool,
@@ -532,24 +549,16 @@ pub struct Controller<K: Robot> {
     /// State of W2, fed the torque actually applied, from the first sample on (6.2).
     x_w2: Vec<f64>,
     /// States of W3 (fed the applied torque, like W2) and W4 (fed zero) of the robust law.
-    #[serde(default)]
     x_w3: Vec<f64>,
-    #[serde(default)]
     x_w4: Vec<f64>,
     /// Time the torque has been saturated without a break, in control (s).
     saturated_time: f64,
     /// The alarm flags of the last committed sample.
     alarm: i32,
     /// With `reference_preview = lead`: the last `horizon` reference inputs, oldest first (3l each).
-    #[serde(default)]
     reference_lead: Vec<f64>,
     /// The force loop's offset of the reference at the last committed sample.
-    #[serde(default)]
     reference_offset: ReferenceOffset,
-    /// Weights, law workspace and per-sample scratch: rebuilt from the configuration (not
-    /// part of the FMU state), allocated at construction and after a state is restored.
-    #[serde(skip)]
-    scratch: Scratch,
 }
 
 /// The controller's derived, preallocated data (see [`Controller`]).
@@ -557,6 +566,8 @@ pub struct Controller<K: Robot> {
 struct Scratch(Option<Box<LawScratch>>);
 
 struct LawScratch {
+    /// w_p (4ni) of this sample (2.14).
+    w_p: Vec<f64>,
     weights: Weights,
     uncertainty: UncertaintyWeights,
     problem: ProblemWorkspace,
@@ -603,6 +614,7 @@ impl LawScratch {
         let setup = config.problem_setup(config.synthesis());
         let problem = ProblemWorkspace::new(kinematics, &weights, Some(&uncertainty), setup);
         LawScratch {
+            w_p: vec![0.0; 4 * n * i],
             force: vec![0.0; l * i],
             offset: vec![0.0; n * i],
             w2_in: vec![0.0; n],
@@ -647,27 +659,24 @@ impl<K: Robot> Controller<K> {
         let identifier =
             Identifier::new(config.identification.clone()).map_err(|e| ConfigError::Identification(e.to_string()))?;
         let scratch = LawScratch::new(&config, &kinematics);
-        Ok(Controller {
+        let state = State {
             x_w1: vec![0.0; scratch.x_w1_next.len()],
             x_w2: vec![0.0; scratch.x_w2_next.len()],
             x_w3: vec![0.0; scratch.x_w3_next.len()],
             x_w4: vec![0.0; scratch.x_w4_next.len()],
-            scratch: Scratch(Some(Box::new(scratch))),
             in_control: false,
             saturated_time: 0.0,
             alarm: 0,
             reference_lead: Vec::new(),
             reference_offset: ReferenceOffset::zero(config.dof),
-            kinematics,
             excitation: Excitation::new(config.excitation.clone()),
             k: 0,
             last_tau: None,
             identifier,
             last_prediction: None,
-            w_p: vec![0.0; 4 * config.joints * config.horizon],
             no_predictor_reported: false,
-            config,
-        })
+        };
+        Ok(Controller { scratch: Scratch(Some(Box::new(scratch))), kinematics, state, config })
     }
 
     /// The robot's kinematics.
@@ -682,7 +691,7 @@ impl<K: Robot> Controller<K> {
 
     /// The identification engine.
     pub fn identifier(&self) -> &Identifier {
-        &self.identifier
+        &self.state.identifier
     }
 
     /// Whether the predictor may be refreshed at time t: during the PRBS, and after the
@@ -696,12 +705,14 @@ impl<K: Robot> Controller<K> {
     /// (tau_{k-1}, y_k) that this sample will commit. False before the first committed sample.
     fn fill_past(&mut self, y: &[f64]) -> Result<bool, IdentificationError> {
         let Dims { n, i, .. } = self.dims();
-        let Some(last_tau) = self.last_tau.as_ref().filter(|_| self.identifier.window().len() >= i) else {
+        self.scratch();
+        let sc = self.scratch.0.as_mut().expect("built above");
+        let Some(last_tau) = self.state.last_tau.as_ref().filter(|_| self.state.identifier.window().len() >= i) else {
             return Ok(false);
         };
         let ni = n * i;
-        let w = &mut self.w_p;
-        self.identifier.window().past_vector(w)?;
+        let w = &mut sc.w_p;
+        self.state.identifier.window().past_vector(w)?;
         w.copy_within(n..ni, 0);
         w[ni - n..ni].copy_from_slice(last_tau);
         w.copy_within(ni + 3 * n..4 * ni, ni);
@@ -711,9 +722,9 @@ impl<K: Robot> Controller<K> {
 
     /// Whether the law runs at this sample: after the excitation, with a predictor, for a law this build has.
     fn control_due(&self) -> bool {
-        self.in_control
+        self.state.in_control
             || (self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time
-                && self.identifier.predictor().is_some())
+                && self.state.identifier.predictor().is_some())
     }
 
     fn scratch(&mut self) -> &mut LawScratch {
@@ -724,10 +735,10 @@ impl<K: Robot> Controller<K> {
     /// The reference at t_k: the input r, or with `reference_preview = lead` the input of
     /// `horizon` samples ago (the oldest one while fewer were committed).
     fn current_reference<'a>(&'a self, r: &'a [f64]) -> &'a [f64] {
-        if self.config.reference_preview != ReferencePreview::Lead || self.reference_lead.is_empty() {
+        if self.config.reference_preview != ReferencePreview::Lead || self.state.reference_lead.is_empty() {
             return r;
         }
-        &self.reference_lead[..3 * self.config.dof]
+        &self.state.reference_lead[..3 * self.config.dof]
     }
 
     /// The reference the law tracks at t_k (3l): reference_scale times the current reference,
@@ -744,10 +755,10 @@ impl<K: Robot> Controller<K> {
     /// (while the buffer fills, the current input stands in for the missing ones).
     fn lead_preview(&self, r: &[f64], out: &mut [f64]) {
         let s = 3 * self.config.dof;
-        let have = self.reference_lead.len() / s;
+        let have = self.state.reference_lead.len() / s;
         for (m, block) in (1..).zip(out.chunks_exact_mut(s)) {
             if m < have {
-                block.copy_from_slice(&self.reference_lead[s * m..s * m + s]);
+                block.copy_from_slice(&self.state.reference_lead[s * m..s * m + s]);
             } else {
                 block.copy_from_slice(r);
             }
@@ -829,12 +840,12 @@ impl<K: Robot> Controller<K> {
         last_tau: &[f64],
         sc: &mut LawScratch,
     ) -> Result<(), String> {
-        let predictor = self.identifier.predictor().ok_or("no predictor (a restored state without one)")?;
+        let predictor = self.state.identifier.predictor().ok_or("no predictor (a restored state without one)")?;
         sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| e.to_string())?;
         // the posture: where the excitation held the arm
-        sc.problem.set_posture(self.excitation.q0(&inputs.y[..self.config.joints]));
+        sc.problem.set_posture(self.state.excitation.q0(&inputs.y[..self.config.joints]));
         sc.problem.error_input(&sc.r_law, &mut sc.e);
-        advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
+        advance(&sc.weights.w1, &self.state.x_w1, &sc.e, &mut sc.x_w1_next);
         Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
         Self::fill_offset(&self.config, bias, inputs, last_tau, sc);
         sc.problem.set_torque_offset(&sc.offset);
@@ -844,10 +855,10 @@ impl<K: Robot> Controller<K> {
                 predictor,
                 &sc.weights,
                 &sc.r_law,
-                &self.w_p,
+                &sc.w_p,
                 &sc.x_w1_next,
-                &self.x_w2,
-                Some((&sc.uncertainty, &self.x_w3, &self.x_w4)),
+                &self.state.x_w2,
+                Some((&sc.uncertainty, &self.state.x_w3, &self.state.x_w4)),
                 Some(&sc.force),
             )
             .map_err(|e| e.to_string())?;
@@ -864,57 +875,54 @@ impl<K: Robot> Controller<K> {
     /// Check the internal state against the configuration (a deserialized FMU state).
     pub fn validate_state(&self) -> Result<(), String> {
         let Dims { n, l, i } = self.dims();
-        if self.excitation.config != self.config.excitation
+        if self.state.excitation.config != self.config.excitation
             || (self.kinematics.joints(), self.kinematics.dof()) != (self.config.joints, self.config.dof)
         {
             return Err("controller state disagrees with its configuration".into());
         }
-        if self.identifier.config() != &self.config.identification {
+        if self.state.identifier.config() != &self.config.identification {
             return Err("controller state: identifier disagrees with the configuration".into());
         }
         let w = self.config.weights.build(n, self.config.sample_time, i).map_err(|e| e.to_string())?;
         let u = self.config.uncertainty.build(n, self.config.sample_time, i).map_err(|e| e.to_string())?;
-        if self.x_w1.len() != w.w1.states()
-            || self.x_w2.len() != w.w2.states()
-            || self.x_w3.len() != u.w3.states()
-            || self.x_w4.len() != u.w4.states()
+        if self.state.x_w1.len() != w.w1.states()
+            || self.state.x_w2.len() != w.w2.states()
+            || self.state.x_w3.len() != u.w3.states()
+            || self.state.x_w4.len() != u.w4.states()
         {
             return Err("controller state: weight states have the wrong size".into());
         }
-        if self.in_control && self.identifier.predictor().is_none() {
+        if self.state.in_control && self.state.identifier.predictor().is_none() {
             return Err("controller state: in control without a predictor".into());
         }
-        if self.w_p.len() != 4 * n * i {
-            return Err("controller state: the past vector has the wrong size".into());
-        }
-        if !self.reference_lead.len().is_multiple_of(3 * l) || self.reference_lead.len() > 3 * l * i {
+        if !self.state.reference_lead.len().is_multiple_of(3 * l) || self.state.reference_lead.len() > 3 * l * i {
             return Err("controller state: the reference buffer has the wrong size".into());
         }
         let sized = |v: Option<&[f64]>, len: usize| v.is_none_or(|v| v.len() == len);
-        if !sized(self.last_tau.as_deref(), n)
-            || !sized(self.last_prediction.as_deref(), 3 * n)
-            || !sized(Some(&self.reference_offset.position), l)
-            || !sized(Some(&self.reference_offset.velocity), l)
+        if !sized(self.state.last_tau.as_deref(), n)
+            || !sized(self.state.last_prediction.as_deref(), 3 * n)
+            || !sized(Some(&self.state.reference_offset.position), l)
+            || !sized(Some(&self.state.reference_offset.velocity), l)
         {
             return Err("controller state: the last torque, prediction or force loop offset has the wrong size".into());
         }
-        if self.x_w1.iter().chain(&self.x_w2).chain(&self.x_w3).chain(&self.x_w4).any(|x| !x.is_finite())
-            || !self.saturated_time.is_finite()
-            || !self.reference_offset.is_finite()
+        if self.state.x_w1.iter().chain(&self.state.x_w2).chain(&self.state.x_w3).chain(&self.state.x_w4).any(|x| !x.is_finite())
+            || !self.state.saturated_time.is_finite()
+            || !self.state.reference_offset.is_finite()
         {
             return Err("controller state: weight states or the force loop's offset are not finite".into());
         }
-        self.excitation.validate(n)
+        self.state.excitation.validate(n)
     }
 
     /// Time since the start of the run, at the current sample.
     pub fn time(&self) -> f64 {
-        self.k as f64 * self.config.sample_time
+        self.state.k as f64 * self.config.sample_time
     }
 
     /// Samples committed so far.
     pub fn samples(&self) -> u64 {
-        self.k
+        self.state.k
     }
 
     /// Refuse an input of the wrong size or not finite, naming it.
@@ -952,13 +960,14 @@ impl<K: Robot> Controller<K> {
     /// the torque from the y set now (`sampling = direct_feedthrough`).
     pub fn sample(&mut self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
         self.check_inputs(inputs)?;
-        self.diagnose(inputs, self.last_prediction.as_deref(), out);
+        self.diagnose(inputs, self.state.last_prediction.as_deref(), out);
         let tau_under_sensor = self.recorded_torque();
         let has_past = self.torque_sample(inputs, &tau_under_sensor, out)?;
         out.y_pred = zeros(3 * self.config.joints);
         out.has_prediction = false;
-        if let (true, Some(p)) = (has_past, self.identifier.predictor()) {
-            p.predict_next(&self.w_p, &out.tau, &mut out.y_pred).map_err(|e| SampleError::Identification(e.to_string()))?;
+        if let (true, Some(p)) = (has_past, self.state.identifier.predictor()) {
+            let w_p = &self.scratch.0.as_ref().expect("built by fill_past").w_p;
+            p.predict_next(w_p, &out.tau, &mut out.y_pred).map_err(|e| SampleError::Identification(e.to_string()))?;
             out.has_prediction = true;
         }
         Ok(())
@@ -985,9 +994,9 @@ impl<K: Robot> Controller<K> {
         // (tau_k-1, y_k), and the committed tau_k; before a predictor exists, y_k extrapolated
         // at constant acceleration over the sample (docs/sampling.md).
         let mut y_next: JointState = zeros(3 * self.config.joints);
-        let predicted = match self.identifier.predictor() {
-            Some(p) if self.identifier.window().len() >= self.config.horizon => {
-                p.predict_next_from_window(self.identifier.window(), &published.tau, &mut y_next)
+        let predicted = match self.state.identifier.predictor() {
+            Some(p) if self.state.identifier.window().len() >= self.config.horizon => {
+                p.predict_next_from_window(self.state.identifier.window(), &published.tau, &mut y_next)
                     .map_err(|e| SampleError::Identification(e.to_string()))?;
                 y_next.iter().all(|v| v.is_finite())
             }
@@ -1027,15 +1036,15 @@ impl<K: Robot> Controller<K> {
         if control {
             out.mode = MODE_CONTROL;
             let f_e: TaskVector = law.f.iter().map(|f| -f).collect();
-            out.reference_offset = self.reference_offset.next(&self.config.force_loop(), &f_e, self.config.sample_time);
+            out.reference_offset = self.state.reference_offset.next(&self.config.force_loop(), &f_e, self.config.sample_time);
             let failure = self.law_torque(law, tau_under_sensor, &mut tau, out).err();
             if failure.is_some() {
                 out.mode = MODE_FALLBACK;
                 // the joint hold holds the arm: the force loop holds its offset, no wind-up
                 out.reference_offset =
-                    ReferenceOffset { position: self.reference_offset.position.clone(), velocity: zeros(self.config.dof) };
+                    ReferenceOffset { position: self.state.reference_offset.position.clone(), velocity: zeros(self.config.dof) };
             } else if self.config.dither > 0.0 {
-                self.excitation.dither(self.config.dither, &mut tau);
+                self.state.excitation.dither(self.config.dither, &mut tau);
             }
             self.scratch().failure = failure;
         }
@@ -1043,7 +1052,7 @@ impl<K: Robot> Controller<K> {
             // The excitation torque, also after excitation_time until a control law exists (the
             // PRBS is off by then and the settle gains hold the arm at rest), and the fallback
             // when the law fails at a sample.
-            self.excitation.torque(self.time(), law.y, &mut tau);
+            self.state.excitation.torque(self.time(), law.y, &mut tau);
         }
         out.saturated = false;
         for (t, &max) in tau.iter_mut().zip(&self.config.tau_max) {
@@ -1056,7 +1065,7 @@ impl<K: Robot> Controller<K> {
         out.lambda = self.config.lambda_fixed;
         out.alarm = 0;
         if control {
-            let sat = if out.saturated { self.saturated_time + self.config.sample_time } else { 0.0 };
+            let sat = if out.saturated { self.state.saturated_time + self.config.sample_time } else { 0.0 };
             if sat > self.config.alarm_saturation_time {
                 out.alarm |= ALARM_SATURATION;
             }
@@ -1064,14 +1073,14 @@ impl<K: Robot> Controller<K> {
                 out.alarm |= ALARM_TRACKING;
             }
         }
-        out.rank = self.identifier.last_rank() as i32;
+        out.rank = self.state.identifier.last_rank() as i32;
         Ok(has_past)
     }
 
     /// The torque recorded as applied over the last committed sample's interval (zero before
     /// the first commit): what the identification window pairs with the y that follows.
     pub fn recorded_torque(&self) -> JointVector {
-        self.last_tau.clone().unwrap_or_else(|| zeros(self.config.joints))
+        self.state.last_tau.clone().unwrap_or_else(|| zeros(self.config.joints))
     }
 
     /// Commit the sample computed by [`Controller::sample`] for these inputs: record the
@@ -1089,31 +1098,31 @@ impl<K: Robot> Controller<K> {
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
             sc.problem.error_input(&r_law, &mut sc.e);
-            advance(&sc.weights.w1, &self.x_w1, &sc.e, &mut sc.x_w1_next);
-            self.x_w1.copy_from_slice(&sc.x_w1_next);
-            self.reference_offset.clone_from(&out.reference_offset);
+            advance(&sc.weights.w1, &self.state.x_w1, &sc.e, &mut sc.x_w1_next);
+            self.state.x_w1.copy_from_slice(&sc.x_w1_next);
+            self.state.reference_offset.clone_from(&out.reference_offset);
             // The committed sample decides (with direct feedthrough a sample may have been
             // recomputed since the one the master read): its mode, with the last message.
             let failure = sc.failure.take();
             if out.mode == MODE_FALLBACK {
                 report.events.push(Event::SynthesisFailed(failure.unwrap_or_else(|| "the law failed at this sample".into())));
             }
-            if !self.in_control {
-                self.in_control = true;
-                report.events.push(Event::ControlStarted { rank: self.identifier.predictor().map_or(0, |p| p.rank) });
+            if !self.state.in_control {
+                self.state.in_control = true;
+                report.events.push(Event::ControlStarted { rank: self.state.identifier.predictor().map_or(0, |p| p.rank) });
             }
-            self.saturated_time = if out.saturated { self.saturated_time + self.config.sample_time } else { 0.0 };
-            let risen = out.alarm & !self.alarm;
+            self.state.saturated_time = if out.saturated { self.state.saturated_time + self.config.sample_time } else { 0.0 };
+            let risen = out.alarm & !self.state.alarm;
             for flag in [ALARM_SATURATION, ALARM_TRACKING] {
                 if risen & flag != 0 {
                     report.events.push(Event::Alarm {
                         flag,
                         tracking_error: out.tracking_error,
-                        saturated_time: self.saturated_time,
+                        saturated_time: self.state.saturated_time,
                     });
                 }
             }
-            self.alarm = out.alarm;
+            self.state.alarm = out.alarm;
         }
         // x_w2 <- A2 x_w2 + B2 u (6.2), from the first sample on (bumpless switch): u is the
         // torque applied, plus alpha J^T f for the interaction laws (docs/thesis-errata.md, (4.52), (4.68));
@@ -1135,51 +1144,60 @@ impl<K: Robot> Controller<K> {
                     *w += (0..j.nrows()).map(|r| j[(r, c)] * sc.f_k[r]).sum::<f64>();
                 }
             }
-            advance(&sc.weights.w2, &self.x_w2, &sc.w2_in, &mut sc.x_w2_next);
-            self.x_w2.copy_from_slice(&sc.x_w2_next);
+            advance(&sc.weights.w2, &self.state.x_w2, &sc.w2_in, &mut sc.x_w2_next);
+            self.state.x_w2.copy_from_slice(&sc.x_w2_next);
             let u = &sc.uncertainty;
-            advance_robust_weight_states(&u.w3, &u.w4, &out.tau, &self.x_w3, &self.x_w4, &mut sc.x_w3_next, &mut sc.x_w4_next);
-            self.x_w3.copy_from_slice(&sc.x_w3_next);
-            self.x_w4.copy_from_slice(&sc.x_w4_next);
+            advance_robust_weight_states(
+                &u.w3,
+                &u.w4,
+                &out.tau,
+                &self.state.x_w3,
+                &self.state.x_w4,
+                &mut sc.x_w3_next,
+                &mut sc.x_w4_next,
+            );
+            self.state.x_w3.copy_from_slice(&sc.x_w3_next);
+            self.state.x_w4.copy_from_slice(&sc.x_w4_next);
         }
-        if let Some(tau) = &self.last_tau {
-            self.identifier.push(tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
-            let due = self.k.is_multiple_of(self.config.predictor_period as u64);
-            if self.identifier.window().is_full() && due && self.refresh_allowed(t) {
-                let outcome = self.identifier.refresh().map_err(|e| SampleError::Identification(e.to_string()))?;
+        if let Some(tau) = &self.state.last_tau {
+            self.state.identifier.push(tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+            let due = self.state.k.is_multiple_of(self.config.predictor_period as u64);
+            if self.state.identifier.window().is_full() && due && self.refresh_allowed(t) {
+                let outcome = self.state.identifier.refresh().map_err(|e| SampleError::Identification(e.to_string()))?;
                 report.refresh = Some(outcome);
             }
         }
         if self.config.reference_preview == ReferencePreview::Lead {
             // keep the last `horizon` inputs; allocation only while the buffer fills
             let (s, cap) = (3 * self.config.dof, 3 * self.config.dof * self.config.horizon);
-            if self.reference_lead.len() == cap {
-                self.reference_lead.copy_within(s.., 0);
-                self.reference_lead[cap - s..].copy_from_slice(inputs.r);
+            if self.state.reference_lead.len() == cap {
+                self.state.reference_lead.copy_within(s.., 0);
+                self.state.reference_lead[cap - s..].copy_from_slice(inputs.r);
             } else {
-                self.reference_lead.extend_from_slice(inputs.r);
+                self.state.reference_lead.extend_from_slice(inputs.r);
             }
         }
-        self.last_prediction = out.has_prediction.then(|| out.y_pred.clone());
-        self.last_tau = Some(out.tau.clone());
-        self.excitation.commit(inputs.y);
-        self.k += 1;
-        if !self.in_control
+        self.state.last_prediction = out.has_prediction.then(|| out.y_pred.clone());
+        self.state.last_tau = Some(out.tau.clone());
+        self.state.excitation.commit(inputs.y);
+        self.state.k += 1;
+        if !self.state.in_control
             && self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time
-            && !self.no_predictor_reported
-            && self.identifier.predictor().is_none()
+            && !self.state.no_predictor_reported
+            && self.state.identifier.predictor().is_none()
         {
-            self.no_predictor_reported = true;
-            report
-                .events
-                .push(Event::NoPredictor { rank: self.identifier.last_rank(), min_rank: self.config.identification.min_rank });
+            self.state.no_predictor_reported = true;
+            report.events.push(Event::NoPredictor {
+                rank: self.state.identifier.last_rank(),
+                min_rank: self.config.identification.min_rank,
+            });
         }
         Ok(report)
     }
 
     /// Whether the law has taken over from the excitation.
     pub fn in_control(&self) -> bool {
-        self.in_control
+        self.state.in_control
     }
 }
 

@@ -414,6 +414,9 @@ impl Model for MfoscPlanar2R {
             if !out.is_finite() {
                 return Err("a published sample is not finite".into());
             }
+            if !out.has_dims(config.dims()) {
+                return Err("a published sample has the wrong sizes".into());
+            }
         }
         match &self.controller {
             Some(c) if c.config != config || c.kinematics() != &read_robot(v).map_err(|e| e.to_string())? => {

@@ -1390,13 +1390,14 @@ class Executor:
                 expr = f"forge_varint({data_var}, {pos}, {mut['value']})"
                 comment = "  # forged: the length of the value store's Real vector, checksum recomputed"
             elif how == "config":
-                # The controller's configuration: link_length[2], sample_time (f64), then horizon,
-                # window, identification {joints, horizon, window, method} as varints.
+                # The controller's configuration: joints, dof (varints 2, 2 on the 2R arm),
+                # sample_time (f64), then horizon, window, identification {joints, horizon,
+                # window, method} as varints.
                 desc = self.fmus[bd["fmu"]]
-                vs = [desc.by_name(x) for x in ("link_length[1]", "link_length[2]", "sample_time")]
-                if any(v is None for v in vs):
+                v = desc.by_name("sample_time")
+                if v is None or desc.by_name("link_length[1]") is None:
                     raise Skip()
-                anchor = struct.pack("<3d", *[float(bd["params"].get(v.vr, v.start)) for v in vs])
+                anchor = bytes([2, 2]) + struct.pack("<d", float(bd["params"].get(v.vr, v.start)))
                 idxs = mut["index"] if isinstance(mut["index"], list) else [mut["index"]]
                 expr = data_var
                 names = []

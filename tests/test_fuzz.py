@@ -244,7 +244,7 @@ def test_forged_state_with_a_huge_horizon_is_refused(fmus, value):
     r = in_child(f"""
         lib = load(CTL); c = instantiate(lib, "c")
         s, b, t = small_state(lib, c, {{"horizon": 2, "window": 10, "min_rank": 1}})
-        anchor = struct.pack("<3d", 1.0, 1.0, 0.01)   # link_length[1..2], sample_time, then horizon, window, ...
+        anchor = bytes([2, 2]) + struct.pack("<d", 0.01)   # joints, dof, sample_time, then horizon, window, ...
         p0, p3 = varint_after(b, anchor, 0), varint_after(b, anchor, 3)
         r = {{"found": p0 is not None and p3 is not None}}
         bad = fix_checksum(forge_varint(forge_varint(b, p3, {value}, fix=False), p0, {value}, fix=False))
@@ -269,7 +269,7 @@ def test_forged_state_with_other_joint_counts_is_refused(fmus, value):
     r = in_child(f"""
         lib = load(CTL); c = instantiate(lib, "c")
         s, b, t = small_state(lib, c, {{"horizon": 2, "window": 10, "min_rank": 1}})
-        anchor = struct.pack("<3d", 1.0, 1.0, 0.01)   # link_length[1..2], sample_time, then horizon, window, joints
+        anchor = bytes([2, 2]) + struct.pack("<d", 0.01)   # joints, dof, sample_time, then horizon, window, joints
         p2 = varint_after(b, anchor, 2)
         r = {{"found": p2 is not None}}
         bad = fix_checksum(forge_varint(b, p2, {value}, fix=False))

@@ -161,6 +161,9 @@ pub struct ProblemWorkspace {
     hybrid: Option<HybridWorkspace>,
     /// The posture term, for a redundant arm under the hinf or h2 law with a gain set.
     posture: Option<PostureWork>,
+    /// The y (3n) the maps were last built at, and whether they were.
+    maps_y: Vec<f64>,
+    maps_valid: bool,
 }
 
 /// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
@@ -230,6 +233,8 @@ impl ProblemWorkspace {
             m3,
             hybrid,
             posture,
+            maps_y: vec![0.0; 3 * n],
+            maps_valid: false,
         }
     }
 
@@ -256,10 +261,21 @@ impl ProblemWorkspace {
     }
 
     /// Update the kinematic maps at y_k = [q; qdot; qddot] (3.6), (3.22).
+    ///
+    /// A workspace serves one robot: the maps of the last update are kept when `y` is, bit for
+    /// bit, the y they were built at (a sample and its commit see the same y with direct
+    /// feedthrough).
     pub fn update_maps<K: Kinematics + ?Sized>(&mut self, kin: &K, y: &[f64]) -> Result<(), KinematicsError> {
+        let same = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits());
+        if self.maps_valid && same(&self.maps_y, y) {
+            return Ok(());
+        }
+        self.maps_valid = false;
         let n = kin.joints();
         self.maps.update(kin, self.setup.n1_form, self.setup.lambda, &y[..n], &y[n..2 * n])?;
         self.maps.operational(y, &mut self.x_now);
+        self.maps_y.copy_from_slice(y);
+        self.maps_valid = true;
         Ok(())
     }
 
