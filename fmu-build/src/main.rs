@@ -26,7 +26,13 @@ struct Fmu {
     package: &'static str,
     library: &'static str,
     summary: &'static str,
+    /// A section of its documentation page, and the files under `documentation/` it shows.
+    figures: Option<(&'static str, &'static [(&'static str, fn() -> String)])>,
 }
+
+/// The controller's documentation section: the Bode plot of its default weights.
+const WEIGHTS_SECTION: &str = "<h2>Default weights</h2>\n<p>Magnitude of the default error weight W1 (per row block) and torque weight W2, s-domain and Tustin at 10 ms \
+     (parameters w1_position, w1_velocity_gain, w1_acceleration_gain, w2).</p>\n<img src=\"weights_bode.svg\" alt=\"Bode plot of the default weights\">\n";
 
 const FMUS: &[Fmu] = &[
     Fmu {
@@ -34,12 +40,14 @@ const FMUS: &[Fmu] = &[
         package: "mfosc",
         library: "libmfosc.so",
         summary: "Model-free operational-space controller for a planar 2R arm (thesis chapters 2, 3, 6).",
+        figures: Some((WEIGHTS_SECTION, &[("weights_bode.svg", bode::default_weights_svg)])),
     },
     Fmu {
         identifier: "Planar2RArm",
         package: "planar2r-arm",
         library: "libplanar2r_arm.so",
         summary: "Rigid two-link planar arm (thesis Section 6.2): the plant the controller is tested on.",
+        figures: None,
     },
 ];
 
@@ -67,12 +75,7 @@ fn documentation(fmu: &Fmu, xml: &str) -> String {
          the project README explains the use.</p>\n{bode}<h2>modelDescription.xml</h2>\n<pre>{xml}</pre>\n</body></html>\n",
         id = fmu.identifier,
         summary = fmu.summary,
-        bode = if fmu.identifier == "MfoscPlanar2R" {
-            "<h2>Default weights</h2>\n<p>Magnitude of the default error weight W1 (per row block) and torque weight W2, s-domain and Tustin at 10 ms \
-             (parameters w1_position, w1_velocity_gain, w1_acceleration_gain, w2).</p>\n<img src=\"weights_bode.svg\" alt=\"Bode plot of the default weights\">\n"
-        } else {
-            ""
-        },
+        bode = fmu.figures.map_or("", |(section, _)| section),
         xml = xml.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
     )
 }
@@ -89,8 +92,8 @@ fn zip_fmu(path: &Path, fmu: &Fmu, xml: &str, binary: &[u8]) -> Result<(), Strin
     add("modelDescription.xml", xml.as_bytes())?;
     add(&format!("binaries/linux64/{}.so", fmu.identifier), binary)?;
     add("documentation/index.html", documentation(fmu, xml).as_bytes())?;
-    if fmu.identifier == "MfoscPlanar2R" {
-        add("documentation/weights_bode.svg", bode::default_weights_svg().as_bytes())?;
+    for (name, render) in fmu.figures.map_or(&[][..], |(_, files)| files) {
+        add(&format!("documentation/{name}"), render().as_bytes())?;
     }
     zip.finish().map_err(|e| e.to_string())?;
     Ok(())
