@@ -27,8 +27,11 @@ struct Fmu {
     library: &'static str,
     summary: &'static str,
     /// A section of its documentation page, and the files under `documentation/` it shows.
-    figures: Option<(&'static str, &'static [(&'static str, fn() -> String)])>,
+    figures: Option<(&'static str, &'static [Figure])>,
 }
+
+/// A file of an FMU's documentation: its name and what renders it.
+type Figure = (&'static str, fn() -> String);
 
 /// The controller's documentation section: the Bode plot of its default weights.
 const WEIGHTS_SECTION: &str = "<h2>Default weights</h2>\n<p>Magnitude of the default error weight W1 (per row block) and torque weight W2, s-domain and Tustin at 10 ms \

@@ -416,19 +416,17 @@ pub fn integrate(p: &ArmParameters, state: &ArmState, tau: &Vector2<f64>, dt: f6
 mod tests {
     use super::*;
 
-    /// splitmix64: tiny deterministic PRNG for test draws.
-    struct Rng(u64);
+    /// The test draws, from the workspace's one PRNG (ChaCha8).
+    struct Rng(rand_chacha::ChaCha8Rng);
     impl Rng {
-        fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
+        fn new(seed: u64) -> Self {
+            use rand::SeedableRng;
+            Rng(rand_chacha::ChaCha8Rng::seed_from_u64(seed))
         }
         /// uniform in [a, b)
         fn uniform(&mut self, a: f64, b: f64) -> f64 {
-            a + (b - a) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+            use rand::RngExt;
+            a + (b - a) * self.0.random::<f64>()
         }
         fn vec2(&mut self, a: f64, b: f64) -> Vector2<f64> {
             Vector2::new(self.uniform(a, b), self.uniform(a, b))
@@ -460,7 +458,7 @@ mod tests {
 
     #[test]
     fn mass_matrix_symmetric_positive_definite() {
-        let mut r = Rng(1);
+        let mut r = Rng::new(1);
         for _ in 0..1000 {
             let p = r.params();
             let m = mass_matrix(&p, &r.vec2(-10.0, 10.0));
@@ -483,7 +481,7 @@ mod tests {
     /// Christoffel form c_i = sum_jk (dM_ij/dq_k - 1/2 dM_jk/dq_i) qd_j qd_k built from M alone.
     #[test]
     fn coriolis_from_mass_matrix() {
-        let mut r = Rng(2);
+        let mut r = Rng::new(2);
         let e = 1e-6;
         for _ in 0..200 {
             let p = r.params();
@@ -515,7 +513,7 @@ mod tests {
     /// and = a heavier link 2 with shifted COM and parallel-axis inertia, no payload.
     #[test]
     fn payload_is_a_tip_point_mass() {
-        let mut r = Rng(3);
+        let mut r = Rng::new(3);
         for _ in 0..200 {
             let mut p = r.params();
             p.payload_mass = r.uniform(0.1, 3.0);
@@ -550,7 +548,7 @@ mod tests {
 
     #[test]
     fn gravity_torque_is_minus_potential_gradient() {
-        let mut r = Rng(4);
+        let mut r = Rng::new(4);
         let e = 1e-6;
         for _ in 0..200 {
             let mut p = r.params();
@@ -567,7 +565,7 @@ mod tests {
 
     #[test]
     fn jacobian_and_derivative_match_finite_differences() {
-        let mut r = Rng(5);
+        let mut r = Rng::new(5);
         let e = 1e-6;
         for _ in 0..200 {
             let p = r.params();
@@ -588,7 +586,7 @@ mod tests {
     /// Sensor = M qdd + C qdot, with every force on (gravity, payload, friction, wall).
     #[test]
     fn joint_torque_sensor_equals_inertial_torque() {
-        let mut r = Rng(6);
+        let mut r = Rng::new(6);
         for _ in 0..500 {
             let mut p = r.params();
             p.viscous_friction = [r.uniform(0.0, 2.0), r.uniform(0.0, 2.0)];
@@ -691,7 +689,7 @@ mod tests {
 
     #[test]
     fn wall_pushes_out_and_never_pulls() {
-        let mut r = Rng(7);
+        let mut r = Rng::new(7);
         let mut inside = 0;
         for _ in 0..2000 {
             let p0 = r.params();

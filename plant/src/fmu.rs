@@ -115,19 +115,14 @@ impl Planar2RArm {
 
 /// Counter-based Gaussian noise: a pure function of (seed, step, channel), so that outputs are
 /// reproducible, restored FMU states continue identically, and there is no RNG state to save.
-/// SplitMix64 hashing and the Box-Muller transform.
+/// The workspace's one PRNG, ChaCha8, seeded with `seed`, on stream `channel`, at the words of
+/// `step` (16 per step), drawn through `rand_distr::StandardNormal`.
 fn gaussian(seed: u64, step: u64, channel: u64) -> f64 {
-    fn splitmix(mut z: u64) -> u64 {
-        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    let a = splitmix(seed ^ splitmix(step.wrapping_mul(16).wrapping_add(channel)));
-    let b = splitmix(a);
-    let u1 = ((a >> 11) as f64 + 0.5) / (1u64 << 53) as f64; // in (0, 1)
-    let u2 = (b >> 11) as f64 / (1u64 << 53) as f64;
-    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(channel);
+    rng.set_word_pos(u128::from(step) * 16);
+    rng.sample(rand_distr::StandardNormal)
 }
 
 impl Model for Planar2RArm {

@@ -1,48 +1,9 @@
-//! Synthetic data for tests and benchmarks: a seeded RNG, random i.i.d. samples, a random
+//! Synthetic data for tests and benchmarks (drawn from [`crate::rng`]): random i.i.d. samples, a random
 //! stable linear system of known order, and the 2R arm's excitation (the controller's default
 //! excitation and sampling convention, docs/design.md), simulated with the same conventions as
 //! the numpy prototype the defaults come from.
 
-/// SplitMix64: small, seeded, reproducible.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Standard normal (Box-Muller).
-    pub fn normal(&mut self) -> f64 {
-        let u1 = 1.0 - self.uniform();
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
-    }
-
-    /// +1 or -1 with equal probability.
-    pub fn sign(&mut self) -> f64 {
-        if self.next_u64() >> 63 == 0 {
-            1.0
-        } else {
-            -1.0
-        }
-    }
-}
+pub use crate::rng::Rng;
 
 /// A recorded experiment: `tau` (`len x n`) and `y` (`len x 3n`), row-major.
 #[derive(Clone, Debug, PartialEq)]
@@ -80,7 +41,7 @@ impl Record {
 /// I.i.d. standard normal torques and outputs, plus a per-signal offset `offset * normal`
 /// (so that the data have non-zero means, as joint positions do).
 pub fn random_record(n: usize, len: usize, offset: f64, seed: u64) -> Record {
-    let mut rng = SplitMix64::new(seed);
+    let mut rng = Rng::new(seed);
     let off: Vec<f64> = (0..4 * n).map(|_| offset * rng.normal()).collect();
     let mut tau = Vec::with_capacity(len * n);
     let mut y = Vec::with_capacity(len * 3 * n);
@@ -117,7 +78,7 @@ impl LinearSystem {
     /// A random stable system: Gaussian `A` scaled so that its spectral norm (by power
     /// iteration on `A^T A`) is `radius < 1`, Gaussian `B`, `C`, `D`.
     pub fn random_stable(n: usize, nx: usize, radius: f64, seed: u64) -> Self {
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let mut a: Vec<f64> = (0..nx * nx).map(|_| rng.normal()).collect();
         let norm = spectral_norm(&a, nx);
         if norm > 0.0 {
@@ -135,7 +96,7 @@ impl LinearSystem {
     /// inputs from `seed`; returns the record and the final state.
     pub fn simulate(&self, len: usize, x0: Option<&[f64]>, seed: u64) -> (Record, Vec<f64>) {
         let (n, nx) = (self.n, self.nx);
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = Rng::new(seed);
         let mut x = x0.map_or_else(|| vec![0.0; nx], |v| v.to_vec());
         let mut xn = vec![0.0; nx];
         let mut tau = Vec::with_capacity(len * n);
@@ -286,7 +247,7 @@ impl ArmExcitation {
     /// `tau_k` held over `[t_k, t_k+1)`; `y_k = [q; qdot; qddot]` at `t_k+1`, with `qddot`
     /// from `tau_k` at that state.
     pub fn simulate(&self, len: usize) -> Record {
-        let mut rng = SplitMix64::new(self.seed);
+        let mut rng = Rng::new(self.seed);
         let mut q = self.q0;
         let mut qd = [0.0; 2];
         let mut level = [0.0; 2];

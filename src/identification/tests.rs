@@ -2,7 +2,7 @@
 
 use faer::Mat;
 
-use super::synthetic::{random_record, ArmExcitation, LinearSystem, Record, SplitMix64};
+use super::synthetic::{random_record, ArmExcitation, LinearSystem, Record, Rng};
 use super::*;
 
 const EPS: f64 = f64::EPSILON;
@@ -391,7 +391,7 @@ fn rank_gate_keeps_last_good_predictor() {
 #[test]
 fn predict_next_is_first_block_row_with_held_torque() {
     let (n, i) = (2, 4);
-    let mut rng = SplitMix64::new(5);
+    let mut rng = Rng::new(5);
     let mut p = Predictor::zeros(n, i);
     for c in 0..p.lw.ncols() {
         for r in 0..p.lw.nrows() {
@@ -578,7 +578,7 @@ fn pivoted_cholesky_reveals_rank_and_ignores_input_order() {
     use super::pivchol::pivoted_cholesky;
     // A = B B^T with B (m x r) random: PSD of rank r; m = 70 spans several panels.
     let (m, r) = (70usize, 37usize);
-    let mut rng = SplitMix64::new(77);
+    let mut rng = Rng::new(77);
     let b = Mat::<f64>::from_fn(m, r, |_, _| rng.normal());
     let a = &b * b.transpose();
     let factor = |order: &[usize]| {

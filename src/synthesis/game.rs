@@ -347,7 +347,7 @@ pub(crate) mod tests {
         use crate::synthesis::impedance::{Impedance, ImpedanceInputs};
         use crate::synthesis::robust::tests::RobustProblem;
         use crate::synthesis::robust::Robust;
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut rng = Rng::new(0x9E37_79B9_7F4A_7C15);
         let mut worst: Vec<(&str, f64, f64)> = Vec::new();
         let mut note = |name, (e, c): (f64, f64)| match worst.iter_mut().find(|w| w.0 == name) {
             Some(w) => *w = (name, w.1.max(e), w.2.max(c)),

@@ -95,7 +95,7 @@ mod tests {
 
     #[test]
     fn h2_closed_form_equals_direct_solve_and_hessian_is_positive() {
-        let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+        let mut rng = Rng::new(0x2545_F491_4F6C_DD1D);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             for _ in 0..3 {
@@ -119,7 +119,7 @@ mod tests {
 
     #[test]
     fn h2_preview_is_the_gamma_to_infinity_limit_of_hinf() {
-        let mut rng = Rng(0x6C62_272E_07BB_0142);
+        let mut rng = Rng::new(0x6C62_272E_07BB_0142);
         for i in 3..=5 {
             let pr = Problem::random(&mut rng, i);
             let inp = pr.inputs();
@@ -135,7 +135,7 @@ mod tests {
 
     #[test]
     fn workspace_h2_equals_the_closed_form() {
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut rng = Rng::new(0x9E37_79B9_7F4A_7C15);
         for i in 3..=5 {
             // the 2R arm, and the redundant 3R arm with the posture term
             let (pr, n) =
@@ -153,7 +153,7 @@ mod tests {
 
     #[test]
     fn h2_as_written_is_the_preview_law_without_known_terms() {
-        let mut rng = Rng(0x1405_7B7E_F767_814F);
+        let mut rng = Rng::new(0x1405_7B7E_F767_814F);
         let mut pr = Problem::random(&mut rng, 4);
         pr.x_w1.iter_mut().for_each(|x| *x = 0.0);
         pr.x_w2.iter_mut().for_each(|x| *x = 0.0);

@@ -661,22 +661,20 @@ pub(crate) mod tests {
     use crate::kinematics::{fill_block_diag, KinematicMaps, Kinematics, N1Form, Planar2R};
     use crate::weights::{ChannelWeight, WeightDesign, Weights};
 
-    /// Deterministic xorshift64* generator: uniform in [lo, hi).
-    pub(crate) struct Rng(pub(crate) u64);
-    impl Rng {
-        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            let u = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-            lo + (hi - lo) * u
-        }
-        pub(crate) fn vec(&mut self, len: usize) -> Vec<f64> {
-            (0..len).map(|_| self.uniform(-1.0, 1.0)).collect()
-        }
+    pub(crate) use crate::rng::Rng;
+
+    /// The random matrices and weights of the test problems, drawn from the crate's PRNG.
+    pub(crate) trait Draws {
+        fn mat(&mut self, r: usize, c: usize) -> Mat<f64>;
+        fn first_order(&mut self) -> ChannelWeight;
+    }
+
+    impl Draws for Rng {
+        /// Entries uniform in [-1, 1).
         fn mat(&mut self, r: usize, c: usize) -> Mat<f64> {
             Mat::from_fn(r, c, |_, _| self.uniform(-1.0, 1.0))
         }
+        /// A stable first-order weight with gain, zero and pole in fixed ranges.
         fn first_order(&mut self) -> ChannelWeight {
             ChannelWeight::FirstOrder {
                 gain: self.uniform(0.5, 2.0),
@@ -793,7 +791,7 @@ pub(crate) mod tests {
 
     #[test]
     fn closed_form_equals_direct_solve() {
-        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut rng = Rng::new(0x9E37_79B9_7F4A_7C15);
         let mut worst = 0.0f64;
         let mut worst_cond = 0.0f64;
         for i in 3..=5 {
@@ -849,7 +847,7 @@ pub(crate) mod tests {
 
     #[test]
     fn workspace_solve_does_not_allocate() {
-        let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+        let mut rng = Rng::new(0x3C6E_F372_FE94_F82B);
         let plain = Problem::random(&mut rng, 10);
         let redundant = Problem::redundant(&mut rng, 10, 100.0, 10.0);
         for pr in [plain, redundant] {
@@ -897,7 +895,7 @@ pub(crate) mod tests {
 
     /// Random problems for i = 3..=5 plus one with the (ill-conditioned) prototype weights at i = 10.
     fn stationary_problems(seed: u64) -> Vec<(usize, Problem)> {
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let mut out = Vec::new();
         for i in 3..=5 {
             for _ in 0..4 {
@@ -953,7 +951,7 @@ pub(crate) mod tests {
     /// random ones (with random weights gamma_min / sqrt(lambda_max P) is mostly 0.94-0.99, so they
     /// are drawn until 6 qualify) and the prototype weights at i = 3, 5, 10 (ratio ~ 0.3).
     fn indefinite_problems(seed: u64) -> Vec<(usize, Problem)> {
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let below = |pr: &Problem, i: usize| {
             let (gmin, smax) = pr.workspace(i).prepare(&pr.inputs()).unwrap();
             1.1 * gmin < smax * (1.0 - 1e-9)
@@ -1031,7 +1029,7 @@ pub(crate) mod tests {
     #[test]
     fn stationary_reports_singular_l1() {
         // M2 = 0: P = 0, gamma_min = 0 and L1 = diag(-gamma^2 I, Q2), exactly singular at gamma = 0.
-        let mut rng = Rng(0xBF58_476D_1CE4_E5B9);
+        let mut rng = Rng::new(0xBF58_476D_1CE4_E5B9);
         let mut pr = Problem::random(&mut rng, 3);
         pr.m2.fill(0.0);
         let inp = pr.inputs();
@@ -1054,7 +1052,7 @@ pub(crate) mod tests {
 
     #[test]
     fn saddle_inertia_around_gamma_min() {
-        let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+        let mut rng = Rng::new(0xD1B5_4A32_D192_ED03);
         for i in 3..=5 {
             for _ in 0..3 {
                 let pr = Problem::random(&mut rng, i);
@@ -1098,7 +1096,7 @@ pub(crate) mod tests {
 
     #[test]
     fn gamma_min_safe_form_equals_3_29() {
-        let mut rng = Rng(0x0123_4567_89AB_CDEF);
+        let mut rng = Rng::new(0x0123_4567_89AB_CDEF);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             for _ in 0..4 {

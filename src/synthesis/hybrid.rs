@@ -794,7 +794,7 @@ pub(crate) mod tests {
 
     #[test]
     fn stationarity_system_from_the_cost_equals_4_17_and_4_18() {
-        let mut rng = Rng(0xA076_1D64_78BD_642F);
+        let mut rng = Rng::new(0xA076_1D64_78BD_642F);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             let pr = HybridProblem::random(&mut rng, i);
@@ -816,7 +816,7 @@ pub(crate) mod tests {
 
     #[test]
     fn closed_form_equals_direct_solve_with_prototype_weights() {
-        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
+        let mut rng = Rng::new(0x5851_F42D_4C95_7F2D);
         for i in [5, 10] {
             let pr = HybridProblem::prototype(&mut rng, i);
             let inp = pr.inputs();
@@ -879,7 +879,7 @@ pub(crate) mod tests {
 
     #[test]
     fn closed_form_is_4_2_as_printed_without_the_known_columns() {
-        let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+        let mut rng = Rng::new(0x2545_F491_4F6C_DD1D);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             for _ in 0..3 {
@@ -905,7 +905,7 @@ pub(crate) mod tests {
 
     #[test]
     fn saddle_inertia_around_gamma_min_f() {
-        let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+        let mut rng = Rng::new(0xD1B5_4A32_D192_ED03);
         let mut proto = Vec::new();
         for i in [3, 5] {
             proto.push((i, HybridProblem::prototype(&mut rng, i)));
@@ -994,7 +994,7 @@ pub(crate) mod tests {
 
     #[test]
     fn proposition_4_1_gamma_min_f_exceeds_gamma_min_and_equals_4_3() {
-        let mut rng = Rng(0x0123_4567_89AB_CDEF);
+        let mut rng = Rng::new(0x0123_4567_89AB_CDEF);
         let (mut min_gap, mut worst_lit, mut worst_rob) = (f64::INFINITY, 0.0f64, 0.0f64);
         for i in 3..=5 {
             for _ in 0..4 {
@@ -1046,7 +1046,23 @@ pub(crate) mod tests {
             let pr = HybridProblem::prototype(&mut rng, i);
             let gs = hybrid_gammas(&pr.inputs()).unwrap();
             let (gmin, _) = hinf_gammas(&pr);
-            assert!(gs.gamma_min_f >= gmin * (1.0 - 1e-12));
+            // gamma_min (3.29) is sqrt(lambda_max(R^T (I + K K^T)^-1 R)), R = H1 M2: on these
+            // weights (position gain 1e4) K is large and both computations are accurate to about
+            // size eps cond(I + K K^T) = size eps (1 + sigma_max(K)^2), the floor of the
+            // comparison. The true gap here is ~1e-8 (measured), below that floor: the random
+            // problems above check the proposition tightly.
+            let inp = pr.base.inputs();
+            let (p, b) = hinf::p_and_b(&inp);
+            let pb = &p * &b;
+            let kkt = b.transpose() * &pb;
+            let q2inv_kkt = inp.hw2.q.as_ref().partial_piv_lu().solve(&kkt);
+            let smax_k2 = crate::synthesis::sym_eigs(q2inv_kkt.as_ref()).last().copied().unwrap_or(0.0).max(0.0);
+            let tol = (10.0 * p.nrows() as f64 * f64::EPSILON * (1.0 + smax_k2)).max(1e-12);
+            assert!(
+                gs.gamma_min_f >= gmin * (1.0 - tol),
+                "i = {i}: gamma_min_f {:.10e} < gamma_min {gmin:.10e} (tolerance {tol:.1e})",
+                gs.gamma_min_f
+            );
             println!(
                 "prototype weights, i = {i}: gamma_min {gmin:.8e}, gamma_min_f {:.8e} (rel gap {:.2e})",
                 gs.gamma_min_f,
@@ -1060,7 +1076,7 @@ pub(crate) mod tests {
 
     #[test]
     fn without_force_terms_the_hybrid_law_is_the_hinf_law() {
-        let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+        let mut rng = Rng::new(0x3C6E_F372_FE94_F82B);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             for _ in 0..3 {
@@ -1162,7 +1178,7 @@ pub(crate) mod tests {
 
     #[test]
     fn theorem_4_3_and_corollary_4_1_scaling() {
-        let mut rng = Rng(0x6C62_272E_07BB_0142);
+        let mut rng = Rng::new(0x6C62_272E_07BB_0142);
         let (mut worst_inv, mut worst_known, mut worst_g) = (0.0f64, 0.0f64, 0.0f64);
         for i in [3, 4, 5] {
             let pr = HybridProblem::random(&mut rng, i);
@@ -1251,7 +1267,7 @@ pub(crate) mod tests {
         // pattern (f_known = 0): the W2 state is driven by tau + alpha J^T f (w2_input). Scaling by alpha
         // is the same as feeding the force alpha f with alpha = 1 (identical torques), and differs from
         // alpha = 1 with f (the weight-state update is what alpha changes).
-        let mut rng = Rng(0x1405_7B7E_F767_814F);
+        let mut rng = Rng::new(0x1405_7B7E_F767_814F);
         let i = 4;
         let mut pr = HybridProblem::random(&mut rng, i);
         pr.f_known.fill(0.0);
@@ -1313,7 +1329,7 @@ pub(crate) mod tests {
     /// Problems for the workspace tests: random ones for i = 3..=6 and the prototype W1, W2 at i = 5, 10
     /// (all with a nonzero random known force); the flag marks the prototype weights.
     fn workspace_problems(seed: u64) -> Vec<(usize, bool, HybridProblem)> {
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let mut out = Vec::new();
         for i in 3..=6 {
             for _ in 0..3 {
@@ -1396,7 +1412,7 @@ pub(crate) mod tests {
 
     #[test]
     fn workspace_refuses_gamma_below_the_min_max_bound_and_keeps_its_solution() {
-        let mut rng = Rng(0x4F1B_BCDC_BFA5_3E0A);
+        let mut rng = Rng::new(0x4F1B_BCDC_BFA5_3E0A);
         let pr = HybridProblem::random(&mut rng, 4);
         let inp = pr.inputs();
         let mut ws = HybridWorkspace::for_inputs(&inp);
@@ -1425,7 +1441,7 @@ pub(crate) mod tests {
     #[test]
     #[should_panic(expected = "needs a successful prepare first")]
     fn workspace_solve_at_before_prepare_panics() {
-        let mut rng = Rng(0x94D0_49BB_1331_11EB);
+        let mut rng = Rng::new(0x94D0_49BB_1331_11EB);
         let pr = HybridProblem::random(&mut rng, 3);
         let inp = pr.inputs();
         let _ = HybridWorkspace::for_inputs(&inp).solve_at(&inp, 1e3);
@@ -1500,7 +1516,7 @@ pub(crate) mod tests {
         // hybrid_gamma, hybrid_closed_form on the same M1, M2, v, predictor, weights, states and force.
         // Several samples on one workspace (no stale state between them); random weights (cond(L1f) < 1e5:
         // 1e-12) and the prototype weights (10 size eps cond(L1f), as above).
-        let mut rng = Rng(0xE703_7ED1_A0B4_28DB);
+        let mut rng = Rng::new(0xE703_7ED1_A0B4_28DB);
         let mut worst = [0.0f64; 2]; // (gamma, gamma_min_f), tau
         let mut worst_proto = [0.0f64; 2];
         for (i, proto) in [(3, false), (4, false), (6, false), (5, true), (10, true)] {
@@ -1565,7 +1581,7 @@ pub(crate) mod tests {
             0.0828603333707888,
         ];
         let i = 10;
-        let mut rng = Rng(0x2D35_8DCC_AA6C_78A5);
+        let mut rng = Rng::new(0x2D35_8DCC_AA6C_78A5);
         let mut pr = Problem::random(&mut rng, i);
         pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
         let pred = predictor_of(&pr, i);
@@ -1628,7 +1644,7 @@ pub(crate) mod tests {
     /// Allocations of `ProblemWorkspace::synthesize` (Synthesis::Hybrid, prototype weights, i = 10) over
     /// five samples after one warm-up sample; `update_maps` runs outside the counted window.
     fn problem_workspace_allocations(count: &dyn Fn() -> usize) -> usize {
-        let mut rng = Rng(0x1B87_3593_CC9E_2D51);
+        let mut rng = Rng::new(0x1B87_3593_CC9E_2D51);
         let i = 10;
         let mut pr = Problem::random(&mut rng, i);
         pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
@@ -1668,7 +1684,7 @@ pub(crate) mod tests {
     #[ignore]
     fn hybrid_per_sample_time() {
         use std::time::Instant;
-        let mut rng = Rng(0x1B87_3593_CC9E_2D51);
+        let mut rng = Rng::new(0x1B87_3593_CC9E_2D51);
         for i in [5, 10] {
             let mut pr = Problem::random(&mut rng, i);
             pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();

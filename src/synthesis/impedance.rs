@@ -257,7 +257,7 @@ mod tests {
     #[test]
     fn hinf_workspace_with_the_torque_offset_is_the_impedance_law() {
         // The FMU runs (4.48) through HinfWorkspace::set_torque_offset(M3 f): same law, no allocation.
-        let mut rng = Rng(0x5851_F42D_4C95_7F2D);
+        let mut rng = Rng::new(0x5851_F42D_4C95_7F2D);
         for i in 3..=5 {
             let pr = HybridProblem::random(&mut rng, i);
             let inp = inputs(&pr);
@@ -277,7 +277,7 @@ mod tests {
 
     #[test]
     fn stationarity_system_from_the_cost_equals_4_41_and_4_42() {
-        let mut rng = Rng(0xA076_1D64_78BD_642F);
+        let mut rng = Rng::new(0xA076_1D64_78BD_642F);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             let pr = HybridProblem::random(&mut rng, i);
@@ -298,7 +298,7 @@ mod tests {
 
     #[test]
     fn force_term_is_4_48_and_the_law_is_4_36_as_printed() {
-        let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+        let mut rng = Rng::new(0x2545_F491_4F6C_DD1D);
         let (mut worst_48, mut worst_36) = (0.0f64, 0.0f64);
         for i in 3..=5 {
             for _ in 0..3 {
@@ -348,7 +348,7 @@ mod tests {
 
     #[test]
     fn saddle_inertia_around_gamma_min_which_ignores_the_force() {
-        let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+        let mut rng = Rng::new(0xD1B5_4A32_D192_ED03);
         for i in 3..=5 {
             for _ in 0..3 {
                 let pr = HybridProblem::random(&mut rng, i);
@@ -398,7 +398,7 @@ mod tests {
 
     #[test]
     fn without_the_force_the_impedance_law_is_the_hinf_law() {
-        let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+        let mut rng = Rng::new(0x3C6E_F372_FE94_F82B);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             for _ in 0..3 {
@@ -425,7 +425,7 @@ mod tests {
 
     #[test]
     fn corollary_4_2_scaled_force() {
-        let mut rng = Rng(0x6C62_272E_07BB_0142);
+        let mut rng = Rng::new(0x6C62_272E_07BB_0142);
         let mut worst = 0.0f64;
         for i in [3, 4, 5] {
             let pr = HybridProblem::random(&mut rng, i);
@@ -464,7 +464,7 @@ mod tests {
     fn corollary_4_2_weight_state_update() {
         // Closed run with a constant measured force held over the horizon: (alpha, f) is the same as
         // (1, alpha f) in both the known force and the W2 update, and differs from (1, f) from the first sample.
-        let mut rng = Rng(0x1405_7B7E_F767_814F);
+        let mut rng = Rng::new(0x1405_7B7E_F767_814F);
         let i = 4;
         let pr = HybridProblem::random(&mut rng, i);
         let j = jacobian_of(&pr.base);

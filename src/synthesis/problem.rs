@@ -488,15 +488,9 @@ mod tests {
         }
     }
 
-    /// Deterministic pseudo-random numbers in [-1, 1).
+    /// Pseudo-random numbers in [-1, 1) from the crate's PRNG.
     fn numbers(len: usize, seed: u64) -> Vec<f64> {
-        let mut s = seed;
-        (0..len)
-            .map(|_| {
-                s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-            })
-            .collect()
+        crate::rng::Rng::new(seed).vec(len)
     }
 
     fn predictor(i: usize) -> Predictor {

@@ -817,7 +817,7 @@ pub(crate) mod tests {
 
     #[test]
     fn stationarity_system_from_the_cost_equals_3_87_and_3_88() {
-        let mut rng = Rng(0xA076_1D64_78BD_642F);
+        let mut rng = Rng::new(0xA076_1D64_78BD_642F);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             let pr = RobustProblem::random(&mut rng, i);
@@ -839,7 +839,7 @@ pub(crate) mod tests {
 
     #[test]
     fn saddle_inertia_around_gamma_min_delta() {
-        let mut rng = Rng(0xD1B5_4A32_D192_ED03);
+        let mut rng = Rng::new(0xD1B5_4A32_D192_ED03);
         for i in 3..=5 {
             for _ in 0..3 {
                 let pr = RobustProblem::random(&mut rng, i);
@@ -904,7 +904,7 @@ pub(crate) mod tests {
 
     #[test]
     fn theorem_3_4_gamma_min_delta_exceeds_gamma_min_and_meets_it_in_the_limit() {
-        let mut rng = Rng(0x0123_4567_89AB_CDEF);
+        let mut rng = Rng::new(0x0123_4567_89AB_CDEF);
         let mut min_gap = f64::INFINITY;
         for i in 3..=5 {
             for _ in 0..4 {
@@ -945,7 +945,7 @@ pub(crate) mod tests {
 
     #[test]
     fn gamma_min_delta_safe_form_equals_3_94_with_h4_h4t_not_the_thesis_q4() {
-        let mut rng = Rng(0x6C62_272E_07BB_0142);
+        let mut rng = Rng::new(0x6C62_272E_07BB_0142);
         let (mut worst, mut min_thesis_off, mut worst_at_safe) = (0.0f64, f64::INFINITY, 0.0f64);
         for i in 3..=5 {
             for _ in 0..3 {
@@ -1027,7 +1027,7 @@ pub(crate) mod tests {
     #[test]
     fn static_symmetric_w4_makes_the_thesis_q4_right() {
         // W4 = diag(constant gains): H4 = I (x) D4 is symmetric block diagonal, H4 H4^T = H4^T H4.
-        let mut rng = Rng(0x1405_7B7E_F767_814F);
+        let mut rng = Rng::new(0x1405_7B7E_F767_814F);
         let i = 4;
         let mut pr = RobustProblem::random(&mut rng, i);
         let ch: Vec<ChannelWeight> = (0..6).map(|_| ChannelWeight::Constant { gain: uniform(&mut rng, 0.5, 2.0) }).collect();
@@ -1045,7 +1045,7 @@ pub(crate) mod tests {
 
     #[test]
     fn without_w3_and_w4_the_robust_law_is_the_hinf_law() {
-        let mut rng = Rng(0x3C6E_F372_FE94_F82B);
+        let mut rng = Rng::new(0x3C6E_F372_FE94_F82B);
         let mut worst = 0.0f64;
         for i in 3..=5 {
             for _ in 0..3 {
@@ -1079,7 +1079,7 @@ pub(crate) mod tests {
 
     /// Problems for the workspace tests: random ones for i = 3..=6 and the prototype W1, W2 at i = 10.
     fn workspace_problems(seed: u64) -> Vec<(usize, RobustProblem)> {
-        let mut rng = Rng(seed);
+        let mut rng = Rng::new(seed);
         let mut out = Vec::new();
         for i in 3..=6 {
             for _ in 0..3 {
@@ -1157,7 +1157,7 @@ pub(crate) mod tests {
 
     #[test]
     fn workspace_refuses_gamma_below_the_min_max_bound_and_keeps_its_solution() {
-        let mut rng = Rng(0x9FB2_1C65_1E98_DF25);
+        let mut rng = Rng::new(0x9FB2_1C65_1E98_DF25);
         let pr = RobustProblem::random(&mut rng, 4);
         let inp = pr.inputs();
         let mut ws = RobustWorkspace::for_inputs(&inp);
@@ -1176,7 +1176,7 @@ pub(crate) mod tests {
     #[test]
     #[should_panic(expected = "needs a successful prepare first")]
     fn workspace_solve_at_before_prepare_panics() {
-        let mut rng = Rng(0x94D0_49BB_1331_11EB);
+        let mut rng = Rng::new(0x94D0_49BB_1331_11EB);
         let pr = RobustProblem::random(&mut rng, 3);
         let inp = pr.inputs();
         let _ = RobustWorkspace::for_inputs(&inp).solve_at(&inp, 1e3);
@@ -1216,7 +1216,7 @@ pub(crate) mod tests {
 
     #[test]
     fn advance_feeds_w3_the_applied_torque_and_w4_zero() {
-        let mut rng = Rng(0xBF58_476D_1CE4_E5B9);
+        let mut rng = Rng::new(0xBF58_476D_1CE4_E5B9);
         let w3 = torque_weight(2, first_order(&mut rng), 0.01).unwrap();
         let ch4: Vec<ChannelWeight> = (0..6).map(|_| first_order(&mut rng)).collect();
         let w4 = diagonal_weight(&ch4, 0.01).unwrap();
