@@ -14,9 +14,11 @@ use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::interaction::{ForceLoop, ReferenceOffset};
 use crate::kinematics::{
-    zeros, Dims, JointState, JointVector, Kinematics, N1Form, Robot, TaskState, TaskVector, MAX_DOF, MAX_JOINTS,
+    zeros, Dims, JointState, JointVector, Kinematics, KinematicsError, N1Form, Robot, TaskState, TaskVector, MAX_DOF, MAX_JOINTS,
 };
-use crate::synthesis::problem::{GammaRule, PostureGains, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
+use crate::synthesis::problem::{
+    GammaRule, PostureGains, ProblemError, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis,
+};
 use crate::synthesis::robust::advance_robust_weight_states;
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
 use crate::weights::{ChannelWeight, StateSpace, UncertaintyDesign, UncertaintyWeights, WeightDesign, Weights};
@@ -143,7 +145,7 @@ pub enum ConfigError {
     #[error("parameter {name} = {value} is not one of {items}")]
     UnknownItem { name: &'static str, value: i32, items: &'static str },
     #[error("identification parameters: {0}")]
-    Identification(String),
+    Identification(#[from] IdentificationError),
     #[error("the robot has {joints} joints and {dof} operational coordinates; the controller is configured for {config_joints} and {config_dof}")]
     RobotMismatch { joints: usize, dof: usize, config_joints: usize, config_dof: usize },
 }
@@ -236,7 +238,11 @@ impl ControllerConfig {
         )?;
         let id = &self.identification;
         if (id.joints, id.horizon, id.window) != (self.joints, self.horizon, self.window) {
-            return Err(ConfigError::Identification("sizes disagree with joints, horizon and window".into()));
+            return Err(ConfigError::Invalid {
+                name: "identification".into(),
+                value: format!("joints {}, horizon {}, window {}", id.joints, id.horizon, id.window),
+                requirement: format!("the controller's {}, {} and {}", self.joints, self.horizon, self.window).into(),
+            });
         }
         self.validate_sizes()?;
         let per = |name: &str, len: usize, want: usize, what: &'static str| {
@@ -489,7 +495,22 @@ pub enum SampleError {
     #[error("input {name} has {len} values, the robot needs {expected}")]
     InputSize { name: &'static str, len: usize, expected: usize },
     #[error("identification: {0}")]
-    Identification(String),
+    Identification(#[from] IdentificationError),
+    #[error("kinematics: {0}")]
+    Kinematics(#[from] KinematicsError),
+}
+
+/// Why the law gave no torque at a sample (the joint hold holds the arm instead, mode 2).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LawError {
+    #[error("no predictor (a restored state without one)")]
+    NoPredictor,
+    #[error(transparent)]
+    Kinematics(#[from] KinematicsError),
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+    #[error("the synthesized torque of joint {joint} is {value}, not finite")]
+    NonFiniteTorque { joint: usize, value: f64 },
 }
 
 /// What happened at a committed sample that the environment should hear about.
@@ -500,7 +521,7 @@ pub enum Event {
     /// The law took over from the excitation (first control sample).
     ControlStarted { rank: usize },
     /// The law could not be synthesized at this sample; the joint hold held the arm instead.
-    SynthesisFailed(String),
+    SynthesisFailed(Option<LawError>),
     /// An alarm flag rose (ALARM_SATURATION or ALARM_TRACKING).
     Alarm { flag: i32, tracking_error: f64, saturated_time: f64 },
 }
@@ -587,7 +608,7 @@ struct LawScratch {
     /// The preview of `lead` (3l i).
     preview: Vec<f64>,
     /// The synthesis failure of the last `sample`, reported at commit.
-    failure: Option<String>,
+    failure: Option<LawError>,
 }
 
 impl Clone for Scratch {
@@ -656,8 +677,7 @@ impl<K: Robot> Controller<K> {
                 config_dof: config.dof,
             });
         }
-        let identifier =
-            Identifier::new(config.identification.clone()).map_err(|e| ConfigError::Identification(e.to_string()))?;
+        let identifier = Identifier::new(config.identification.clone())?;
         let scratch = LawScratch::new(&config, &kinematics);
         let state = State {
             x_w1: vec![0.0; scratch.x_w1_next.len()],
@@ -811,7 +831,7 @@ impl<K: Robot> Controller<K> {
     }
 
     /// The law's torque for this sample into `tau` (first n of tau_opt), or why it failed.
-    fn law_torque(&mut self, inputs: &Inputs, last_tau: &[f64], tau: &mut [f64], out: &mut SampleOutput) -> Result<(), String> {
+    fn law_torque(&mut self, inputs: &Inputs, last_tau: &[f64], tau: &mut [f64], out: &mut SampleOutput) -> Result<(), LawError> {
         self.scratch();
         let bias = self.bias_removal();
         let lead = self.config.reference_preview == ReferencePreview::Lead;
@@ -839,9 +859,9 @@ impl<K: Robot> Controller<K> {
         bias: bool,
         last_tau: &[f64],
         sc: &mut LawScratch,
-    ) -> Result<(), String> {
-        let predictor = self.state.identifier.predictor().ok_or("no predictor (a restored state without one)")?;
-        sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| e.to_string())?;
+    ) -> Result<(), LawError> {
+        let predictor = self.state.identifier.predictor().ok_or(LawError::NoPredictor)?;
+        sc.problem.update_maps(&self.kinematics, inputs.y)?;
         // the posture: where the excitation held the arm
         sc.problem.set_posture(self.state.excitation.q0(&inputs.y[..self.config.joints]));
         sc.problem.error_input(&sc.r_law, &mut sc.e);
@@ -849,22 +869,19 @@ impl<K: Robot> Controller<K> {
         Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
         Self::fill_offset(&self.config, bias, inputs, last_tau, sc);
         sc.problem.set_torque_offset(&sc.offset);
-        let s = sc
-            .problem
-            .synthesize(
-                predictor,
-                &sc.weights,
-                &sc.r_law,
-                &sc.w_p,
-                &sc.x_w1_next,
-                &self.state.x_w2,
-                Some((&sc.uncertainty, &self.state.x_w3, &self.state.x_w4)),
-                Some(&sc.force),
-            )
-            .map_err(|e| e.to_string())?;
+        let s = sc.problem.synthesize(
+            predictor,
+            &sc.weights,
+            &sc.r_law,
+            &sc.w_p,
+            &sc.x_w1_next,
+            &self.state.x_w2,
+            Some((&sc.uncertainty, &self.state.x_w3, &self.state.x_w4)),
+            Some(&sc.force),
+        )?;
         let t = &sc.problem.tau()[..self.config.joints];
-        if t.iter().any(|v| !v.is_finite()) {
-            return Err(format!("the synthesized torque {t:?} is not finite"));
+        if let Some((k, &value)) = t.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(LawError::NonFiniteTorque { joint: k + 1, value });
         }
         tau.copy_from_slice(t);
         out.gamma = s.gamma;
@@ -967,7 +984,7 @@ impl<K: Robot> Controller<K> {
         out.has_prediction = false;
         if let (true, Some(p)) = (has_past, self.state.identifier.predictor()) {
             let w_p = &self.scratch.0.as_ref().expect("built by fill_past").w_p;
-            p.predict_next(w_p, &out.tau, &mut out.y_pred).map_err(|e| SampleError::Identification(e.to_string()))?;
+            p.predict_next(w_p, &out.tau, &mut out.y_pred)?;
             out.has_prediction = true;
         }
         Ok(())
@@ -996,8 +1013,7 @@ impl<K: Robot> Controller<K> {
         let mut y_next: JointState = zeros(3 * self.config.joints);
         let predicted = match self.state.identifier.predictor() {
             Some(p) if self.state.identifier.window().len() >= self.config.horizon => {
-                p.predict_next_from_window(self.state.identifier.window(), &published.tau, &mut y_next)
-                    .map_err(|e| SampleError::Identification(e.to_string()))?;
+                p.predict_next_from_window(self.state.identifier.window(), &published.tau, &mut y_next)?;
                 y_next.iter().all(|v| v.is_finite())
             }
             _ => false,
@@ -1026,7 +1042,7 @@ impl<K: Robot> Controller<K> {
     /// reference_offset, rank and alarm (which reads `out.tracking_error`). Returns whether
     /// the past vector w_p of this sample exists.
     fn torque_sample(&mut self, law: &Inputs, tau_under_sensor: &[f64], out: &mut SampleOutput) -> Result<bool, SampleError> {
-        let has_past = self.fill_past(law.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+        let has_past = self.fill_past(law.y)?;
         out.mode = MODE_EXCITATION;
         out.gamma = 0.0;
         out.gamma_min = 0.0;
@@ -1096,7 +1112,7 @@ impl<K: Robot> Controller<K> {
             let mut r_law: TaskState = zeros(3 * self.config.dof);
             self.law_reference(inputs.r, &out.reference_offset, &mut r_law);
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
-            sc.problem.update_maps(&self.kinematics, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+            sc.problem.update_maps(&self.kinematics, inputs.y)?;
             sc.problem.error_input(&r_law, &mut sc.e);
             advance(&sc.weights.w1, &self.state.x_w1, &sc.e, &mut sc.x_w1_next);
             self.state.x_w1.copy_from_slice(&sc.x_w1_next);
@@ -1105,7 +1121,7 @@ impl<K: Robot> Controller<K> {
             // recomputed since the one the master read): its mode, with the last message.
             let failure = sc.failure.take();
             if out.mode == MODE_FALLBACK {
-                report.events.push(Event::SynthesisFailed(failure.unwrap_or_else(|| "the law failed at this sample".into())));
+                report.events.push(Event::SynthesisFailed(failure));
             }
             if !self.state.in_control {
                 self.state.in_control = true;
@@ -1160,10 +1176,10 @@ impl<K: Robot> Controller<K> {
             self.state.x_w4.copy_from_slice(&sc.x_w4_next);
         }
         if let Some(tau) = &self.state.last_tau {
-            self.state.identifier.push(tau, inputs.y).map_err(|e| SampleError::Identification(e.to_string()))?;
+            self.state.identifier.push(tau, inputs.y)?;
             let due = self.state.k.is_multiple_of(self.config.predictor_period as u64);
             if self.state.identifier.window().is_full() && due && self.refresh_allowed(t) {
-                let outcome = self.state.identifier.refresh().map_err(|e| SampleError::Identification(e.to_string()))?;
+                let outcome = self.state.identifier.refresh()?;
                 report.refresh = Some(outcome);
             }
         }

@@ -355,7 +355,8 @@ fn log_event(ctx: &Context, controller: &Controller<Planar2R>, event: &Event, t_
             );
             false
         }
-        Event::SynthesisFailed(why) => {
+        Event::SynthesisFailed(failure) => {
+            let why = failure.as_ref().map_or_else(|| "the law failed at this sample".to_string(), |e| e.to_string());
             ctx.warning(&format!(
                 "t = {t:.6} s: the control law failed at this sample ({why}); the joint hold held the arm (mode 2)"
             ));
