@@ -22,6 +22,7 @@ use crate::synthesis::problem::{
 use crate::synthesis::robust::advance_robust_weight_states;
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
 use crate::weights::{ChannelWeight, StateSpace, UncertaintyDesign, UncertaintyWeights, WeightDesign, Weights};
+use arrayvec::ArrayVec;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 
@@ -526,11 +527,15 @@ pub enum Event {
     Alarm { flag: i32, tracking_error: f64, saturated_time: f64 },
 }
 
+/// The most events a committed sample reports: the start of control, a failed synthesis and
+/// two alarms (the end of the excitation without a predictor excludes the first two).
+pub const MAX_EVENTS: usize = 4;
+
 /// What a committed sample did.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct CommitReport {
     /// At most a few per sample: the phase change and alarms.
-    pub events: Vec<Event>,
+    pub events: ArrayVec<Event, MAX_EVENTS>,
     /// The predictor refresh of this sample, if one was due.
     pub refresh: Option<RefreshOutcome>,
 }

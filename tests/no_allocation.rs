@@ -1,0 +1,98 @@
+//! No allocation per sample, for every law and both samplings: the controller, built from the
+//! FMU's defaults, excites a simulated 2R arm and then runs its law on a circle; once the law
+//! has run for a second (its workspaces and faer's per-thread scratch warmed up), a control
+//! sample (sample and commit, or the one-sample-delay step) allocates nothing, events
+//! included. (The posture term of a redundant arm: tests/planar3r.rs.)
+
+use mfosc::controller::{Controller, Inputs, Law, SampleOutput, Sampling};
+use mfosc::fmu::{read_config, read_robot};
+use mfosc::identification::synthetic::Arm2R;
+use mfosc::kinematics::Planar2R;
+use mfosc::variables::MODE_CONTROL;
+use mfosc::FmuModel;
+use mfosc_fmi2::Model;
+
+mod common;
+use common::allocations;
+
+/// Allocations over 100 control samples of `law` under `sampling`, after 100 warm-up ones.
+fn control_allocations(law: Law, sampling: Sampling) -> usize {
+    let v = FmuModel::variables().start_values();
+    let mut config = read_config(&v).expect("the defaults are valid");
+    config.law = law;
+    config.sampling = sampling;
+    let dt = config.sample_time;
+    let mut ctrl: Controller<Planar2R> = Controller::new(config, read_robot(&v).unwrap()).expect("a valid configuration");
+    let arm = Arm2R::default();
+    let (mut q, mut qd, mut qdd): ([f64; 2], [f64; 2], [f64; 2]) = ([0.7, 1.5], [0.0; 2], [0.0; 2]);
+    let centre = [q[0].cos() + (q[0] + q[1]).cos(), q[0].sin() + (q[0] + q[1]).sin()];
+    let (zeros_n, zeros_l) = ([0.0; 2], [0.0; 2]);
+    let mut pending = SampleOutput::default();
+    let (mut control, mut counted, mut before) = (0, 0, 0);
+    for k in 0..3000 {
+        let t = k as f64 * dt;
+        // held until the law takes over at 11 s, then a circle of 5 cm
+        let (s, c) = (0.5 * (t - 11.0).max(0.0)).sin_cos();
+        let on = if t >= 11.0 { 1.0 } else { 0.0 };
+        let r = [
+            centre[0] + 0.05 * (c - 1.0),
+            centre[1] + 0.05 * s,
+            -0.025 * s * on,
+            0.025 * c * on,
+            -0.0125 * c * on,
+            -0.0125 * s * on,
+        ];
+        let y = [q[0], q[1], qd[0], qd[1], qdd[0], qdd[1]];
+        let inputs = Inputs { r: &r, y: &y, tau_g: &zeros_n, f: &zeros_l };
+        if control == 100 {
+            before = allocations();
+        }
+        let mut out = SampleOutput::default();
+        match sampling {
+            Sampling::DirectFeedthrough => {
+                ctrl.sample(&inputs, &mut out).expect("a sample");
+                ctrl.commit(&inputs, &out).expect("a commit");
+                pending = out;
+            }
+            Sampling::OneSampleDelay => {
+                if k == 0 {
+                    ctrl.sample(&inputs, &mut pending).expect("the first sample");
+                }
+                ctrl.advance_delayed(&inputs, &pending, &mut out).expect("a step");
+                std::mem::swap(&mut pending, &mut out);
+            }
+        }
+        if pending.mode == MODE_CONTROL {
+            control += 1;
+        }
+        if control == 200 {
+            counted = allocations() - before;
+            break;
+        }
+        let tau = [pending.tau[0], pending.tau[1]];
+        let (q1, qd1) = arm.step(q, qd, tau, dt);
+        qdd = arm.qdd(q1, qd1, tau);
+        (q, qd) = (q1, qd1);
+    }
+    assert_eq!(control, 200, "{law:?} under {sampling:?}: the law ran for {control} samples only");
+    counted
+}
+
+#[test]
+fn no_law_allocates_per_sample() {
+    let mut failures = Vec::new();
+    for law in [Law::Hinf, Law::H2, Law::Robust, Law::Hybrid, Law::Impedance, Law::BiasRemoval] {
+        for sampling in [Sampling::DirectFeedthrough, Sampling::OneSampleDelay] {
+            let n = control_allocations(law, sampling);
+            if n != 0 {
+                failures.push(format!("{law:?} under {sampling:?}: {n} allocations in 100 control samples"));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+    // the counter is live: one Vec is one allocation
+    let before = allocations();
+    let probe = std::hint::black_box(vec![0u8; 16]);
+    assert_eq!(allocations(), before + 1);
+    drop(probe);
+}
