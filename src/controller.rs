@@ -44,6 +44,61 @@ impl Law {
     pub fn name(self) -> &'static str {
         crate::variables::LAW_TYPE.name_of(self as i32).expect("every law is an item of the Law enumeration")
     }
+
+    /// The game the law plays (src/synthesis/): impedance (4.48) and bias removal
+    /// (Proposition 5.1) play the H-infinity game with a known torque offset.
+    pub fn synthesis(self) -> Synthesis {
+        match self {
+            Law::Hinf | Law::Impedance | Law::BiasRemoval => Synthesis::Hinf,
+            Law::H2 => Synthesis::H2,
+            Law::Robust => Synthesis::Robust,
+            Law::Hybrid => Synthesis::Hybrid,
+        }
+    }
+
+    /// How the law uses the measured contact force.
+    pub fn force_use(self) -> ForceUse {
+        match self {
+            Law::Hybrid => ForceUse::Disturbance,
+            Law::Impedance => ForceUse::Offset,
+            _ => ForceUse::None,
+        }
+    }
+
+    /// Whether the law's game has a known torque offset in its torque weight, which bias
+    /// removal (5.1) and impedance (4.48) need: the games on hinf and h2.
+    pub fn has_torque_offset(self) -> bool {
+        matches!(self.synthesis(), Synthesis::Hinf | Synthesis::H2)
+    }
+
+    /// Whether the law's game holds the posture term of a redundant arm (docs/design.md,
+    /// "Redundancy"): the games on hinf and h2.
+    pub fn holds_posture(self) -> bool {
+        matches!(self.synthesis(), Synthesis::Hinf | Synthesis::H2)
+    }
+}
+
+/// How a law uses the measured contact force f.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ForceUse {
+    /// Not at all (position control).
+    None,
+    /// Hybrid (4.1): the end-effector's force beyond f_d is a disturbance known over the horizon.
+    Disturbance,
+    /// Impedance (4.48): the force is a known torque offset M3 f in the torque weight.
+    Offset,
+}
+
+impl ForceUse {
+    /// What the law sees of the end-effector's force f_e in one coordinate, before force_scale.
+    fn of(self, f_e: f64, f_desired: f64) -> f64 {
+        match self {
+            ForceUse::Disturbance if f_e > f_desired => f_e - f_desired,
+            ForceUse::Disturbance => 0.0,
+            ForceUse::Offset => f_e,
+            ForceUse::None => 0.0,
+        }
+    }
 }
 
 /// When the torque output is computed ([`crate::variables::SAMPLING_TYPE`], docs/sampling.md).
@@ -354,7 +409,7 @@ impl ControllerConfig {
                               (thesis Section 5.1: the joint torques are mainly gravity, the arm would lose its stiffness and collapse)".into(),
             });
         }
-        if self.bias_removal && matches!(self.law, Law::Robust | Law::Hybrid) {
+        if self.bias_removal && !self.law.has_torque_offset() {
             return Err(ConfigError::Invalid {
                 name: "bias_removal".into(),
                 value: "true".into(),
@@ -369,7 +424,7 @@ impl ControllerConfig {
         let PostureGains { kq, kqd } = self.posture;
         require(kq >= 0.0 && kq.is_finite(), "posture kq", kq, ">= 0")?;
         require(kqd >= 0.0 && kqd.is_finite(), "posture kqd", kqd, ">= 0")?;
-        if self.joints > self.dof && matches!(self.law, Law::Robust | Law::Hybrid) {
+        if self.joints > self.dof && !self.law.holds_posture() {
             return Err(ConfigError::Invalid {
                 name: "law".into(),
                 value: self.law.name().into(),
@@ -382,18 +437,6 @@ impl ControllerConfig {
             });
         }
         Ok(())
-    }
-
-    /// The synthesis of the configured law, if this build has it.
-    pub fn synthesis(&self) -> Synthesis {
-        match self.law {
-            Law::Hinf => Synthesis::Hinf,
-            Law::H2 => Synthesis::H2,
-            Law::Robust => Synthesis::Robust,
-            Law::Hybrid => Synthesis::Hybrid,
-            // (4.48) and Proposition 5.1: the H-infinity game with a known torque offset.
-            Law::Impedance | Law::BiasRemoval => Synthesis::Hinf,
-        }
     }
 
     /// The force loop of the configured law (src/interaction.rs).
@@ -637,7 +680,7 @@ impl LawScratch {
             .uncertainty
             .build(n, config.sample_time, i)
             .expect("uncertainty weights were validated with the configuration");
-        let setup = config.problem_setup(config.synthesis());
+        let setup = config.problem_setup(config.law.synthesis());
         let problem = ProblemWorkspace::new(kinematics, &weights, Some(&uncertainty), setup);
         LawScratch {
             w_p: vec![0.0; 4 * n * i],
@@ -799,15 +842,9 @@ impl<K: Robot> Controller<K> {
     /// exerts, f_e = -f (the input `f` is the force the environment exerts on it), as the
     /// disturbance (4.1) for the hybrid law, raw for impedance; times force_scale.
     fn sample_force(config: &ControllerConfig, f_input: &[f64], out: &mut [f64]) {
+        let used = config.law.force_use();
         for (k, o) in out.iter_mut().enumerate() {
-            let f_e = -f_input[k];
-            let f = match config.law {
-                Law::Hybrid if f_e > config.f_desired[k] => f_e - config.f_desired[k],
-                Law::Hybrid => 0.0,
-                Law::Impedance => f_e,
-                _ => 0.0,
-            };
-            *o = config.force_scale * f;
+            *o = config.force_scale * used.of(-f_input[k], config.f_desired[k]);
         }
     }
 
@@ -816,7 +853,7 @@ impl<K: Robot> Controller<K> {
     fn fill_offset(config: &ControllerConfig, bias: bool, inputs: &Inputs, last_tau: &[f64], sc: &mut LawScratch) {
         let (n, l) = (config.joints, config.dof);
         let mut d: JointVector = zeros(n);
-        if config.law == Law::Impedance {
+        if config.law.force_use() == ForceUse::Offset {
             let j = sc.problem.jacobian();
             for (c, dc) in d.iter_mut().enumerate() {
                 *dc = (0..l).map(|r| j[(r, c)] * sc.f_k[r]).sum();
@@ -1150,7 +1187,7 @@ impl<K: Robot> Controller<K> {
         // with bias removal the joint-torque sensor reading tau_g (5.7).
         {
             let bias = self.bias_removal();
-            let interaction = control && matches!(self.config.law, Law::Hybrid | Law::Impedance);
+            let interaction = control && self.config.law.force_use() != ForceUse::None;
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             if bias && control {
                 sc.w2_in.copy_from_slice(inputs.tau_g);
