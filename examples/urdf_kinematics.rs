@@ -1,5 +1,5 @@
 //! The kinematics of a URDF chain at given configurations, for the Pinocchio comparison of
-//! tests/test_urdf_kinematics.py: `urdf_kinematics URDF BASE TIP` reads lines of 2n numbers
+//! tests/test_urdf.py: `urdf_kinematics URDF BASE TIP` reads lines of 2n numbers
 //! (q, then qdot) from stdin and prints, per line, x (3), J (3 x n, row by row) and Jdot qdot (3).
 
 use faer::Mat;

@@ -1,160 +1,17 @@
-//! Serial arms from their URDF: the chain from a base link down to a tip link, its revolute,
-//! continuous and prismatic joints (fixed joints folded into the next joint's origin or into the
-//! tip's offset), the joint limits; as [`Kinematics`] with the tip's position as the operational
-//! space (l = 3). Checked against Pinocchio on the UR5 and Panda of `example-robot-data`
-//! (tests/test_urdf_kinematics.py, through `examples/urdf_kinematics.rs`).
-//!
-//! With p_k and z_k the origin and axis of joint k in the base frame and p the tip:
-//! - J column k: z_k x (p - p_k) (revolute), z_k (prismatic);
-//! - Jdot column k: zdot_k x (p - p_k) + z_k x (pdot - pdot_k) (revolute), zdot_k (prismatic),
-//!   with zdot_k = w_k x z_k, w_k = sum over revolute j < k of qdot_j z_j (the angular velocity
-//!   of the link joint k is mounted on), pdot = J qdot and pdot_k = sum over j < k of
-//!   J_j(p_k) qdot_j (the velocity of the point p_k).
+//! Serial arms from their URDF as [`Kinematics`]: the chain of the `urdf-chain` crate (parsed
+//! by `urdf-rs`, fixed joints folded, limits read), the tip's position as the operational space
+//! (l = 3). Checked against Pinocchio on the UR5 and Panda of `example-robot-data`
+//! (tests/test_urdf.py, through `examples/urdf_kinematics.rs`).
 
 use crate::kinematics::{Kinematics, MAX_JOINTS};
 use faer::MatMut;
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
-use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use nalgebra::Vector3;
+pub use urdf_chain::{ChainJoint, JointKind, SerialChain, UrdfError};
 
-/// A URDF a serial chain cannot be built from.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum UrdfError {
-    #[error("URDF: {0}")]
-    Parse(String),
-    #[error("URDF: no link named {0:?}")]
-    NoLink(String),
-    #[error("URDF: link {tip:?} is not below link {base:?}")]
-    NotBelow { base: String, tip: String },
-    #[error("URDF: joint {name:?} is {kind}; a serial chain holds revolute, continuous, prismatic and fixed joints")]
-    Unsupported { name: String, kind: String },
-    #[error("URDF: the chain from {base:?} to {tip:?} has {joints} moving joints; it needs 3 to {MAX_JOINTS} (l = 3)")]
-    Size { base: String, tip: String, joints: usize },
-    #[error("URDF: joint {0:?} has a zero or non-finite axis")]
-    Axis(String),
-}
+const _: () = assert!(urdf_chain::MAX_JOINTS == MAX_JOINTS, "a chain fits the controller's inline vectors");
 
-/// How a chain joint moves.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum JointKind {
-    /// Rotation about the axis (URDF revolute or continuous), q in rad.
-    Revolute,
-    /// Translation along the axis, q in m.
-    Prismatic,
-}
-
-/// One moving joint of the chain.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ChainJoint {
-    pub name: String,
-    pub kind: JointKind,
-    /// From the frame after the previous moving joint (or the base) to this joint's frame,
-    /// fixed joints in between folded in.
-    pub origin: Isometry3<f64>,
-    /// The axis in this joint's frame, unit length.
-    pub axis: Unit<Vector3<f64>>,
-    /// Limits (rad or m; infinite for a continuous joint).
-    pub lower: f64,
-    pub upper: f64,
-}
-
-/// A serial chain from a URDF, the tip's position as operational space.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SerialChain {
-    pub base: String,
-    pub tip: String,
-    pub joints: Vec<ChainJoint>,
-    /// From the frame after the last moving joint to the tip link's frame.
-    pub tip_offset: Isometry3<f64>,
-}
-
-fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
-    let (t, r) = (pose.xyz.0, pose.rpy.0);
-    // URDF: R = Rz(yaw) Ry(pitch) Rx(roll), nalgebra's Euler convention.
-    Isometry3::from_parts(Translation3::new(t[0], t[1], t[2]), UnitQuaternion::from_euler_angles(r[0], r[1], r[2]))
-}
-
-impl SerialChain {
-    /// The chain from `base` (the URDF's root link when `None`) down to `tip`.
-    pub fn from_urdf(xml: &str, base: Option<&str>, tip: &str) -> Result<Self, UrdfError> {
-        let robot = urdf_rs::read_from_string(xml).map_err(|e| UrdfError::Parse(e.to_string()))?;
-        if !robot.links.iter().any(|l| l.name == tip) {
-            return Err(UrdfError::NoLink(tip.into()));
-        }
-        if let Some(b) = base {
-            if !robot.links.iter().any(|l| l.name == b) {
-                return Err(UrdfError::NoLink(b.into()));
-            }
-        }
-        let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot.joints.iter().map(|j| (j.child.link.as_str(), j)).collect();
-        // up from the tip to the base (or the root)
-        let mut path = Vec::new();
-        let mut link = tip;
-        while Some(link) != base {
-            match parent_joint.get(link) {
-                Some(j) => {
-                    path.push(*j);
-                    link = j.parent.link.as_str();
-                }
-                None if base.is_none() => break,
-                None => return Err(UrdfError::NotBelow { base: base.unwrap_or_default().into(), tip: tip.into() }),
-            }
-        }
-        path.reverse();
-        let mut joints = Vec::new();
-        let mut fixed = Isometry3::identity();
-        for j in path {
-            let origin = fixed * isometry(&j.origin);
-            let (kind, lower, upper) = match j.joint_type {
-                urdf_rs::JointType::Fixed => {
-                    fixed = origin;
-                    continue;
-                }
-                urdf_rs::JointType::Revolute => (JointKind::Revolute, j.limit.lower, j.limit.upper),
-                urdf_rs::JointType::Continuous => (JointKind::Revolute, f64::NEG_INFINITY, f64::INFINITY),
-                urdf_rs::JointType::Prismatic => (JointKind::Prismatic, j.limit.lower, j.limit.upper),
-                ref other => return Err(UrdfError::Unsupported { name: j.name.clone(), kind: format!("{other:?}") }),
-            };
-            let a = Vector3::from(j.axis.xyz.0);
-            if !(a.norm() > 0.0 && a.iter().all(|v| v.is_finite())) {
-                return Err(UrdfError::Axis(j.name.clone()));
-            }
-            joints.push(ChainJoint { name: j.name.clone(), kind, origin, axis: Unit::new_normalize(a), lower, upper });
-            fixed = Isometry3::identity();
-        }
-        let base = base.map_or_else(|| link.to_string(), str::to_string);
-        if !(3..=MAX_JOINTS).contains(&joints.len()) {
-            return Err(UrdfError::Size { base, tip: tip.into(), joints: joints.len() });
-        }
-        Ok(SerialChain { base, tip: tip.into(), joints, tip_offset: fixed })
-    }
-
-    /// The joints' origins p_k and axes z_k in the base frame at q, and the tip's position.
-    fn frames(&self, q: &[f64], p: &mut [Vector3<f64>; MAX_JOINTS], z: &mut [Vector3<f64>; MAX_JOINTS]) -> Vector3<f64> {
-        let mut t = Isometry3::identity();
-        for (k, j) in self.joints.iter().enumerate() {
-            t *= j.origin;
-            p[k] = t.translation.vector;
-            z[k] = t.rotation * j.axis.into_inner();
-            match j.kind {
-                JointKind::Revolute => t *= UnitQuaternion::from_axis_angle(&j.axis, q[k]),
-                JointKind::Prismatic => t *= Translation3::from(j.axis.into_inner() * q[k]),
-            }
-        }
-        (t * self.tip_offset).translation.vector
-    }
-
-    /// Column k of the position Jacobian at the point `at`.
-    fn column(&self, k: usize, p: &[Vector3<f64>], z: &[Vector3<f64>], at: &Vector3<f64>) -> Vector3<f64> {
-        match self.joints[k].kind {
-            JointKind::Revolute => z[k].cross(&(at - p[k])),
-            JointKind::Prismatic => z[k],
-        }
-    }
-}
-
-fn buffers() -> ([Vector3<f64>; MAX_JOINTS], [Vector3<f64>; MAX_JOINTS]) {
-    ([Vector3::zeros(); MAX_JOINTS], [Vector3::zeros(); MAX_JOINTS])
+fn columns() -> [Vector3<f64>; MAX_JOINTS] {
+    [Vector3::zeros(); MAX_JOINTS]
 }
 
 impl Kinematics for SerialChain {
@@ -165,39 +22,23 @@ impl Kinematics for SerialChain {
         3
     }
     fn forward(&self, q: &[f64], x: &mut [f64]) {
-        let (mut p, mut z) = buffers();
-        x.copy_from_slice(self.frames(q, &mut p, &mut z).as_slice());
+        x.copy_from_slice(self.tip_position(q).as_slice());
     }
     fn jacobian(&self, q: &[f64], mut j: MatMut<'_, f64>) {
-        let (mut p, mut z) = buffers();
-        let tip = self.frames(q, &mut p, &mut z);
-        for k in 0..self.joints.len() {
-            let c = self.column(k, &p, &z, &tip);
+        let mut c = columns();
+        self.position_jacobian(q, &mut c);
+        for (k, col) in c.iter().enumerate().take(self.joints.len()) {
             for r in 0..3 {
-                j[(r, k)] = c[r];
+                j[(r, k)] = col[r];
             }
         }
     }
     fn jacobian_dot(&self, q: &[f64], qdot: &[f64], mut jd: MatMut<'_, f64>) {
-        let n = self.joints.len();
-        let (mut p, mut z) = buffers();
-        let tip = self.frames(q, &mut p, &mut z);
-        let pdot: Vector3<f64> = (0..n).map(|k| self.column(k, &p, &z, &tip) * qdot[k]).sum();
-        let mut w = Vector3::zeros(); // angular velocity of the link joint k is mounted on
-        for k in 0..n {
-            let zdot = w.cross(&z[k]);
-            let c = match self.joints[k].kind {
-                JointKind::Revolute => {
-                    let pdot_k: Vector3<f64> = (0..k).map(|j| self.column(j, &p, &z, &p[k]) * qdot[j]).sum();
-                    zdot.cross(&(tip - p[k])) + z[k].cross(&(pdot - pdot_k))
-                }
-                JointKind::Prismatic => zdot,
-            };
+        let mut c = columns();
+        self.position_jacobian_dot(q, qdot, &mut c);
+        for (k, col) in c.iter().enumerate().take(self.joints.len()) {
             for r in 0..3 {
-                jd[(r, k)] = c[r];
-            }
-            if self.joints[k].kind == JointKind::Revolute {
-                w += z[k] * qdot[k];
+                jd[(r, k)] = col[r];
             }
         }
     }
