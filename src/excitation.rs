@@ -39,6 +39,10 @@ pub struct ExcitationConfig {
     pub hold_gains: [f64; 2],
     /// [kp, kd] while settling.
     pub settle_gains: [f64; 2],
+    /// Per joint, a factor on both gain pairs (empty: 1 for every joint): a light wrist needs
+    /// a gentler hold than a shoulder (kd dt / M_jj must stay well below 2 for a sampled hold).
+    #[serde(default)]
+    pub gain_scale: Vec<f64>,
 }
 
 /// Maximal-length 31-bit Fibonacci LFSR, taps 31 and 28 (period 2^31 - 1).
@@ -130,7 +134,8 @@ impl Excitation {
         let q0 = self.q0(q);
         for j in 0..n {
             let prbs = a * self.config.amplitude[j] * self.registers[j].level();
-            let hold = if self.config.joint_hold { kp * (q0[j] - q[j]) - kd * qdot[j] } else { 0.0 };
+            let s = self.config.gain_scale.get(j).copied().unwrap_or(1.0);
+            let hold = if self.config.joint_hold { s * (kp * (q0[j] - q[j]) - kd * qdot[j]) } else { 0.0 };
             tau[j] = prbs + hold;
         }
     }
@@ -182,6 +187,7 @@ mod tests {
             joint_hold: true,
             hold_gains: [30.0, 10.0],
             settle_gains: [100.0, 40.0],
+            gain_scale: Vec::new(),
         }
     }
 

@@ -190,6 +190,7 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
             joint_hold: v.b(JOINT_HOLD),
             hold_gains: v.real2(HOLD_GAINS),
             settle_gains: v.real2(SETTLE_GAINS),
+            gain_scale: Vec::new(),
         },
         tau_max: v.real(TAU_MAX).to_vec(),
         law,
