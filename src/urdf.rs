@@ -135,6 +135,14 @@ mod tests {
         assert_eq!(SerialChain::from_urdf(PLANAR_3R, None, "nowhere"), Err(UrdfError::NoLink("nowhere".into())));
         assert!(matches!(SerialChain::from_urdf(PLANAR_3R, Some("l2"), "l1"), Err(UrdfError::NotBelow { .. })));
         assert!(matches!(SerialChain::from_urdf(PLANAR_3R, Some("l1"), "tool"), Err(UrdfError::Size { joints: 2, .. })));
+        // a loop above the tip: l1's parent made l3
+        let looped = PLANAR_3R.replace(r#"<parent link="base"/><child link="l1"/>"#, r#"<parent link="l3"/><child link="l1"/>"#);
+        assert!(matches!(SerialChain::from_urdf(&looped, None, "tool"), Err(UrdfError::Parse(_))));
+        let nan = PLANAR_3R.replace(r#"<origin xyz="0.8 0 0"/>"#, r#"<origin xyz="nan 0 0"/>"#);
+        assert!(matches!(SerialChain::from_urdf(&nan, None, "tool"), Err(UrdfError::Parse(_))));
+        let negative =
+            PLANAR_3R.replace(r#"<link name="l2"/>"#, r#"<link name="l2"><inertial><mass value="-1"/></inertial></link>"#);
+        assert!(matches!(SerialChain::from_urdf(&negative, None, "tool"), Err(UrdfError::Parse(_))));
         let floating = PLANAR_3R.replace(r#"type="continuous""#, r#"type="floating""#);
         assert!(matches!(SerialChain::from_urdf(&floating, None, "tool"), Err(UrdfError::Unsupported { .. })));
     }

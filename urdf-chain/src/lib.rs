@@ -109,6 +109,9 @@ impl SerialChain {
         let mut path = Vec::new();
         let mut link = tip;
         while Some(link) != base {
+            if path.len() > robot.joints.len() {
+                return Err(UrdfError::Parse(format!("the links above {tip:?} form a loop, not a tree")));
+            }
             match parent_joint.get(link) {
                 Some(j) => {
                     path.push(*j);
@@ -122,6 +125,9 @@ impl SerialChain {
         let mut joints = Vec::new();
         let mut fixed = Isometry3::identity();
         for j in path {
+            if !j.origin.xyz.0.iter().chain(&j.origin.rpy.0).all(|v| v.is_finite()) {
+                return Err(UrdfError::Parse(format!("joint {:?} has a non-finite origin", j.name)));
+            }
             let origin = fixed * isometry(&j.origin);
             let (kind, lower, upper) = match j.joint_type {
                 urdf_rs::JointType::Fixed => {
@@ -143,6 +149,14 @@ impl SerialChain {
         let base = base.map_or_else(|| link.to_string(), str::to_string);
         if !(3..=MAX_JOINTS).contains(&joints.len()) {
             return Err(UrdfError::Size { base, tip: tip.into(), joints: joints.len() });
+        }
+        for l in &robot.links {
+            let i = &l.inertial;
+            let numbers =
+                [i.mass.value, i.inertia.ixx, i.inertia.ixy, i.inertia.ixz, i.inertia.iyy, i.inertia.iyz, i.inertia.izz];
+            if !(numbers.iter().chain(&i.origin.xyz.0).chain(&i.origin.rpy.0).all(|v| v.is_finite()) && i.mass.value >= 0.0) {
+                return Err(UrdfError::Parse(format!("link {:?} has a negative mass or a non-finite inertial", l.name)));
+            }
         }
         let bodies = bodies(&robot, &joints);
         Ok(SerialChain { base, tip: tip.into(), joints, tip_offset: fixed, bodies })
