@@ -184,7 +184,7 @@ pub struct ControllerConfig {
 }
 
 /// The posture gains a controller gets unless told otherwise: on the planar 3R arm of
-/// tests/planar3r.rs it tracks for kq from 10 to 1e4 and diverges below 3 (docs/design.md, "Redundancy").
+/// tests/planar3r.rs it tracks for kq from 10 to 1e3, degrades at 1e4 and diverges at 3 (docs/design.md, "Redundancy").
 pub const DEFAULT_POSTURE: PostureGains = PostureGains { kq: 100.0, kqd: 10.0 };
 
 /// A parameter the controller cannot work with.

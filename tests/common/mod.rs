@@ -1,8 +1,18 @@
 //! Shared by the Rust integration tests: a counting allocator (every test binary that includes
-//! this module counts its heap allocations per thread) and the rigid-body dynamics of a planar
-//! chain, the plant of the tests on redundant arms.
+//! this module counts its heap allocations per thread), and the closed loop of the tests on other
+//! arms: the controller of the 2R FMU's defaults re-sized for the arm, its plant integrated from
+//! a URDF's rigid-body dynamics (urdf-chain), and what a run measures.
 #![allow(dead_code)]
 
+use mfosc::controller::{Controller, ControllerConfig, Inputs, SampleOutput};
+use mfosc::fmu::read_config;
+use mfosc::identification::IdentificationConfig;
+use mfosc::kinematics::Robot;
+use mfosc::urdf::SerialChain;
+use mfosc::variables::MODE_CONTROL;
+use mfosc::FmuModel;
+use mfosc_fmi2::Model;
+use nalgebra::Vector3;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -33,98 +43,132 @@ pub fn allocations() -> usize {
     ALLOCS.with(|c| c.get())
 }
 
-/// A planar chain of uniform rods in the horizontal plane (no gravity), joint viscous friction.
-pub struct ChainDynamics {
-    pub length: Vec<f64>,
-    pub mass: Vec<f64>,
-    pub friction: f64,
+/// The sample time of the runs (s).
+pub const DT: f64 = 0.01;
+
+/// The 2R FMU's default configuration, sized for n joints, l coordinates and a window of
+/// `window` samples (the identification's solver, tolerance and rebuild period kept).
+pub fn sized_config(n: usize, l: usize, window: usize) -> ControllerConfig {
+    let mut c = read_config(&FmuModel::variables().start_values()).expect("the defaults are valid");
+    let defaults = c.identification.clone();
+    (c.joints, c.dof, c.window) = (n, l, window);
+    c.identification = IdentificationConfig::new(n, c.horizon, window);
+    c.identification.method = defaults.method;
+    c.identification.rank_tolerance = defaults.rank_tolerance;
+    c.identification.rebuild_period = defaults.rebuild_period;
+    c.f_desired = vec![0.0; l];
+    c
 }
 
-impl ChainDynamics {
-    /// qddot = M(q)^-1 (tau - C(q, qdot) qdot - b qdot), Kane's form: the generalized inertia
-    /// forces are sum_k m_k Jv_k^T a_k + I_k Jw_k^T alpha_k with a_k = Jv_k qddot + (Jv_k
-    /// qdot)' at qddot = 0 (the centripetal part) and Jw_k constant in the plane.
-    pub fn qdd(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Vec<f64> {
-        let n = q.len();
-        let mut m = vec![vec![0.0; n]; n];
-        let mut rhs: Vec<f64> = (0..n).map(|c| tau[c] - self.friction * qd[c]).collect();
-        let (mut a, mut w) = (vec![0.0; n], vec![0.0; n]);
-        let (mut sa, mut sw) = (0.0, 0.0);
-        for k in 0..n {
-            sa += q[k];
-            sw += qd[k];
-            a[k] = sa;
-            w[k] = sw;
-        }
-        for k in 0..n {
-            // Jv_k (2 x n): column c moves the links c..=k (link k at half its length)
-            let mut jv = vec![[0.0; 2]; n];
-            let mut cen = [0.0; 2];
-            for s in 0..=k {
-                let len = if s == k { 0.5 * self.length[s] } else { self.length[s] };
-                for jc in jv.iter_mut().take(s + 1) {
-                    jc[0] -= len * a[s].sin();
-                    jc[1] += len * a[s].cos();
-                }
-                cen[0] -= len * w[s] * w[s] * a[s].cos();
-                cen[1] -= len * w[s] * w[s] * a[s].sin();
-            }
-            let inertia = self.mass[k] * self.length[k] * self.length[k] / 12.0;
-            for r in 0..n {
-                for c in 0..n {
-                    m[r][c] += self.mass[k] * (jv[r][0] * jv[c][0] + jv[r][1] * jv[c][1]);
-                    if r <= k && c <= k {
-                        m[r][c] += inertia;
-                    }
-                }
-                rhs[r] -= self.mass[k] * (jv[r][0] * cen[0] + jv[r][1] * cen[1]);
-            }
-        }
-        solve(m, rhs)
+/// A planar chain of uniform rods in the horizontal plane as a URDF: joint k turns about z at
+/// the end of link k - 1, link k of `length[k]` m and `mass[k]` kg along its x axis; the tip
+/// link `tool` at the end of the last one.
+pub fn planar_urdf(length: &[f64], mass: &[f64]) -> String {
+    let mut xml = String::from(r#"<robot name="planar"><link name="base"/>"#);
+    let mut parent = ("base".to_string(), 0.0);
+    for (k, (l, m)) in length.iter().zip(mass).enumerate() {
+        let i = m * l * l / 12.0;
+        xml += &format!(
+            r#"<link name="l{k}"><inertial><mass value="{m}"/><origin xyz="{c} 0 0"/>
+               <inertia ixx="{t}" ixy="0" ixz="0" iyy="{i}" iyz="0" izz="{i}"/></inertial></link>
+               <joint name="j{k}" type="continuous"><parent link="{p}"/><child link="l{k}"/>
+               <origin xyz="{o} 0 0"/><axis xyz="0 0 1"/></joint>"#,
+            c = l / 2.0,
+            t = 1e-6 * i,
+            p = parent.0,
+            o = parent.1
+        );
+        parent = (format!("l{k}"), *l);
     }
-
-    /// y = [q; qdot; qddot] after `dt` at the held torque (RK4, 20 substeps).
-    pub fn step(&self, y: &[f64], tau: &[f64], dt: f64) -> Vec<f64> {
-        let n = tau.len();
-        let (mut q, mut qd) = (y[..n].to_vec(), y[n..2 * n].to_vec());
-        let h = dt / 20.0;
-        let f = |q: &[f64], qd: &[f64]| (qd.to_vec(), self.qdd(q, qd, tau));
-        let add = |x: &[f64], d: &[f64], s: f64| x.iter().zip(d).map(|(a, b)| a + s * b).collect::<Vec<_>>();
-        for _ in 0..20 {
-            let (k1q, k1v) = f(&q, &qd);
-            let (k2q, k2v) = f(&add(&q, &k1q, h / 2.0), &add(&qd, &k1v, h / 2.0));
-            let (k3q, k3v) = f(&add(&q, &k2q, h / 2.0), &add(&qd, &k2v, h / 2.0));
-            let (k4q, k4v) = f(&add(&q, &k3q, h), &add(&qd, &k3v, h));
-            for c in 0..n {
-                q[c] += h / 6.0 * (k1q[c] + 2.0 * k2q[c] + 2.0 * k3q[c] + k4q[c]);
-                qd[c] += h / 6.0 * (k1v[c] + 2.0 * k2v[c] + 2.0 * k3v[c] + k4v[c]);
-            }
-        }
-        let qdd = self.qdd(&q, &qd, tau);
-        q.into_iter().chain(qd).chain(qdd).collect()
-    }
+    xml + &format!(
+        r#"<link name="tool"/><joint name="tool" type="fixed"><parent link="{}"/><child link="tool"/><origin xyz="{} 0 0"/></joint></robot>"#,
+        parent.0, parent.1
+    )
 }
 
-/// Gaussian elimination with partial pivoting (M is small and positive definite).
-fn solve(mut m: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
-    let n = b.len();
-    for c in 0..n {
-        let p = (c..n).max_by(|&i, &j| m[i][c].abs().total_cmp(&m[j][c].abs())).unwrap();
-        m.swap(c, p);
-        b.swap(c, p);
-        let (top, below) = m.split_at_mut(c + 1);
-        let pivot = &top[c];
-        for (r, row) in below.iter_mut().enumerate() {
-            let f = row[c] / pivot[c];
-            for (x, p) in row[c..].iter_mut().zip(&pivot[c..]) {
-                *x -= f * p;
-            }
-            b[c + 1 + r] -= f * b[c];
+/// y = [q; qdot; qddot] of `arm` after `DT` at the held torque, no gravity, joint viscous
+/// friction `friction` (N m s/rad): RK4 at 1 ms, qddot at the end of the step.
+pub fn step(arm: &SerialChain, friction: f64, y: &[f64], tau: &[f64]) -> Vec<f64> {
+    let n = tau.len();
+    let (mut q, mut v) = (y[..n].to_vec(), y[n..2 * n].to_vec());
+    let f = |q: &[f64], v: &[f64]| {
+        let applied: Vec<f64> = tau.iter().zip(v).map(|(t, w)| t - friction * w).collect();
+        arm.forward_dynamics(q, v, &applied, Vector3::zeros()).expect("M(q) > 0").as_slice().to_vec()
+    };
+    let add = |x: &[f64], d: &[f64], s: f64| x.iter().zip(d).map(|(a, b)| a + s * b).collect::<Vec<_>>();
+    let h = DT / 10.0;
+    for _ in 0..10 {
+        let (k1q, k1v) = (v.clone(), f(&q, &v));
+        let (k2q, k2v) = (add(&v, &k1v, h / 2.0), f(&add(&q, &k1q, h / 2.0), &add(&v, &k1v, h / 2.0)));
+        let (k3q, k3v) = (add(&v, &k2v, h / 2.0), f(&add(&q, &k2q, h / 2.0), &add(&v, &k2v, h / 2.0)));
+        let (k4q, k4v) = (add(&v, &k3v, h), f(&add(&q, &k3q, h), &add(&v, &k3v, h)));
+        for c in 0..n {
+            q[c] += h / 6.0 * (k1q[c] + 2.0 * k2q[c] + 2.0 * k3q[c] + k4q[c]);
+            v[c] += h / 6.0 * (k1v[c] + 2.0 * k2v[c] + 2.0 * k3v[c] + k4v[c]);
         }
     }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        x[r] = (b[r] - (r + 1..n).map(|k| m[r][k] * x[k]).sum::<f64>()) / m[r][r];
+    let a = f(&q, &v);
+    q.into_iter().chain(v).chain(a).collect()
+}
+
+/// What a run measured after the law took over.
+#[derive(Debug)]
+pub struct Run {
+    /// RMS and max of |x_r - x| after the first second of control (m).
+    pub rms: f64,
+    pub max: f64,
+    /// Largest joint excursion from the posture at the switch to control (rad).
+    pub drift: f64,
+    /// Largest |tau| in control (N m).
+    pub tau_peak: f64,
+    pub control_samples: usize,
+    /// Heap allocations of the controller over its 100th to 200th control samples.
+    pub allocated: usize,
+}
+
+/// The closed loop under the FMU's one-sample-delay sampling, from rest at `q0`, for
+/// `excitation_time + seconds`: `reference(t)` = [x_r; xdot_r; xddot_r], `plant(y, tau)` the
+/// y one sample later. Panics if the arm's state turns non-finite.
+pub fn closed_loop<K: Robot>(
+    ctrl: &mut Controller<K>,
+    q0: &[f64],
+    reference: impl Fn(f64) -> Vec<f64>,
+    mut plant: impl FnMut(&[f64], &[f64]) -> Vec<f64>,
+    seconds: f64,
+) -> Run {
+    let (n, l) = (q0.len(), ctrl.config.dof);
+    let t_start = ctrl.config.excitation_time;
+    let (tau_g, f) = (vec![0.0; n], vec![0.0; l]);
+    let mut y: Vec<f64> = q0.iter().copied().chain(vec![0.0; 2 * n]).collect();
+    let mut pending = SampleOutput::default();
+    let r0 = reference(0.0);
+    ctrl.sample(&Inputs { r: &r0, y: &y, tau_g: &tau_g, f: &f }, &mut pending).expect("first sample");
+    let mut run = Run { rms: 0.0, max: 0.0, drift: 0.0, tau_peak: 0.0, control_samples: 0, allocated: 0 };
+    let (mut sum, mut count, mut q_switch) = (0.0, 0usize, None);
+    for k in 0..((t_start + seconds) / DT).round() as usize {
+        let t = k as f64 * DT;
+        let r = reference(t);
+        let mut out = SampleOutput::default();
+        let before = allocations();
+        ctrl.advance_delayed(&Inputs { r: &r, y: &y, tau_g: &tau_g, f: &f }, &pending, &mut out).expect("a sample");
+        if (100..200).contains(&run.control_samples) {
+            run.allocated += allocations() - before;
+        }
+        if pending.mode == MODE_CONTROL {
+            run.control_samples += 1;
+            let qs: &Vec<f64> = q_switch.get_or_insert_with(|| y[..n].to_vec());
+            run.drift = run.drift.max(y[..n].iter().zip(qs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max));
+            run.tau_peak = run.tau_peak.max(pending.tau.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+            if t >= t_start + 1.0 {
+                sum += out.tracking_error * out.tracking_error;
+                run.max = run.max.max(out.tracking_error);
+                count += 1;
+            }
+        }
+        y = plant(&y, &pending.tau);
+        assert!(y.iter().all(|v| v.is_finite()), "the arm diverged at t = {t}");
+        pending = out;
     }
-    x
+    run.rms = (sum / count.max(1) as f64).sqrt();
+    run
 }
