@@ -91,45 +91,6 @@ mod tests {
     }
 
     #[test]
-    fn jdot_is_the_derivative_of_j_along_the_motion() {
-        // a spatial arm with a prismatic joint and tilted axes: (J(q + h qd) - J(q - h qd)) / 2h
-        let xml = r#"<robot name="s"><link name="b"/><link name="a"/><link name="c"/><link name="d"/><link name="t"/>
-          <joint name="r1" type="revolute"><parent link="b"/><child link="a"/><origin xyz="0 0 0.3" rpy="0.1 0 0.2"/>
-            <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-          <joint name="p2" type="prismatic"><parent link="a"/><child link="c"/><origin xyz="0.2 0 0" rpy="0 0.4 0"/>
-            <axis xyz="1 0 0"/><limit lower="0" upper="1" effort="1" velocity="1"/></joint>
-          <joint name="r3" type="revolute"><parent link="c"/><child link="d"/><origin xyz="0 0.3 0.1" rpy="0.3 -0.2 0.5"/>
-            <axis xyz="0 1 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
-          <joint name="f" type="fixed"><parent link="d"/><child link="t"/><origin xyz="0.1 0.2 0.3" rpy="0 0 1"/></joint>
-        </robot>"#;
-        let chain = SerialChain::from_urdf(xml, Some("b"), "t").unwrap();
-        assert_eq!(chain.joints[1].kind, JointKind::Prismatic);
-        let (q, qd, h) = ([0.4, 0.3, -0.8], [0.9, -0.5, 1.3], 1e-6);
-        let at = |s: f64| {
-            let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
-            let mut j = Mat::zeros(3, 3);
-            chain.jacobian(&qs, j.as_mut());
-            let mut x = [0.0; 3];
-            chain.forward(&qs, &mut x);
-            (j, x)
-        };
-        let ((jp, xp), (jm, xm)) = (at(h), at(-h));
-        let (mut j, mut jd) = (Mat::zeros(3, 3), Mat::zeros(3, 3));
-        chain.jacobian(&q, j.as_mut());
-        chain.jacobian_dot(&q, &qd, jd.as_mut());
-        let (mut ej, mut ejd) = (0.0f64, 0.0f64);
-        for r in 0..3 {
-            let v: f64 = (0..3).map(|c| j[(r, c)] * qd[c]).sum();
-            ej = ej.max((v - (xp[r] - xm[r]) / (2.0 * h)).abs());
-            for c in 0..3 {
-                ejd = ejd.max((jd[(r, c)] - (jp[(r, c)] - jm[(r, c)]) / (2.0 * h)).abs());
-            }
-        }
-        // central differences: truncation ~ h^2 |x'''| ~ 1e-12, rounding ~ eps / h ~ 1e-10
-        assert!(ej < 1e-8 && ejd < 1e-8, "J qdot {ej:e}, Jdot {ejd:e}");
-    }
-
-    #[test]
     fn bad_urdfs_are_refused_with_a_reason() {
         assert!(matches!(SerialChain::from_urdf("<robot", None, "t"), Err(UrdfError::Parse(_))));
         assert_eq!(SerialChain::from_urdf(PLANAR_3R, None, "nowhere"), Err(UrdfError::NoLink("nowhere".into())));

@@ -768,14 +768,9 @@ pub(crate) mod tests {
             HybridInputs { base: self.base.inputs(), m3: self.m3.as_ref(), f_known: &self.f_known }
         }
 
-        pub(crate) fn clone_base(&self) -> Problem {
-            let b = &self.base;
-            b.clone()
-        }
-
         /// The same problem with M3 scaled by eps.
         fn with_m3_scaled(&self, eps: f64) -> Self {
-            Self { base: self.clone_base(), m3: &self.m3 * eps, f_known: self.f_known.clone(), i: self.i }
+            Self { base: self.base.clone(), m3: &self.m3 * eps, f_known: self.f_known.clone(), i: self.i }
         }
     }
 
@@ -842,7 +837,7 @@ pub(crate) mod tests {
             let imp = ImpedanceInputs { base: inp.base, m3: inp.m3, f: inp.f_known };
             let t_imp = impedance_closed_form(&imp, gamma).unwrap().tau;
             let d_imp = rel_err(&cf.tau, &t_imp);
-            let mut th = HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
+            let mut th = HybridProblem { base: pr.base.clone(), m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
             th.base.v = pr.base.v.clone();
             let t0 = hybrid_closed_form(&th.inputs(), gamma).unwrap().tau;
             let (_, t_h) = hinf::closed_form(&th.inputs().base, gamma).unwrap();
@@ -1186,7 +1181,7 @@ pub(crate) mod tests {
             let gamma = hybrid_gamma(&gs, 1.1);
             // The thesis' information pattern: no known force, and the reference only through x_w1
             // (v = 0: thesis N1, no preview).
-            let mut th = HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
+            let mut th = HybridProblem { base: pr.base.clone(), m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
             th.base.v.fill(0.0);
             let inp = th.inputs();
             let base = hybrid_direct_solve(&inp, gamma).unwrap();
@@ -1229,12 +1224,12 @@ pub(crate) mod tests {
             let r_known = rng.vec(6 * i);
             let c = rng.vec(6);
             let c_t = hold_force(&c, i); // tile(c)
-            let mut wf = HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i };
+            let mut wf = HybridProblem { base: pr.base.clone(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i };
             // Scaled game: z1 = R(beta (r + r_known) - c - ..): its known column is beta r_known - c, entered unscaled.
             wf.base.v = r_known.iter().zip(&c_t).map(|(r, c)| beta * r - c).collect();
             let s = scaled_direct_solve(&wf.inputs(), alpha, beta, gamma, true);
             let mut law = HybridProblem {
-                base: wf.clone_base(),
+                base: wf.base.clone(),
                 m3: pr.m3.clone(),
                 f_known: pr.f_known.iter().map(|f| alpha * f).collect(),
                 i,
@@ -1246,7 +1241,7 @@ pub(crate) mod tests {
             assert!(e_k < 1e-9, "known columns: {e_k:e}");
             // ... and that torque differs from the alpha = 1 one: the torque depends on alpha through f_m.
             let one = hybrid_closed_form(
-                &HybridProblem { base: wf.clone_base(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i }.inputs(),
+                &HybridProblem { base: wf.base.clone(), m3: pr.m3.clone(), f_known: pr.f_known.clone(), i }.inputs(),
                 gamma,
             )
             .unwrap();
@@ -1280,7 +1275,7 @@ pub(crate) mod tests {
             let mut x_w2 = pr.base.x_w2.clone();
             let mut taus = Vec::new();
             for _ in 0..5 {
-                let mut base = pr.clone_base();
+                let mut base = pr.base.clone();
                 base.x_w2 = x_w2.clone();
                 let h = HybridProblem { base, m3: pr.m3.clone(), f_known: vec![0.0; 2 * i], i };
                 let sol = hybrid_closed_form(&h.inputs(), gamma).unwrap();

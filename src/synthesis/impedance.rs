@@ -251,7 +251,7 @@ mod tests {
     }
 
     fn with_force(pr: &HybridProblem, f: Vec<f64>) -> HybridProblem {
-        HybridProblem { base: pr.clone_base(), m3: pr.m3.clone(), f_known: f, i: pr.i }
+        HybridProblem { base: pr.base.clone(), m3: pr.m3.clone(), f_known: f, i: pr.i }
     }
 
     #[test]

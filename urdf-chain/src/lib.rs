@@ -400,6 +400,29 @@ mod tests {
     }
 
     #[test]
+    fn jdot_is_the_derivative_of_j_along_the_motion() {
+        // tilted axes and a prismatic joint: J qdot = dx/dt and Jdot = dJ/dt along qdot, by
+        // central differences (truncation ~ h^2 |x'''| ~ 1e-12, rounding ~ eps / h ~ 1e-10)
+        let chain = SerialChain::from_urdf(ARM, None, "tool").unwrap();
+        assert_eq!(chain.joints[1].kind, JointKind::Prismatic);
+        let (q, qd, h) = ([0.4, 0.3, -0.8], [0.9, -0.5, 1.3], 1e-6);
+        let at = |s: f64| {
+            let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
+            let mut j = [Vector3::zeros(); 3];
+            chain.position_jacobian(&qs, &mut j);
+            (j, chain.tip_position(&qs))
+        };
+        let ((jp, xp), (jm, xm)) = (at(h), at(-h));
+        let (mut j, mut jd) = ([Vector3::zeros(); 3], [Vector3::zeros(); 3]);
+        chain.position_jacobian(&q, &mut j);
+        chain.position_jacobian_dot(&q, &qd, &mut jd);
+        let v: Vector3<f64> = (0..3).map(|c| j[c] * qd[c]).sum();
+        let ej = (v - (xp - xm) / (2.0 * h)).amax();
+        let ejd = (0..3).map(|c| (jd[c] - (jp[c] - jm[c]) / (2.0 * h)).amax()).fold(0.0, f64::max);
+        assert!(ej < 1e-8 && ejd < 1e-8, "J qdot {ej:e}, Jdot {ejd:e}");
+    }
+
+    #[test]
     fn bodies_merge_the_fixed_and_the_held_links() {
         let chain = SerialChain::from_urdf(ARM, None, "tool").unwrap();
         let masses: Vec<f64> = chain.bodies.iter().map(|b| b.mass).collect();
