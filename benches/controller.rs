@@ -14,10 +14,10 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion};
 use mfosc::controller::{Controller, Inputs, SampleOutput};
-use mfosc::fmu::{read_config, read_robot, MfoscPlanar2R};
+use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, Planar2RFmu};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::Planar2R;
-use mfosc::variables::{LAW, SAMPLE_TIME};
+use mfosc::variables::PLANAR2R;
 use mfosc_fmi2::Model;
 
 /// The controller in closed loop with the synthetic arm.
@@ -36,10 +36,11 @@ struct Loop {
 impl Loop {
     fn new(law: i32, dt: f64) -> Self {
         let mut v = MfoscPlanar2R::variables().start_values();
-        v.set_i(LAW, law);
-        v.set_r(SAMPLE_TIME, dt);
-        let config = read_config(&v).expect("the default parameters are valid");
-        let controller = Controller::new(config, read_robot(&v).expect("valid link lengths")).expect("valid configuration");
+        v.set_i(PLANAR2R.law, law);
+        v.set_r(PLANAR2R.sample_time, dt);
+        let config = read_config::<Planar2RFmu>(&v).expect("the default parameters are valid");
+        let controller =
+            Controller::new(config, Planar2RFmu::robot(&v).expect("valid link lengths")).expect("valid configuration");
         let q: [f64; 2] = [0.7, 1.5];
         let centre = [q[0].cos() + (q[0] + q[1]).cos(), q[0].sin() + (q[0] + q[1]).sin()];
         Loop { controller, arm: Arm2R::default(), q, qd: [0.0; 2], qdd: [0.0; 2], dt, k: 0, centre, out: SampleOutput::default() }

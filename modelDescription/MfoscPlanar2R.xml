@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{fca8a0e7-92fd-4aea-0a77-4d4161d8fe63}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{aff02122-6bfa-0dea-096a-5218c1fdca2f}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -503,6 +503,14 @@
     <!-- index 106 -->
     <ScalarVariable name="sampling_code" valueReference="105" description="sampling as an Integer, for masters that do not set Enumerations (libcosim): 0 = as sampling says; otherwise direct_feedthrough=1, one_sample_delay=2 (when sampling is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
       <Integer start="0" min="0" max="2"/>
+    </ScalarVariable>
+    <!-- index 107 -->
+    <ScalarVariable name="hold_gain_scale[1]" valueReference="106" description="Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); &gt; 0" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 108 -->
+    <ScalarVariable name="hold_gain_scale[2]" valueReference="107" description="Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); &gt; 0" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

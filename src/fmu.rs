@@ -19,57 +19,124 @@ use crate::controller::{
 };
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
-use crate::kinematics::{Kinematics, N1Form, Planar2R};
+use crate::kinematics::{N1Form, Planar2R, Robot};
 use crate::synthesis::problem::{GammaRule, ReferencePreview};
 use crate::variables::*;
 use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
 use mfosc_fmi2::{
-    Block, Context, Declaration, DefaultExperiment, EnumType, Failure, Model, ModelError, ModelInfo, ModelResult, StepStatus,
-    TableCell, Values,
+    Block, Causality, Context, Declaration, DefaultExperiment, EnumType, Failure, Model, ModelError, ModelInfo, ModelResult,
+    StepStatus, TableCell, Type, Values, Variability,
 };
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use std::marker::PhantomData;
 
-pub static INFO: ModelInfo = ModelInfo {
-    model_name: "MfoscPlanar2R",
-    model_identifier: "MfoscPlanar2R",
-    description: "Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque",
-    version: env!("CARGO_PKG_VERSION"),
-    log_categories: &[
-        ("logSample", "Per-sample diagnostics of the controller (verbose: on only when named in fmi2SetDebugLogging, or with logAll)"),
-        ("logIdentification", "Predictor refreshes and the rank gate; the identification window at each accepted refresh (verbose, like logSample)"),
-        ("logControl", "Phase changes: the control law taking over from the excitation"),
-    ],
-    verbose_log_categories: &["logSample", "logIdentification"],
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 },
-    feedthrough: FEEDTHROUGH,
-    enum_types: &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE, &SAMPLING_TYPE],
-};
+/// The model-level facts of a controller FMU: its identifier and summary, the rest shared.
+pub const fn controller_info(model_identifier: &'static str, description: &'static str) -> ModelInfo {
+    ModelInfo {
+        model_name: model_identifier,
+        model_identifier,
+        description,
+        version: env!("CARGO_PKG_VERSION"),
+        log_categories: &[
+            ("logSample", "Per-sample diagnostics of the controller (verbose: on only when named in fmi2SetDebugLogging, or with logAll)"),
+            ("logIdentification", "Predictor refreshes and the rank gate; the identification window at each accepted refresh (verbose, like logSample)"),
+            ("logControl", "Phase changes: the control law taking over from the excitation"),
+        ],
+        verbose_log_categories: &["logSample", "logIdentification"],
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 20.0, step_size: 0.01 },
+        feedthrough: FEEDTHROUGH,
+        enum_types: ENUM_TYPES,
+    }
+}
 
 /// What the outputs depend on at a communication point with `sampling = direct_feedthrough`
 /// (the ModelStructure; with `one_sample_delay` no output depends on an input at the same
 /// point): the torque and what describes it on every input, x and prediction_error on y,
 /// tracking_error on r and y; lambda, rank and tau_recorded on none.
-const ALL_INPUTS: &[Block] = &[R, Y, TAU_G, F];
-const FEEDTHROUGH: &[(Block, &[Block])] = &[
-    (TAU_OPT, ALL_INPUTS),
-    (MODE, ALL_INPUTS),
-    (GAMMA, ALL_INPUTS),
-    (GAMMA_MIN, ALL_INPUTS),
-    (Y_PRED, ALL_INPUTS),
-    (X, &[Y]),
-    (PREDICTION_ERROR, &[Y]),
-    (TRACKING_ERROR, &[R, Y]),
-    (ALARM, ALL_INPUTS),
-    (REFERENCE_OFFSET, ALL_INPUTS),
+const ENUM_TYPES: &[&EnumType] =
+    &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE, &SAMPLING_TYPE];
+
+const ALL_INPUTS: &[&str] = &["r", "y", "tau_g", "f"];
+const FEEDTHROUGH: &[(&str, &[&str])] = &[
+    ("tau_opt", ALL_INPUTS),
+    ("mode", ALL_INPUTS),
+    ("gamma", ALL_INPUTS),
+    ("gamma_min", ALL_INPUTS),
+    ("y_pred", ALL_INPUTS),
+    ("x", &["y"]),
+    ("prediction_error", &["y"]),
+    ("tracking_error", &["r", "y"]),
+    ("alarm", ALL_INPUTS),
+    ("reference_offset", ALL_INPUTS),
 ];
 
 /// Relative tolerance for "the step is a whole multiple of sample_time".
 pub const STEP_MULTIPLE_TOLERANCE: f64 = 1e-9;
 
+/// A robot a controller FMU is built for: its kinematics, the layout and defaults of its
+/// variables, and the statics of its library.
+pub trait FmuRobot: Clone + std::fmt::Debug + 'static {
+    type Robot: Robot;
+    const LAYOUT: Layout;
+    fn info() -> &'static ModelInfo;
+    /// The declarations of [`crate::variables::declarations`] for this robot.
+    fn declarations() -> Vec<Declaration>;
+    fn table_cell() -> &'static TableCell;
+    /// The kinematics, from the parameters (validated) or fixed at build time.
+    fn robot(v: &Values) -> Result<Self::Robot, ConfigError>;
+}
+
+/// The planar 2R arm of `MfoscPlanar2R`, its link lengths parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct Planar2RFmu;
+
+static PLANAR2R_INFO: ModelInfo = controller_info(
+    "MfoscPlanar2R",
+    "Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque",
+);
+
+impl FmuRobot for Planar2RFmu {
+    type Robot = Planar2R;
+    const LAYOUT: Layout = PLANAR2R;
+    fn info() -> &'static ModelInfo {
+        &PLANAR2R_INFO
+    }
+    fn declarations() -> Vec<Declaration> {
+        let link_length = Declaration {
+            name: "link_length",
+            block: PLANAR2R.link_length.expect("the 2R's link lengths are parameters"),
+            ty: Type::Real { start: Some(Cow::Borrowed(&[1.0])), min: Some(0.0), max: None, unit: Some("m") },
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            description: Cow::Borrowed("Link lengths of the planar 2R kinematics (6.8)"),
+        };
+        declarations(&PLANAR2R, &PLANAR2R_DEFAULTS, Some(link_length))
+    }
+    fn table_cell() -> &'static TableCell {
+        static TABLE: TableCell = TableCell::new();
+        &TABLE
+    }
+    /// The arm of the `link_length` parameters, validated.
+    fn robot(v: &Values) -> Result<Planar2R, ConfigError> {
+        let lengths = v.real(PLANAR2R.link_length.expect("the 2R's link lengths are parameters"));
+        for (k, &lk) in lengths.iter().enumerate() {
+            require(lk > 0.0 && lk.is_finite(), format!("link_length[{}]", k + 1), lk, "> 0")?;
+        }
+        Ok(Planar2R::new(lengths[0], lengths[1]))
+    }
+}
+
+/// The controller FMU of the planar 2R arm.
+pub type MfoscPlanar2R = Mfosc<Planar2RFmu>;
+
+/// A controller FMU: the parameters configure a [`Controller`], the inputs feed its samples,
+/// the outputs publish them.
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct MfoscPlanar2R {
-    controller: Option<Controller<Planar2R>>,
+#[serde(bound = "")]
+pub struct Mfosc<R: FmuRobot> {
+    controller: Option<Controller<R::Robot>>,
     /// The sample whose outputs are published: with one-sample delay the one the next doStep
     /// commits; with direct feedthrough the one computed for the inputs last seen.
     pending: Option<SampleOutput>,
@@ -78,6 +145,8 @@ pub struct MfoscPlanar2R {
     /// Jacobi master reads it right after the step and passes it on, then sets y, and may read
     /// again (Ecos does) a torque it does not apply.
     read: Option<SampleOutput>,
+    #[serde(skip)]
+    robot: PhantomData<R>,
 }
 
 /// A [gain, zero, pole] parameter block as gain (s + zero)/(s + pole).
@@ -88,10 +157,11 @@ fn first_order(v: &Values, b: Block) -> ChannelWeight {
 
 /// The item chosen for an Enumeration parameter: its Integer twin when that is set (non-zero),
 /// else the Enumeration; both set away from their defaults must agree.
-fn enum_choice(v: &Values, e: Block) -> Result<i32, ConfigError> {
-    let (_, code, ty) = ENUM_TWINS.iter().find(|(b, _, _)| *b == e).expect("every Enumeration parameter has a twin");
+fn enum_choice<R: FmuRobot>(v: &Values, e: Block) -> Result<i32, ConfigError> {
+    let twins = R::LAYOUT.enum_twins();
+    let (_, code, ty) = twins.iter().find(|(b, _, _)| *b == e).expect("every Enumeration parameter has a twin");
     let (value, twin) = (v.i(e), v.i(*code));
-    let table = MfoscPlanar2R::variables();
+    let table = Mfosc::<R>::variables();
     let default = table.get(e.vr).and_then(|s| s.start_integer()).expect("Enumeration parameters have a start");
     if twin == 0 {
         return Ok(value);
@@ -112,117 +182,108 @@ fn enum_choice(v: &Values, e: Block) -> Result<i32, ConfigError> {
     Ok(twin)
 }
 
-/// The arm of the `link_length` parameters, validated.
-pub fn read_robot(v: &Values) -> Result<Planar2R, ConfigError> {
-    let l = v.real(LINK_LENGTH);
-    for (k, &lk) in l.iter().enumerate() {
-        require(lk > 0.0 && lk.is_finite(), format!("link_length[{}]", k + 1), lk, "> 0")?;
-    }
-    Ok(Planar2R::new(l[0], l[1]))
-}
-
-/// Read and validate the configuration from the parameters (sized for the arm of [`read_robot`]).
-pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
-    let robot = read_robot(v)?;
-    let sample_time = v.r(SAMPLE_TIME);
-    let excitation_time = v.r(EXCITATION_TIME);
-    let settle_time = v.r(SETTLE_TIME);
-    let hold = v.r(EXCITATION_HOLD);
-    let law_value = enum_choice(v, LAW)?;
+/// Read and validate the configuration from the parameters (sized for the robot's layout).
+pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigError> {
+    let l = &R::LAYOUT;
+    let sample_time = v.r(l.sample_time);
+    let excitation_time = v.r(l.excitation_time);
+    let settle_time = v.r(l.settle_time);
+    let hold = v.r(l.excitation_hold);
+    let law_value = enum_choice::<R>(v, l.law)?;
     let law = Law::from_value(law_value).ok_or(ConfigError::UnknownLaw(law_value))?;
-    let sampling_value = enum_choice(v, SAMPLING)?;
+    let sampling_value = enum_choice::<R>(v, l.sampling)?;
     let sampling = Sampling::from_value(sampling_value).ok_or(ConfigError::UnknownItem {
         name: "sampling",
         value: sampling_value,
         items: "direct_feedthrough=1, one_sample_delay=2",
     })?;
-    let method = match enum_choice(v, PREDICTOR_METHOD)? {
+    let method = match enum_choice::<R>(v, l.predictor_method)? {
         1 => PredictorMethod::PseudoInverse,
         2 => PredictorMethod::QrSvd,
         3 => PredictorMethod::CholeskySvd,
         4 => PredictorMethod::RankDeficientCholesky,
         other => return Err(ConfigError::UnknownPredictorMethod(other)),
     };
-    let n1_form = match enum_choice(v, N1_FORM)? {
+    let n1_form = match enum_choice::<R>(v, l.n1_form)? {
         1 => N1Form::Affine,
         2 => N1Form::Thesis,
         other => return Err(ConfigError::UnknownItem { name: "n1_form", value: other, items: "affine=1, thesis=2" }),
     };
-    let preview_value = enum_choice(v, REFERENCE_PREVIEW)?;
+    let preview_value = enum_choice::<R>(v, l.reference_preview)?;
     let reference_preview = ReferencePreview::from_value(preview_value).ok_or(ConfigError::UnknownItem {
         name: "reference_preview",
         value: preview_value,
         items: "none=1, hold=2, extrapolate=3, lead=4",
     })?;
-    let gamma_rule = match enum_choice(v, GAMMA_RULE)? {
+    let gamma_rule = match enum_choice::<R>(v, l.gamma_rule)? {
         1 => GammaRule::Saddle,
         2 => GammaRule::Thesis,
         other => return Err(ConfigError::UnknownItem { name: "gamma_rule", value: other, items: "saddle=1, thesis=2" }),
     };
-    let (horizon, window) = (v.i(HORIZON).max(1) as usize, v.i(WINDOW).max(1) as usize);
-    let mut identification = IdentificationConfig::new(robot.joints(), horizon, window);
+    let (horizon, window) = (v.i(l.horizon).max(1) as usize, v.i(l.window).max(1) as usize);
+    let mut identification = IdentificationConfig::new(l.joints, horizon, window);
     identification.method = method;
-    identification.rank_tolerance = v.r(RANK_TOLERANCE);
-    identification.rebuild_period = v.i(GRAM_REBUILD_PERIOD).max(0) as usize;
-    if v.i(MIN_RANK) > 0 {
-        identification.min_rank = v.i(MIN_RANK) as usize;
+    identification.rank_tolerance = v.r(l.rank_tolerance);
+    identification.rebuild_period = v.i(l.gram_rebuild_period).max(0) as usize;
+    if v.i(l.min_rank) > 0 {
+        identification.min_rank = v.i(l.min_rank) as usize;
     }
     // The s-domain weights are designed at 10 ms; over the same horizon i a shorter sample
     // covers a shorter time, and the error weight must grow to keep the loop as stiff
     // (docs/design.md, "Control"; measured in docs/results.md).
-    let w1_scale = if v.b(W1_SAMPLE_TIME_SCALING) { W1_DESIGN_SAMPLE_TIME / sample_time } else { 1.0 };
+    let w1_scale = if v.b(l.w1_sample_time_scaling) { W1_DESIGN_SAMPLE_TIME / sample_time } else { 1.0 };
     let config = ControllerConfig {
-        joints: robot.joints(),
-        dof: robot.dof(),
+        joints: l.joints,
+        dof: l.dof,
         sample_time,
         horizon,
         window,
         identification,
-        predictor_period: v.i(PREDICTOR_PERIOD).max(1) as usize,
+        predictor_period: v.i(l.predictor_period).max(1) as usize,
         excitation_time,
         settle_time,
         excitation: ExcitationConfig {
-            amplitude: v.real(EXCITATION_AMPLITUDE).to_vec(),
-            seed: v.i(EXCITATION_SEED) as u32,
+            amplitude: v.real(l.excitation_amplitude).to_vec(),
+            seed: v.i(l.excitation_seed) as u32,
             hold_samples: ((hold / sample_time).round() as u32).max(1),
             prbs_end: excitation_time - settle_time,
-            taper_time: v.r(TAPER_TIME),
-            joint_hold: v.b(JOINT_HOLD),
-            hold_gains: v.real2(HOLD_GAINS),
-            settle_gains: v.real2(SETTLE_GAINS),
-            gain_scale: Vec::new(),
+            taper_time: v.r(l.taper_time),
+            joint_hold: v.b(l.joint_hold),
+            hold_gains: v.real2(l.hold_gains),
+            settle_gains: v.real2(l.settle_gains),
+            gain_scale: v.real(l.hold_gain_scale).to_vec(),
         },
-        tau_max: v.real(TAU_MAX).to_vec(),
+        tau_max: v.real(l.tau_max).to_vec(),
         law,
-        gamma_factor: v.r(GAMMA_FACTOR),
-        lambda_fixed: v.r(LAMBDA_FIXED),
-        d_max: v.r(D_MAX),
+        gamma_factor: v.r(l.gamma_factor),
+        lambda_fixed: v.r(l.lambda_fixed),
+        d_max: v.r(l.d_max),
         weights: WeightDesign {
-            w1_position: match first_order(v, W1_POSITION) {
+            w1_position: match first_order(v, l.w1_position) {
                 ChannelWeight::FirstOrder { gain, zero, pole } => ChannelWeight::FirstOrder { gain: gain * w1_scale, zero, pole },
                 other => other,
             },
-            w1_velocity: ChannelWeight::Constant { gain: v.r(W1_VELOCITY_GAIN) * w1_scale },
-            w1_acceleration: ChannelWeight::Constant { gain: v.r(W1_ACCELERATION_GAIN) },
-            w2: first_order(v, W2),
+            w1_velocity: ChannelWeight::Constant { gain: v.r(l.w1_velocity_gain) * w1_scale },
+            w1_acceleration: ChannelWeight::Constant { gain: v.r(l.w1_acceleration_gain) },
+            w2: first_order(v, l.w2),
         },
         uncertainty: UncertaintyDesign {
-            w3: first_order(v, W3),
-            w4: [0, 1, 2].map(|k| ChannelWeight::Constant { gain: v.real(W4_GAINS)[k] }),
+            w3: first_order(v, l.w3),
+            w4: [0, 1, 2].map(|k| ChannelWeight::Constant { gain: v.real(l.w4_gains)[k] }),
         },
         n1_form,
         reference_preview,
         gamma_rule,
-        dither: v.r(DITHER),
-        f_desired: v.real(F_DESIRED).to_vec(),
-        force_scale: v.r(FORCE_SCALE),
-        reference_scale: v.r(REFERENCE_SCALE),
-        bias_removal: v.b(BIAS_REMOVAL),
-        force_loop: v.b(FORCE_LOOP),
-        admittance_damping: v.r(ADMITTANCE_DAMPING),
-        impedance_stiffness: v.r(IMPEDANCE_STIFFNESS),
-        alarm_saturation_time: v.r(ALARM_SATURATION_TIME),
-        alarm_error: v.r(ALARM_ERROR),
+        dither: v.r(l.dither),
+        f_desired: v.real(l.f_desired).to_vec(),
+        force_scale: v.r(l.force_scale),
+        reference_scale: v.r(l.reference_scale),
+        bias_removal: v.b(l.bias_removal),
+        force_loop: v.b(l.force_loop),
+        admittance_damping: v.r(l.admittance_damping),
+        impedance_stiffness: v.r(l.impedance_stiffness),
+        alarm_saturation_time: v.r(l.alarm_saturation_time),
+        alarm_error: v.r(l.alarm_error),
         sampling,
         posture: DEFAULT_POSTURE,
     };
@@ -230,43 +291,43 @@ pub fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
     Ok(config)
 }
 
-fn inputs(v: &Values) -> Inputs<'_> {
-    Inputs { r: v.real(R), y: v.real(Y), tau_g: v.real(TAU_G), f: v.real(F) }
+fn inputs<'a>(l: &Layout, v: &'a Values) -> Inputs<'a> {
+    Inputs { r: v.real(l.r), y: v.real(l.y), tau_g: v.real(l.tau_g), f: v.real(l.f) }
 }
 
 /// A sample for the inputs set in `v`, not committed ([`Controller::sample`]).
-fn sample_now(controller: &mut Controller<Planar2R>, v: &Values) -> Result<SampleOutput, ModelError> {
+fn sample_now<K: Robot>(l: &Layout, controller: &mut Controller<K>, v: &Values) -> Result<SampleOutput, ModelError> {
     let mut out = SampleOutput::default();
-    controller.sample(&inputs(v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
+    controller.sample(&inputs(l, v), &mut out).map_err(|e| ModelError::error(e.to_string()))?;
     Ok(out)
 }
 
-fn publish(v: &mut Values, out: &SampleOutput) {
-    v.real_mut(TAU_OPT).copy_from_slice(&out.tau);
-    v.set_r(LAMBDA, out.lambda);
-    v.set_i(MODE, out.mode);
-    v.set_r(GAMMA, out.gamma);
-    v.set_r(GAMMA_MIN, out.gamma_min);
-    v.set_i(RANK, out.rank);
-    v.real_mut(Y_PRED).copy_from_slice(&out.y_pred);
-    v.real_mut(X).copy_from_slice(&out.x);
-    v.set_r(PREDICTION_ERROR, out.prediction_error);
-    v.set_r(TRACKING_ERROR, out.tracking_error);
-    v.set_i(ALARM, out.alarm);
-    v.real_mut(REFERENCE_OFFSET).copy_from_slice(&out.reference_offset.position);
+fn publish(l: &Layout, v: &mut Values, out: &SampleOutput) {
+    v.real_mut(l.tau_opt).copy_from_slice(&out.tau);
+    v.set_r(l.lambda, out.lambda);
+    v.set_i(l.mode, out.mode);
+    v.set_r(l.gamma, out.gamma);
+    v.set_r(l.gamma_min, out.gamma_min);
+    v.set_i(l.rank, out.rank);
+    v.real_mut(l.y_pred).copy_from_slice(&out.y_pred);
+    v.real_mut(l.x).copy_from_slice(&out.x);
+    v.set_r(l.prediction_error, out.prediction_error);
+    v.set_r(l.tracking_error, out.tracking_error);
+    v.set_i(l.alarm, out.alarm);
+    v.real_mut(l.reference_offset).copy_from_slice(&out.reference_offset.position);
 }
 
 /// The outputs of an instance that failed or refused a step: mode 3, alarm flag 4, no torque
 /// (a master that drops the status still sees the failure and the arm is not driven on).
-fn publish_failed(v: &mut Values, failure: Failure) {
+fn publish_failed(l: &Layout, v: &mut Values, failure: Failure) {
     // A refused step leaves the torque the master read (the plant keeps applying it, and it is
     // what the next step commits); a failed instance computes none.
     if failure == Failure::Failed {
-        v.real_mut(TAU_OPT).fill(0.0);
+        v.real_mut(l.tau_opt).fill(0.0);
     }
-    v.set_i(MODE, MODE_FAILED);
-    let alarm = v.i(ALARM) | ALARM_FMU_ERROR;
-    v.set_i(ALARM, alarm);
+    v.set_i(l.mode, MODE_FAILED);
+    let alarm = v.i(l.alarm) | ALARM_FMU_ERROR;
+    v.set_i(l.alarm, alarm);
 }
 
 /// The number of sample times in a communication step, or why it is not a whole number or
@@ -288,13 +349,13 @@ pub fn samples_in_step(step: f64, sample_time: f64) -> Result<u64, String> {
     Ok(m as u64)
 }
 
-impl MfoscPlanar2R {
+impl<R: FmuRobot> Mfosc<R> {
     /// The controller of the current parameters, built when they changed. An impossible
     /// parameter is refused without changing the instance's state, so that it can be corrected.
-    fn controller(&mut self, v: &Values, ctx: &Context) -> Result<&mut Controller<Planar2R>, ModelError> {
+    fn controller(&mut self, v: &Values, ctx: &Context) -> Result<&mut Controller<R::Robot>, ModelError> {
         if ctx.parameters_changed || self.controller.is_none() {
             let refused = |e: ConfigError| ModelError::refused(e.to_string());
-            let (robot, config) = (read_robot(v).map_err(refused)?, read_config(v).map_err(refused)?);
+            let (robot, config) = (R::robot(v).map_err(refused)?, read_config::<R>(v).map_err(refused)?);
             self.controller = Some(Controller::new(config, robot).map_err(refused)?);
             self.pending = None;
         }
@@ -308,7 +369,7 @@ const DUMP_PART: usize = 1500;
 /// Debug log of a refresh; at an accepted one also the window it came from (full precision,
 /// in parts of DUMP_PART bytes: "dump K part p of P: ..."), so that a test can recompute
 /// (2.13) independently.
-fn log_refresh(ctx: &Context, controller: &Controller<Planar2R>, outcome: &RefreshOutcome) {
+fn log_refresh<K: Robot>(ctx: &Context, controller: &Controller<K>, outcome: &RefreshOutcome) {
     let k = controller.samples();
     match outcome {
         RefreshOutcome::Accepted { rank } => {
@@ -333,7 +394,7 @@ fn log_refresh(ctx: &Context, controller: &Controller<Planar2R>, outcome: &Refre
 }
 
 /// Log what the committed sample at time `t_sample` reports; true if it was a warning.
-fn log_event(ctx: &Context, controller: &Controller<Planar2R>, event: &Event, t_sample: f64) -> bool {
+fn log_event<K: Robot>(ctx: &Context, controller: &Controller<K>, event: &Event, t_sample: f64) -> bool {
     // The end of the excitation is reported at the time it is over (after the last excitation
     // sample); everything else at the time of the sample.
     let t = match event {
@@ -375,28 +436,27 @@ fn log_event(ctx: &Context, controller: &Controller<Planar2R>, event: &Event, t_
     }
 }
 
-impl Model for MfoscPlanar2R {
+impl<R: FmuRobot> Model for Mfosc<R> {
     fn info() -> &'static ModelInfo {
-        &INFO
+        R::info()
     }
 
-    fn declarations() -> &'static [Declaration] {
-        DECLARATIONS
+    fn declarations() -> Cow<'static, [Declaration]> {
+        Cow::Owned(R::declarations())
     }
 
     fn table_cell() -> &'static TableCell {
-        static TABLE: TableCell = TableCell::new();
-        &TABLE
+        R::table_cell()
     }
 
     fn new() -> Self {
-        MfoscPlanar2R { controller: None, pending: None, read: None }
+        Mfosc { controller: None, pending: None, read: None, robot: PhantomData }
     }
 
     fn compute_outputs(&mut self, v: &mut Values, _time: f64, ctx: &Context) -> ModelResult {
         let controller = self.controller(v, ctx)?;
-        let out = sample_now(controller, v)?;
-        publish(v, &out);
+        let out = sample_now(&R::LAYOUT, controller, v)?;
+        publish(&R::LAYOUT, v, &out);
         self.pending = Some(out);
         Ok(StepStatus::Ok)
     }
@@ -411,7 +471,7 @@ impl Model for MfoscPlanar2R {
         if let Some(c) = &self.controller {
             c.config.validate().map_err(|e| format!("the controller's configuration: {e}"))?;
         }
-        let config = read_config(v).map_err(|e| e.to_string())?;
+        let config = read_config::<R>(v).map_err(|e| e.to_string())?;
         for out in self.pending.iter().chain(&self.read) {
             if !out.is_finite() {
                 return Err("a published sample is not finite".into());
@@ -421,7 +481,7 @@ impl Model for MfoscPlanar2R {
             }
         }
         match &self.controller {
-            Some(c) if c.config != config || c.kinematics() != &read_robot(v).map_err(|e| e.to_string())? => {
+            Some(c) if c.config != config || c.kinematics() != &R::robot(v).map_err(|e| e.to_string())? => {
                 Err("the controller's configuration disagrees with the parameter values".into())
             }
             Some(c) => c.validate_state(),
@@ -448,20 +508,20 @@ impl Model for MfoscPlanar2R {
                     let read = if s == 0 { self.read.take() } else { None };
                     let out = match read {
                         Some(out) => out,
-                        None => sample_now(controller, v)?,
+                        None => sample_now(&R::LAYOUT, controller, v)?,
                     };
-                    (controller.commit(&inputs(v), &out).map_err(|e| ModelError::error(e.to_string()))?, out)
+                    (controller.commit(&inputs(&R::LAYOUT, v), &out).map_err(|e| ModelError::error(e.to_string()))?, out)
                 }
                 Sampling::OneSampleDelay => {
                     // None not after initialization (which publishes the first sample): a
                     // step after a state restored from another build, say.
                     let published = match self.pending.take() {
                         Some(p) => p,
-                        None => sample_now(controller, v)?,
+                        None => sample_now(&R::LAYOUT, controller, v)?,
                     };
                     let mut out = SampleOutput::default();
                     let report = controller
-                        .advance_delayed(&inputs(v), &published, &mut out)
+                        .advance_delayed(&inputs(&R::LAYOUT, v), &published, &mut out)
                         .map_err(|e| ModelError::error(e.to_string()))?;
                     self.pending = Some(out.clone());
                     (report, out)
@@ -489,8 +549,8 @@ impl Model for MfoscPlanar2R {
                     ),
                 );
             }
-            publish(v, &out);
-            v.real_mut(TAU_RECORDED).copy_from_slice(&controller.recorded_torque());
+            publish(&R::LAYOUT, v, &out);
+            v.real_mut(R::LAYOUT.tau_recorded).copy_from_slice(&controller.recorded_torque());
         }
         Ok(status)
     }
@@ -498,19 +558,19 @@ impl Model for MfoscPlanar2R {
     fn direct_feedthrough(&self, v: &Values) -> bool {
         match &self.controller {
             Some(c) => c.config.sampling == Sampling::DirectFeedthrough,
-            None => enum_choice(v, SAMPLING).map_or(true, |s| s == Sampling::DirectFeedthrough as i32),
+            None => enum_choice::<R>(v, R::LAYOUT.sampling).map_or(true, |s| s == Sampling::DirectFeedthrough as i32),
         }
     }
 
     fn outputs_read(&mut self, vrs: &[u32]) {
         let direct = self.controller.as_ref().is_some_and(|c| c.config.sampling == Sampling::DirectFeedthrough);
-        if direct && self.read.is_none() && vrs.iter().any(|&vr| TAU_OPT.holds(vr)) {
+        if direct && self.read.is_none() && vrs.iter().any(|&vr| R::LAYOUT.tau_opt.holds(vr)) {
             self.read.clone_from(&self.pending);
         }
     }
 
     fn publish_failure(&mut self, v: &mut Values, failure: Failure) {
-        publish_failed(v, failure);
+        publish_failed(&R::LAYOUT, v, failure);
     }
 }
 
@@ -518,9 +578,15 @@ impl Model for MfoscPlanar2R {
 mod tests {
     use super::*;
 
+    const L: Layout = PLANAR2R;
+
+    fn read_config(v: &Values) -> Result<ControllerConfig, ConfigError> {
+        super::read_config::<Planar2RFmu>(v)
+    }
+
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 106);
+        assert_eq!(MfoscPlanar2R::variables().len(), 108);
     }
 
     #[test]
@@ -545,20 +611,20 @@ mod tests {
     fn an_enumeration_is_chosen_through_its_integer_twin() {
         let mut v = MfoscPlanar2R::variables().start_values();
         assert_eq!(read_config(&v).unwrap().law, Law::Hinf);
-        v.set_i(LAW_CODE, 4);
+        v.set_i(L.law_code, 4);
         assert_eq!(read_config(&v).unwrap().law, Law::Hybrid, "the twin alone decides");
-        v.set_i(LAW, 4);
+        v.set_i(L.law, 4);
         assert_eq!(read_config(&v).unwrap().law, Law::Hybrid, "both set, agreeing");
-        v.set_i(LAW, 3);
+        v.set_i(L.law, 3);
         let e = read_config(&v).unwrap_err().to_string();
         assert!(e.contains("law_code = 4 (hybrid) while law = 3 (robust)"), "{e}");
-        v.set_i(LAW_CODE, 0);
+        v.set_i(L.law_code, 0);
         assert_eq!(read_config(&v).unwrap().law, Law::Robust, "0 defers to the Enumeration");
-        v.set_i(SAMPLING_CODE, 1);
+        v.set_i(L.sampling_code, 1);
         assert_eq!(read_config(&v).unwrap().sampling, Sampling::DirectFeedthrough);
         // Every twin spans exactly its Enumeration's items, 1..=N.
         let table = MfoscPlanar2R::variables();
-        for (e, code, ty) in ENUM_TWINS {
+        for (e, code, ty) in L.enum_twins() {
             assert_eq!(ty.items.iter().map(|(_, k, _)| *k).collect::<Vec<_>>(), (1..=ty.items.len() as i32).collect::<Vec<_>>());
             let (twin, primary) = (table.get(code.vr).unwrap(), table.get(e.vr).unwrap());
             assert_eq!(twin.name, format!("{}_code", primary.name));
@@ -581,32 +647,32 @@ mod tests {
     #[test]
     fn impossible_parameters_are_named() {
         let mut v = MfoscPlanar2R::variables().start_values();
-        v.real_mut(EXCITATION_AMPLITUDE)[0] = 500.0;
+        v.real_mut(L.excitation_amplitude)[0] = 500.0;
         let e = read_config(&v).unwrap_err().to_string();
         assert!(e.contains("excitation_amplitude[1]"), "{e}");
         let mut v = MfoscPlanar2R::variables().start_values();
-        v.set_r(SETTLE_TIME, 20.0);
+        v.set_r(L.settle_time, 20.0);
         assert!(read_config(&v).unwrap_err().to_string().contains("excitation_time"));
         let mut v = MfoscPlanar2R::variables().start_values();
-        v.set_r(GAMMA_FACTOR, 1.0);
+        v.set_r(L.gamma_factor, 1.0);
         assert!(read_config(&v).unwrap_err().to_string().contains("gamma_factor"));
         let mut v = MfoscPlanar2R::variables().start_values();
-        v.set_i(LAW, 9);
+        v.set_i(L.law, 9);
         assert!(matches!(read_config(&v), Err(ConfigError::UnknownLaw(9))));
         // Section 5.1: impedance with bias removal is refused, and says why.
         let mut v = MfoscPlanar2R::variables().start_values();
-        v.set_i(LAW, 5);
-        v.boolean[BIAS_REMOVAL.vr as usize] = true;
+        v.set_i(L.law, 5);
+        v.boolean[L.bias_removal.vr as usize] = true;
         let e = read_config(&v).unwrap_err().to_string();
         assert!(e.contains("bias_removal") && e.contains("impedance") && e.contains("Section 5.1"), "{e}");
         // The known torque offset exists in the hinf and h2 laws only.
         for law in [3, 4] {
-            v.set_i(LAW, law);
+            v.set_i(L.law, law);
             let e = read_config(&v).unwrap_err().to_string();
             assert!(e.contains("bias_removal") && e.contains("robust or hybrid"), "{e}");
         }
         for law in [1, 2, 6] {
-            v.set_i(LAW, law);
+            v.set_i(L.law, law);
             assert!(read_config(&v).is_ok(), "law {law} with bias_removal");
         }
     }

@@ -1,93 +1,189 @@
-//! The variables of `MfoscPlanar2R`: the one source of truth from which the model
-//! description, the value store and the argument checks are derived.
+//! The variables of the controller FMUs: the one source of truth from which the model
+//! description, the value store and the argument checks are derived, laid out for the robot
+//! ([`Layout`]) with its defaults ([`RobotDefaults`]).
 
 use mfosc_fmi2::variables::{Block, Causality as C, Declaration, EnumType, Type, Variability as V};
+use std::borrow::Cow;
 use std::f64::consts::PI;
 
-// Inputs
-pub const R: Block = Block::array(0, 6);
-pub const Y: Block = Block::array(6, 6);
-pub const TAU_G: Block = Block::array(12, 2);
-pub const F: Block = Block::array(14, 2);
-// Outputs
-pub const TAU_OPT: Block = Block::array(16, 2);
-pub const LAMBDA: Block = Block::scalar(18);
-pub const MODE: Block = Block::scalar(19);
-pub const GAMMA: Block = Block::scalar(20);
-pub const GAMMA_MIN: Block = Block::scalar(21);
-pub const RANK: Block = Block::scalar(22);
-pub const Y_PRED: Block = Block::array(23, 6);
-pub const X: Block = Block::array(29, 6);
-pub const PREDICTION_ERROR: Block = Block::scalar(35);
-// Parameters
-pub const LINK_LENGTH: Block = Block::array(36, 2);
-pub const SAMPLE_TIME: Block = Block::scalar(38);
-pub const HORIZON: Block = Block::scalar(39);
-pub const WINDOW: Block = Block::scalar(40);
-pub const EXCITATION_TIME: Block = Block::scalar(41);
-pub const EXCITATION_AMPLITUDE: Block = Block::array(42, 2);
-pub const EXCITATION_SEED: Block = Block::scalar(44);
-pub const EXCITATION_HOLD: Block = Block::scalar(45);
-pub const SETTLE_TIME: Block = Block::scalar(46);
-pub const TAPER_TIME: Block = Block::scalar(47);
-pub const JOINT_HOLD: Block = Block::scalar(48);
-pub const HOLD_GAINS: Block = Block::array(49, 2);
-pub const SETTLE_GAINS: Block = Block::array(51, 2);
-pub const TAU_MAX: Block = Block::array(53, 2);
-pub const LAW: Block = Block::scalar(55);
-pub const GAMMA_FACTOR: Block = Block::scalar(56);
-pub const LAMBDA_FIXED: Block = Block::scalar(57);
-pub const D_MAX: Block = Block::scalar(58);
-pub const W1_POSITION: Block = Block::array(59, 3);
-pub const W1_VELOCITY_GAIN: Block = Block::scalar(62);
-pub const W1_ACCELERATION_GAIN: Block = Block::scalar(63);
-pub const W2: Block = Block::array(64, 3);
-pub const PREDICTOR_METHOD: Block = Block::scalar(67);
-pub const PREDICTOR_PERIOD: Block = Block::scalar(68);
-pub const MIN_RANK: Block = Block::scalar(69);
-pub const RANK_TOLERANCE: Block = Block::scalar(70);
-pub const GRAM_REBUILD_PERIOD: Block = Block::scalar(71);
-// Control (thesis chapters 3 and 6; docs/design.md, "Control")
-pub const TRACKING_ERROR: Block = Block::scalar(72);
-pub const ALARM: Block = Block::scalar(73);
-pub const N1_FORM: Block = Block::scalar(74);
-pub const REFERENCE_PREVIEW: Block = Block::scalar(75);
-pub const GAMMA_RULE: Block = Block::scalar(76);
-pub const ALARM_SATURATION_TIME: Block = Block::scalar(77);
-pub const ALARM_ERROR: Block = Block::scalar(78);
-pub const W1_SAMPLE_TIME_SCALING: Block = Block::scalar(79);
-pub const DITHER: Block = Block::scalar(80);
-pub const W3: Block = Block::array(81, 3);
-pub const W4_GAINS: Block = Block::array(84, 3);
-pub const F_DESIRED: Block = Block::array(87, 2);
-pub const FORCE_SCALE: Block = Block::scalar(89);
-pub const REFERENCE_SCALE: Block = Block::scalar(90);
-pub const BIAS_REMOVAL: Block = Block::scalar(91);
-// The force loop of the interaction laws (src/interaction.rs)
-pub const REFERENCE_OFFSET: Block = Block::array(92, 2);
-pub const FORCE_LOOP: Block = Block::scalar(94);
-pub const ADMITTANCE_DAMPING: Block = Block::scalar(95);
-pub const IMPEDANCE_STIFFNESS: Block = Block::scalar(96);
-// Sampling semantics and what the controller recorded as applied
-pub const SAMPLING: Block = Block::scalar(97);
-pub const TAU_RECORDED: Block = Block::array(98, 2);
-// Integer twins of the Enumeration parameters, for masters without Enumeration support
-pub const LAW_CODE: Block = Block::scalar(100);
-pub const PREDICTOR_METHOD_CODE: Block = Block::scalar(101);
-pub const N1_FORM_CODE: Block = Block::scalar(102);
-pub const REFERENCE_PREVIEW_CODE: Block = Block::scalar(103);
-pub const GAMMA_RULE_CODE: Block = Block::scalar(104);
-pub const SAMPLING_CODE: Block = Block::scalar(105);
+/// Where each variable of a controller FMU sits: value references dense from 0 in the order
+/// of the model description, arrays sized by the robot (n joints, l operational coordinates).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    pub joints: usize,
+    pub dof: usize,
+    pub r: Block,
+    pub y: Block,
+    pub tau_g: Block,
+    pub f: Block,
+    pub tau_opt: Block,
+    pub lambda: Block,
+    pub mode: Block,
+    pub gamma: Block,
+    pub gamma_min: Block,
+    pub rank: Block,
+    pub y_pred: Block,
+    pub x: Block,
+    pub prediction_error: Block,
+    /// The kinematics' own parameters (the 2R's link lengths), absent for a URDF's chain.
+    pub link_length: Option<Block>,
+    pub sample_time: Block,
+    pub horizon: Block,
+    pub window: Block,
+    pub excitation_time: Block,
+    pub excitation_amplitude: Block,
+    pub excitation_seed: Block,
+    pub excitation_hold: Block,
+    pub settle_time: Block,
+    pub taper_time: Block,
+    pub joint_hold: Block,
+    pub hold_gains: Block,
+    pub settle_gains: Block,
+    pub tau_max: Block,
+    pub law: Block,
+    pub gamma_factor: Block,
+    pub lambda_fixed: Block,
+    pub d_max: Block,
+    pub w1_position: Block,
+    pub w1_velocity_gain: Block,
+    pub w1_acceleration_gain: Block,
+    pub w2: Block,
+    pub predictor_method: Block,
+    pub predictor_period: Block,
+    pub min_rank: Block,
+    pub rank_tolerance: Block,
+    pub gram_rebuild_period: Block,
+    pub tracking_error: Block,
+    pub alarm: Block,
+    pub n1_form: Block,
+    pub reference_preview: Block,
+    pub gamma_rule: Block,
+    pub alarm_saturation_time: Block,
+    pub alarm_error: Block,
+    pub w1_sample_time_scaling: Block,
+    pub dither: Block,
+    pub w3: Block,
+    pub w4_gains: Block,
+    pub f_desired: Block,
+    pub force_scale: Block,
+    pub reference_scale: Block,
+    pub bias_removal: Block,
+    pub reference_offset: Block,
+    pub force_loop: Block,
+    pub admittance_damping: Block,
+    pub impedance_stiffness: Block,
+    pub sampling: Block,
+    pub tau_recorded: Block,
+    pub law_code: Block,
+    pub predictor_method_code: Block,
+    pub n1_form_code: Block,
+    pub reference_preview_code: Block,
+    pub gamma_rule_code: Block,
+    pub sampling_code: Block,
+    pub hold_gain_scale: Block,
+}
 
-/// Each Enumeration parameter with its Integer twin (0: as the Enumeration says).
-pub const ENUM_TWINS: &[(Block, Block, &EnumType)] = &[
-    (LAW, LAW_CODE, &LAW_TYPE),
-    (PREDICTOR_METHOD, PREDICTOR_METHOD_CODE, &PREDICTOR_METHOD_TYPE),
-    (N1_FORM, N1_FORM_CODE, &N1_FORM_TYPE),
-    (REFERENCE_PREVIEW, REFERENCE_PREVIEW_CODE, &REFERENCE_PREVIEW_TYPE),
-    (GAMMA_RULE, GAMMA_RULE_CODE, &GAMMA_RULE_TYPE),
-    (SAMPLING, SAMPLING_CODE, &SAMPLING_TYPE),
-];
+/// The next block of `len` value references.
+const fn next(vr: &mut u32, len: usize) -> Block {
+    let b = if len == 1 { Block::scalar(*vr) } else { Block::array(*vr, len) };
+    *vr += len as u32;
+    b
+}
+
+impl Layout {
+    /// The layout of an arm of `joints` joints and `dof` operational coordinates whose
+    /// kinematics have `kinematic_parameters` parameters (0: none, fixed at build time).
+    pub const fn new(joints: usize, dof: usize, kinematic_parameters: usize) -> Layout {
+        let mut vr = 0;
+        Layout {
+            joints,
+            dof,
+            r: next(&mut vr, 3 * dof),
+            y: next(&mut vr, 3 * joints),
+            tau_g: next(&mut vr, joints),
+            f: next(&mut vr, dof),
+            tau_opt: next(&mut vr, joints),
+            lambda: next(&mut vr, 1),
+            mode: next(&mut vr, 1),
+            gamma: next(&mut vr, 1),
+            gamma_min: next(&mut vr, 1),
+            rank: next(&mut vr, 1),
+            y_pred: next(&mut vr, 3 * joints),
+            x: next(&mut vr, 3 * dof),
+            prediction_error: next(&mut vr, 1),
+            link_length: if kinematic_parameters == 0 { None } else { Some(next(&mut vr, kinematic_parameters)) },
+            sample_time: next(&mut vr, 1),
+            horizon: next(&mut vr, 1),
+            window: next(&mut vr, 1),
+            excitation_time: next(&mut vr, 1),
+            excitation_amplitude: next(&mut vr, joints),
+            excitation_seed: next(&mut vr, 1),
+            excitation_hold: next(&mut vr, 1),
+            settle_time: next(&mut vr, 1),
+            taper_time: next(&mut vr, 1),
+            joint_hold: next(&mut vr, 1),
+            hold_gains: next(&mut vr, 2),
+            settle_gains: next(&mut vr, 2),
+            tau_max: next(&mut vr, joints),
+            law: next(&mut vr, 1),
+            gamma_factor: next(&mut vr, 1),
+            lambda_fixed: next(&mut vr, 1),
+            d_max: next(&mut vr, 1),
+            w1_position: next(&mut vr, 3),
+            w1_velocity_gain: next(&mut vr, 1),
+            w1_acceleration_gain: next(&mut vr, 1),
+            w2: next(&mut vr, 3),
+            predictor_method: next(&mut vr, 1),
+            predictor_period: next(&mut vr, 1),
+            min_rank: next(&mut vr, 1),
+            rank_tolerance: next(&mut vr, 1),
+            gram_rebuild_period: next(&mut vr, 1),
+            tracking_error: next(&mut vr, 1),
+            alarm: next(&mut vr, 1),
+            n1_form: next(&mut vr, 1),
+            reference_preview: next(&mut vr, 1),
+            gamma_rule: next(&mut vr, 1),
+            alarm_saturation_time: next(&mut vr, 1),
+            alarm_error: next(&mut vr, 1),
+            w1_sample_time_scaling: next(&mut vr, 1),
+            dither: next(&mut vr, 1),
+            w3: next(&mut vr, 3),
+            w4_gains: next(&mut vr, 3),
+            f_desired: next(&mut vr, dof),
+            force_scale: next(&mut vr, 1),
+            reference_scale: next(&mut vr, 1),
+            bias_removal: next(&mut vr, 1),
+            reference_offset: next(&mut vr, dof),
+            force_loop: next(&mut vr, 1),
+            admittance_damping: next(&mut vr, 1),
+            impedance_stiffness: next(&mut vr, 1),
+            sampling: next(&mut vr, 1),
+            tau_recorded: next(&mut vr, joints),
+            law_code: next(&mut vr, 1),
+            predictor_method_code: next(&mut vr, 1),
+            n1_form_code: next(&mut vr, 1),
+            reference_preview_code: next(&mut vr, 1),
+            gamma_rule_code: next(&mut vr, 1),
+            sampling_code: next(&mut vr, 1),
+            hold_gain_scale: next(&mut vr, joints),
+        }
+    }
+
+    /// Each Enumeration parameter with its Integer twin (0: as the Enumeration says).
+    pub const fn enum_twins(&self) -> [(Block, Block, &'static EnumType); 6] {
+        [
+            (self.law, self.law_code, &LAW_TYPE),
+            (self.predictor_method, self.predictor_method_code, &PREDICTOR_METHOD_TYPE),
+            (self.n1_form, self.n1_form_code, &N1_FORM_TYPE),
+            (self.reference_preview, self.reference_preview_code, &REFERENCE_PREVIEW_TYPE),
+            (self.gamma_rule, self.gamma_rule_code, &GAMMA_RULE_TYPE),
+            (self.sampling, self.sampling_code, &SAMPLING_TYPE),
+        ]
+    }
+}
+
+/// The planar 2R arm of `MfoscPlanar2R`: n = l = 2, two link lengths.
+pub const PLANAR2R: Layout = Layout::new(2, 2, 2);
 
 /// Largest `horizon`: the thesis' largest (Table 2.1, i = 100); the Gram matrix of the data is
 /// then (8 n i)^2 doubles (20 MB at n = 2) and a refresh costs seconds.
@@ -193,10 +289,10 @@ const fn input(name: &'static str, block: Block, u: &'static str, description: &
     Declaration {
         name,
         block,
-        ty: Type::Real { start: Some(&[0.0]), min: None, max: None, unit: unit(u) },
+        ty: Type::Real { start: Some(Cow::Borrowed(&[0.0])), min: None, max: None, unit: unit(u) },
         causality: C::Input,
         variability: V::Continuous,
-        description,
+        description: Cow::Borrowed(description),
     }
 }
 
@@ -207,7 +303,7 @@ const fn out(name: &'static str, block: Block, u: &'static str, description: &'s
         ty: Type::Real { start: None, min: None, max: None, unit: unit(u) },
         causality: C::Output,
         variability: V::Discrete,
-        description,
+        description: Cow::Borrowed(description),
     }
 }
 
@@ -218,7 +314,7 @@ const fn int_out(name: &'static str, block: Block, description: &'static str) ->
         ty: Type::Integer { start: None, min: None, max: None },
         causality: C::Output,
         variability: V::Discrete,
-        description,
+        description: Cow::Borrowed(description),
     }
 }
 
@@ -235,10 +331,10 @@ const fn par(
     Declaration {
         name,
         block,
-        ty: Type::Real { start: Some(start), min, max: None, unit: unit(u) },
+        ty: Type::Real { start: Some(Cow::Borrowed(start)), min, max: None, unit: unit(u) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description,
+        description: Cow::Borrowed(description),
     }
 }
 
@@ -253,10 +349,10 @@ const fn int_par(
     Declaration {
         name,
         block,
-        ty: Type::Integer { start: Some(start), min: Some(min), max },
+        ty: Type::Integer { start: Some(Cow::Borrowed(start)), min: Some(min), max },
         causality: C::Parameter,
         variability: V::Fixed,
-        description,
+        description: Cow::Borrowed(description),
     }
 }
 
@@ -266,149 +362,198 @@ const fn code_par(name: &'static str, block: Block, ty: &'static EnumType, descr
     Declaration {
         name,
         block,
-        ty: Type::Integer { start: Some(&[0]), min: Some(0), max: Some(ty.items.len() as i32) },
+        ty: Type::Integer { start: Some(Cow::Borrowed(&[0])), min: Some(0), max: Some(ty.items.len() as i32) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description,
+        description: Cow::Borrowed(description),
     }
 }
 
-pub const DECLARATIONS: &[Declaration] = &[
-    input("r", R, "", "Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)"),
-    input("y", Y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)"),
-    input("tau_g", TAU_G, "N.m", "Joint-torque sensor readings"),
-    input("f", F, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f"),
-    out("tau_opt", TAU_OPT, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)"),
-    out("lambda", LAMBDA, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
-    int_out("mode", MODE, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU refused the last step or the initialization (fmi2Error, logged; tau_opt stays the torque published before) or failed (error state; tau_opt is 0)"),
-    out("gamma", GAMMA, "", "H-infinity bound used at this sample (0 in excitation)"),
-    out("gamma_min", GAMMA_MIN, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
-    int_out("rank", RANK, "Numerical rank of the identification data (0 until the window is full)"),
-    out("y_pred", Y_PRED, "", "One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one"),
-    out("x", X, "", "Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)"),
-    out("prediction_error", PREDICTION_ERROR, "", "Norm of the last y minus the prediction made for it (0 until a predictor exists)"),
-    par("link_length", LINK_LENGTH, &[1.0], Some(0.0), "m", "Link lengths of the planar 2R kinematics (6.8)"),
-    par("sample_time", SAMPLE_TIME, &[0.01], Some(0.0), "s", "Controller sample time; communication steps must be whole multiples of it"),
-    int_par("horizon", HORIZON, &[10], 1, Some(MAX_HORIZON), "Prediction horizon i (block rows of the Hankel matrices)"),
-    int_par("window", WINDOW, &[200], 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (docs/results.md, The window length)"),
-    par("excitation_time", EXCITATION_TIME, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
-    par("excitation_amplitude", EXCITATION_AMPLITUDE, &[8.0, 3.0], Some(0.0), "N.m", "PRBS amplitude per joint"),
-    int_par("excitation_seed", EXCITATION_SEED, &[1], 0, None, "Seed of the PRBS"),
-    par("excitation_hold", EXCITATION_HOLD, &[0.05], Some(0.0), "s", "Time the PRBS holds each level (rounded to whole samples)"),
-    par("settle_time", SETTLE_TIME, &[3.0], Some(0.0), "s", "Final part of the excitation with the PRBS off and the stiffer settle gains, so that control starts at rest"),
-    par("taper_time", TAPER_TIME, &[0.5], Some(0.0), "s", "Ramp of the PRBS amplitude down to zero, and of the hold gains up to the settle gains"),
+/// What a robot's FMU starts with where arms differ, and the names of its joints.
+#[derive(Clone, Copy, Debug)]
+pub struct RobotDefaults {
+    /// Names for the descriptions of the per-joint variables (none: the 2R's texts).
+    pub joint_names: &'static [&'static str],
+    /// One value for every joint, or one per joint.
+    pub excitation_amplitude: &'static [f64],
+    pub tau_max: &'static [f64],
+    pub hold_gain_scale: &'static [f64],
+    pub hold_gains: &'static [f64; 2],
+    pub settle_gains: &'static [f64; 2],
+    pub window: &'static [i32; 1],
+}
+
+/// The defaults of the planar 2R arm (thesis Section 6.2).
+pub const PLANAR2R_DEFAULTS: RobotDefaults = RobotDefaults {
+    joint_names: &[],
+    excitation_amplitude: &[8.0, 3.0],
+    tau_max: &[200.0],
+    hold_gain_scale: &[1.0],
+    hold_gains: &[30.0, 10.0],
+    settle_gains: &[100.0, 40.0],
+    window: &[200],
+};
+
+/// The variable declarations of a controller FMU of layout `l`: the one source of truth of
+/// its interface; `kinematics` declares the parameters of the kinematics, if any
+/// (`l.link_length`).
+pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaration>) -> Vec<Declaration> {
+    let joints = |text: &'static str| -> Cow<'static, str> {
+        if d.joint_names.is_empty() {
+            Cow::Borrowed(text)
+        } else {
+            Cow::Owned(format!("{text}; joints: {}", d.joint_names.join(", ")))
+        }
+    };
+    let mut all = Vec::with_capacity(80);
+    all.extend([
+    input("r", l.r, "", "Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)"),
+    input("y", l.y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)"),
+    input("tau_g", l.tau_g, "N.m", "Joint-torque sensor readings"),
+    input("f", l.f, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f"),
+    out("tau_opt", l.tau_opt, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)"),
+    out("lambda", l.lambda, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
+    int_out("mode", l.mode, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU refused the last step or the initialization (fmi2Error, logged; tau_opt stays the torque published before) or failed (error state; tau_opt is 0)"),
+    out("gamma", l.gamma, "", "H-infinity bound used at this sample (0 in excitation)"),
+    out("gamma_min", l.gamma_min, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
+    int_out("rank", l.rank, "Numerical rank of the identification data (0 until the window is full)"),
+    out("y_pred", l.y_pred, "", "One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one"),
+    out("x", l.x, "", "Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)"),
+    out("prediction_error", l.prediction_error, "", "Norm of the last y minus the prediction made for it (0 until a predictor exists)"),
+    ]);
+    all.extend(kinematics);
+    all.extend([
+    par("sample_time", l.sample_time, &[0.01], Some(0.0), "s", "Controller sample time; communication steps must be whole multiples of it"),
+    int_par("horizon", l.horizon, &[10], 1, Some(MAX_HORIZON), "Prediction horizon i (block rows of the Hankel matrices)"),
+    int_par("window", l.window, d.window, 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (docs/results.md, The window length)"),
+    par("excitation_time", l.excitation_time, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
+    par("excitation_amplitude", l.excitation_amplitude, d.excitation_amplitude, Some(0.0), "N.m", "PRBS amplitude per joint"),
+    int_par("excitation_seed", l.excitation_seed, &[1], 0, None, "Seed of the PRBS"),
+    par("excitation_hold", l.excitation_hold, &[0.05], Some(0.0), "s", "Time the PRBS holds each level (rounded to whole samples)"),
+    par("settle_time", l.settle_time, &[3.0], Some(0.0), "s", "Final part of the excitation with the PRBS off and the stiffer settle gains, so that control starts at rest"),
+    par("taper_time", l.taper_time, &[0.5], Some(0.0), "s", "Ramp of the PRBS amplitude down to zero, and of the hold gains up to the settle gains"),
     Declaration {
         name: "joint_hold",
-        block: JOINT_HOLD,
-        ty: Type::Boolean { start: Some(&[true]) },
+        block: l.joint_hold,
+        ty: Type::Boolean { start: Some(Cow::Borrowed(&[true])) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Add the joint-space hold kp (q0 - q) - kd qdot to the excitation (keeps the arm near q0)",
+        description: Cow::Borrowed("Add the joint-space hold kp (q0 - q) - kd qdot to the excitation (keeps the arm near q0)"),
     },
-    par("hold_gains", HOLD_GAINS, &[30.0, 10.0], Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold during the PRBS"),
-    par("settle_gains", SETTLE_GAINS, &[100.0, 40.0], Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold while settling"),
-    par("tau_max", TAU_MAX, &[200.0], Some(0.0), "N.m", "Actuator torque limits per joint"),
+    par("hold_gains", l.hold_gains, d.hold_gains, Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold during the PRBS"),
+    par("settle_gains", l.settle_gains, d.settle_gains, Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold while settling"),
+    par("tau_max", l.tau_max, d.tau_max, Some(0.0), "N.m", "Actuator torque limits per joint"),
     Declaration {
         name: "law",
-        block: LAW,
+        block: l.law,
         ty: Type::Enumeration { ty: &LAW_TYPE, start: Some(1) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Control law after the excitation phase",
+        description: Cow::Borrowed("Control law after the excitation phase"),
     },
-    par("gamma_factor", GAMMA_FACTOR, &[1.1], Some(1.0), "", "gamma = gamma_factor x max(gamma_min, sqrt(lambda_max(P)))"),
-    par("lambda_fixed", LAMBDA_FIXED, &[5.0], Some(0.0), "", "Damping factor lambda of the DLS inverse (3.21)"),
-    par("d_max", D_MAX, &[0.05], Some(0.0), "m", "Largest step of the clamped reference (3.12), (6.7)"),
-    par("w1_position", W1_POSITION, &[1e4, 4.0 * PI, 0.5], Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
-    par("w1_velocity_gain", W1_VELOCITY_GAIN, &[300.0], Some(0.0), "", "Error weight W1 on the velocity rows (constant)"),
-    par("w1_acceleration_gain", W1_ACCELERATION_GAIN, &[1.0], Some(0.0), "", "Error weight W1 on the acceleration rows (constant)"),
-    par("w2", W2, &[1.0, 2.0 * PI, 40.0 * PI], Some(0.0), "", "Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+    par("gamma_factor", l.gamma_factor, &[1.1], Some(1.0), "", "gamma = gamma_factor x max(gamma_min, sqrt(lambda_max(P)))"),
+    par("lambda_fixed", l.lambda_fixed, &[5.0], Some(0.0), "", "Damping factor lambda of the DLS inverse (3.21)"),
+    par("d_max", l.d_max, &[0.05], Some(0.0), "m", "Largest step of the clamped reference (3.12), (6.7)"),
+    par("w1_position", l.w1_position, &[1e4, 4.0 * PI, 0.5], Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+    par("w1_velocity_gain", l.w1_velocity_gain, &[300.0], Some(0.0), "", "Error weight W1 on the velocity rows (constant)"),
+    par("w1_acceleration_gain", l.w1_acceleration_gain, &[1.0], Some(0.0), "", "Error weight W1 on the acceleration rows (constant)"),
+    par("w2", l.w2, &[1.0, 2.0 * PI, 40.0 * PI], Some(0.0), "", "Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
     Declaration {
         name: "predictor_method",
-        block: PREDICTOR_METHOD,
+        block: l.predictor_method,
         ty: Type::Enumeration { ty: &PREDICTOR_METHOD_TYPE, start: Some(4) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Solver of the subspace predictor",
+        description: Cow::Borrowed("Solver of the subspace predictor"),
     },
-    int_par("predictor_period", PREDICTOR_PERIOD, &[1], 1, Some(MAX_PERIOD), "Samples between predictor refreshes"),
-    int_par("min_rank", MIN_RANK, &[0], 0, Some(5 * 2 * MAX_HORIZON), "Rank gate: a new predictor replaces the current one only if the data's numerical rank is at least this (0: 2 horizon n + 2 n)"),
-    par("rank_tolerance", RANK_TOLERANCE, &[1e-7], Some(0.0), "", "Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count"),
-    int_par("gram_rebuild_period", GRAM_REBUILD_PERIOD, &[1000], 0, Some(MAX_PERIOD), "Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update"),
-    out("tracking_error", TRACKING_ERROR, "m", "Distance |x_r - x| between the reference position and the end-effector position computed from y"),
-    int_out("alarm", ALARM, "Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU refused the last step or the initialization, or failed (0: none)"),
+    int_par("predictor_period", l.predictor_period, &[1], 1, Some(MAX_PERIOD), "Samples between predictor refreshes"),
+    int_par("min_rank", l.min_rank, &[0], 0, Some(5 * 2 * MAX_HORIZON), "Rank gate: a new predictor replaces the current one only if the data's numerical rank is at least this (0: 2 horizon n + 2 n)"),
+    par("rank_tolerance", l.rank_tolerance, &[1e-7], Some(0.0), "", "Numerical rank: singular values of the row-scaled data above rank_tolerance x the largest count"),
+    int_par("gram_rebuild_period", l.gram_rebuild_period, &[1000], 0, Some(MAX_PERIOD), "Rebuild the Gram matrix from scratch every this many samples (0: never), bounding the drift of its update"),
+    out("tracking_error", l.tracking_error, "m", "Distance |x_r - x| between the reference position and the end-effector position computed from y"),
+    int_out("alarm", l.alarm, "Alarm flags: +1 torque saturated longer than alarm_saturation_time, +2 tracking_error above alarm_error (both in control), +4 the FMU refused the last step or the initialization, or failed (0: none)"),
     Declaration {
         name: "n1_form",
-        block: N1_FORM,
+        block: l.n1_form,
         ty: Type::Enumeration { ty: &N1_FORM_TYPE, start: Some(1) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Forward kinematics matrix N1 of the law",
+        description: Cow::Borrowed("Forward kinematics matrix N1 of the law"),
     },
     Declaration {
         name: "reference_preview",
-        block: REFERENCE_PREVIEW,
+        block: l.reference_preview,
         ty: Type::Enumeration { ty: &REFERENCE_PREVIEW_TYPE, start: Some(3) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Known reference over the horizon in the law's cost",
+        description: Cow::Borrowed("Known reference over the horizon in the law's cost"),
     },
     Declaration {
         name: "gamma_rule",
-        block: GAMMA_RULE,
+        block: l.gamma_rule,
         ty: Type::Enumeration { ty: &GAMMA_RULE_TYPE, start: Some(1) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Choice of gamma for the H-infinity law",
+        description: Cow::Borrowed("Choice of gamma for the H-infinity law"),
     },
-    par("alarm_saturation_time", ALARM_SATURATION_TIME, &[0.5], Some(0.0), "s", "Raise alarm +1 when the torque has been saturated for longer than this"),
-    par("alarm_error", ALARM_ERROR, &[0.3], Some(0.0), "m", "Raise alarm +2 when tracking_error exceeds this"),
+    par("alarm_saturation_time", l.alarm_saturation_time, &[0.5], Some(0.0), "s", "Raise alarm +1 when the torque has been saturated for longer than this"),
+    par("alarm_error", l.alarm_error, &[0.3], Some(0.0), "m", "Raise alarm +2 when tracking_error exceeds this"),
     Declaration {
         name: "w1_sample_time_scaling",
-        block: W1_SAMPLE_TIME_SCALING,
-        ty: Type::Boolean { start: Some(&[true]) },
+        block: l.w1_sample_time_scaling,
+        ty: Type::Boolean { start: Some(Cow::Borrowed(&[true])) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)",
+        description: Cow::Borrowed("Multiply the gains of w1_position and w1_velocity_gain by 0.01 s / sample_time (the weights are designed for 10 ms; measured to track at 10 ms and 1 ms)"),
     },
-    par("w3", W3, &[0.1, 2.0 * PI, 2.0 * PI], Some(0.0), "", "Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)"),
-    par("w4_gains", W4_GAINS, &[1e-5, 1e-3, 0.1], Some(0.0), "", "Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)"),
-    par("f_desired", F_DESIRED, &[0.0], None, "N", "Hybrid law: the force f_d the end-effector should exert on the environment (4.1)"),
-    par("force_scale", FORCE_SCALE, &[1.0], Some(0.0), "", "alpha of Theorem 4.3 / Corollary 4.2: scale of the measured force (hybrid, impedance); > 0"),
-    par("reference_scale", REFERENCE_SCALE, &[1.0], Some(0.0), "", "beta of Corollary 4.1: scale of the reference before the law sees it; > 0"),
+    par("w3", l.w3, &[0.1, 2.0 * PI, 2.0 * PI], Some(0.0), "", "Robust law: torque weight W3 per joint, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole) (zero = pole: a constant)"),
+    par("w4_gains", l.w4_gains, &[1e-5, 1e-3, 0.1], Some(0.0), "", "Robust law: uncertainty weight W4 on the q, qdot, qddot rows of y (constants; rad, rad/s, rad/s2 per unit of s)"),
+    par("f_desired", l.f_desired, &[0.0], None, "N", "Hybrid law: the force f_d the end-effector should exert on the environment (4.1)"),
+    par("force_scale", l.force_scale, &[1.0], Some(0.0), "", "alpha of Theorem 4.3 / Corollary 4.2: scale of the measured force (hybrid, impedance); > 0"),
+    par("reference_scale", l.reference_scale, &[1.0], Some(0.0), "", "beta of Corollary 4.1: scale of the reference before the law sees it; > 0"),
     Declaration {
         name: "bias_removal",
-        block: BIAS_REMOVAL,
-        ty: Type::Boolean { start: Some(&[false]) },
+        block: l.bias_removal,
+        ty: Type::Boolean { start: Some(Cow::Borrowed(&[false])) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Joint-torque feedback (Proposition 5.1) on top of hinf or h2: W2 fed tau_g (5.7), tau_g - tau known in the torque weight; implied by law = bias_removal; refused with impedance, robust and hybrid",
+        description: Cow::Borrowed("Joint-torque feedback (Proposition 5.1) on top of hinf or h2: W2 fed tau_g (5.7), tau_g - tau known in the torque weight; implied by law = bias_removal; refused with impedance, robust and hybrid"),
     },
-    out("reference_offset", REFERENCE_OFFSET, "m", "What the force loop of the hybrid and impedance laws adds to the reference position the law tracks (0 otherwise)"),
+    out("reference_offset", l.reference_offset, "m", "What the force loop of the hybrid and impedance laws adds to the reference position the law tracks (0 otherwise)"),
     Declaration {
         name: "force_loop",
-        block: FORCE_LOOP,
-        ty: Type::Boolean { start: Some(&[true]) },
+        block: l.force_loop,
+        ty: Type::Boolean { start: Some(Cow::Borrowed(&[true])) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Hybrid and impedance: move the reference by the measured force (hybrid: the force settles at f_desired; impedance: the arm yields with impedance_stiffness); false: the thesis' laws as written, which are position control",
+        description: Cow::Borrowed("Hybrid and impedance: move the reference by the measured force (hybrid: the force settles at f_desired; impedance: the arm yields with impedance_stiffness); false: the thesis' laws as written, which are position control"),
     },
-    par("admittance_damping", ADMITTANCE_DAMPING, &[500.0], Some(0.0), "N.s/m", "B of the force loop: the reference moves at (force error) / B; keep wall stiffness x sample_time / B below 1; > 0"),
-    par("impedance_stiffness", IMPEDANCE_STIFFNESS, &[300.0], Some(0.0), "N/m", "K of the impedance force loop: the end-effector's apparent stiffness against the environment"),
-    par("dither", DITHER, &[0.0], Some(0.0), "", "Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law's torque (0: off)"),
+    par("admittance_damping", l.admittance_damping, &[500.0], Some(0.0), "N.s/m", "B of the force loop: the reference moves at (force error) / B; keep wall stiffness x sample_time / B below 1; > 0"),
+    par("impedance_stiffness", l.impedance_stiffness, &[300.0], Some(0.0), "N/m", "K of the impedance force loop: the end-effector's apparent stiffness against the environment"),
+    par("dither", l.dither, &[0.0], Some(0.0), "", "Persistent excitation in control: the PRBS continues at this fraction of excitation_amplitude, added to the law's torque (0: off)"),
     Declaration {
         name: "sampling",
-        block: SAMPLING,
+        block: l.sampling,
         ty: Type::Enumeration { ty: &SAMPLING_TYPE, start: Some(2) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "When tau_opt is computed (docs/sampling.md): one_sample_delay for any master, direct_feedthrough for Gauss-Seidel masters",
+        description: Cow::Borrowed("When tau_opt is computed (docs/sampling.md): one_sample_delay for any master, direct_feedthrough for Gauss-Seidel masters"),
     },
-    out("tau_recorded", TAU_RECORDED, "N.m", "The torque the controller recorded as applied over the last communication step (what its identification data pair with the y that follows)"),
-    code_par("law_code", LAW_CODE, &LAW_TYPE, "law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6 (when law is also set away from its default, the two must agree)"),
-    code_par("predictor_method_code", PREDICTOR_METHOD_CODE, &PREDICTOR_METHOD_TYPE, "predictor_method as an Integer, for masters that do not set Enumerations (libcosim): 0 = as predictor_method says; otherwise pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4 (when predictor_method is also set away from its default, the two must agree)"),
-    code_par("n1_form_code", N1_FORM_CODE, &N1_FORM_TYPE, "n1_form as an Integer, for masters that do not set Enumerations (libcosim): 0 = as n1_form says; otherwise affine=1, thesis=2 (when n1_form is also set away from its default, the two must agree)"),
-    code_par("reference_preview_code", REFERENCE_PREVIEW_CODE, &REFERENCE_PREVIEW_TYPE, "reference_preview as an Integer, for masters that do not set Enumerations (libcosim): 0 = as reference_preview says; otherwise none=1, hold=2, extrapolate=3, lead=4 (when reference_preview is also set away from its default, the two must agree)"),
-    code_par("gamma_rule_code", GAMMA_RULE_CODE, &GAMMA_RULE_TYPE, "gamma_rule as an Integer, for masters that do not set Enumerations (libcosim): 0 = as gamma_rule says; otherwise saddle=1, thesis=2 (when gamma_rule is also set away from its default, the two must agree)"),
-    code_par("sampling_code", SAMPLING_CODE, &SAMPLING_TYPE, "sampling as an Integer, for masters that do not set Enumerations (libcosim): 0 = as sampling says; otherwise direct_feedthrough=1, one_sample_delay=2 (when sampling is also set away from its default, the two must agree)"),
-];
+    out("tau_recorded", l.tau_recorded, "N.m", "The torque the controller recorded as applied over the last communication step (what its identification data pair with the y that follows)"),
+    code_par("law_code", l.law_code, &LAW_TYPE, "law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6 (when law is also set away from its default, the two must agree)"),
+    code_par("predictor_method_code", l.predictor_method_code, &PREDICTOR_METHOD_TYPE, "predictor_method as an Integer, for masters that do not set Enumerations (libcosim): 0 = as predictor_method says; otherwise pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4 (when predictor_method is also set away from its default, the two must agree)"),
+    code_par("n1_form_code", l.n1_form_code, &N1_FORM_TYPE, "n1_form as an Integer, for masters that do not set Enumerations (libcosim): 0 = as n1_form says; otherwise affine=1, thesis=2 (when n1_form is also set away from its default, the two must agree)"),
+    code_par("reference_preview_code", l.reference_preview_code, &REFERENCE_PREVIEW_TYPE, "reference_preview as an Integer, for masters that do not set Enumerations (libcosim): 0 = as reference_preview says; otherwise none=1, hold=2, extrapolate=3, lead=4 (when reference_preview is also set away from its default, the two must agree)"),
+    code_par("gamma_rule_code", l.gamma_rule_code, &GAMMA_RULE_TYPE, "gamma_rule as an Integer, for masters that do not set Enumerations (libcosim): 0 = as gamma_rule says; otherwise saddle=1, thesis=2 (when gamma_rule is also set away from its default, the two must agree)"),
+    code_par("sampling_code", l.sampling_code, &SAMPLING_TYPE, "sampling as an Integer, for masters that do not set Enumerations (libcosim): 0 = as sampling says; otherwise direct_feedthrough=1, one_sample_delay=2 (when sampling is also set away from its default, the two must agree)"),
+        par("hold_gain_scale", l.hold_gain_scale, d.hold_gain_scale, Some(0.0), "", "Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); > 0"),
+    ]);
+    for decl in &mut all {
+        if matches!(decl.name, "y" | "tau_g" | "tau_opt" | "excitation_amplitude" | "tau_max" | "hold_gain_scale") {
+            if let Cow::Borrowed(text) = decl.description {
+                decl.description = joints(text);
+            }
+        }
+    }
+    all
+}

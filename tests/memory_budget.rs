@@ -5,8 +5,8 @@
 //! through its excitation until the predictor has been refreshed, for each solver.
 
 use mfosc::controller::{Controller, Inputs, SampleOutput};
-use mfosc::fmu::{read_config, read_robot, MfoscPlanar2R};
-use mfosc::variables::{HORIZON, PREDICTOR_METHOD, WINDOW};
+use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, Planar2RFmu};
+use mfosc::variables::PLANAR2R;
 use mfosc_fmi2::Model;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -58,16 +58,16 @@ static GLOBAL: Peak = Peak;
 fn measure(horizon: i32, window: i32, method: i32) -> (usize, u64) {
     let _one = SERIAL.lock().unwrap();
     let mut v = MfoscPlanar2R::variables().start_values();
-    v.set_i(HORIZON, horizon);
-    v.set_i(WINDOW, window);
-    v.set_i(PREDICTOR_METHOD, method);
-    let config = read_config(&v).unwrap();
+    v.set_i(PLANAR2R.horizon, horizon);
+    v.set_i(PLANAR2R.window, window);
+    v.set_i(PLANAR2R.predictor_method, method);
+    let config = read_config::<Planar2RFmu>(&v).unwrap();
     let estimate = config.memory_estimate();
     let samples = 2 * horizon as usize + window as usize + 3;
     let base = LIVE.load(Ordering::Relaxed);
     PEAK.store(base, Ordering::Relaxed);
     {
-        let mut controller = Controller::new(config, read_robot(&v).unwrap()).unwrap();
+        let mut controller = Controller::new(config, Planar2RFmu::robot(&v).unwrap()).unwrap();
         let r = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
         let (tau_g, f) = ([0.0; 2], [0.0; 2]);
         for k in 0..samples {

@@ -5,7 +5,7 @@
 //! included. (The posture term of a redundant arm: tests/planar3r.rs.)
 
 use mfosc::controller::{Controller, Inputs, Law, SampleOutput, Sampling};
-use mfosc::fmu::{read_config, read_robot};
+use mfosc::fmu::{read_config, FmuRobot, Planar2RFmu};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::Planar2R;
 use mfosc::variables::MODE_CONTROL;
@@ -18,11 +18,11 @@ use common::allocations;
 /// Allocations over 100 control samples of `law` under `sampling`, after 100 warm-up ones.
 fn control_allocations(law: Law, sampling: Sampling) -> usize {
     let v = FmuModel::variables().start_values();
-    let mut config = read_config(&v).expect("the defaults are valid");
+    let mut config = read_config::<Planar2RFmu>(&v).expect("the defaults are valid");
     config.law = law;
     config.sampling = sampling;
     let dt = config.sample_time;
-    let mut ctrl: Controller<Planar2R> = Controller::new(config, read_robot(&v).unwrap()).expect("a valid configuration");
+    let mut ctrl: Controller<Planar2R> = Controller::new(config, Planar2RFmu::robot(&v).unwrap()).expect("a valid configuration");
     let arm = Arm2R::default();
     let (mut q, mut qd, mut qdd): ([f64; 2], [f64; 2], [f64; 2]) = ([0.7, 1.5], [0.0; 2], [0.0; 2]);
     let centre = [q[0].cos() + (q[0] + q[1]).cos(), q[0].sin() + (q[0] + q[1]).sin()];

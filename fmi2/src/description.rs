@@ -4,7 +4,7 @@
 //! schema (fmiModelDescription.xsd): CoSimulation, UnitDefinitions, TypeDefinitions,
 //! LogCategories, DefaultExperiment, ModelVariables, ModelStructure.
 
-use crate::variables::{Block, Causality, Initial, Type, VariableTable, UNITS};
+use crate::variables::{Causality, Initial, Type, VariableTable, UNITS};
 use quick_xml::events::{BytesDecl, BytesEnd, BytesStart, Event};
 use quick_xml::Writer;
 
@@ -43,7 +43,9 @@ pub struct ModelInfo {
     /// those inputs (ModelStructure `dependencies`); every other output depends on none.
     /// A model whose feedthrough is a parameter declares the most it can have and says at run
     /// time whether it has it ([`crate::Model::direct_feedthrough`]).
-    pub feedthrough: &'static [(Block, &'static [Block])],
+    /// By name (`name[k]` of an array: all of its elements), so that the facts hold for any
+    /// size of the arrays.
+    pub feedthrough: &'static [(&'static str, &'static [&'static str])],
     pub enum_types: &'static [&'static crate::variables::EnumType],
 }
 
@@ -90,16 +92,12 @@ fn real_str(x: f64) -> String {
 /// The 1-based indices of the inputs the output at index `i` depends on, space-separated
 /// (empty: none).
 fn output_dependencies(info: &ModelInfo, table: &VariableTable, i: usize) -> String {
-    let vr = table.scalars[i - 1].vr;
-    let Some((_, inputs)) = info.feedthrough.iter().find(|(out, _)| out.holds(vr)) else {
+    let output = table.scalars[i - 1].decl.name;
+    let Some((_, inputs)) = info.feedthrough.iter().find(|(out, _)| *out == output) else {
         return String::new();
     };
-    let mut indices: Vec<usize> = inputs
-        .iter()
-        .flat_map(|b| (0..b.len).map(move |k| b.at(k)))
-        .filter_map(|vr| table.scalars.iter().position(|s| s.vr == vr))
-        .map(|p| p + 1)
-        .collect();
+    let mut indices: Vec<usize> =
+        table.scalars.iter().enumerate().filter(|(_, s)| inputs.contains(&s.decl.name)).map(|(p, _)| p + 1).collect();
     indices.sort_unstable();
     indices.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
 }
@@ -207,7 +205,7 @@ pub fn model_description(info: &ModelInfo, table: &VariableTable) -> String {
         let mut sv = BytesStart::new("ScalarVariable");
         sv.push_attribute(("name", s.name.as_str()));
         sv.push_attribute(("valueReference", s.vr.to_string().as_str()));
-        sv.push_attribute(("description", d.description));
+        sv.push_attribute(("description", d.description.as_ref()));
         sv.push_attribute(("causality", d.causality.name()));
         sv.push_attribute(("variability", d.variability.name()));
         match d.initial() {

@@ -7,6 +7,7 @@ use crate::logger::{LogStatus, Logger};
 use crate::variables::{Causality, Declaration, Kind, TableCell, Type, Values, Variability, VariableTable};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// What a model's callback reports when it succeeds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -87,12 +88,13 @@ pub enum Failure {
 /// the variables' values and the lifecycle.
 pub trait Model: Clone + Serialize + DeserializeOwned + 'static {
     fn info() -> &'static ModelInfo;
-    /// The variable declarations, the one source of truth of the model's interface.
-    fn declarations() -> &'static [Declaration];
+    /// The variable declarations, the one source of truth of the model's interface: a static
+    /// table, or one built for a robot (called once, when the table is first needed).
+    fn declarations() -> Cow<'static, [Declaration]>;
     /// The `static` holding the table built from them (freed when the library is unloaded).
     fn table_cell() -> &'static TableCell;
     fn variables() -> &'static VariableTable {
-        Self::table_cell().get(Self::declarations())
+        Self::table_cell().get(Self::declarations)
     }
     /// A fresh model, as after fmi2Instantiate or fmi2Reset.
     fn new() -> Self;

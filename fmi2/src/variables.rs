@@ -3,6 +3,7 @@
 //! argument checks of fmi2Get*/fmi2Set* are all derived from a model's [`VariableTable`].
 
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// A block of `len` consecutive value references starting at `vr`: `name[1..len]` in the
 /// structured naming convention, or a scalar when `len == 1`.
@@ -109,13 +110,14 @@ pub enum Kind {
 }
 
 /// Type and start value of a variable declaration; arrays share one start value or list one
-/// per element.
-#[derive(Clone, Copy, Debug)]
+/// per element. Start vectors are borrowed from a static table or built for a robot
+/// (`Cow::Owned`, e.g. one excitation amplitude per joint).
+#[derive(Clone, Debug)]
 pub enum Type {
-    Real { start: Option<&'static [f64]>, min: Option<f64>, max: Option<f64>, unit: Option<&'static str> },
-    Integer { start: Option<&'static [i32]>, min: Option<i32>, max: Option<i32> },
+    Real { start: Option<Cow<'static, [f64]>>, min: Option<f64>, max: Option<f64>, unit: Option<&'static str> },
+    Integer { start: Option<Cow<'static, [i32]>>, min: Option<i32>, max: Option<i32> },
     Enumeration { ty: &'static EnumType, start: Option<i32> },
-    Boolean { start: Option<&'static [bool]> },
+    Boolean { start: Option<Cow<'static, [bool]>> },
 }
 
 impl Type {
@@ -129,14 +131,15 @@ impl Type {
 }
 
 /// One declaration in a model's variable list: a scalar or an array block.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Declaration {
     pub name: &'static str,
     pub block: Block,
     pub ty: Type,
     pub causality: Causality,
     pub variability: Variability,
-    pub description: &'static str,
+    /// Fixed text, or built for a robot (naming its joints).
+    pub description: Cow<'static, str>,
 }
 
 impl Declaration {
@@ -157,7 +160,7 @@ impl Declaration {
     }
 
     fn has_start(&self) -> bool {
-        match self.ty {
+        match &self.ty {
             Type::Real { start, .. } => start.is_some(),
             Type::Integer { start, .. } => start.is_some(),
             Type::Enumeration { start, .. } => start.is_some(),
@@ -180,20 +183,20 @@ impl ScalarVariable {
         self.decl.ty.kind()
     }
     pub fn start_real(&self) -> Option<f64> {
-        match self.decl.ty {
+        match &self.decl.ty {
             Type::Real { start: Some(s), .. } => Some(element(s, self.index)),
             _ => None,
         }
     }
     pub fn start_integer(&self) -> Option<i32> {
-        match self.decl.ty {
+        match &self.decl.ty {
             Type::Integer { start: Some(s), .. } => Some(element(s, self.index)),
-            Type::Enumeration { start, .. } => start,
+            Type::Enumeration { start, .. } => *start,
             _ => None,
         }
     }
     pub fn start_boolean(&self) -> Option<bool> {
-        match self.decl.ty {
+        match &self.decl.ty {
             Type::Boolean { start: Some(s) } => Some(element(s, self.index)),
             _ => None,
         }
@@ -239,7 +242,7 @@ impl VariableTable {
             check_declaration(d)?;
             for k in 0..d.block.len {
                 let name = if d.block.len == 1 { d.name.to_string() } else { format!("{}[{}]", d.name, k + 1) };
-                scalars.push(ScalarVariable { name, vr: d.block.at(k), decl: *d, index: k });
+                scalars.push(ScalarVariable { name, vr: d.block.at(k), decl: d.clone(), index: k });
             }
         }
         let mut by_vr: Vec<Option<usize>> = vec![None; scalars.len()];
@@ -322,28 +325,28 @@ fn check_declaration(d: &Declaration) -> Result<(), TableError> {
             Err(TableError::StartLength(name(), len, d.block.len))
         }
     };
-    match d.ty {
-        Type::Real { start, min, max, .. } => {
+    match &d.ty {
+        &Type::Real { ref start, min, max, .. } => {
             if let Some(s) = start {
                 check_len(s.len())?;
-                for x in s {
+                for x in s.iter() {
                     if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) || !x.is_finite() {
                         return Err(TableError::StartRange(name(), x.to_string()));
                     }
                 }
             }
         }
-        Type::Integer { start, min, max } => {
+        &Type::Integer { ref start, min, max } => {
             if let Some(s) = start {
                 check_len(s.len())?;
-                for x in s {
+                for x in s.iter() {
                     if min.is_some_and(|m| *x < m) || max.is_some_and(|m| *x > m) {
                         return Err(TableError::StartRange(name(), x.to_string()));
                     }
                 }
             }
         }
-        Type::Enumeration { ty, start } => {
+        &Type::Enumeration { ty, start } => {
             if let Some(s) = start {
                 if !ty.contains(s) {
                     return Err(TableError::StartRange(name(), s.to_string()));
@@ -371,14 +374,14 @@ impl TableCell {
     }
 
     /// The table of `declarations`, built by the first caller.
-    pub fn get(&'static self, declarations: &[Declaration]) -> &'static VariableTable {
+    pub fn get(&'static self, declarations: impl FnOnce() -> Cow<'static, [Declaration]>) -> &'static VariableTable {
         use std::sync::atomic::Ordering::{AcqRel, Acquire};
         let current = self.table.load(Acquire);
         if !current.is_null() {
             // SAFETY: a table set below is freed only by `release`, after its last use.
             return unsafe { &*current };
         }
-        let built = Box::into_raw(Box::new(VariableTable::new(declarations).expect("the model's variable table is valid")));
+        let built = Box::into_raw(Box::new(VariableTable::new(&declarations()).expect("the model's variable table is valid")));
         match self.table.compare_exchange(std::ptr::null_mut(), built, AcqRel, Acquire) {
             // SAFETY: as above, for the table just published.
             Ok(_) => unsafe { &*built },
@@ -478,7 +481,7 @@ mod tests {
     const B: Block = Block::scalar(2);
 
     fn decl(name: &'static str, block: Block, causality: Causality, variability: Variability, ty: Type) -> Declaration {
-        Declaration { name, block, ty, causality, variability, description: "" }
+        Declaration { name, block, ty, causality, variability, description: Cow::Borrowed("") }
     }
 
     #[test]
@@ -489,7 +492,7 @@ mod tests {
                 A,
                 Causality::Parameter,
                 Variability::Fixed,
-                Type::Real { start: Some(&[1.0, 2.0]), min: None, max: None, unit: None },
+                Type::Real { start: Some(Cow::Borrowed(&[1.0, 2.0])), min: None, max: None, unit: None },
             ),
             decl("b", B, Causality::Output, Variability::Discrete, Type::Integer { start: None, min: None, max: None }),
         ])
@@ -504,22 +507,22 @@ mod tests {
 
     #[test]
     fn rejects_duplicates_gaps_and_bad_combinations() {
-        let real = Type::Real { start: Some(&[0.0]), min: None, max: None, unit: None };
+        let real = Type::Real { start: Some(Cow::Borrowed(&[0.0])), min: None, max: None, unit: None };
         let dup = VariableTable::new(&[
-            decl("a", A, Causality::Input, Variability::Continuous, real),
-            decl("b", Block::scalar(1), Causality::Input, Variability::Continuous, real),
+            decl("a", A, Causality::Input, Variability::Continuous, real.clone()),
+            decl("b", Block::scalar(1), Causality::Input, Variability::Continuous, real.clone()),
         ]);
         assert!(matches!(dup, Err(TableError::DuplicateVr { vr: 1, .. })));
-        let gap = VariableTable::new(&[decl("b", Block::scalar(1), Causality::Input, Variability::Continuous, real)]);
+        let gap = VariableTable::new(&[decl("b", Block::scalar(1), Causality::Input, Variability::Continuous, real.clone())]);
         assert!(matches!(gap, Err(TableError::Gap(_))));
-        let bad = VariableTable::new(&[decl("p", Block::scalar(0), Causality::Parameter, Variability::Continuous, real)]);
+        let bad = VariableTable::new(&[decl("p", Block::scalar(0), Causality::Parameter, Variability::Continuous, real.clone())]);
         assert!(matches!(bad, Err(TableError::Combination(..))));
         let range = VariableTable::new(&[decl(
             "p",
             Block::scalar(0),
             Causality::Parameter,
             Variability::Fixed,
-            Type::Real { start: Some(&[-1.0]), min: Some(0.0), max: None, unit: None },
+            Type::Real { start: Some(Cow::Borrowed(&[-1.0])), min: Some(0.0), max: None, unit: None },
         )]);
         assert!(matches!(range, Err(TableError::StartRange(..))));
     }

@@ -6,6 +6,7 @@ use mfosc_fmi2::sys::*;
 use mfosc_fmi2::variables::{Block, Causality, Declaration, Type, Variability};
 use mfosc_fmi2::{Context, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::ptr::{null, null_mut};
 
 const GAIN: Block = Block::scalar(0);
@@ -28,7 +29,7 @@ static INFO: ModelInfo = ModelInfo {
     log_categories: &[],
     verbose_log_categories: &[],
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.1 },
-    feedthrough: &[(Y, &[U])],
+    feedthrough: &[("y", &["u"])],
     enum_types: &[],
 };
 
@@ -36,18 +37,18 @@ const DECLS: &[Declaration] = &[
     Declaration {
         name: "gain",
         block: GAIN,
-        ty: Type::Real { start: Some(&[2.0]), min: Some(0.0), max: None, unit: None },
+        ty: Type::Real { start: Some(Cow::Borrowed(&[2.0])), min: Some(0.0), max: None, unit: None },
         causality: Causality::Parameter,
         variability: Variability::Fixed,
-        description: "",
+        description: Cow::Borrowed(""),
     },
     Declaration {
         name: "u",
         block: U,
-        ty: Type::Real { start: Some(&[0.0]), min: None, max: None, unit: None },
+        ty: Type::Real { start: Some(Cow::Borrowed(&[0.0])), min: None, max: None, unit: None },
         causality: Causality::Input,
         variability: Variability::Continuous,
-        description: "",
+        description: Cow::Borrowed(""),
     },
     Declaration {
         name: "y",
@@ -55,7 +56,7 @@ const DECLS: &[Declaration] = &[
         ty: Type::Real { start: None, min: None, max: None, unit: None },
         causality: Causality::Output,
         variability: Variability::Discrete,
-        description: "",
+        description: Cow::Borrowed(""),
     },
     Declaration {
         name: "count",
@@ -63,15 +64,15 @@ const DECLS: &[Declaration] = &[
         ty: Type::Integer { start: None, min: None, max: None },
         causality: Causality::Output,
         variability: Variability::Discrete,
-        description: "",
+        description: Cow::Borrowed(""),
     },
     Declaration {
         name: "panic_at",
         block: PANIC_AT,
-        ty: Type::Integer { start: Some(&[-1]), min: None, max: None },
+        ty: Type::Integer { start: Some(Cow::Borrowed(&[-1])), min: None, max: None },
         causality: Causality::Parameter,
         variability: Variability::Fixed,
-        description: "",
+        description: Cow::Borrowed(""),
     },
 ];
 
@@ -79,8 +80,8 @@ impl Model for Toy {
     fn info() -> &'static ModelInfo {
         &INFO
     }
-    fn declarations() -> &'static [Declaration] {
-        DECLS
+    fn declarations() -> Cow<'static, [Declaration]> {
+        Cow::Borrowed(DECLS)
     }
     fn table_cell() -> &'static TableCell {
         static T: TableCell = TableCell::new();

@@ -189,7 +189,7 @@ fn connections(controller: &Component, plant: &Component) -> Result<Vec<Connecti
             out.push(Connection { start: (plant.name, v.name.clone()), end: (controller.name, v.name.clone()) });
         }
     }
-    let torque = controller.block(mfosc::variables::TAU_OPT)?;
+    let torque = controller.block(mfosc::variables::PLANAR2R.tau_opt)?;
     let driven: Vec<_> = plant.with_causality("input").collect();
     if driven.len() != torque.len() {
         return Err(format!("SSP: the plant has {} inputs for the {} elements of tau_opt", driven.len(), torque.len()));
@@ -209,8 +209,9 @@ fn parameters(controller: &Component, plant: &Component) -> Result<Vec<(String, 
     let mut x0 = [0.0; 2];
     arm.forward(&[plant.start("q_start[1]")?, plant.start("q_start[2]")?], &mut x0);
     let reference = [x0[0], x0[1], 0.0, 0.0, 0.0, 0.0];
-    let mut out: Vec<_> = controller.block(mfosc::variables::SAMPLE_TIME)?.iter().map(|v| (v.name.clone(), STEP)).collect();
-    let r = controller.block(mfosc::variables::R)?;
+    let mut out: Vec<_> =
+        controller.block(mfosc::variables::PLANAR2R.sample_time)?.iter().map(|v| (v.name.clone(), STEP)).collect();
+    let r = controller.block(mfosc::variables::PLANAR2R.r)?;
     out.extend(r.iter().zip(reference).map(|(v, x)| (v.name.clone(), x)));
     Ok(out)
 }

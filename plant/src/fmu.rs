@@ -130,8 +130,8 @@ impl Model for Planar2RArm {
         &INFO
     }
 
-    fn declarations() -> &'static [Declaration] {
-        DECLARATIONS
+    fn declarations() -> std::borrow::Cow<'static, [Declaration]> {
+        std::borrow::Cow::Borrowed(DECLARATIONS)
     }
 
     fn table_cell() -> &'static TableCell {

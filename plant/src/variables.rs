@@ -2,6 +2,7 @@
 //! the value store and the argument checks are derived.
 
 use mfosc_fmi2::variables::{Block, Causality as C, Declaration, Type, Variability as V};
+use std::borrow::Cow;
 
 pub const TAU: Block = Block::array(0, 2);
 pub const Y: Block = Block::array(2, 6);
@@ -34,11 +35,26 @@ pub const LOAD_TIME: Block = Block::scalar(45);
 pub const LOAD_FACTOR: Block = Block::scalar(46);
 
 const fn real(start: Option<&'static [f64]>, min: Option<f64>, unit: &'static str) -> Type {
-    Type::Real { start, min, max: None, unit: if unit.is_empty() { None } else { Some(unit) } }
+    Type::Real {
+        start: match start {
+            Some(s) => Some(Cow::Borrowed(s)),
+            None => None,
+        },
+        min,
+        max: None,
+        unit: if unit.is_empty() { None } else { Some(unit) },
+    }
 }
 
 const fn out(name: &'static str, block: Block, unit: &'static str, description: &'static str) -> Declaration {
-    Declaration { name, block, ty: real(None, None, unit), causality: C::Output, variability: V::Continuous, description }
+    Declaration {
+        name,
+        block,
+        ty: real(None, None, unit),
+        causality: C::Output,
+        variability: V::Continuous,
+        description: Cow::Borrowed(description),
+    }
 }
 
 const fn par(
@@ -49,7 +65,14 @@ const fn par(
     unit: &'static str,
     description: &'static str,
 ) -> Declaration {
-    Declaration { name, block, ty: real(Some(start), min, unit), causality: C::Parameter, variability: V::Fixed, description }
+    Declaration {
+        name,
+        block,
+        ty: real(Some(start), min, unit),
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: Cow::Borrowed(description),
+    }
 }
 
 pub const DECLARATIONS: &[Declaration] = &[
@@ -59,7 +82,7 @@ pub const DECLARATIONS: &[Declaration] = &[
         ty: real(Some(&[0.0]), None, "N.m"),
         causality: C::Input,
         variability: V::Continuous,
-        description: "Actuator torque, held over each communication step",
+        description: Cow::Borrowed("Actuator torque, held over each communication step"),
     },
     out(
         "y",
@@ -101,18 +124,18 @@ pub const DECLARATIONS: &[Declaration] = &[
     Declaration {
         name: "noise_seed",
         block: NOISE_SEED,
-        ty: Type::Integer { start: Some(&[1]), min: Some(0), max: None },
+        ty: Type::Integer { start: Some(Cow::Borrowed(&[1])), min: Some(0), max: None },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Seed of the measurement noise",
+        description: Cow::Borrowed("Seed of the measurement noise"),
     },
     Declaration {
         name: "wall_enabled",
         block: WALL_ENABLED,
-        ty: Type::Boolean { start: Some(&[false]) },
+        ty: Type::Boolean { start: Some(Cow::Borrowed(&[false])) },
         causality: C::Parameter,
         variability: V::Fixed,
-        description: "Contact wall on/off",
+        description: Cow::Borrowed("Contact wall on/off"),
     },
     par("wall_normal", WALL_NORMAL, &[1.0, 0.0], None, "", "Wall normal, pointing out of the free half-space (normalized)"),
     par("wall_offset", WALL_OFFSET, &[1.0], None, "m", "Wall plane: normal . x = offset"),

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use mfosc::controller::{Controller, ControllerConfig, Inputs, SampleOutput};
-use mfosc::fmu::read_config;
+use mfosc::fmu::{read_config, Planar2RFmu};
 use mfosc::identification::IdentificationConfig;
 use mfosc::kinematics::Robot;
 use mfosc::urdf::SerialChain;
@@ -49,7 +49,7 @@ pub const DT: f64 = 0.01;
 /// The 2R FMU's default configuration, sized for n joints, l coordinates and a window of
 /// `window` samples (the identification's solver, tolerance and rebuild period kept).
 pub fn sized_config(n: usize, l: usize, window: usize) -> ControllerConfig {
-    let mut c = read_config(&FmuModel::variables().start_values()).expect("the defaults are valid");
+    let mut c = read_config::<Planar2RFmu>(&FmuModel::variables().start_values()).expect("the defaults are valid");
     let defaults = c.identification.clone();
     (c.joints, c.dof, c.window) = (n, l, window);
     c.identification = IdentificationConfig::new(n, c.horizon, window);
