@@ -91,8 +91,17 @@ class Slave:
             else:
                 raise TypeError(f"{name}: type {ty}")
 
-    def vrs(self, name, n):
+    def vrs(self, name, n=None):
+        """The value references of name[1..n] (n: all of the array's)."""
+        n = self.size(name) if n is None else n
         return [self.vr[f"{name}[{k}]"] for k in range(1, n + 1)]
+
+    def size(self, name):
+        """The length of the array variable `name`."""
+        n = 0
+        while f"{name}[{n + 1}]" in self.vr:
+            n += 1
+        return n
 
     def close(self):
         try:
@@ -105,8 +114,9 @@ class Slave:
 
 
 def hold_reference(x0):
-    """The reference that stays at the starting position x0 (2,)."""
-    r = np.concatenate([np.asarray(x0, float), np.zeros(4)])
+    """The reference that stays at the starting position x0 (l,)."""
+    x0 = np.asarray(x0, float)
+    r = np.concatenate([x0, np.zeros(2 * len(x0))])
     return lambda t: r
 
 
@@ -118,13 +128,15 @@ class _Pair:
 
     def __init__(self, controller, plant):
         self.controller, self.plant = controller, plant
-        self.plant_out = [plant.vrs("y", 6), plant.vrs("tau_g", 2), plant.vrs("f", 2), plant.vrs("x_ee", 2)]
-        self.controller_in = [controller.vrs("y", 6), controller.vrs("tau_g", 2), controller.vrs("f", 2)]
-        self.vr_r = controller.vrs("r", 6)
-        self.vr_tau_c, self.vr_tau_p = controller.vrs("tau_opt", 2), plant.vrs("tau", 2)
-        self.vr_diag = controller.vrs("x", 6) + controller.vrs("y_pred", 6) + [
+        # joints n and operational coordinates l of the arm (the 2R: 2 and 2; a URDF arm: n and 3)
+        self.n, self.l = controller.size("tau_opt"), controller.size("f")
+        self.plant_out = [plant.vrs("y"), plant.vrs("tau_g"), plant.vrs("f"), plant.vrs("x_ee")]
+        self.controller_in = [controller.vrs("y"), controller.vrs("tau_g"), controller.vrs("f")]
+        self.vr_r = controller.vrs("r")
+        self.vr_tau_c, self.vr_tau_p = controller.vrs("tau_opt"), plant.vrs("tau")
+        self.vr_diag = controller.vrs("x") + controller.vrs("y_pred") + [
             controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error")
-        ] + controller.vrs("tau_recorded", 2)
+        ] + controller.vrs("tau_recorded")
         self.vr_int = [controller.vr[n] for n in ("mode", "rank", "alarm")]
 
     def plant_outputs(self):
@@ -229,7 +241,7 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
             rec, plant_failure = _gauss_seidel(pair, clock, reference, fed, before_step)
         else:
             rec, plant_failure = _jacobi(pair, clock, points, reference, fed, before_step)
-        out = _arrays(rec)
+        out = _arrays(rec, pair.n, pair.l)
         out["messages"] = list(controller.messages)
         out["plant_failure"] = plant_failure
         return out
@@ -293,14 +305,15 @@ def _jacobi_transfer(pair, r):
     return outputs, tau, diagnostics
 
 
-def _arrays(rec):
-    """The record as arrays, the diagnostics split by name."""
+def _arrays(rec, n, l):
+    """The record as arrays, the diagnostics split by name (n joints, l coordinates)."""
     out = {k: np.asarray(v) for k, v in rec.items()}
-    d = out.pop("diag").reshape(-1, 19)
-    out["x"], out["y_pred"] = d[:, :6], d[:, 6:12]
-    out["lambda"], out["gamma"], out["gamma_min"], out["prediction_error"] = d[:, 12], d[:, 13], d[:, 14], d[:, 15]
-    out["tracking_error"] = d[:, 16]
-    out["tau_recorded"] = d[:, 17:19]   # at t_k: the torque the controller recorded for [t_k-1, t_k)
+    d = out.pop("diag").reshape(-1, 3 * l + 3 * n + 5 + n)
+    out["x"], out["y_pred"] = d[:, :3 * l], d[:, 3 * l:3 * l + 3 * n]
+    k = 3 * l + 3 * n
+    out["lambda"], out["gamma"], out["gamma_min"], out["prediction_error"] = d[:, k], d[:, k + 1], d[:, k + 2], d[:, k + 3]
+    out["tracking_error"] = d[:, k + 4]
+    out["tau_recorded"] = d[:, k + 5:]   # at t_k: the torque the controller recorded for [t_k-1, t_k)
     mr = out.pop("mode_rank").reshape(-1, 3)
     out["mode"], out["rank"], out["alarm"] = mr[:, 0], mr[:, 1], mr[:, 2]
     return out

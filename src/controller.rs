@@ -202,6 +202,8 @@ pub enum ConfigError {
     UnknownItem { name: &'static str, value: i32, items: &'static str },
     #[error("identification parameters: {0}")]
     Identification(#[from] IdentificationError),
+    #[error("the robot's kinematics: {0}")]
+    Urdf(#[from] urdf_chain::UrdfError),
     #[error("the robot has {joints} joints and {dof} operational coordinates; the controller is configured for {config_joints} and {config_dof}")]
     RobotMismatch { joints: usize, dof: usize, config_joints: usize, config_dof: usize },
 }

@@ -25,9 +25,10 @@ use crate::variables::*;
 use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
 use mfosc_fmi2::{
-    Block, Causality, Context, Declaration, DefaultExperiment, EnumType, Failure, Model, ModelError, ModelInfo, ModelResult,
-    StepStatus, TableCell, Type, Values, Variability,
+    Block, Causality, Context, DefaultExperiment, EnumType, Failure, Model, ModelError, ModelResult, StepStatus, Type,
+    Variability,
 };
+pub use mfosc_fmi2::{Declaration, ModelInfo, TableCell, Values};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::marker::PhantomData;

@@ -18,7 +18,11 @@ pub mod variables;
 pub mod weights;
 
 /// The model the exported FMI functions serve.
+#[cfg(feature = "planar2r-fmu")]
 pub type FmuModel = fmu::MfoscPlanar2R;
 
+/// The exported FMI functions of `MfoscPlanar2R` (off in the crates of other robots' FMUs,
+/// which export their own: `fmu-build --urdf`).
+#[cfg(feature = "planar2r-fmu")]
 #[path = "../fmi2/src/fmi2_functions.rs"]
 mod fmi2_functions;

@@ -2,13 +2,121 @@
 //! by `urdf-rs`, fixed joints folded, limits read), the tip's position as the operational space
 //! (l = 3). Checked against Pinocchio on the UR5 and Panda of `example-robot-data`
 //! (tests/test_urdf.py, through `examples/urdf_kinematics.rs`).
+//!
+//! A controller FMU for such an arm ([`UrdfSpec`], [`urdf_controller!`](crate::urdf_controller))
+//! has the URDF compiled in: `fmu-build --urdf` writes a small crate that instantiates the macro
+//! (docs/robots.md).
 
+use crate::controller::ConfigError;
 use crate::kinematics::{Kinematics, MAX_JOINTS};
+use crate::variables::RobotDefaults;
 use faer::MatMut;
 use nalgebra::Vector3;
 pub use urdf_chain::{ChainJoint, JointKind, SerialChain, UrdfError};
 
 const _: () = assert!(urdf_chain::MAX_JOINTS == MAX_JOINTS, "a chain fits the controller's inline vectors");
+
+/// A serial arm a controller FMU is built for: the URDF's text, the chain's ends, the number of
+/// its joints (checked when the chain is read) and the defaults of its variables.
+#[derive(Clone, Copy, Debug)]
+pub struct UrdfSpec {
+    pub identifier: &'static str,
+    pub summary: &'static str,
+    pub urdf: &'static str,
+    pub base: Option<&'static str>,
+    pub tip: &'static str,
+    pub joints: usize,
+    pub defaults: RobotDefaults,
+}
+
+impl UrdfSpec {
+    /// The chain of the URDF from `base` to `tip`; refused if it does not have `joints` joints.
+    pub fn chain(&self) -> Result<SerialChain, ConfigError> {
+        let chain = SerialChain::from_urdf(self.urdf, self.base, self.tip)?;
+        if chain.joints.len() != self.joints {
+            return Err(ConfigError::RobotMismatch {
+                joints: chain.joints.len(),
+                dof: 3,
+                config_joints: self.joints,
+                config_dof: 3,
+            });
+        }
+        Ok(chain)
+    }
+}
+
+/// The hold gains of a URDF arm's controller, [kp, kd] per unit of `hold_gain_scale`
+/// (the diagonal of M(q0), kg m^2): the UR5's, measured in tests/ur5.rs.
+pub const URDF_HOLD_GAINS: [f64; 2] = [25.0, 10.0];
+/// The settle gains of a URDF arm's controller, per unit of `hold_gain_scale`.
+pub const URDF_SETTLE_GAINS: [f64; 2] = [100.0, 20.0];
+/// The identification window of a URDF arm's controller (5 s at 10 ms: the data of a 6-joint
+/// arm need more columns than the 2R's 200 to reach the rank gate).
+pub const URDF_WINDOW: i32 = 500;
+/// The PRBS amplitude per unit of M_jj(q0) (N m per kg m^2: an acceleration of 5 rad/s^2).
+pub const URDF_EXCITATION_PER_INERTIA: f64 = 5.0;
+/// `tau_max` of a joint whose URDF gives no effort limit (the 2R's).
+pub const URDF_TAU_MAX: f64 = 200.0;
+
+/// What a URDF arm's controller FMU starts with where arms differ, from the arm's inertials at
+/// the start configuration q0: the wrist of a UR5 is 100 times lighter than its shoulder, and
+/// one excitation amplitude or hold gain for all joints either does not move the one or throws
+/// the other about (docs/robots.md).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmDefaults {
+    pub joint_names: Vec<String>,
+    /// M_jj(q0)
+    pub hold_gain_scale: Vec<f64>,
+    /// URDF_EXCITATION_PER_INERTIA x M_jj(q0)
+    pub excitation_amplitude: Vec<f64>,
+    /// The URDF's effort limits (URDF_TAU_MAX where it gives none)
+    pub tau_max: Vec<f64>,
+}
+
+/// The defaults of the chain's controller at q0.
+pub fn arm_defaults(chain: &SerialChain, q0: &[f64]) -> ArmDefaults {
+    let m = chain.mass_matrix(q0);
+    let inertia: Vec<f64> = (0..chain.joints.len()).map(|k| m[(k, k)]).collect();
+    ArmDefaults {
+        joint_names: chain.joints.iter().map(|j| j.name.clone()).collect(),
+        excitation_amplitude: inertia.iter().map(|m| URDF_EXCITATION_PER_INERTIA * m).collect(),
+        hold_gain_scale: inertia,
+        tau_max: chain.joints.iter().map(|j| if j.effort.is_finite() { j.effort } else { URDF_TAU_MAX }).collect(),
+    }
+}
+
+/// A controller FMU model for the serial arm of a `const` [`UrdfSpec`]: defines the
+/// [`FmuRobot`](crate::fmu::FmuRobot) `$robot` (its kinematics the URDF's chain, fixed at build
+/// time; l = 3, the tip's position) and `FmuModel`, the model the exported FMI functions serve.
+#[macro_export]
+macro_rules! urdf_controller {
+    ($robot:ident, $spec:path) => {
+        #[derive(Clone, Copy, Debug)]
+        pub struct $robot;
+
+        impl $crate::fmu::FmuRobot for $robot {
+            type Robot = $crate::urdf::SerialChain;
+            const LAYOUT: $crate::variables::Layout = $crate::variables::Layout::new($spec.joints, 3, 0);
+            fn info() -> &'static $crate::fmu::ModelInfo {
+                static INFO: $crate::fmu::ModelInfo = $crate::fmu::controller_info($spec.identifier, $spec.summary);
+                &INFO
+            }
+            fn declarations() -> ::std::vec::Vec<$crate::fmu::Declaration> {
+                $crate::variables::declarations(&Self::LAYOUT, &$spec.defaults, None)
+            }
+            fn table_cell() -> &'static $crate::fmu::TableCell {
+                static TABLE: $crate::fmu::TableCell = $crate::fmu::TableCell::new();
+                &TABLE
+            }
+            fn robot(_: &$crate::fmu::Values) -> Result<$crate::urdf::SerialChain, $crate::controller::ConfigError> {
+                $spec.chain()
+            }
+        }
+
+        /// The model the exported FMI functions serve.
+        pub type FmuModel = $crate::fmu::Mfosc<$robot>;
+    };
+}
 
 fn columns() -> [Vector3<f64>; MAX_JOINTS] {
     [Vector3::zeros(); MAX_JOINTS]

@@ -1,15 +1,18 @@
 //! `fmu-build`: builds the controller and plant FMUs.
 //!
-//! 1. `cargo build --release` of both cdylibs;
+//! 1. `cargo build --release` of the 2R cdylibs, and of the crates it writes for the arms of
+//!    URDFs ([`robots`]: the UR5 by default, or the one of `--urdf`);
 //! 2. reads each binary's own model description (`mfosc_model_description`, generated from
 //!    the model's variable declarations) and checks it against the checked-in copy under
 //!    `modelDescription/` (`--update` rewrites the copy instead);
 //! 3. writes the C header of the exported functions with cbindgen;
 //! 4. zips `target/fmu/<modelIdentifier>.fmu`: modelDescription.xml,
-//!    binaries/linux64/<modelIdentifier>.so, documentation/index.html;
-//! 5. packs both FMUs into the SSP of the closed loop, `target/fmu/Planar2RLoop.ssp` ([`ssp`]).
+//!    binaries/linux64/<modelIdentifier>.so, documentation/index.html (and resources/robot.urdf);
+//! 5. packs the 2R FMUs into the SSP of the closed loop, `target/fmu/Planar2RLoop.ssp` ([`ssp`]).
 //!
-//! Usage: `cargo run -p fmu-build [-- --update] [--debug]`
+//! Usage: `cargo run -p fmu-build [-- --update] [--debug]`, or for an arm of one's own
+//! `cargo run -p fmu-build -- --urdf PATH --tip LINK [--base LINK] [--name NAME] [--plant[=NAME]]
+//! [--q0 Q1,...]` (docs/robots.md).
 
 use fmu_build::{bode, c_header, workspace_root};
 use std::ffi::{c_char, CStr};
@@ -18,16 +21,19 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
+mod robots;
 mod ssp;
 
-/// One FMU: its model identifier, the cargo package and the library file it builds.
+/// One FMU: its model identifier, the library file it is built into, and what its zip holds
+/// besides the model description and the binary.
 struct Fmu {
-    identifier: &'static str,
-    package: &'static str,
-    library: &'static str,
-    summary: &'static str,
+    identifier: String,
+    library: PathBuf,
+    summary: String,
     /// A section of its documentation page, and the files under `documentation/` it shows.
     figures: Option<(&'static str, &'static [Figure])>,
+    /// Files under `resources/` (name, content).
+    resources: Vec<(String, Vec<u8>)>,
 }
 
 /// A file of an FMU's documentation: its name and what renders it.
@@ -37,22 +43,25 @@ type Figure = (&'static str, fn() -> String);
 const WEIGHTS_SECTION: &str = "<h2>Default weights</h2>\n<p>Magnitude of the default error weight W1 (per row block) and torque weight W2, s-domain and Tustin at 10 ms \
      (parameters w1_position, w1_velocity_gain, w1_acceleration_gain, w2).</p>\n<img src=\"weights_bode.svg\" alt=\"Bode plot of the default weights\">\n";
 
-const FMUS: &[Fmu] = &[
-    Fmu {
-        identifier: "MfoscPlanar2R",
-        package: "mfosc",
-        library: "libmfosc.so",
-        summary: "Model-free operational-space controller for a planar 2R arm (thesis chapters 2, 3, 6).",
-        figures: Some((WEIGHTS_SECTION, &[("weights_bode.svg", bode::default_weights_svg)])),
-    },
-    Fmu {
-        identifier: "Planar2RArm",
-        package: "planar2r-arm",
-        library: "libplanar2r_arm.so",
-        summary: "Rigid two-link planar arm (thesis Section 6.2): the plant the controller is tested on.",
-        figures: None,
-    },
-];
+/// The FMUs of the workspace's own crates: the 2R controller, then its plant.
+fn planar2r_fmus(lib_dir: &Path) -> Vec<Fmu> {
+    vec![
+        Fmu {
+            identifier: "MfoscPlanar2R".into(),
+            library: lib_dir.join("libmfosc.so"),
+            summary: "Model-free operational-space controller for a planar 2R arm (thesis chapters 2, 3, 6).".into(),
+            figures: Some((WEIGHTS_SECTION, &[("weights_bode.svg", bode::default_weights_svg)])),
+            resources: Vec::new(),
+        },
+        Fmu {
+            identifier: "Planar2RArm".into(),
+            library: lib_dir.join("libplanar2r_arm.so"),
+            summary: "Rigid two-link planar arm (thesis Section 6.2): the plant the controller is tested on.".into(),
+            figures: None,
+            resources: Vec::new(),
+        },
+    ]
+}
 
 fn target_dir(root: &Path) -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"))
@@ -77,7 +86,7 @@ fn documentation(fmu: &Fmu, xml: &str) -> String {
          <p>FMI 2.0 Co-Simulation, built by mfosc fmu-build. The variables, their units and start values are in the model description below; \
          the project README explains the use.</p>\n{bode}<h2>modelDescription.xml</h2>\n<pre>{xml}</pre>\n</body></html>\n",
         id = fmu.identifier,
-        summary = fmu.summary,
+        summary = fmu.summary.replace('&', "&amp;").replace('<', "&lt;"),
         bode = fmu.figures.map_or("", |(section, _)| section),
         xml = xml.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
     )
@@ -95,6 +104,9 @@ fn zip_fmu(path: &Path, fmu: &Fmu, xml: &str, binary: &[u8]) -> Result<(), Strin
     add("modelDescription.xml", xml.as_bytes())?;
     add(&format!("binaries/linux64/{}.so", fmu.identifier), binary)?;
     add("documentation/index.html", documentation(fmu, xml).as_bytes())?;
+    for (name, bytes) in &fmu.resources {
+        add(&format!("resources/{name}"), bytes)?;
+    }
     for (name, render) in fmu.figures.map_or(&[][..], |(_, files)| files) {
         add(&format!("documentation/{name}"), render().as_bytes())?;
     }
@@ -102,44 +114,145 @@ fn zip_fmu(path: &Path, fmu: &Fmu, xml: &str, binary: &[u8]) -> Result<(), Strin
     Ok(())
 }
 
-fn run() -> Result<(), String> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let update = args.iter().any(|a| a == "--update");
-    let debug = args.iter().any(|a| a == "--debug");
-    if let Some(bad) = args.iter().find(|a| !matches!(a.as_str(), "--update" | "--debug")) {
-        return Err(format!("unknown argument {bad:?}; usage: fmu-build [--update] [--debug]"));
-    }
-    let root = workspace_root();
-    let target = target_dir(&root);
-    let profile = if debug { "debug" } else { "release" };
+const USAGE: &str = "usage: fmu-build [--update] [--debug]\n       \
+     fmu-build --urdf PATH --tip LINK [--base LINK] [--name NAME] [--plant[=NAME]] [--q0 Q1,Q2,...] [--space position] [--debug]";
 
+/// What the command line asks for.
+struct Options {
+    update: bool,
+    debug: bool,
+    /// An arm of the user's (only its FMUs are built), else the default build.
+    arm: Option<robots::Arm>,
+}
+
+fn parse(args: &[String]) -> Result<Options, String> {
+    let (mut update, mut debug) = (false, false);
+    let (mut urdf, mut tip, mut base, mut name, mut plant, mut q0) = (None, None, None, None, None, None);
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let (key, inline) = match a.split_once('=') {
+            Some((k, v)) => (k, Some(v.to_string())),
+            None => (a.as_str(), None),
+        };
+        let mut value =
+            |what: &str| inline.clone().or_else(|| it.next().cloned()).ok_or(format!("{what} needs a value\n{USAGE}"));
+        match key {
+            "--update" => update = true,
+            "--debug" => debug = true,
+            "--urdf" => urdf = Some(PathBuf::from(value("--urdf")?)),
+            "--tip" => tip = Some(value("--tip")?),
+            "--base" => base = Some(value("--base")?),
+            "--name" => name = Some(value("--name")?),
+            "--plant" => plant = Some(inline.clone()),
+            "--q0" => {
+                let text = value("--q0")?;
+                let q: Result<Vec<f64>, _> = text.split(',').map(|x| x.trim().parse::<f64>()).collect();
+                q0 = Some(q.map_err(|e| format!("--q0 {text:?}: {e}"))?);
+            }
+            "--space" => {
+                match value("--space")?.as_str() {
+                    "position" => {}
+                    "pose" => return Err(
+                        "--space pose: the pose space (l = 6) is not built yet; the controller tracks the tip's position (l = 3)"
+                            .into(),
+                    ),
+                    other => return Err(format!("--space {other:?}: position or pose")),
+                }
+            }
+            _ => return Err(format!("unknown argument {a:?}\n{USAGE}")),
+        }
+    }
+    let arm = match (urdf, tip) {
+        (None, None) if base.is_none() && name.is_none() && plant.is_none() && q0.is_none() => None,
+        (Some(urdf), Some(tip)) => {
+            if update {
+                return Err(
+                    "--update rewrites the checked-in descriptions of the default build; it does not go with --urdf".into()
+                );
+            }
+            let stem = urdf
+                .file_stem()
+                .map_or("Arm".to_string(), |s| s.to_string_lossy().replace(|c: char| !c.is_ascii_alphanumeric(), "_"));
+            let controller = name.unwrap_or_else(|| format!("Mfosc_{stem}"));
+            let plant = plant.map(|p| p.unwrap_or_else(|| format!("{controller}Arm")));
+            Some(robots::Arm { urdf, base, tip, controller, plant, q0 })
+        }
+        _ => return Err(format!("--urdf and --tip go together, and the other arm options need them\n{USAGE}")),
+    };
+    Ok(Options { update, debug, arm })
+}
+
+/// `cargo build --lib` of a manifest (None: the workspace's packages) into the target dir.
+fn cargo_build(root: &Path, target: &Path, debug: bool, what: &[&str]) -> Result<(), String> {
     let mut cargo = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cargo.current_dir(&root).args(["build", "--lib"]);
+    cargo.current_dir(root).args(["build", "--lib"]).args(what).arg("--target-dir").arg(target);
     if !debug {
         cargo.arg("--release");
     }
-    for f in FMUS {
-        cargo.args(["-p", f.package]);
-    }
     let status = cargo.status().map_err(|e| format!("running cargo: {e}"))?;
     if !status.success() {
-        return Err("cargo build of the FMU libraries failed".into());
+        return Err(format!("cargo build {} failed", what.join(" ")));
     }
+    Ok(())
+}
 
+/// Write the crates of an arm's FMUs and build them, into a target directory of their own:
+/// the workspace's `libmfosc.rlib` has no hash in its name (the package is also a cdylib),
+/// and the build without the 2R's FMI functions would overwrite it.
+fn arm_fmus(root: &Path, target: &Path, debug: bool, arm: &robots::Arm) -> Result<Vec<Fmu>, String> {
+    let robots_target = target.join("robots").join("target");
+    let lib_dir = robots_target.join(if debug { "debug" } else { "release" });
+    let mut fmus = Vec::new();
+    for g in robots::generate(root, target, arm)? {
+        let manifest = g.dir.join("Cargo.toml");
+        cargo_build(root, &robots_target, debug, &["--manifest-path", &manifest.display().to_string()])?;
+        fmus.push(Fmu {
+            identifier: g.identifier,
+            library: lib_dir.join(&g.library),
+            summary: g.summary,
+            figures: None,
+            resources: vec![("robot.urdf".into(), g.urdf.into_bytes())],
+        });
+    }
+    Ok(fmus)
+}
+
+fn run() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let options = parse(&args)?;
+    let root = workspace_root();
+    let target = target_dir(&root);
+    let lib_dir = target.join(if options.debug { "debug" } else { "release" });
     let out_dir = target.join("fmu");
     fs::create_dir_all(out_dir.join("include")).map_err(|e| e.to_string())?;
+
+    if let Some(arm) = &options.arm {
+        for f in arm_fmus(&root, &target, options.debug, arm)? {
+            let xml = description_of(&f.library)?;
+            let binary = fs::read(&f.library).map_err(|e| format!("{}: {e}", f.library.display()))?;
+            let fmu_path = out_dir.join(format!("{}.fmu", f.identifier));
+            zip_fmu(&fmu_path, &f, &xml, &binary)?;
+            println!("wrote {}", fmu_path.display());
+        }
+        return Ok(());
+    }
+
+    cargo_build(&root, &target, options.debug, &["-p", "mfosc", "-p", "planar2r-arm"])?;
     let header = c_header(&root)?;
     fs::write(out_dir.join("include/mfosc_fmi2_exports.h"), header).map_err(|e| e.to_string())?;
+    let mut fmus = planar2r_fmus(&lib_dir);
+    for arm in robots::default_arms(&root) {
+        fmus.extend(arm_fmus(&root, &target, options.debug, &arm)?);
+    }
 
     let mut stale = Vec::new();
     let mut descriptions = Vec::new();
-    for f in FMUS {
-        let library = target.join(profile).join(f.library);
-        let xml = description_of(&library)?;
+    for f in &fmus {
+        let xml = description_of(&f.library)?;
         let checked_in = root.join("modelDescription").join(format!("{}.xml", f.identifier));
         let current = fs::read_to_string(&checked_in).unwrap_or_default();
         if current != xml {
-            if update {
+            if options.update {
                 fs::write(&checked_in, &xml).map_err(|e| e.to_string())?;
                 println!("updated {}", checked_in.display());
             } else {
@@ -147,7 +260,7 @@ fn run() -> Result<(), String> {
                 continue;
             }
         }
-        let binary = fs::read(&library).map_err(|e| format!("{}: {e}", library.display()))?;
+        let binary = fs::read(&f.library).map_err(|e| format!("{}: {e}", f.library.display()))?;
         let fmu_path = out_dir.join(format!("{}.fmu", f.identifier));
         zip_fmu(&fmu_path, f, &xml, &binary)?;
         println!("wrote {}", fmu_path.display());
@@ -160,7 +273,7 @@ fn run() -> Result<(), String> {
             stale.join(", ")
         ));
     }
-    // FMUS lists the controller, then the plant.
+    // The 2R controller, then its plant, come first.
     let ssp = ssp::write(&out_dir, &descriptions[0], &descriptions[1])?;
     println!("wrote {}", ssp.display());
     Ok(())

@@ -385,15 +385,7 @@ pub fn rk4_step(p: &ArmParameters, state: &ArmState, tau: &Vector2<f64>, h: f64)
     ArmState { q: q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q), qdot: v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v) }
 }
 
-/// The number of RK4 substeps of a step `dt` with substeps of at most `max_substep`, tolerating
-/// `dt` being a multiple of `max_substep` up to rounding (1 ms / 0.1 ms -> 10); at least 1.
-pub fn substeps(dt: f64, max_substep: f64) -> f64 {
-    if max_substep > 0.0 && max_substep.is_finite() {
-        ((dt / max_substep) * (1.0 - 1e-12)).ceil().max(1.0)
-    } else {
-        1.0
-    }
-}
+pub use urdf_arm::substeps;
 
 /// Advances the state by `dt` with [`substeps`] equal RK4 substeps, torque held. No
 /// allocation. `dt <= 0` (or NaN) returns the state unchanged; a `max_substep` that is not

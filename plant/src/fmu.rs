@@ -14,6 +14,7 @@ use mfosc_fmi2::{
 };
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+use urdf_arm::gaussian;
 
 pub static INFO: ModelInfo = ModelInfo {
     model_name: "Planar2RArm",
@@ -113,18 +114,6 @@ impl Planar2RArm {
     }
 }
 
-/// Counter-based Gaussian noise: a pure function of (seed, step, channel), so that outputs are
-/// reproducible, restored FMU states continue identically, and there is no RNG state to save.
-/// The workspace's one PRNG, ChaCha8, seeded with `seed`, on stream `channel`, at the words of
-/// `step` (16 per step), drawn through `rand_distr::StandardNormal`.
-fn gaussian(seed: u64, step: u64, channel: u64) -> f64 {
-    use rand::{RngExt, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(channel);
-    rng.set_word_pos(u128::from(step) * 16);
-    rng.sample(rand_distr::StandardNormal)
-}
-
 impl Model for Planar2RArm {
     fn info() -> &'static ModelInfo {
         &INFO
@@ -203,19 +192,6 @@ mod tests {
     #[test]
     fn variable_table_is_valid() {
         assert_eq!(Planar2RArm::variables().len(), 47);
-    }
-
-    #[test]
-    fn noise_is_standard_normal_and_reproducible() {
-        let n = 200_000;
-        let xs: Vec<f64> = (0..n).map(|k| gaussian(7, k, 3)).collect();
-        let mean = xs.iter().sum::<f64>() / n as f64;
-        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
-        // Standard errors: 1/sqrt(n) = 0.0022 for the mean, sqrt(2/n) = 0.0032 for the variance.
-        assert!(mean.abs() < 0.01, "mean {mean}");
-        assert!((var - 1.0).abs() < 0.015, "variance {var}");
-        assert_eq!(gaussian(7, 5, 3).to_bits(), gaussian(7, 5, 3).to_bits());
-        assert_ne!(gaussian(7, 5, 3), gaussian(8, 5, 3));
     }
 }
 

@@ -57,6 +57,7 @@ pub fn sized_config(n: usize, l: usize, window: usize) -> ControllerConfig {
     c.identification.rank_tolerance = defaults.rank_tolerance;
     c.identification.rebuild_period = defaults.rebuild_period;
     c.f_desired = vec![0.0; l];
+    c.excitation.gain_scale = vec![1.0; n];
     c
 }
 

@@ -63,6 +63,13 @@ pub struct ChainJoint {
     /// Limits (rad or m; infinite for a continuous joint).
     pub lower: f64,
     pub upper: f64,
+    /// The actuator's limit (N m or N; infinite when the URDF gives none, or 0).
+    #[serde(default = "unlimited")]
+    pub effort: f64,
+}
+
+fn unlimited() -> f64 {
+    f64::INFINITY
 }
 
 /// The rigid body moved by one joint: mass, centre of mass and rotational inertia about it,
@@ -143,7 +150,8 @@ impl SerialChain {
             if !(a.norm() > 0.0 && a.iter().all(|v| v.is_finite())) {
                 return Err(UrdfError::Axis(j.name.clone()));
             }
-            joints.push(ChainJoint { name: j.name.clone(), kind, origin, axis: Unit::new_normalize(a), lower, upper });
+            let effort = if j.limit.effort > 0.0 && j.limit.effort.is_finite() { j.limit.effort } else { f64::INFINITY };
+            joints.push(ChainJoint { name: j.name.clone(), kind, origin, axis: Unit::new_normalize(a), lower, upper, effort });
             fixed = Isometry3::identity();
         }
         let base = base.map_or_else(|| link.to_string(), str::to_string);
@@ -307,6 +315,37 @@ impl SerialChain {
         m
     }
 
+    /// Kinetic energy qdot^T M(q) qdot / 2.
+    pub fn kinetic_energy(&self, q: &[f64], qdot: &[f64]) -> f64 {
+        let v = DVector::from_column_slice(qdot);
+        0.5 * (v.transpose() * self.mass_matrix(q) * &v)[(0, 0)]
+    }
+
+    /// Potential energy of the bodies under `gravity` (base frame), zero at the base's origin.
+    pub fn potential_energy(&self, q: &[f64], gravity: Vector3<f64>) -> f64 {
+        let mut pose = [Isometry3::identity(); MAX_JOINTS];
+        self.poses(q, &mut pose);
+        self.bodies.iter().zip(&pose).map(|(b, p)| -b.mass * gravity.dot(&(p * nalgebra::Point3::from(b.com)).coords)).sum()
+    }
+
+    /// The chain carrying a point mass `mass` (kg) at the tip link's origin, merged into the
+    /// last body (mass, centre of mass and inertia about it, by the parallel-axis theorem).
+    pub fn with_tip_mass(&self, mass: f64) -> SerialChain {
+        let mut chain = self.clone();
+        if mass == 0.0 {
+            return chain;
+        }
+        let b = chain.bodies.last_mut().expect("a chain has at least one body");
+        let at = self.tip_offset.translation.vector;
+        let total = b.mass + mass;
+        let com = (b.com * b.mass + at * mass) / total;
+        // inertia about the new centre of mass: each part's about its own, shifted
+        let shift = |m: f64, d: Vector3<f64>| m * (Matrix3::identity() * d.dot(&d) - d * d.transpose());
+        b.inertia = b.inertia + shift(b.mass, b.com - com) + shift(mass, at - com);
+        (b.mass, b.com) = (total, com);
+        chain
+    }
+
     /// Forward dynamics qddot = M(q)^-1 (tau - rnea(q, qdot, 0, gravity)), by Cholesky; None if
     /// M(q) is not positive definite (a chain without mass on some joint).
     pub fn forward_dynamics(&self, q: &[f64], qdot: &[f64], tau: &[f64], gravity: Vector3<f64>) -> Option<DVector<f64>> {
@@ -395,8 +434,22 @@ mod tests {
     </robot>"#;
 
     fn kinetic_energy(chain: &SerialChain, q: &[f64], qd: &[f64]) -> f64 {
-        let v = DVector::from_column_slice(qd);
-        0.5 * (v.transpose() * chain.mass_matrix(q) * &v)[(0, 0)]
+        chain.kinetic_energy(q, qd)
+    }
+
+    #[test]
+    fn a_tip_mass_adds_m_jt_j_to_the_mass_matrix() {
+        // a point mass m at the tip: M grows by m Jp^T Jp (Jp the tip's position Jacobian)
+        let chain = SerialChain::from_urdf(ARM, None, "tool").unwrap();
+        let (q, m) = ([0.4, 0.3, -0.8], 1.7);
+        let mut j = [Vector3::zeros(); 3];
+        chain.position_jacobian(&q, &mut j);
+        let jp = nalgebra::Matrix3::from_columns(&j);
+        let expected = chain.mass_matrix(&q) + m * jp.transpose() * jp;
+        let loaded = chain.with_tip_mass(m);
+        let err = (loaded.mass_matrix(&q) - DMatrix::from_column_slice(3, 3, expected.as_slice())).amax();
+        assert!(err < 1e-13, "{err:e}");
+        assert_eq!(chain.with_tip_mass(0.0), chain);
     }
 
     #[test]
@@ -461,11 +514,7 @@ mod tests {
         // differences of the energy along the motion under a constant torque
         let chain = SerialChain::from_urdf(ARM, None, "tool").unwrap();
         let g = Vector3::new(0.0, 0.0, -9.81);
-        let potential = |q: &[f64]| -> f64 {
-            let mut pose = [Isometry3::identity(); MAX_JOINTS];
-            chain.poses(q, &mut pose);
-            chain.bodies.iter().zip(&pose).map(|(b, p)| -b.mass * g.dot(&(p * nalgebra::Point3::from(b.com)).coords)).sum()
-        };
+        let potential = |q: &[f64]| chain.potential_energy(q, g);
         let (q, qd, tau) = ([0.3, 0.2, -0.7], [1.5, -0.4, 2.0], [0.7, -2.0, 0.3]);
         let qdd = chain.forward_dynamics(&q, &qd, &tau, g).unwrap();
         let h = 1e-6;

@@ -1,0 +1,246 @@
+"""FMUs of serial arms generated from their URDF (fmu-build --urdf; docs/robots.md): the UR5 pair
+of the default build (MfoscUR5, UR5Arm), and a Panda pair built here from example-robot-data's
+URDF with the command a user runs.
+
+- the controller's variables are sized by the robot, name its joints and start with the
+  defaults computed from the URDF's inertials (checked against Pinocchio's crba);
+- the plant's qddot, joint-torque sensor and tip position equal Pinocchio's aba, rnea and frame
+  placement (with gravity, a tip payload and a load added during the run) to 1e-9: the two
+  evaluate the same rigid-body equations in double precision, so the difference is rounding
+  amplified by the conditioning of M(q) (cond ~1e3 on the UR5's wrist);
+- without friction the plant's energy is conserved (RK4 at 1 ms: drift ~ h^4);
+- MfoscUR5 on UR5Arm tracks a circle under both couplings.
+"""
+import os
+import subprocess
+import zipfile
+
+import fmpy
+import numpy as np
+import pinocchio as pin
+import pytest
+from fmpy.validation import validate_fmu
+
+import cosim
+from conftest import ROOT, _require
+from test_urdf import urdf_path
+
+UR5 = {"controller": cosim.FMU_DIR / "MfoscUR5.fmu", "plant": cosim.FMU_DIR / "UR5Arm.fmu",
+       "urdf": ROOT / "tests" / "data" / "ur5_robot.urdf", "tip": "tool0"}
+PANDA_Q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+
+
+@pytest.fixture(scope="module")
+def panda():
+    """MfoscPanda and PandaArm, built from example-robot-data's panda.urdf by the user's command."""
+    urdf = urdf_path("panda_description/urdf/panda.urdf")
+    cmd = ["cargo", "run", "-q", "--release", "-p", "fmu-build", "--", "--urdf", urdf, "--base", "panda_link0",
+           "--tip", "panda_hand", "--name", "MfoscPanda", "--plant=PandaArm", "--q0", ",".join(map(str, PANDA_Q0))]
+    out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr[-3000:]
+    return {"controller": cosim.FMU_DIR / "MfoscPanda.fmu", "plant": cosim.FMU_DIR / "PandaArm.fmu", "urdf": urdf,
+            "tip": "panda_hand"}
+
+
+def arms(panda_fixture):
+    return {"ur5": UR5, "panda": panda_fixture}
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_generated_fmus_pass_fmpy_validate(robot, panda):
+    for path in (arms(panda)[robot]["controller"], arms(panda)[robot]["plant"]):
+        assert validate_fmu(str(_require(path))) == [], path
+
+
+def test_fmu_build_refuses_a_bad_arm_with_a_message():
+    def build(*args):
+        return subprocess.run(["cargo", "run", "-q", "--release", "-p", "fmu-build", "--", *args], cwd=ROOT,
+                              capture_output=True, text=True)
+    urdf = str(UR5["urdf"])
+    for args, says in [
+        (["--urdf", urdf, "--tip", "nowhere"], 'no link named "nowhere"'),
+        (["--urdf", urdf, "--tip", "tool0", "--q0", "0,1"], "--q0 has 2 values"),
+        (["--urdf", urdf, "--tip", "tool0", "--name", "9lives"], "model identifier"),
+        (["--urdf", urdf, "--tip", "tool0", "--space", "pose"], "not built yet"),
+        (["--tip", "tool0"], "--urdf and --tip go together"),
+    ]:
+        out = build(*args)
+        assert out.returncode != 0 and says in out.stderr, (args, out.stderr[-2000:])
+
+
+def joint_model(urdf, names):
+    """Pinocchio's model of the URDF reduced to the chain's joints (the Panda's fingers locked)."""
+    full = pin.buildModelFromUrdf(str(urdf))
+    locked = [j for j in range(1, full.njoints) if full.names[j] not in names]
+    model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
+    assert [model.names[j] for j in range(1, model.njoints)] == names
+    return model
+
+
+def with_payload(model, tip, mass):
+    """The model with a point mass at the tip frame's origin (on the tip's parent joint)."""
+    m = model.copy()
+    if mass:
+        f = m.frames[m.getFrameId(tip)]
+        m.inertias[f.parentJoint] += f.placement.act(pin.Inertia(mass, np.zeros(3), np.zeros((3, 3))))
+    return m
+
+
+def joint_names(md):
+    """The joint names the generated FMU lists in the description of y."""
+    y = next(v for v in md.modelVariables if v.name == "y[1]")
+    return y.description.split("; joints: ")[1].split(", ")
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_controller_is_sized_by_the_robot_and_starts_from_its_inertials(robot, panda):
+    arm = arms(panda)[robot]
+    md = fmpy.read_model_description(str(_require(arm["controller"])))
+    names = joint_names(md)
+    n = len(names)
+    assert n == (6 if robot == "ur5" else 7)
+    sizes = {}
+    for v in md.modelVariables:
+        base = v.name.split("[")[0]
+        sizes[base] = sizes.get(base, 0) + 1
+    assert {k: sizes[k] for k in ("r", "y", "tau_g", "f", "tau_opt", "x", "y_pred", "tau_max", "hold_gain_scale")} == \
+        {"r": 9, "y": 3 * n, "tau_g": n, "f": 3, "tau_opt": n, "x": 9, "y_pred": 3 * n, "tau_max": n, "hold_gain_scale": n}
+    assert "link_length" not in sizes, "the kinematics are the URDF's, fixed at build time"
+    with zipfile.ZipFile(arm["controller"]) as z:
+        assert z.read("resources/robot.urdf") == open(arm["urdf"], "rb").read()
+    # the defaults: M_jj(q0) from Pinocchio at the plant's q_start, 5 M_jj, the URDF's effort limits
+    plant = fmpy.read_model_description(str(arm["plant"]))
+    start = {v.name: float(v.start) for v in md.modelVariables + plant.modelVariables if v.start is not None
+             and v.type == "Real"}
+    q0 = np.array([start[f"q_start[{k}]"] for k in range(1, n + 1)])
+    model = joint_model(arm["urdf"], names)
+    m_diag = np.diag(pin.crba(model, model.createData(), q0))
+    scale = np.array([start[f"hold_gain_scale[{k}]"] for k in range(1, n + 1)])
+    amplitude = np.array([start[f"excitation_amplitude[{k}]"] for k in range(1, n + 1)])
+    tau_max = np.array([start[f"tau_max[{k}]"] for k in range(1, n + 1)])
+    assert np.allclose(scale, m_diag, rtol=1e-12, atol=0), (scale, m_diag)
+    assert np.allclose(amplitude, 5.0 * m_diag, rtol=1e-12, atol=0)
+    assert np.array_equal(tau_max, model.effortLimit)
+
+
+def plant_outputs(path, params, steps=0, dt=1e-3):
+    """Initialize the plant with `params`, take `steps` steps of dt, return (y, tau_g, x_ee, energy)."""
+    s = cosim.Slave(path, "plant-test", params)
+    try:
+        s.fmu.enterInitializationMode()
+        s.fmu.exitInitializationMode()
+        energy = [s.fmu.getReal([s.vr["energy"]])[0]]
+        for k in range(steps):
+            s.fmu.doStep(currentCommunicationPoint=k * dt, communicationStepSize=dt)
+            energy.append(s.fmu.getReal([s.vr["energy"]])[0])
+        return (np.array(s.fmu.getReal(s.vrs("y"))), np.array(s.fmu.getReal(s.vrs("tau_g"))),
+                np.array(s.fmu.getReal(s.vrs("x_ee"))), np.array(energy))
+    finally:
+        s.close()
+
+
+def state_params(q, qd, tau=None):
+    p = {f"q_start[{k + 1}]": v for k, v in enumerate(q)}
+    p.update({f"qdot_start[{k + 1}]": v for k, v in enumerate(qd)})
+    p.update({f"tau[{k + 1}]": v for k, v in enumerate(tau if tau is not None else np.zeros(len(q)))})
+    return p
+
+
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_plant_dynamics_equal_pinocchio_aba_and_rnea(robot, panda):
+    arm = arms(panda)[robot]
+    md = fmpy.read_model_description(str(_require(arm["plant"])))
+    names = joint_names(md)
+    n = len(names)
+    model = joint_model(arm["urdf"], names)
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for case in range(6):
+        q, qd = rng.uniform(-np.pi, np.pi, n), rng.uniform(-1.5, 1.5, n)
+        q = np.clip(q, model.lowerPositionLimit, model.upperPositionLimit)
+        tau = rng.uniform(-0.5, 0.5, n) * np.minimum(model.effortLimit, 20.0)
+        gravity, payload = (9.81, 2.0) if case % 2 else (0.0, 0.0)
+        y, tau_g, x_ee, _ = plant_outputs(arm["plant"], {**state_params(q, qd, tau), "gravity": gravity,
+                                                          "payload_mass": payload})
+        m = with_payload(model, arm["tip"], payload)
+        m.gravity.linear = np.array([0.0, 0.0, -gravity])
+        d = m.createData()
+        qdd = pin.aba(m, d, q, qd, tau)
+        m.gravity.linear = np.zeros(3)
+        sensed = pin.rnea(m, m.createData(), q, qd, qdd)
+        pin.framesForwardKinematics(m, d, q)
+        x_ref = d.oMf[m.getFrameId(arm["tip"])].translation
+        assert np.array_equal(y[:2 * n], np.concatenate([q, qd]))
+        err = max(np.abs(y[2 * n:] - qdd).max() / max(1.0, np.abs(qdd).max()),
+                  np.abs(tau_g - sensed).max() / max(1.0, np.abs(sensed).max()), np.abs(x_ee - x_ref).max())
+        worst = max(worst, err)
+    print(f"{robot}: worst relative difference from Pinocchio {worst:.1e}")
+    assert worst < 1e-9, worst
+
+
+def test_a_load_added_during_the_run_is_the_payload_from_then_on():
+    # the arm held at rest under gravity: before load_time its qddot is that of the bare arm, after
+    # it that of the arm with load_mass at the tip
+    md = fmpy.read_model_description(str(_require(UR5["plant"])))
+    names = joint_names(md)
+    model = joint_model(UR5["urdf"], names)
+    q = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
+    for steps, mass in ((49, 0.0), (60, 2.0)):
+        y, _, _, _ = plant_outputs(UR5["plant"], {**state_params(q, np.zeros(6)), "gravity": 9.81, "load_time": 0.05,
+                                                  "load_mass": 2.0}, steps=steps)
+        m = with_payload(model, UR5["tip"], mass)
+        m.gravity.linear = np.array([0.0, 0.0, -9.81])
+        qdd = pin.aba(m, m.createData(), y[:6], y[6:12], np.zeros(6))
+        assert np.abs(y[12:] - qdd).max() < 1e-9 * np.abs(qdd).max(), (steps, y[12:], qdd)
+
+
+@pytest.mark.parametrize("gravity", [0.0, 9.81])
+def test_plant_conserves_energy_without_friction(gravity):
+    # 2 s of free motion at 1 ms steps: RK4's drift is ~ (h w)^4 per unit time, far below 1e-6
+    q = np.array([0.3, -1.0, 1.2, -1.5, -1.2, 0.4])
+    _, _, _, energy = plant_outputs(UR5["plant"], {**state_params(q, [0.8, -0.5, 0.7, 1.0, -1.2, 2.0]),
+                                                   "gravity": gravity}, steps=2000)
+    drift = np.abs(energy - energy[0]).max() / max(abs(energy[0]), np.ptp(energy), 1.0)
+    print(f"gravity {gravity}: energy {energy[0]:.6f} J, largest relative drift {drift:.1e}")
+    assert drift < 1e-6, drift
+
+
+def circle(center, radius, start, period=8.0):
+    """A circle in the y-z plane through `center` (the start point), from `start` on, with its
+    full velocity at once (the reference of the prototypes)."""
+    w = 2 * np.pi / period
+
+    def r(t):
+        if t < start:
+            return np.concatenate([center, np.zeros(6)])
+        s, c = np.sin(w * (t - start)), np.cos(w * (t - start))
+        a = radius
+        return np.concatenate([center + a * np.array([0.0, c - 1.0, s]), a * w * np.array([0.0, -s, c]),
+                               -a * w * w * np.array([0.0, c, s])])
+    return r
+
+
+@pytest.mark.parametrize("coupling", cosim.COUPLINGS)
+def test_mfosc_ur5_tracks_a_circle_on_the_ur5_plant(coupling):
+    # 5 s of the 5 cm circle after the 11 s of excitation; figures measured with this run
+    # (docs/robots.md): max 1.9 mm in the first second (the circle starts with its full
+    # velocity), below 0.3 mm from the third on
+    probe = cosim.Slave(_require(UR5["plant"]), "probe")
+    probe.fmu.enterInitializationMode()
+    probe.fmu.exitInitializationMode()
+    center = np.array(probe.fmu.getReal(probe.vrs("x_ee")))
+    probe.close()
+    start = 11.0
+    run = cosim.cosimulate(16.0, 0.01, reference=circle(center, 0.05, start), controller_path=UR5["controller"],
+                           plant_path=UR5["plant"], coupling=coupling)
+    t = run["t"]
+    control = t >= start
+    assert (run["mode"][control] == 1).all(), "the law ran from the end of the excitation on"
+    error = np.linalg.norm(run["x_ee"] - run["r"][:, :3], axis=1)
+    first, settled = error[control & (t < start + 1.0)], error[t >= start + 2.0]
+    rms = np.sqrt(np.mean(error[control] ** 2))
+    print(f"{coupling}: RMS {rms * 1e3:.3f} mm, first second max {first.max() * 1e3:.2f} mm, "
+          f"from 2 s on max {settled.max() * 1e3:.3f} mm, torque peak {np.abs(run['tau'][control]).max():.2f} N m")
+    # not moving at all would leave 55 mm RMS on this circle
+    assert rms < 1e-3 and first.max() < 3e-3 and settled.max() < 0.5e-3, (rms, first.max(), settled.max())
+    assert np.abs(run["tau"][control]).max() < 10.0

@@ -1,0 +1,83 @@
+//! Plant FMU models of serial arms from their URDF: the rigid-body dynamics of `urdf-chain`
+//! (RNEA, M(q) and Cholesky; the URDF's inertials), gravity, joint friction, sensor noise, a
+//! payload at the tip and a load added at a time, the torque held over each communication step
+//! and integrated by RK4 in fixed substeps.
+//!
+//! The crate has no exported FMI functions: `fmu-build --urdf PATH --plant` writes a small crate
+//! for the arm that instantiates [`urdf_plant!`] and exports them (docs/robots.md).
+//!
+//! Sampling convention (as the 2R plant's): the outputs at t + h are the state at the end of
+//! the step, with qddot and tau_g under the torque held during it; no output depends directly on
+//! the input set at the same communication point, except in initialization mode.
+
+pub mod model;
+mod variables;
+
+pub use model::{ArmSpec, UrdfArm};
+pub use variables::{declarations, Layout};
+
+/// Counter-based Gaussian noise: a pure function of (seed, step, channel), so that outputs are
+/// reproducible, restored FMU states continue identically, and there is no RNG state to save.
+/// The workspace's one PRNG, ChaCha8, seeded with `seed`, on stream `channel`, at the words of
+/// `step` (16 per step), drawn through `rand_distr::StandardNormal`.
+pub fn gaussian(seed: u64, step: u64, channel: u64) -> f64 {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(channel);
+    rng.set_word_pos(u128::from(step) * 16);
+    rng.sample(rand_distr::StandardNormal)
+}
+
+/// The number of RK4 substeps of a step `dt` with substeps of at most `max_substep`, tolerating
+/// `dt` being a multiple of `max_substep` up to rounding (1 ms / 0.1 ms -> 10); at least 1.
+pub fn substeps(dt: f64, max_substep: f64) -> f64 {
+    if max_substep > 0.0 && max_substep.is_finite() {
+        ((dt / max_substep) * (1.0 - 1e-12)).ceil().max(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// A plant FMU model for the serial arm of a `const` [`ArmSpec`] (its URDF compiled in):
+/// defines the marker type `$arm` and `FmuModel`, the model the exported FMI functions serve.
+#[macro_export]
+macro_rules! urdf_plant {
+    ($arm:ident, $spec:path) => {
+        #[derive(Clone, Copy, Debug)]
+        pub struct $arm;
+
+        impl $crate::model::Plant for $arm {
+            const SPEC: $crate::ArmSpec = $spec;
+            const LAYOUT: $crate::Layout = $crate::Layout::new($spec.joints);
+            fn info() -> &'static $crate::model::ModelInfo {
+                static INFO: $crate::model::ModelInfo = $crate::model::plant_info($spec.identifier, $spec.summary);
+                &INFO
+            }
+            fn table_cell() -> &'static $crate::model::TableCell {
+                static TABLE: $crate::model::TableCell = $crate::model::TableCell::new();
+                &TABLE
+            }
+        }
+
+        /// The model the exported FMI functions serve.
+        pub type FmuModel = $crate::UrdfArm<$arm>;
+    };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_is_standard_normal_and_reproducible() {
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|k| gaussian(7, k, 3)).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        // Standard errors: 1/sqrt(n) = 0.0022 for the mean, sqrt(2/n) = 0.0032 for the variance.
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.015, "variance {var}");
+        assert_eq!(gaussian(7, 5, 3).to_bits(), gaussian(7, 5, 3).to_bits());
+        assert_ne!(gaussian(7, 5, 3), gaussian(8, 5, 3));
+    }
+}

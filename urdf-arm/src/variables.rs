@@ -1,0 +1,159 @@
+//! The variables of a URDF arm's plant FMU: the one source of truth of its interface, laid
+//! out for the arm's n joints.
+
+use crate::model::ArmSpec;
+use mfosc_fmi2::variables::{Block, Causality as C, Declaration, Type, Variability as V};
+use std::borrow::Cow;
+
+/// Where each variable sits: value references dense from 0, arrays sized by the arm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Layout {
+    pub joints: usize,
+    pub tau: Block,
+    pub y: Block,
+    pub x_ee: Block,
+    pub tau_g: Block,
+    pub f: Block,
+    pub energy: Block,
+    pub payload_mass: Block,
+    pub gravity: Block,
+    pub viscous_friction: Block,
+    pub coulomb_friction: Block,
+    pub coulomb_velocity: Block,
+    pub q_start: Block,
+    pub qdot_start: Block,
+    pub max_substep: Block,
+    pub noise_std_q: Block,
+    pub noise_std_qdot: Block,
+    pub noise_std_qddot: Block,
+    pub noise_seed: Block,
+    pub load_time: Block,
+    pub load_mass: Block,
+}
+
+const fn next(vr: &mut u32, len: usize) -> Block {
+    let b = if len == 1 { Block::scalar(*vr) } else { Block::array(*vr, len) };
+    *vr += len as u32;
+    b
+}
+
+impl Layout {
+    /// The layout of an arm of `joints` joints.
+    pub const fn new(joints: usize) -> Layout {
+        let mut vr = 0;
+        Layout {
+            joints,
+            tau: next(&mut vr, joints),
+            y: next(&mut vr, 3 * joints),
+            x_ee: next(&mut vr, 3),
+            tau_g: next(&mut vr, joints),
+            f: next(&mut vr, 3),
+            energy: next(&mut vr, 1),
+            payload_mass: next(&mut vr, 1),
+            gravity: next(&mut vr, 1),
+            viscous_friction: next(&mut vr, joints),
+            coulomb_friction: next(&mut vr, joints),
+            coulomb_velocity: next(&mut vr, 1),
+            q_start: next(&mut vr, joints),
+            qdot_start: next(&mut vr, joints),
+            max_substep: next(&mut vr, 1),
+            noise_std_q: next(&mut vr, 1),
+            noise_std_qdot: next(&mut vr, 1),
+            noise_std_qddot: next(&mut vr, 1),
+            noise_seed: next(&mut vr, 1),
+            load_time: next(&mut vr, 1),
+            load_mass: next(&mut vr, 1),
+        }
+    }
+}
+
+fn real(start: Option<&'static [f64]>, min: Option<f64>, unit: &'static str) -> Type {
+    Type::Real { start: start.map(Cow::Borrowed), min, max: None, unit: if unit.is_empty() { None } else { Some(unit) } }
+}
+
+fn out(name: &'static str, block: Block, unit: &'static str, description: Cow<'static, str>) -> Declaration {
+    Declaration { name, block, ty: real(None, None, unit), causality: C::Output, variability: V::Continuous, description }
+}
+
+fn par(
+    name: &'static str,
+    block: Block,
+    start: &'static [f64],
+    min: Option<f64>,
+    unit: &'static str,
+    description: &'static str,
+) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: real(Some(start), min, unit),
+        causality: C::Parameter,
+        variability: V::Fixed,
+        description: Cow::Borrowed(description),
+    }
+}
+
+/// The declarations of the plant FMU of `spec` laid out by `l`.
+pub fn declarations(l: &Layout, spec: &ArmSpec) -> Vec<Declaration> {
+    let joints = |text: &str| Cow::Owned(format!("{text}; joints: {}", spec.joint_names.join(", ")));
+    vec![
+        Declaration {
+            name: "tau",
+            block: l.tau,
+            ty: real(Some(&[0.0]), None, "N.m"),
+            causality: C::Input,
+            variability: V::Continuous,
+            description: joints("Actuator torque (force for a prismatic joint), held over each communication step"),
+        },
+        out(
+            "y",
+            l.y,
+            "",
+            joints("Measurement [q; qdot; qddot] at the end of the last step; qddot under the torque held during it (rad, rad/s, rad/s2)"),
+        ),
+        out("x_ee", l.x_ee, "m", Cow::Owned(format!("Position of the tip link {} in the frame of {}", spec.tip, spec.base_name()))),
+        out(
+            "tau_g",
+            l.tau_g,
+            "N.m",
+            joints("Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot)"),
+        ),
+        out("f", l.f, "N", Cow::Borrowed("Contact force on the tip: 0 (this plant models no environment)")),
+        out("energy", l.energy, "J", Cow::Borrowed("Kinetic plus potential energy (gravity)")),
+        par("payload_mass", l.payload_mass, &[0.0], Some(0.0), "kg", "Point mass at the tip link's origin"),
+        par("gravity", l.gravity, &[0.0], Some(0.0), "m/s2", "Gravity along -z of the base frame (0: off, as in the thesis)"),
+        par("viscous_friction", l.viscous_friction, &[0.0], Some(0.0), "N.m.s/rad", "Viscous joint friction"),
+        par(
+            "coulomb_friction",
+            l.coulomb_friction,
+            &[0.0],
+            Some(0.0),
+            "N.m",
+            "Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)",
+        ),
+        par("coulomb_velocity", l.coulomb_velocity, &[0.01], Some(0.0), "rad/s", "Smoothing velocity of the Coulomb friction"),
+        Declaration {
+            name: "q_start",
+            block: l.q_start,
+            ty: real(Some(spec.q_start), None, "rad"),
+            causality: C::Parameter,
+            variability: V::Fixed,
+            description: joints("Initial joint positions"),
+        },
+        par("qdot_start", l.qdot_start, &[0.0], None, "rad/s", "Initial joint velocities"),
+        par("max_substep", l.max_substep, &[1e-3], Some(0.0), "s", "Largest RK4 substep inside a communication step"),
+        par("noise_std_q", l.noise_std_q, &[0.0], Some(0.0), "rad", "Standard deviation of the Gaussian noise on the measured q"),
+        par("noise_std_qdot", l.noise_std_qdot, &[0.0], Some(0.0), "rad/s", "Standard deviation of the noise on the measured qdot"),
+        par("noise_std_qddot", l.noise_std_qddot, &[0.0], Some(0.0), "rad/s2", "Standard deviation of the noise on the measured qddot"),
+        Declaration {
+            name: "noise_seed",
+            block: l.noise_seed,
+            ty: Type::Integer { start: Some(Cow::Borrowed(&[1])), min: Some(0), max: None },
+            causality: C::Parameter,
+            variability: V::Fixed,
+            description: Cow::Borrowed("Seed of the measurement noise"),
+        },
+        par("load_time", l.load_time, &[1e9], None, "s", "From this time on, load_mass more sits at the tip (an unannounced payload)"),
+        par("load_mass", l.load_mass, &[0.0], Some(0.0), "kg", "The point mass added at the tip at load_time"),
+    ]
+}
