@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{aff02122-6bfa-0dea-096a-5218c1fdca2f}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{d8c2f292-633e-ed02-64ce-7904c32a0725}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -511,6 +511,10 @@
     <!-- index 108 -->
     <ScalarVariable name="hold_gain_scale[2]" valueReference="107" description="Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); &gt; 0" causality="parameter" variability="fixed">
       <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 109 -->
+    <ScalarVariable name="refresh_in_control" valueReference="108" description="Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation&apos;s PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{184c41da-bc2e-dcbc-c620-63c30c2e45ed}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{9cb5211e-8dc0-7519-8b27-b20e422c51f2}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -731,6 +731,10 @@
     <!-- index 163 -->
     <ScalarVariable name="hold_gain_scale[6]" valueReference="162" description="Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); &gt; 0; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
       <Real start="0.01713647314540001" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 164 -->
+    <ScalarVariable name="refresh_in_control" valueReference="163" description="Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation&apos;s PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

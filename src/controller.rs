@@ -134,6 +134,10 @@ pub struct ControllerConfig {
     pub identification: IdentificationConfig,
     /// Samples between predictor refreshes.
     pub predictor_period: usize,
+    /// Refresh the predictor in control too (else it is the one identified at the end of the
+    /// PRBS, frozen: docs/robots.md, "Refreshing in control").
+    #[serde(default = "refresh_in_control_default")]
+    pub refresh_in_control: bool,
     pub excitation_time: f64,
     pub settle_time: f64,
     pub excitation: ExcitationConfig,
@@ -206,6 +210,10 @@ pub enum ConfigError {
     Urdf(#[from] urdf_chain::UrdfError),
     #[error("the robot has {joints} joints and {dof} operational coordinates; the controller is configured for {config_joints} and {config_dof}")]
     RobotMismatch { joints: usize, dof: usize, config_joints: usize, config_dof: usize },
+}
+
+fn refresh_in_control_default() -> bool {
+    true
 }
 
 pub(crate) fn require(
@@ -775,7 +783,7 @@ impl<K: Robot> Controller<K> {
     /// excitation phase; not while settling, so that the first predictor comes from the
     /// PRBS data (a window of calm data predicts badly; docs/design.md, "Excitation").
     fn refresh_allowed(&self, t: f64) -> bool {
-        t < self.config.excitation.prbs_end || t >= self.config.excitation_time
+        t < self.config.excitation.prbs_end || (t >= self.config.excitation_time && self.config.refresh_in_control)
     }
 
     /// Fill w_p (2.14) for this sample: the window's newest i - 1 pairs and the pair

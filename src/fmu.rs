@@ -241,6 +241,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         window,
         identification,
         predictor_period: v.i(l.predictor_period).max(1) as usize,
+        refresh_in_control: v.b(l.refresh_in_control),
         excitation_time,
         settle_time,
         excitation: ExcitationConfig {
@@ -587,7 +588,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 108);
+        assert_eq!(MfoscPlanar2R::variables().len(), 109);
     }
 
     #[test]

@@ -81,6 +81,7 @@ pub struct Layout {
     pub gamma_rule_code: Block,
     pub sampling_code: Block,
     pub hold_gain_scale: Block,
+    pub refresh_in_control: Block,
 }
 
 /// The next block of `len` value references.
@@ -166,6 +167,7 @@ impl Layout {
             gamma_rule_code: next(&mut vr, 1),
             sampling_code: next(&mut vr, 1),
             hold_gain_scale: next(&mut vr, joints),
+            refresh_in_control: next(&mut vr, 1),
         }
     }
 
@@ -547,6 +549,14 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     code_par("gamma_rule_code", l.gamma_rule_code, &GAMMA_RULE_TYPE, "gamma_rule as an Integer, for masters that do not set Enumerations (libcosim): 0 = as gamma_rule says; otherwise saddle=1, thesis=2 (when gamma_rule is also set away from its default, the two must agree)"),
     code_par("sampling_code", l.sampling_code, &SAMPLING_TYPE, "sampling as an Integer, for masters that do not set Enumerations (libcosim): 0 = as sampling says; otherwise direct_feedthrough=1, one_sample_delay=2 (when sampling is also set away from its default, the two must agree)"),
         par("hold_gain_scale", l.hold_gain_scale, d.hold_gain_scale, Some(0.0), "", "Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); > 0"),
+        Declaration {
+            name: "refresh_in_control",
+            block: l.refresh_in_control,
+            ty: Type::Boolean { start: Some(Cow::Borrowed(&[true])) },
+            causality: C::Parameter,
+            variability: V::Fixed,
+            description: Cow::Borrowed("Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation's PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)"),
+        },
     ]);
     for decl in &mut all {
         if matches!(decl.name, "y" | "tau_g" | "tau_opt" | "excitation_amplitude" | "tau_max" | "hold_gain_scale") {

@@ -8,7 +8,7 @@
 use mfosc::controller::{Controller, ControllerConfig, DEFAULT_POSTURE};
 use mfosc::kinematics::Kinematics;
 use mfosc::synthesis::problem::PostureGains;
-use mfosc::urdf::SerialChain;
+use mfosc::urdf::{arm_defaults, SerialChain, URDF_HOLD_GAINS, URDF_SETTLE_GAINS, URDF_WINDOW};
 
 mod common;
 use common::{closed_loop, sized_config, step, Run};
@@ -20,13 +20,15 @@ fn chain() -> SerialChain {
     SerialChain::from_urdf(&xml, Some("base_link"), "tool0").unwrap()
 }
 
-fn config(m_diag: &[f64]) -> ControllerConfig {
-    let mut c = sized_config(6, 3, 500);
-    c.tau_max = vec![150.0, 150.0, 150.0, 28.0, 28.0, 28.0];
-    c.excitation.amplitude = m_diag.iter().map(|m| 5.0 * m).collect();
-    c.excitation.hold_gains = [25.0, 10.0];
-    c.excitation.settle_gains = [100.0, 20.0];
-    c.excitation.gain_scale = m_diag.to_vec();
+/// The configuration a UR5 controller FMU starts with (fmu-build's defaults from the URDF).
+fn config(arm: &SerialChain) -> ControllerConfig {
+    let d = arm_defaults(arm, &Q0);
+    let mut c = sized_config(6, 3, URDF_WINDOW as usize);
+    c.tau_max = d.tau_max;
+    c.excitation.amplitude = d.excitation_amplitude;
+    c.excitation.hold_gains = URDF_HOLD_GAINS;
+    c.excitation.settle_gains = URDF_SETTLE_GAINS;
+    c.excitation.gain_scale = d.hold_gain_scale;
     c
 }
 
@@ -34,9 +36,7 @@ fn config(m_diag: &[f64]) -> ControllerConfig {
 /// the y-z plane through the start point; the plant the same URDF's dynamics, no friction.
 fn run(seconds: f64, posture: PostureGains) -> Run {
     let arm = chain();
-    let m = arm.mass_matrix(&Q0);
-    let m_diag: Vec<f64> = (0..6).map(|k| m[(k, k)]).collect();
-    let mut cfg = config(&m_diag);
+    let mut cfg = config(&arm);
     cfg.posture = posture;
     let t_start = cfg.excitation_time;
     let mut ctrl = Controller::new(cfg, arm.clone()).expect("a valid configuration");
