@@ -12,36 +12,21 @@ use crate::kinematics::{Kinematics, MAX_JOINTS};
 use crate::variables::RobotDefaults;
 use faer::MatMut;
 use nalgebra::Vector3;
-pub use urdf_chain::{ChainJoint, JointKind, SerialChain, UrdfError};
+pub use urdf_chain::{ChainJoint, ChainSpec, JointKind, SerialChain, UrdfError};
 
 const _: () = assert!(urdf_chain::MAX_JOINTS == MAX_JOINTS, "a chain fits the controller's inline vectors");
 
-/// A serial arm a controller FMU is built for: the URDF's text, the chain's ends, the number of
-/// its joints (checked when the chain is read) and the defaults of its variables.
+/// A serial arm a controller FMU is built for: the chain and the defaults of its variables.
 #[derive(Clone, Copy, Debug)]
 pub struct UrdfSpec {
-    pub identifier: &'static str,
-    pub summary: &'static str,
-    pub urdf: &'static str,
-    pub base: Option<&'static str>,
-    pub tip: &'static str,
-    pub joints: usize,
+    pub chain: ChainSpec,
     pub defaults: RobotDefaults,
 }
 
 impl UrdfSpec {
-    /// The chain of the URDF from `base` to `tip`; refused if it does not have `joints` joints.
+    /// The chain of the URDF ([`ChainSpec::chain`]).
     pub fn chain(&self) -> Result<SerialChain, ConfigError> {
-        let chain = SerialChain::from_urdf(self.urdf, self.base, self.tip)?;
-        if chain.joints.len() != self.joints {
-            return Err(ConfigError::RobotMismatch {
-                joints: chain.joints.len(),
-                dof: 3,
-                config_joints: self.joints,
-                config_dof: 3,
-            });
-        }
-        Ok(chain)
+        Ok(self.chain.chain()?)
     }
 }
 
@@ -96,9 +81,9 @@ macro_rules! urdf_controller {
 
         impl $crate::fmu::FmuRobot for $robot {
             type Robot = $crate::urdf::SerialChain;
-            const LAYOUT: $crate::variables::Layout = $crate::variables::Layout::new($spec.joints, 3, 0);
+            const LAYOUT: $crate::variables::Layout = $crate::variables::Layout::new($spec.chain.joints, 3, 0);
             fn info() -> &'static $crate::fmu::ModelInfo {
-                static INFO: $crate::fmu::ModelInfo = $crate::fmu::controller_info($spec.identifier, $spec.summary);
+                static INFO: $crate::fmu::ModelInfo = $crate::fmu::controller_info($spec.chain.identifier, $spec.chain.summary);
                 &INFO
             }
             fn declarations() -> ::std::vec::Vec<$crate::fmu::Declaration> {

@@ -11,7 +11,6 @@ URDF with the command a user runs.
 - without friction the plant's energy is conserved (RK4 at 1 ms: drift ~ h^4);
 - MfoscUR5 on UR5Arm tracks a circle under both couplings.
 """
-import os
 import subprocess
 import zipfile
 
@@ -24,6 +23,7 @@ from fmpy.validation import validate_fmu
 import cosim
 from conftest import ROOT, _require
 from test_urdf import urdf_path
+from ur5_scenarios import circle, run_case, start_position, FROZEN
 
 UR5 = {"controller": cosim.FMU_DIR / "MfoscUR5.fmu", "plant": cosim.FMU_DIR / "UR5Arm.fmu",
        "urdf": ROOT / "tests" / "data" / "ur5_robot.urdf", "tip": "tool0"}
@@ -205,33 +205,13 @@ def test_plant_conserves_energy_without_friction(gravity):
     assert drift < 1e-6, drift
 
 
-def circle(center, radius, start, period=8.0):
-    """A circle in the y-z plane through `center` (the start point), from `start` on, with its
-    full velocity at once (the reference of the prototypes)."""
-    w = 2 * np.pi / period
-
-    def r(t):
-        if t < start:
-            return np.concatenate([center, np.zeros(6)])
-        s, c = np.sin(w * (t - start)), np.cos(w * (t - start))
-        a = radius
-        return np.concatenate([center + a * np.array([0.0, c - 1.0, s]), a * w * np.array([0.0, -s, c]),
-                               -a * w * w * np.array([0.0, c, s])])
-    return r
-
-
 @pytest.mark.parametrize("coupling", cosim.COUPLINGS)
 def test_mfosc_ur5_tracks_a_circle_on_the_ur5_plant(coupling):
     # 5 s of the 5 cm circle after the 11 s of excitation; figures measured with this run
     # (docs/robots.md): max 1.9 mm in the first second (the circle starts with its full
     # velocity), below 0.3 mm from the third on
-    probe = cosim.Slave(_require(UR5["plant"]), "probe")
-    probe.fmu.enterInitializationMode()
-    probe.fmu.exitInitializationMode()
-    center = np.array(probe.fmu.getReal(probe.vrs("x_ee")))
-    probe.close()
     start = 11.0
-    run = cosim.cosimulate(16.0, 0.01, reference=circle(center, 0.05, start), controller_path=UR5["controller"],
+    run = cosim.cosimulate(16.0, 0.01, reference=circle(start_position({}), 0.05, start), controller_path=_require(UR5["controller"]),
                            plant_path=UR5["plant"], coupling=coupling)
     t = run["t"]
     control = t >= start
@@ -244,3 +224,11 @@ def test_mfosc_ur5_tracks_a_circle_on_the_ur5_plant(coupling):
     # not moving at all would leave 55 mm RMS on this circle
     assert rms < 1e-3 and first.max() < 3e-3 and settled.max() < 0.5e-3, (rms, first.max(), settled.max())
     assert np.abs(run["tau"][control]).max() < 10.0
+
+
+def test_the_predictor_of_the_excitation_tracks_the_0_1_m_circle_to_under_0_1_mm():
+    # the issue's reference (0.1 m circle, 16 s of control) with refresh_in_control = false:
+    # measured 0.022 mm RMS after 6 s (scripts/ur5_scenarios.py, docs/robots.md)
+    r = run_case(("frozen", FROZEN, {}, 0.01))
+    print(r)
+    assert r["mode"] == 1 and r["after"] < 0.1e-3 and r["after_max"] < 0.1e-3 and r["before"] < 1e-3, r

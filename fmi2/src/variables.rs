@@ -20,6 +20,13 @@ impl Block {
     pub const fn array(vr: u32, len: usize) -> Self {
         Block { vr, len }
     }
+    /// The block of `len` value references from `*vr` (a scalar when `len == 1`), moving `*vr`
+    /// past it: a layout's blocks in declaration order, dense from 0.
+    pub const fn next(vr: &mut u32, len: usize) -> Self {
+        let b = if len == 1 { Block::scalar(*vr) } else { Block::array(*vr, len) };
+        *vr += len as u32;
+        b
+    }
     /// The value reference of element `k` (0-based).
     pub const fn at(&self, k: usize) -> u32 {
         self.vr + k as u32

@@ -8,25 +8,15 @@
 
 use crate::dynamics::{self, ArmParameters, ArmState, Wall};
 use crate::variables::*;
-use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
-use mfosc_fmi2::{
-    Context, Declaration, DefaultExperiment, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values,
-};
+use mfosc_fmi2::{Context, Declaration, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
-use urdf_arm::gaussian;
+use urdf_arm::{gaussian, plan_substeps};
 
-pub static INFO: ModelInfo = ModelInfo {
-    model_name: "Planar2RArm",
-    model_identifier: "Planar2RArm",
-    description: "Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall",
-    version: env!("CARGO_PKG_VERSION"),
-    log_categories: &[("logStep", "Per-step diagnostics: the integration substeps of each communication step (verbose: on only when named in fmi2SetDebugLogging, or with logAll)")],
-    verbose_log_categories: &["logStep"],
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, step_size: 1e-3 },
-    feedthrough: &[],
-    enum_types: &[],
-};
+pub static INFO: ModelInfo = urdf_arm::model::plant_info(
+    "Planar2RArm",
+    "Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall",
+);
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Planar2RArm {
@@ -159,16 +149,7 @@ impl Model for Planar2RArm {
 
     fn do_step(&mut self, v: &mut Values, time: f64, step: f64, ctx: &Context) -> ModelResult {
         let max_substep = v.r(MAX_SUBSTEP);
-        let substeps = dynamics::substeps(step, max_substep);
-        if substeps > MAX_INTERNAL_STEPS as f64 {
-            return Err(ModelError::refused(format!(
-                "fmi2DoStep: a step of {step} s needs {substeps:e} substeps of max_substep = {max_substep} s, \
-                 more than the {MAX_INTERNAL_STEPS} one step may run (use shorter communication steps)"
-            )));
-        }
-        if ctx.is_enabled("logStep") {
-            ctx.debug("logStep", &format!("t = {time}: {substeps} RK4 substeps of {} s", step / substeps));
-        }
+        plan_substeps(step, max_substep, time, ctx)?;
         self.apply_load(v, time);
         let tau = Vector2::from(v.real2(TAU));
         let next = dynamics::integrate(&self.params, &self.state, &tau, step, max_substep);

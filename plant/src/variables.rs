@@ -3,6 +3,7 @@
 
 use mfosc_fmi2::variables::{Block, Causality as C, Declaration, Type, Variability as V};
 use std::borrow::Cow;
+use urdf_arm::{out, par, real};
 
 pub const TAU: Block = Block::array(0, 2);
 pub const Y: Block = Block::array(2, 6);
@@ -33,47 +34,6 @@ pub const WALL_STIFFNESS: Block = Block::scalar(43);
 pub const WALL_DAMPING: Block = Block::scalar(44);
 pub const LOAD_TIME: Block = Block::scalar(45);
 pub const LOAD_FACTOR: Block = Block::scalar(46);
-
-const fn real(start: Option<&'static [f64]>, min: Option<f64>, unit: &'static str) -> Type {
-    Type::Real {
-        start: match start {
-            Some(s) => Some(Cow::Borrowed(s)),
-            None => None,
-        },
-        min,
-        max: None,
-        unit: if unit.is_empty() { None } else { Some(unit) },
-    }
-}
-
-const fn out(name: &'static str, block: Block, unit: &'static str, description: &'static str) -> Declaration {
-    Declaration {
-        name,
-        block,
-        ty: real(None, None, unit),
-        causality: C::Output,
-        variability: V::Continuous,
-        description: Cow::Borrowed(description),
-    }
-}
-
-const fn par(
-    name: &'static str,
-    block: Block,
-    start: &'static [f64],
-    min: Option<f64>,
-    unit: &'static str,
-    description: &'static str,
-) -> Declaration {
-    Declaration {
-        name,
-        block,
-        ty: real(Some(start), min, unit),
-        causality: C::Parameter,
-        variability: V::Fixed,
-        description: Cow::Borrowed(description),
-    }
-}
 
 pub const DECLARATIONS: &[Declaration] = &[
     Declaration {

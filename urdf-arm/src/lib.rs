@@ -11,10 +11,14 @@
 //! the input set at the same communication point, except in initialization mode.
 
 pub mod model;
-mod variables;
+pub mod variables;
 
 pub use model::{ArmSpec, UrdfArm};
-pub use variables::{declarations, Layout};
+pub use urdf_chain::ChainSpec;
+pub use variables::{declarations, out, par, real, Layout};
+
+use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
+use mfosc_fmi2::{Context, ModelError};
 
 /// Counter-based Gaussian noise: a pure function of (seed, step, channel), so that outputs are
 /// reproducible, restored FMU states continue identically, and there is no RNG state to save.
@@ -38,6 +42,23 @@ pub fn substeps(dt: f64, max_substep: f64) -> f64 {
     }
 }
 
+/// The RK4 substeps of a communication step of `step` s with substeps of at most
+/// `max_substep` ([`substeps`]), or the refusal of a step that needs more than one step may
+/// run; logged under `logStep`.
+pub fn plan_substeps(step: f64, max_substep: f64, time: f64, ctx: &Context) -> Result<f64, ModelError> {
+    let count = substeps(step, max_substep);
+    if count > MAX_INTERNAL_STEPS as f64 {
+        return Err(ModelError::refused(format!(
+            "fmi2DoStep: a step of {step} s needs {count:e} substeps of max_substep = {max_substep} s, \
+             more than the {MAX_INTERNAL_STEPS} one step may run (use shorter communication steps)"
+        )));
+    }
+    if ctx.is_enabled("logStep") {
+        ctx.debug("logStep", &format!("t = {time}: {count} RK4 substeps of {} s", step / count));
+    }
+    Ok(count)
+}
+
 /// A plant FMU model for the serial arm of a `const` [`ArmSpec`] (its URDF compiled in):
 /// defines the marker type `$arm` and `FmuModel`, the model the exported FMI functions serve.
 #[macro_export]
@@ -48,9 +69,9 @@ macro_rules! urdf_plant {
 
         impl $crate::model::Plant for $arm {
             const SPEC: $crate::ArmSpec = $spec;
-            const LAYOUT: $crate::Layout = $crate::Layout::new($spec.joints);
+            const LAYOUT: $crate::Layout = $crate::Layout::new($spec.chain.joints);
             fn info() -> &'static $crate::model::ModelInfo {
-                static INFO: $crate::model::ModelInfo = $crate::model::plant_info($spec.identifier, $spec.summary);
+                static INFO: $crate::model::ModelInfo = $crate::model::plant_info($spec.chain.identifier, $spec.chain.summary);
                 &INFO
             }
             fn table_cell() -> &'static $crate::model::TableCell {

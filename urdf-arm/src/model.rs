@@ -1,50 +1,23 @@
 //! The plant as an FMI model: parameters in, one RK4-integrated communication step at a time.
 
 use crate::variables::{declarations, Layout};
-use crate::{gaussian, substeps};
-use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
+use crate::{gaussian, plan_substeps};
 use mfosc_fmi2::{Context, Declaration, DefaultExperiment, Model, ModelError, ModelResult, StepStatus, Values};
 pub use mfosc_fmi2::{ModelInfo, TableCell};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::marker::PhantomData;
-use urdf_chain::{SerialChain, UrdfError};
+use urdf_chain::{ChainSpec, SerialChain};
 
-/// A serial arm a plant FMU is built for: the URDF's text, the chain's ends, the number and
-/// names of its joints (checked when the chain is read) and where it starts.
+/// A serial arm a plant FMU is built for: the chain, the names of its joints and where it
+/// starts.
 #[derive(Clone, Copy, Debug)]
 pub struct ArmSpec {
-    pub identifier: &'static str,
-    pub summary: &'static str,
-    pub urdf: &'static str,
-    pub base: Option<&'static str>,
-    pub tip: &'static str,
-    pub joints: usize,
+    pub chain: ChainSpec,
     pub joint_names: &'static [&'static str],
     /// The start of `q_start`: one value for every joint, or one per joint.
     pub q_start: &'static [f64],
-}
-
-impl ArmSpec {
-    /// The base link's name for descriptions.
-    pub fn base_name(&self) -> &'static str {
-        self.base.unwrap_or("the URDF's root link")
-    }
-
-    /// The chain of the URDF from `base` to `tip`; refused if it has not `joints` joints.
-    pub fn chain(&self) -> Result<SerialChain, UrdfError> {
-        let chain = SerialChain::from_urdf(self.urdf, self.base, self.tip)?;
-        if chain.joints.len() != self.joints {
-            return Err(UrdfError::Parse(format!(
-                "the chain to {} has {} joints; the FMU was built for {}",
-                self.tip,
-                chain.joints.len(),
-                self.joints
-            )));
-        }
-        Ok(chain)
-    }
 }
 
 /// An arm a plant FMU is built for, with the statics of its library ([`crate::urdf_plant!`]).
@@ -115,7 +88,7 @@ impl<P: Plant> UrdfArm<P> {
     fn read_parameters(v: &Values) -> Result<(SerialChain, Params), ModelError> {
         let l = &P::LAYOUT;
         let refused = |what: String| ModelError::refused(what);
-        let chain = P::SPEC.chain().map_err(|e| ModelError::error(e.to_string()))?;
+        let chain = P::SPEC.chain.chain().map_err(|e| ModelError::error(e.to_string()))?;
         let nonnegative = [l.payload_mass, l.gravity, l.viscous_friction, l.coulomb_friction, l.load_mass];
         let table = Self::variables();
         for b in nonnegative {
@@ -273,17 +246,7 @@ impl<P: Plant> Model for UrdfArm<P> {
     }
 
     fn do_step(&mut self, v: &mut Values, time: f64, step: f64, ctx: &Context) -> ModelResult {
-        let max_substep = v.r(P::LAYOUT.max_substep);
-        let count = substeps(step, max_substep);
-        if count > MAX_INTERNAL_STEPS as f64 {
-            return Err(ModelError::refused(format!(
-                "fmi2DoStep: a step of {step} s needs {count:e} substeps of max_substep = {max_substep} s, \
-                 more than the {MAX_INTERNAL_STEPS} one step may run (use shorter communication steps)"
-            )));
-        }
-        if ctx.is_enabled("logStep") {
-            ctx.debug("logStep", &format!("t = {time}: {count} RK4 substeps of {} s", step / count));
-        }
+        let count = plan_substeps(step, v.r(P::LAYOUT.max_substep), time, ctx)?;
         self.apply_load(v, time);
         let tau = v.real(P::LAYOUT.tau).to_vec();
         let (Some(chain), Some(p)) = (&self.chain, &self.params) else {

@@ -31,51 +31,63 @@ pub struct Layout {
     pub load_mass: Block,
 }
 
-const fn next(vr: &mut u32, len: usize) -> Block {
-    let b = if len == 1 { Block::scalar(*vr) } else { Block::array(*vr, len) };
-    *vr += len as u32;
-    b
-}
-
 impl Layout {
     /// The layout of an arm of `joints` joints.
     pub const fn new(joints: usize) -> Layout {
         let mut vr = 0;
         Layout {
             joints,
-            tau: next(&mut vr, joints),
-            y: next(&mut vr, 3 * joints),
-            x_ee: next(&mut vr, 3),
-            tau_g: next(&mut vr, joints),
-            f: next(&mut vr, 3),
-            energy: next(&mut vr, 1),
-            payload_mass: next(&mut vr, 1),
-            gravity: next(&mut vr, 1),
-            viscous_friction: next(&mut vr, joints),
-            coulomb_friction: next(&mut vr, joints),
-            coulomb_velocity: next(&mut vr, 1),
-            q_start: next(&mut vr, joints),
-            qdot_start: next(&mut vr, joints),
-            max_substep: next(&mut vr, 1),
-            noise_std_q: next(&mut vr, 1),
-            noise_std_qdot: next(&mut vr, 1),
-            noise_std_qddot: next(&mut vr, 1),
-            noise_seed: next(&mut vr, 1),
-            load_time: next(&mut vr, 1),
-            load_mass: next(&mut vr, 1),
+            tau: Block::next(&mut vr, joints),
+            y: Block::next(&mut vr, 3 * joints),
+            x_ee: Block::next(&mut vr, 3),
+            tau_g: Block::next(&mut vr, joints),
+            f: Block::next(&mut vr, 3),
+            energy: Block::next(&mut vr, 1),
+            payload_mass: Block::next(&mut vr, 1),
+            gravity: Block::next(&mut vr, 1),
+            viscous_friction: Block::next(&mut vr, joints),
+            coulomb_friction: Block::next(&mut vr, joints),
+            coulomb_velocity: Block::next(&mut vr, 1),
+            q_start: Block::next(&mut vr, joints),
+            qdot_start: Block::next(&mut vr, joints),
+            max_substep: Block::next(&mut vr, 1),
+            noise_std_q: Block::next(&mut vr, 1),
+            noise_std_qdot: Block::next(&mut vr, 1),
+            noise_std_qddot: Block::next(&mut vr, 1),
+            noise_seed: Block::next(&mut vr, 1),
+            load_time: Block::next(&mut vr, 1),
+            load_mass: Block::next(&mut vr, 1),
         }
     }
 }
 
-fn real(start: Option<&'static [f64]>, min: Option<f64>, unit: &'static str) -> Type {
-    Type::Real { start: start.map(Cow::Borrowed), min, max: None, unit: if unit.is_empty() { None } else { Some(unit) } }
+/// A Real type with an optional start vector, lower bound and unit ("": none).
+pub const fn real(start: Option<&'static [f64]>, min: Option<f64>, unit: &'static str) -> Type {
+    Type::Real {
+        start: match start {
+            Some(s) => Some(Cow::Borrowed(s)),
+            None => None,
+        },
+        min,
+        max: None,
+        unit: if unit.is_empty() { None } else { Some(unit) },
+    }
 }
 
-fn out(name: &'static str, block: Block, unit: &'static str, description: Cow<'static, str>) -> Declaration {
-    Declaration { name, block, ty: real(None, None, unit), causality: C::Output, variability: V::Continuous, description }
+/// A continuous Real output of a plant.
+pub const fn out(name: &'static str, block: Block, unit: &'static str, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: real(None, None, unit),
+        causality: C::Output,
+        variability: V::Continuous,
+        description: Cow::Borrowed(description),
+    }
 }
 
-fn par(
+/// A fixed Real parameter of a plant; `min` inclusive.
+pub const fn par(
     name: &'static str,
     block: Block,
     start: &'static [f64],
@@ -96,6 +108,7 @@ fn par(
 /// The declarations of the plant FMU of `spec` laid out by `l`.
 pub fn declarations(l: &Layout, spec: &ArmSpec) -> Vec<Declaration> {
     let joints = |text: &str| Cow::Owned(format!("{text}; joints: {}", spec.joint_names.join(", ")));
+    let named = |d: Declaration| Declaration { description: joints(&d.description), ..d };
     vec![
         Declaration {
             name: "tau",
@@ -105,21 +118,24 @@ pub fn declarations(l: &Layout, spec: &ArmSpec) -> Vec<Declaration> {
             variability: V::Continuous,
             description: joints("Actuator torque (force for a prismatic joint), held over each communication step"),
         },
-        out(
+        named(out(
             "y",
             l.y,
             "",
-            joints("Measurement [q; qdot; qddot] at the end of the last step; qddot under the torque held during it (rad, rad/s, rad/s2)"),
-        ),
-        out("x_ee", l.x_ee, "m", Cow::Owned(format!("Position of the tip link {} in the frame of {}", spec.tip, spec.base_name()))),
-        out(
+            "Measurement [q; qdot; qddot] at the end of the last step; qddot under the torque held during it (rad, rad/s, rad/s2)",
+        )),
+        Declaration {
+            description: Cow::Owned(format!("Position of the tip link {} in the frame of {}", spec.chain.tip, spec.chain.base_name())),
+            ..out("x_ee", l.x_ee, "m", "")
+        },
+        named(out(
             "tau_g",
             l.tau_g,
             "N.m",
-            joints("Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot)"),
-        ),
-        out("f", l.f, "N", Cow::Borrowed("Contact force on the tip: 0 (this plant models no environment)")),
-        out("energy", l.energy, "J", Cow::Borrowed("Kinetic plus potential energy (gravity)")),
+            "Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot)",
+        )),
+        out("f", l.f, "N", "Contact force on the tip: 0 (this plant models no environment)"),
+        out("energy", l.energy, "J", "Kinetic plus potential energy (gravity)"),
         par("payload_mass", l.payload_mass, &[0.0], Some(0.0), "kg", "Point mass at the tip link's origin"),
         par("gravity", l.gravity, &[0.0], Some(0.0), "m/s2", "Gravity along -z of the base frame (0: off, as in the thesis)"),
         par("viscous_friction", l.viscous_friction, &[0.0], Some(0.0), "N.m.s/rad", "Viscous joint friction"),
@@ -132,14 +148,7 @@ pub fn declarations(l: &Layout, spec: &ArmSpec) -> Vec<Declaration> {
             "Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)",
         ),
         par("coulomb_velocity", l.coulomb_velocity, &[0.01], Some(0.0), "rad/s", "Smoothing velocity of the Coulomb friction"),
-        Declaration {
-            name: "q_start",
-            block: l.q_start,
-            ty: real(Some(spec.q_start), None, "rad"),
-            causality: C::Parameter,
-            variability: V::Fixed,
-            description: joints("Initial joint positions"),
-        },
+        named(par("q_start", l.q_start, spec.q_start, None, "rad", "Initial joint positions")),
         par("qdot_start", l.qdot_start, &[0.0], None, "rad/s", "Initial joint velocities"),
         par("max_substep", l.max_substep, &[1e-3], Some(0.0), "s", "Largest RK4 substep inside a communication step"),
         par("noise_std_q", l.noise_std_q, &[0.0], Some(0.0), "rad", "Standard deviation of the Gaussian noise on the measured q"),

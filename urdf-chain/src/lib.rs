@@ -93,6 +93,39 @@ pub struct SerialChain {
     pub bodies: Vec<Body>,
 }
 
+/// The arm an FMU is built for: its model identifier and summary, the URDF's text and the
+/// chain's ends, and the number of its joints (checked when the chain is read).
+#[derive(Clone, Copy, Debug)]
+pub struct ChainSpec {
+    pub identifier: &'static str,
+    pub summary: &'static str,
+    pub urdf: &'static str,
+    pub base: Option<&'static str>,
+    pub tip: &'static str,
+    pub joints: usize,
+}
+
+impl ChainSpec {
+    /// The chain of the URDF from `base` to `tip`; refused if it has not `joints` joints.
+    pub fn chain(&self) -> Result<SerialChain, UrdfError> {
+        let chain = SerialChain::from_urdf(self.urdf, self.base, self.tip)?;
+        if chain.joints.len() != self.joints {
+            return Err(UrdfError::Parse(format!(
+                "the chain to {} has {} joints; the FMU was built for {}",
+                self.tip,
+                chain.joints.len(),
+                self.joints
+            )));
+        }
+        Ok(chain)
+    }
+
+    /// The base link's name, for descriptions.
+    pub fn base_name(&self) -> &'static str {
+        self.base.unwrap_or("the URDF's root link")
+    }
+}
+
 fn isometry(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let (t, r) = (pose.xyz.0, pose.rpy.0);
     // URDF: R = Rz(yaw) Ry(pitch) Rx(roll), nalgebra's Euler convention.

@@ -1,0 +1,106 @@
+"""The UR5 scenarios: MfoscUR5 against UR5Arm (the default build's FMUs from the UR5's URDF),
+tip position (l = 3), no gravity, through scripts/cosim.py (Gauss-Seidel; the default
+one_sample_delay sampling makes Jacobi identical). 11 s of excitation, then 16 s of the 0.1 m
+circle of period 8 s in the y-z plane through the start point (with its full velocity at once,
+as in the prototypes); an unannounced 2 kg payload at the tool after 6 s of control, where a
+case says so. Metrics of |x_r - x_ee|: RMS over 1-6 s of control ("before"; the first second
+is the start transient) and 6-16 s ("after"), the max over 6-16 s, the worst RMS over a second
+of control, the torque peak, and the rank of the data in the window at the end.
+
+Usage: .venv/bin/python scripts/ur5_scenarios.py [--write-docs]
+prints the table; --write-docs also puts it into docs/robots.md (markers `ur5_scenarios`).
+"""
+import argparse
+import multiprocessing
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "scripts"))
+sys.path.insert(0, str(ROOT / "tests"))
+import cosim  # noqa: E402
+from docs_tables import splice  # noqa: E402
+
+CONTROLLER, PLANT = cosim.FMU_DIR / "MfoscUR5.fmu", cosim.FMU_DIR / "UR5Arm.fmu"
+T_EXC, T_CTRL, T_LOAD = 11.0, 16.0, 6.0
+PAYLOAD = {"load_time": T_EXC + T_LOAD, "load_mass": 2.0}
+FROZEN = {"refresh_in_control": False}
+CASES = [
+    # (name, controller parameters, plant parameters, sample time)
+    ("refreshed in control (default)", {}, {}, 0.01),
+    ("refreshed in control, 2 kg payload", {}, PAYLOAD, 0.01),
+    ("frozen after the excitation (`refresh_in_control` = false)", FROZEN, {}, 0.01),
+    ("frozen, 2 kg payload", FROZEN, PAYLOAD, 0.01),
+    ("1 ms, refreshed, `window` = 1000 (1 s at 1 ms)", {"window": 1000}, {}, 0.001),
+]
+
+
+def circle(center, radius, start, period=8.0):
+    """r(t) = [x; xdot; xddot] of the circle in the y-z plane through `center`, from `start` on."""
+    w = 2 * np.pi / period
+
+    def r(t):
+        if t < start:
+            return np.concatenate([center, np.zeros(6)])
+        s, c = np.sin(w * (t - start)), np.cos(w * (t - start))
+        return np.concatenate([center + radius * np.array([0.0, c - 1.0, s]), radius * w * np.array([0.0, -s, c]),
+                               -radius * w * w * np.array([0.0, c, s])])
+    return r
+
+
+def start_position(plant_params):
+    """The plant's tip position at q_start."""
+    probe = cosim.Slave(PLANT, "probe", plant_params)
+    try:
+        probe.fmu.enterInitializationMode()
+        probe.fmu.exitInitializationMode()
+        return np.array(probe.fmu.getReal(probe.vrs("x_ee")))
+    finally:
+        probe.close()
+
+
+def run_case(case):
+    name, cparams, pparams, dt = case
+    run = cosim.cosimulate(T_EXC + T_CTRL, dt, reference=circle(start_position(pparams), 0.1, T_EXC),
+                           controller_params=cparams, plant_params=pparams, controller_path=CONTROLLER,
+                           plant_path=PLANT)
+    t = run["t"] - T_EXC
+    e = np.linalg.norm(run["x_ee"] - run["r"][:, :3], axis=1)
+
+    def rms(a, b):
+        m = (t >= a) & (t < b)
+        return float(np.sqrt(np.mean(e[m] ** 2)))
+    after = (t >= T_LOAD) & (t < T_CTRL)
+    return {"name": name, "before": rms(1.0, T_LOAD), "after": rms(T_LOAD, T_CTRL), "after_max": float(e[after].max()),
+            "worst_second": max(rms(k, k + 1.0) for k in range(int(T_CTRL))),
+            "tau_peak": float(np.abs(run["tau"][t >= 0]).max()), "mode": int(run["mode"][-1]),
+            "rank": int(run["rank"][-1])}
+
+
+def table(results):
+    lines = ["| predictor | before RMS (1-6 s) | after RMS (6-16 s) | after max | worst 1-s RMS | torque peak [N m] | rank at the end |",
+             "|---|---|---|---|---|---|---|"]
+    for r in results:
+        lines.append(f"| {r['name']} | {r['before'] * 1e3:.3f} mm | {r['after'] * 1e3:.3f} mm | "
+                     f"{r['after_max'] * 1e3:.3f} mm | {r['worst_second'] * 1e3:.3f} mm | {r['tau_peak']:.1f} | {r['rank']} |")
+    return "\n".join(lines)
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--write-docs", action="store_true")
+    args = p.parse_args()
+    with multiprocessing.Pool(2) as pool:
+        results = pool.map(run_case, CASES)
+    text = table(results)
+    print(text)
+    if args.write_docs:
+        command = "    .venv/bin/python " + " ".join(shlex.quote(a) for a in ["scripts/ur5_scenarios.py", *sys.argv[1:]])
+        splice(ROOT / "docs" / "robots.md", "ur5_scenarios", f"Measured with\n\n{command}\n\n{text}\n")
+
+
+if __name__ == "__main__":
+    main()
