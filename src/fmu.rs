@@ -1,4 +1,5 @@
-//! `MfoscPlanar2R` as an FMI model: the parameters configure a [`Controller`], the inputs
+//! The controller FMUs as FMI models ([`Mfosc`], for any [`FmuRobot`]: `MfoscPlanar2R`, and
+//! the arms `fmu-build --urdf` builds): the parameters configure a [`Controller`], the inputs
 //! feed its samples, the outputs publish them.
 //!
 //! Sampling (`sampling`, docs/sampling.md): with `one_sample_delay` (the default) fmi2DoStep
@@ -52,13 +53,13 @@ pub const fn controller_info(model_identifier: &'static str, description: &'stat
     }
 }
 
+const ENUM_TYPES: &[&EnumType] =
+    &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE, &SAMPLING_TYPE];
+
 /// What the outputs depend on at a communication point with `sampling = direct_feedthrough`
 /// (the ModelStructure; with `one_sample_delay` no output depends on an input at the same
 /// point): the torque and what describes it on every input, x and prediction_error on y,
 /// tracking_error on r and y; lambda, rank and tau_recorded on none.
-const ENUM_TYPES: &[&EnumType] =
-    &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE, &SAMPLING_TYPE];
-
 const ALL_INPUTS: &[&str] = &["r", "y", "tau_g", "f"];
 const FEEDTHROUGH: &[(&str, &[&str])] = &[
     ("tau_opt", ALL_INPUTS),

@@ -262,11 +262,13 @@ def test_no_thread_left_after_the_last_free_instance(driver, full_size_specs):
     assert out["threads_after_unload"] == before
 
 
-def test_heap_does_not_grow_over_1000_native_lifecycles(driver, specs):
+def test_heap_does_not_grow_over_4000_native_lifecycles(driver, specs):
     """The same lifecycles natively (fast), two FMU states left at each fmi2FreeInstance: the heap
-    in use (mallinfo2) after 1000 lifecycles is within allocator noise (16 KiB) of the heap after
-    500 (the first few hundred warm caches up): a leak of 40 bytes per lifecycle would show."""
-    out = run_native(driver, "states", 1000, [specs["controller"], specs["plant"]])
+    in use (mallinfo2) after 4000 lifecycles is within allocator noise (16 KiB) of the heap after
+    2000: a leak of 16 bytes (the smallest allocation) per lifecycle would show. The allocator warms up over the first
+    thousand or so (the controller alone: 253, 269, 287 and 292 KB in use after 500, 1000, 2000
+    and 4000 lifecycles, and 296 KB after 8000), so the comparison starts after it."""
+    out = run_native(driver, "states", 4000, [specs["controller"], specs["plant"]])
     grow = out["heap_in_use_at_end"] - out["heap_in_use_at_half"]
-    assert grow <= 16 << 10, (f"heap grew by {grow} bytes between lifecycle 500 and 1000 "
-                              f"({grow / 500:.0f} bytes per lifecycle of both FMUs, two FMU states left at each free)")
+    assert grow <= 16 << 10, (f"heap grew by {grow} bytes between lifecycle 2000 and 4000 "
+                              f"({grow / 2000:.0f} bytes per lifecycle of both FMUs, two FMU states left at each free)")

@@ -23,7 +23,8 @@ from fmpy.validation import validate_fmu
 import cosim
 from conftest import ROOT, _require
 from test_urdf import urdf_path
-from ur5_scenarios import circle, run_case, start_position, FROZEN
+from ur5_scenarios import (BASELINES, FROZEN, circle, joint_model, run_baseline_case, run_case, start_position,
+                           with_payload)
 
 UR5 = {"controller": cosim.FMU_DIR / "MfoscUR5.fmu", "plant": cosim.FMU_DIR / "UR5Arm.fmu",
        "urdf": ROOT / "tests" / "data" / "ur5_robot.urdf", "tip": "tool0"}
@@ -66,24 +67,6 @@ def test_fmu_build_refuses_a_bad_arm_with_a_message():
     ]:
         out = build(*args)
         assert out.returncode != 0 and says in out.stderr, (args, out.stderr[-2000:])
-
-
-def joint_model(urdf, names):
-    """Pinocchio's model of the URDF reduced to the chain's joints (the Panda's fingers locked)."""
-    full = pin.buildModelFromUrdf(str(urdf))
-    locked = [j for j in range(1, full.njoints) if full.names[j] not in names]
-    model = pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
-    assert [model.names[j] for j in range(1, model.njoints)] == names
-    return model
-
-
-def with_payload(model, tip, mass):
-    """The model with a point mass at the tip frame's origin (on the tip's parent joint)."""
-    m = model.copy()
-    if mass:
-        f = m.frames[m.getFrameId(tip)]
-        m.inertias[f.parentJoint] += f.placement.act(pin.Inertia(mass, np.zeros(3), np.zeros((3, 3))))
-    return m
 
 
 def joint_names(md):
@@ -232,3 +215,13 @@ def test_the_predictor_of_the_excitation_tracks_the_0_1_m_circle_to_under_0_1_mm
     r = run_case(("frozen", FROZEN, {}, 0.01))
     print(r)
     assert r["mode"] == 1 and r["after"] < 0.1e-3 and r["after_max"] < 0.1e-3 and r["before"] < 1e-3, r
+
+
+def test_computed_torque_baselines_on_the_ur5_plant():
+    # the model-based references of the same harness (scripts/ur5_scenarios.py): the exact model
+    # tracks to the integration error, the nominal one is off by the unmodelled payload's
+    # inertia after 6 s (the numpy prototype: 0.0006 mm and 0.085 mm)
+    exact, nominal = (run_baseline_case(b) for b in BASELINES)
+    print(exact, nominal, sep="\n")
+    assert exact["before"] < 1e-5 and exact["after"] < 1e-5
+    assert nominal["before"] < 1e-5 and 0.05e-3 < nominal["after"] < 0.15e-3

@@ -119,7 +119,18 @@ impl<P: Plant> UrdfArm<P> {
             coulomb: v.real(l.coulomb_friction).to_vec(),
             coulomb_velocity: v.r(l.coulomb_velocity),
         };
-        Ok((chain.with_tip_mass(v.r(l.payload_mass)), params))
+        let loaded = chain.with_tip_mass(v.r(l.payload_mass));
+        let finite = |c: &SerialChain| {
+            c.bodies.iter().all(|b| b.mass.is_finite() && b.com.iter().chain(b.inertia.iter()).all(|x| x.is_finite()))
+        };
+        if !finite(&loaded) || !finite(&loaded.with_tip_mass(v.r(l.load_mass))) {
+            return Err(refused(format!(
+                "parameters payload_mass = {} and load_mass = {} make the arm's inertia overflow",
+                v.r(l.payload_mass),
+                v.r(l.load_mass)
+            )));
+        }
+        Ok((loaded, params))
     }
 
     /// qddot at (q, qdot) under the actuator torque tau, or None where M(q) is singular.
@@ -218,7 +229,9 @@ impl<P: Plant> Model for UrdfArm<P> {
         // Only initialization mode reaches here with changed values (no feedthrough).
         self.start(v, time)?;
         let tau = v.real(P::LAYOUT.tau).to_vec();
-        self.publish(v, &tau)?;
+        // in initialization mode a failure comes from the parameters or inputs: refused, so that
+        // they can be corrected
+        self.publish(v, &tau).map_err(|e| ModelError::refused(e.message))?;
         Ok(StepStatus::Ok)
     }
 
