@@ -6,19 +6,27 @@
 //! * `control/<law>_<dt>`: one sample in control on the synthetic 2R arm
 //!   (`identification::synthetic::Arm2R`, the plant FMU's nominal arm without friction),
 //!   tracking a circle after the default 11 s excitation.
+//! * `ur5/hinf_10ms[_frozen]`: the same on the UR5 (n = 6, l = 3, the posture term), configured
+//!   as the `MfoscUR5` FMU (its variables' defaults, from the URDF's inertials at q0), on the
+//!   URDF's rigid-body dynamics (RK4, 1 ms substeps; the arm's step is not timed), the 0.1 m
+//!   circle; `_frozen`: `refresh_in_control = false` (the law without the predictor refresh).
 //!
 //! Run: `cargo bench --bench controller`.
 
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion};
 use mfosc::controller::{Controller, Inputs, SampleOutput};
 use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, Planar2RFmu};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::Planar2R;
-use mfosc::variables::PLANAR2R;
+use mfosc::urdf::{
+    arm_defaults, ChainSpec, SerialChain, UrdfSpec, URDF_HOLD_GAINS, URDF_SETTLE_GAINS, URDF_TAU_MAX, URDF_WINDOW,
+};
+use mfosc::variables::{RobotDefaults, PLANAR2R};
 use mfosc_fmi2::Model;
+use nalgebra::Vector3;
 
 /// The controller in closed loop with the synthetic arm.
 struct Loop {
@@ -94,8 +102,120 @@ fn bench_control(c: &mut Criterion) {
     group.finish();
 }
 
+/// The UR5 as the `MfoscUR5` FMU sees it; the defaults that come from the inertials are set
+/// at run time from the same function fmu-build uses.
+const UR5: UrdfSpec = UrdfSpec {
+    chain: ChainSpec {
+        identifier: "BenchUR5",
+        summary: "",
+        urdf: include_str!("../tests/data/ur5_robot.urdf"),
+        base: Some("base_link"),
+        tip: "tool0",
+        joints: 6,
+    },
+    defaults: RobotDefaults {
+        joint_names: &[],
+        excitation_amplitude: &[1.0],
+        tau_max: &[URDF_TAU_MAX],
+        hold_gain_scale: &[1.0],
+        hold_gains: &URDF_HOLD_GAINS,
+        settle_gains: &URDF_SETTLE_GAINS,
+        window: &[URDF_WINDOW],
+    },
+};
+mfosc::urdf_controller!(Ur5, UR5);
+
+const UR5_Q0: [f64; 6] = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0];
+
+/// The UR5 controller in closed loop with the URDF's dynamics.
+struct Ur5Loop {
+    controller: Controller<SerialChain>,
+    arm: SerialChain,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    k: u64,
+    centre: Vector3<f64>,
+    out: SampleOutput,
+}
+
+impl Ur5Loop {
+    fn new(frozen: bool) -> Self {
+        let l = &<Ur5 as FmuRobot>::LAYOUT;
+        let arm = UR5.chain().expect("the UR5's URDF");
+        let d = arm_defaults(&arm, &UR5_Q0);
+        let mut v = FmuModel::variables().start_values();
+        v.real_mut(l.excitation_amplitude).copy_from_slice(&d.excitation_amplitude);
+        v.real_mut(l.hold_gain_scale).copy_from_slice(&d.hold_gain_scale);
+        v.real_mut(l.tau_max).copy_from_slice(&d.tau_max);
+        v.boolean[l.refresh_in_control.vr as usize] = !frozen;
+        let config = read_config::<Ur5>(&v).expect("the UR5 FMU's defaults are valid");
+        let controller = Controller::new(config, arm.clone()).expect("valid configuration");
+        let centre = arm.tip_position(&UR5_Q0);
+        let out = SampleOutput::default();
+        Ur5Loop { controller, arm, q: UR5_Q0.to_vec(), qd: vec![0.0; 6], qdd: vec![0.0; 6], k: 0, centre, out }
+    }
+
+    /// One sample; returns the time the controller took (sample and commit).
+    fn step(&mut self) -> Duration {
+        let dt = 0.01;
+        let t_ref = (self.k as f64 * dt - self.controller.config.excitation_time).max(0.0);
+        let (w, a) = (2.0 * std::f64::consts::PI / 8.0, 0.1);
+        let (c, s) = ((w * t_ref).cos(), (w * t_ref).sin());
+        let x = self.centre;
+        let r = [x[0], x[1] + a * (c - 1.0), x[2] + a * s, 0.0, -a * w * s, a * w * c, 0.0, -a * w * w * c, -a * w * w * s];
+        let y: Vec<f64> = self.q.iter().chain(&self.qd).chain(&self.qdd).copied().collect();
+        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 6], f: &[0.0; 3] };
+        let start = Instant::now();
+        self.controller.sample(&inputs, &mut self.out).expect("finite inputs");
+        self.controller.commit(&inputs, &self.out).expect("commit");
+        let took = start.elapsed();
+        let tau = self.out.tau.to_vec();
+        let g = Vector3::zeros();
+        let f = |q: &[f64], qd: &[f64]| self.arm.forward_dynamics(q, qd, &tau, g).expect("M(q) is positive definite");
+        let add = |x: &[f64], d: &[f64], h: f64| -> Vec<f64> { x.iter().zip(d).map(|(a, b)| a + h * b).collect() };
+        let h = 1e-3;
+        for _ in 0..10 {
+            let (q, v) = (&self.q, &self.qd);
+            let a1 = f(q, v);
+            let (q2, v2) = (add(q, v, h / 2.0), add(v, a1.as_slice(), h / 2.0));
+            let a2 = f(&q2, &v2);
+            let (q3, v3) = (add(q, &v2, h / 2.0), add(v, a2.as_slice(), h / 2.0));
+            let a3 = f(&q3, &v3);
+            let (q4, v4) = (add(q, &v3, h), add(v, a3.as_slice(), h));
+            let a4 = f(&q4, &v4);
+            let qn: Vec<f64> = (0..6).map(|k| q[k] + h / 6.0 * (v[k] + 2.0 * v2[k] + 2.0 * v3[k] + v4[k])).collect();
+            let vn: Vec<f64> = (0..6).map(|k| v[k] + h / 6.0 * (a1[k] + 2.0 * a2[k] + 2.0 * a3[k] + a4[k])).collect();
+            (self.q, self.qd) = (qn, vn);
+        }
+        self.qdd = f(&self.q, &self.qd).as_slice().to_vec();
+        self.k += 1;
+        took
+    }
+}
+
+fn bench_ur5(c: &mut Criterion) {
+    let mut group = c.benchmark_group("ur5");
+    group.sample_size(20);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    for (frozen, name) in [(false, "hinf_10ms"), (true, "hinf_10ms_frozen")] {
+        let mut l = Ur5Loop::new(frozen);
+        let switch = (l.controller.config.excitation_time / 0.01).round() as u64;
+        while l.k < switch + 10 {
+            l.step();
+        }
+        assert!(l.controller.in_control(), "{name}: the law took over");
+        group.bench_function(name, |b| b.iter_custom(|iters| (0..iters).map(|_| l.step()).sum()));
+        println!("ur5 {name}: tracking error {:.2e} m after the measurement", l.out.tracking_error);
+        assert!(l.out.mode == 1, "{name}: still in control after the measurement");
+    }
+    group.finish();
+}
+
 fn main() {
     let mut c = Criterion::default().without_plots().configure_from_args();
     bench_control(&mut c);
+    bench_ur5(&mut c);
     c.final_summary();
 }

@@ -389,7 +389,7 @@
       <Integer start="10" min="1" max="100"/>
     </ScalarVariable>
     <!-- index 78 -->
-    <ScalarVariable name="window" valueReference="77" description="Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (docs/results.md, The window length)" causality="parameter" variability="fixed">
+    <ScalarVariable name="window" valueReference="77" description="Identification window j (columns of the Hankel matrices), j x sample_time seconds of data: a shorter window forgets a load change sooner (docs/results.md, The window length)" causality="parameter" variability="fixed">
       <Integer start="500" min="1" max="100000"/>
     </ScalarVariable>
     <!-- index 79 -->

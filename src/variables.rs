@@ -420,7 +420,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     all.extend([
     par("sample_time", l.sample_time, &[0.01], Some(0.0), "s", "Controller sample time; communication steps must be whole multiples of it"),
     int_par("horizon", l.horizon, &[10], 1, Some(MAX_HORIZON), "Prediction horizon i (block rows of the Hankel matrices)"),
-    int_par("window", l.window, d.window, 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices); 2 s at the default sample time: a shorter window forgets a load change sooner (docs/results.md, The window length)"),
+    int_par("window", l.window, d.window, 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices), j x sample_time seconds of data: a shorter window forgets a load change sooner (docs/results.md, The window length)"),
     par("excitation_time", l.excitation_time, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
     par("excitation_amplitude", l.excitation_amplitude, d.excitation_amplitude, Some(0.0), "N.m", "PRBS amplitude per joint"),
     int_par("excitation_seed", l.excitation_seed, &[1], 0, None, "Seed of the PRBS"),
