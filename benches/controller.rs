@@ -171,24 +171,10 @@ impl Ur5Loop {
         self.controller.commit(&inputs, &self.out).expect("commit");
         let took = start.elapsed();
         let tau = self.out.tau.to_vec();
-        let g = Vector3::zeros();
-        let f = |q: &[f64], qd: &[f64]| self.arm.forward_dynamics(q, qd, &tau, g).expect("M(q) is positive definite");
-        let add = |x: &[f64], d: &[f64], h: f64| -> Vec<f64> { x.iter().zip(d).map(|(a, b)| a + h * b).collect() };
-        let h = 1e-3;
         for _ in 0..10 {
-            let (q, v) = (&self.q, &self.qd);
-            let a1 = f(q, v);
-            let (q2, v2) = (add(q, v, h / 2.0), add(v, a1.as_slice(), h / 2.0));
-            let a2 = f(&q2, &v2);
-            let (q3, v3) = (add(q, &v2, h / 2.0), add(v, a2.as_slice(), h / 2.0));
-            let a3 = f(&q3, &v3);
-            let (q4, v4) = (add(q, &v3, h), add(v, a3.as_slice(), h));
-            let a4 = f(&q4, &v4);
-            let qn: Vec<f64> = (0..6).map(|k| q[k] + h / 6.0 * (v[k] + 2.0 * v2[k] + 2.0 * v3[k] + v4[k])).collect();
-            let vn: Vec<f64> = (0..6).map(|k| v[k] + h / 6.0 * (a1[k] + 2.0 * a2[k] + 2.0 * a3[k] + a4[k])).collect();
-            (self.q, self.qd) = (qn, vn);
+            (self.q, self.qd) = self.arm.rk4_step(&self.q, &self.qd, |_| tau.clone(), Vector3::zeros(), 1e-3).expect("M(q) > 0");
         }
-        self.qdd = f(&self.q, &self.qd).as_slice().to_vec();
+        self.qdd = self.arm.forward_dynamics(&self.q, &self.qd, &tau, Vector3::zeros()).expect("M(q) > 0").as_slice().to_vec();
         self.k += 1;
         took
     }

@@ -92,24 +92,12 @@ pub fn planar_urdf(length: &[f64], mass: &[f64]) -> String {
 pub fn step(arm: &SerialChain, friction: f64, y: &[f64], tau: &[f64]) -> Vec<f64> {
     let n = tau.len();
     let (mut q, mut v) = (y[..n].to_vec(), y[n..2 * n].to_vec());
-    let f = |q: &[f64], v: &[f64]| {
-        let applied: Vec<f64> = tau.iter().zip(v).map(|(t, w)| t - friction * w).collect();
-        arm.forward_dynamics(q, v, &applied, Vector3::zeros()).expect("M(q) > 0").as_slice().to_vec()
-    };
-    let add = |x: &[f64], d: &[f64], s: f64| x.iter().zip(d).map(|(a, b)| a + s * b).collect::<Vec<_>>();
-    let h = DT / 10.0;
+    let applied = |v: &[f64]| -> Vec<f64> { tau.iter().zip(v).map(|(t, w)| t - friction * w).collect() };
     for _ in 0..10 {
-        let (k1q, k1v) = (v.clone(), f(&q, &v));
-        let (k2q, k2v) = (add(&v, &k1v, h / 2.0), f(&add(&q, &k1q, h / 2.0), &add(&v, &k1v, h / 2.0)));
-        let (k3q, k3v) = (add(&v, &k2v, h / 2.0), f(&add(&q, &k2q, h / 2.0), &add(&v, &k2v, h / 2.0)));
-        let (k4q, k4v) = (add(&v, &k3v, h), f(&add(&q, &k3q, h), &add(&v, &k3v, h)));
-        for c in 0..n {
-            q[c] += h / 6.0 * (k1q[c] + 2.0 * k2q[c] + 2.0 * k3q[c] + k4q[c]);
-            v[c] += h / 6.0 * (k1v[c] + 2.0 * k2v[c] + 2.0 * k3v[c] + k4v[c]);
-        }
+        (q, v) = arm.rk4_step(&q, &v, applied, Vector3::zeros(), DT / 10.0).expect("M(q) > 0");
     }
-    let a = f(&q, &v);
-    q.into_iter().chain(v).chain(a).collect()
+    let a = arm.forward_dynamics(&q, &v, &applied(&v), Vector3::zeros()).expect("M(q) > 0");
+    q.into_iter().chain(v).chain(a.iter().copied()).collect()
 }
 
 /// What a run measured after the law took over.

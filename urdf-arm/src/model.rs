@@ -133,29 +133,19 @@ impl<P: Plant> UrdfArm<P> {
         Ok((loaded, params))
     }
 
-    /// qddot at (q, qdot) under the actuator torque tau, or None where M(q) is singular.
-    fn acceleration(chain: &SerialChain, p: &Params, q: &[f64], qdot: &[f64], tau: &[f64]) -> Option<Vec<f64>> {
+    /// The actuator torque plus friction at qdot.
+    fn applied(p: &Params, tau: &[f64], qdot: &[f64]) -> Vec<f64> {
         let mut applied = vec![0.0; tau.len()];
         p.friction(qdot, &mut applied);
         for (a, t) in applied.iter_mut().zip(tau) {
             *a += t;
         }
-        chain.forward_dynamics(q, qdot, &applied, p.gravity()).map(|a| a.as_slice().to_vec())
+        applied
     }
 
-    /// One RK4 step of h under the torque tau.
-    fn rk4(chain: &SerialChain, p: &Params, q: &[f64], v: &[f64], tau: &[f64], h: f64) -> Option<(Vec<f64>, Vec<f64>)> {
-        let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> { x.iter().zip(d).map(|(a, b)| a + s * b).collect() };
-        let a1 = Self::acceleration(chain, p, q, v, tau)?;
-        let (q2, v2) = (add(q, v, h / 2.0), add(v, &a1, h / 2.0));
-        let a2 = Self::acceleration(chain, p, &q2, &v2, tau)?;
-        let (q3, v3) = (add(q, &v2, h / 2.0), add(v, &a2, h / 2.0));
-        let a3 = Self::acceleration(chain, p, &q3, &v3, tau)?;
-        let (q4, v4) = (add(q, &v3, h), add(v, &a3, h));
-        let a4 = Self::acceleration(chain, p, &q4, &v4, tau)?;
-        let q_next = (0..q.len()).map(|k| q[k] + h / 6.0 * (v[k] + 2.0 * v2[k] + 2.0 * v3[k] + v4[k])).collect();
-        let v_next = (0..q.len()).map(|k| v[k] + h / 6.0 * (a1[k] + 2.0 * a2[k] + 2.0 * a3[k] + a4[k])).collect();
-        Some((q_next, v_next))
+    /// qddot at (q, qdot) under the actuator torque tau, or None where M(q) is singular.
+    fn acceleration(chain: &SerialChain, p: &Params, q: &[f64], qdot: &[f64], tau: &[f64]) -> Option<Vec<f64>> {
+        chain.forward_dynamics(q, qdot, &Self::applied(p, tau, qdot), p.gravity()).map(|a| a.as_slice().to_vec())
     }
 
     /// Write every output from the state, under the torque `tau` (held during the last step).
@@ -268,7 +258,7 @@ impl<P: Plant> Model for UrdfArm<P> {
         let h = step / count;
         let (mut q, mut qd) = (self.q.clone(), self.qdot.clone());
         for _ in 0..count as u64 {
-            (q, qd) = Self::rk4(chain, p, &q, &qd, &tau, h).ok_or_else(|| singular(&q))?;
+            (q, qd) = chain.rk4_step(&q, &qd, |v| Self::applied(p, &tau, v), p.gravity(), h).ok_or_else(|| singular(&q))?;
         }
         if !q.iter().chain(&qd).all(|x| x.is_finite()) {
             return Err(ModelError::error(format!(

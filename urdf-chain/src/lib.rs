@@ -379,6 +379,32 @@ impl SerialChain {
         chain
     }
 
+    /// One classical RK4 step of `h` of the motion under the joint torque `applied(qdot)` (the
+    /// actuator's held torque plus friction, say) and `gravity`: (q, qdot) after it, or None
+    /// where M(q) is not positive definite.
+    pub fn rk4_step(
+        &self,
+        q: &[f64],
+        qdot: &[f64],
+        applied: impl Fn(&[f64]) -> Vec<f64>,
+        gravity: Vector3<f64>,
+        h: f64,
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
+        let acc = |q: &[f64], v: &[f64]| self.forward_dynamics(q, v, &applied(v), gravity).map(|a| a.as_slice().to_vec());
+        let add = |x: &[f64], d: &[f64], s: f64| -> Vec<f64> { x.iter().zip(d).map(|(a, b)| a + s * b).collect() };
+        let a1 = acc(q, qdot)?;
+        let (q2, v2) = (add(q, qdot, h / 2.0), add(qdot, &a1, h / 2.0));
+        let a2 = acc(&q2, &v2)?;
+        let (q3, v3) = (add(q, &v2, h / 2.0), add(qdot, &a2, h / 2.0));
+        let a3 = acc(&q3, &v3)?;
+        let (q4, v4) = (add(q, &v3, h), add(qdot, &a3, h));
+        let a4 = acc(&q4, &v4)?;
+        let n = q.len();
+        let q_next = (0..n).map(|k| q[k] + h / 6.0 * (qdot[k] + 2.0 * v2[k] + 2.0 * v3[k] + v4[k])).collect();
+        let v_next = (0..n).map(|k| qdot[k] + h / 6.0 * (a1[k] + 2.0 * a2[k] + 2.0 * a3[k] + a4[k])).collect();
+        Some((q_next, v_next))
+    }
+
     /// Forward dynamics qddot = M(q)^-1 (tau - rnea(q, qdot, 0, gravity)), by Cholesky; None if
     /// M(q) is not positive definite (a chain without mass on some joint).
     pub fn forward_dynamics(&self, q: &[f64], qdot: &[f64], tau: &[f64], gravity: Vector3<f64>) -> Option<DVector<f64>> {
@@ -524,18 +550,8 @@ mod tests {
         let chain = SerialChain::from_urdf(ARM, None, "tool").unwrap();
         let (mut q, mut qd) = (vec![0.3, 0.2, -0.7], vec![1.5, -0.4, 2.0]);
         let e0 = kinetic_energy(&chain, &q, &qd);
-        let f = |q: &[f64], qd: &[f64]| chain.forward_dynamics(q, qd, &[0.0; 3], Vector3::zeros()).unwrap();
-        let h = 1e-3;
         for _ in 0..2000 {
-            let add = |x: &[f64], d: &[f64], s: f64| x.iter().zip(d).map(|(a, b)| a + s * b).collect::<Vec<_>>();
-            let k1 = (qd.clone(), f(&q, &qd));
-            let k2 = (add(&qd, k1.1.as_slice(), h / 2.0), f(&add(&q, &k1.0, h / 2.0), &add(&qd, k1.1.as_slice(), h / 2.0)));
-            let k3 = (add(&qd, k2.1.as_slice(), h / 2.0), f(&add(&q, &k2.0, h / 2.0), &add(&qd, k2.1.as_slice(), h / 2.0)));
-            let k4 = (add(&qd, k3.1.as_slice(), h), f(&add(&q, &k3.0, h), &add(&qd, k3.1.as_slice(), h)));
-            for i in 0..3 {
-                q[i] += h / 6.0 * (k1.0[i] + 2.0 * k2.0[i] + 2.0 * k3.0[i] + k4.0[i]);
-                qd[i] += h / 6.0 * (k1.1[i] + 2.0 * k2.1[i] + 2.0 * k3.1[i] + k4.1[i]);
-            }
+            (q, qd) = chain.rk4_step(&q, &qd, |_| vec![0.0; 3], Vector3::zeros(), 1e-3).unwrap();
         }
         let e1 = kinetic_energy(&chain, &q, &qd);
         assert!(((e1 - e0) / e0).abs() < 1e-6, "energy {e0} -> {e1}");
