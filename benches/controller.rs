@@ -22,7 +22,7 @@ use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, Planar2RFmu};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::Planar2R;
 use mfosc::urdf::{
-    arm_defaults, ChainSpec, SerialChain, UrdfSpec, URDF_HOLD_GAINS, URDF_SETTLE_GAINS, URDF_TAU_MAX, URDF_WINDOW,
+    arm_defaults, ChainSpec, SerialChain, UrdfSpec, URDF_HOLD_GAINS, URDF_POSTURE, URDF_SETTLE_GAINS, URDF_TAU_MAX, URDF_WINDOW,
 };
 use mfosc::variables::{RobotDefaults, PLANAR2R};
 use mfosc_fmi2::Model;
@@ -121,6 +121,7 @@ const UR5: UrdfSpec = UrdfSpec {
         hold_gains: &URDF_HOLD_GAINS,
         settle_gains: &URDF_SETTLE_GAINS,
         window: &[URDF_WINDOW],
+        posture_gains: &URDF_POSTURE,
     },
 };
 mfosc::urdf_controller!(Ur5, UR5);

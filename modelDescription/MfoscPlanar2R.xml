@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{d8c2f292-633e-ed02-64ce-7904c32a0725}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{2d72bf2f-40ad-07eb-74b8-be732960f55c}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -515,6 +515,14 @@
     <!-- index 109 -->
     <ScalarVariable name="refresh_in_control" valueReference="108" description="Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation&apos;s PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 110 -->
+    <ScalarVariable name="posture_gains[1]" valueReference="109" description="Posture term of a redundant arm (n &gt; l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion&apos;s q and qdot against the excitation&apos;s q0 (docs/design.md, Redundancy); unused when n = l" causality="parameter" variability="fixed">
+      <Real start="100.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 111 -->
+    <ScalarVariable name="posture_gains[2]" valueReference="110" description="Posture term of a redundant arm (n &gt; l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion&apos;s q and qdot against the excitation&apos;s q0 (docs/design.md, Redundancy); unused when n = l" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{9cb5211e-8dc0-7519-8b27-b20e422c51f2}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{163bd8de-36c2-d8d9-c0fa-fd39db625c92}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -735,6 +735,14 @@
     <!-- index 164 -->
     <ScalarVariable name="refresh_in_control" valueReference="163" description="Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation&apos;s PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 165 -->
+    <ScalarVariable name="posture_gains[1]" valueReference="164" description="Posture term of a redundant arm (n &gt; l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion&apos;s q and qdot against the excitation&apos;s q0 (docs/design.md, Redundancy); unused when n = l" causality="parameter" variability="fixed">
+      <Real start="100.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 166 -->
+    <ScalarVariable name="posture_gains[2]" valueReference="165" description="Posture term of a redundant arm (n &gt; l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion&apos;s q and qdot against the excitation&apos;s q0 (docs/design.md, Redundancy); unused when n = l" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

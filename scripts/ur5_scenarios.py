@@ -36,14 +36,17 @@ T_EXC, T_CTRL, T_LOAD = 11.0, 16.0, 6.0
 PAYLOAD = {"load_time": T_EXC + T_LOAD, "load_mass": 2.0}
 BASELINE_PAYLOAD = {"load_time": T_LOAD, "load_mass": 2.0}   # the baselines start on the circle at t = 0
 FROZEN = {"refresh_in_control": False}
+STIFF_POSTURE = {"posture_gains[1]": 1e4, "posture_gains[2]": 1e3}
 CASES = [
     # (name, controller parameters, plant parameters, sample time)
     ("refreshed in control (default)", {}, {}, 0.01),
     ("refreshed in control, 2 kg payload", {}, PAYLOAD, 0.01),
     ("frozen after the excitation (`refresh_in_control` = false)", FROZEN, {}, 0.01),
     ("frozen, 2 kg payload", FROZEN, PAYLOAD, 0.01),
+    ("frozen, 2 kg payload, `posture_gains` = (1e4, 1e3)", {**FROZEN, **STIFF_POSTURE}, PAYLOAD, 0.01),
     ("1 ms, refreshed, `window` = 1000 (1 s at 1 ms)", {"window": 1000}, {}, 0.001),
     ("gravity (9.81 m/s2), refreshed", {}, {"gravity": 9.81}, 0.01),
+    ("gravity, refreshed, `posture_gains` = (1e4, 1e3)", STIFF_POSTURE, {"gravity": 9.81}, 0.01),
 ]
 
 
@@ -179,7 +182,7 @@ BASELINES = [
 
 
 def table(results):
-    lines = ["| predictor | before RMS (1-6 s) | after RMS (6-16 s) | after max | worst 1-s RMS | torque peak [N m] | rank at the end | joint excursion in the excitation [rad] |",
+    lines = ["| case | before RMS (1-6 s) | after RMS (6-16 s) | after max | worst 1-s RMS | torque peak [N m] | rank at the end | joint excursion in the excitation [rad] |",
              "|---|---|---|---|---|---|---|---|"]
     for r in results:
         lines.append(f"| {r['name']} | {r['before'] * 1e3:.3f} mm | {r['after'] * 1e3:.3f} mm | "

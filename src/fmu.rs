@@ -15,13 +15,11 @@
 //! communication step of m sample times runs m samples on inputs held over the internal ones:
 //! a closed loop uses a communication step equal to `sample_time`.
 
-use crate::controller::{
-    require, ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling, DEFAULT_POSTURE,
-};
+use crate::controller::{require, ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::kinematics::{N1Form, Planar2R, Robot};
-use crate::synthesis::problem::{GammaRule, ReferencePreview};
+use crate::synthesis::problem::{GammaRule, PostureGains, ReferencePreview};
 use crate::variables::*;
 use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
@@ -288,7 +286,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         alarm_saturation_time: v.r(l.alarm_saturation_time),
         alarm_error: v.r(l.alarm_error),
         sampling,
-        posture: DEFAULT_POSTURE,
+        posture: PostureGains { kq: v.real(l.posture_gains)[0], kqd: v.real(l.posture_gains)[1] },
     };
     config.validate()?;
     Ok(config)
@@ -589,7 +587,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 109);
+        assert_eq!(MfoscPlanar2R::variables().len(), 111);
     }
 
     #[test]

@@ -40,6 +40,9 @@ pub const URDF_SETTLE_GAINS: [f64; 2] = [100.0, 20.0];
 pub const URDF_WINDOW: i32 = 500;
 /// The PRBS amplitude per unit of M_jj(q0) (N m per kg m^2: an acceleration of 5 rad/s^2).
 pub const URDF_EXCITATION_PER_INERTIA: f64 = 5.0;
+/// The posture gains [kq, kqd] of a URDF arm's controller: the library's default (on the UR5,
+/// (1e4, 1e3) holds the 2 kg payload better but diverges under gravity: docs/robots.md).
+pub const URDF_POSTURE: [f64; 2] = [crate::controller::DEFAULT_POSTURE.kq, crate::controller::DEFAULT_POSTURE.kqd];
 /// `tau_max` of a joint whose URDF gives no effort limit (the 2R's).
 pub const URDF_TAU_MAX: f64 = 200.0;
 

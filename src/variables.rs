@@ -82,6 +82,7 @@ pub struct Layout {
     pub sampling_code: Block,
     pub hold_gain_scale: Block,
     pub refresh_in_control: Block,
+    pub posture_gains: Block,
 }
 
 impl Layout {
@@ -161,6 +162,7 @@ impl Layout {
             sampling_code: Block::next(&mut vr, 1),
             hold_gain_scale: Block::next(&mut vr, joints),
             refresh_in_control: Block::next(&mut vr, 1),
+            posture_gains: Block::next(&mut vr, 2),
         }
     }
 
@@ -376,6 +378,8 @@ pub struct RobotDefaults {
     pub hold_gains: &'static [f64; 2],
     pub settle_gains: &'static [f64; 2],
     pub window: &'static [i32; 1],
+    /// [kq, kqd] of the posture term (unused when n = l).
+    pub posture_gains: &'static [f64; 2],
 }
 
 /// The defaults of the planar 2R arm (thesis Section 6.2).
@@ -387,6 +391,7 @@ pub const PLANAR2R_DEFAULTS: RobotDefaults = RobotDefaults {
     hold_gains: &[30.0, 10.0],
     settle_gains: &[100.0, 40.0],
     window: &[200],
+    posture_gains: &[crate::controller::DEFAULT_POSTURE.kq, crate::controller::DEFAULT_POSTURE.kqd],
 };
 
 /// The variable declarations of a controller FMU of layout `l`: the one source of truth of
@@ -550,6 +555,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
             variability: V::Fixed,
             description: Cow::Borrowed("Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation's PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)"),
         },
+        par("posture_gains", l.posture_gains, d.posture_gains, Some(0.0), "", "Posture term of a redundant arm (n > l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion's q and qdot against the excitation's q0 (docs/design.md, Redundancy); unused when n = l"),
     ]);
     for decl in &mut all {
         if matches!(decl.name, "y" | "tau_g" | "tau_opt" | "excitation_amplitude" | "tau_max" | "hold_gain_scale") {

@@ -4,7 +4,7 @@
 //! it (in `target/robots/target`) and packs it like the 2R FMUs, with the URDF under
 //! `resources/`.
 
-use mfosc::urdf::{arm_defaults, SerialChain, URDF_HOLD_GAINS, URDF_SETTLE_GAINS, URDF_WINDOW};
+use mfosc::urdf::{arm_defaults, SerialChain, URDF_HOLD_GAINS, URDF_POSTURE, URDF_SETTLE_GAINS, URDF_WINDOW};
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -154,7 +154,7 @@ pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>,
          const SPEC: mfosc::urdf::UrdfSpec = mfosc::urdf::UrdfSpec {{\n    chain: {chain},\n    \
          defaults: mfosc::variables::RobotDefaults {{\n        joint_names: &[{names}],\n        excitation_amplitude: &[{amp}],\n        \
          tau_max: &[{tau}],\n        hold_gain_scale: &[{scale}],\n        hold_gains: &[{hold}],\n        settle_gains: &[{settle}],\n        \
-         window: &[{window}],\n    }},\n}};\n\nmfosc::urdf_controller!(Robot, SPEC);\n\n{exports}",
+         window: &[{window}],\n        posture_gains: &[{posture}],\n    }},\n}};\n\nmfosc::urdf_controller!(Robot, SPEC);\n\n{exports}",
         id = arm.controller,
         chain = chain_spec("mfosc::urdf", &arm.controller, &summary, &arm.base, &arm.tip, n),
         names = strings(&d.joint_names),
@@ -164,6 +164,7 @@ pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>,
         hold = floats(&URDF_HOLD_GAINS),
         settle = floats(&URDF_SETTLE_GAINS),
         window = URDF_WINDOW,
+        posture = floats(&URDF_POSTURE),
         exports = exports(root),
     );
     let dependency = format!("mfosc = {{ path = {:?}, default-features = false }}", root.display().to_string());
