@@ -142,6 +142,16 @@ def start_position(plant_params):
         probe.close()
 
 
+def metrics(name, t, e, tau_peak):
+    """The table's error metrics of |x_r - x_ee| = e at times t (from the start of control)."""
+    def rms(a, b):
+        m = (t >= a) & (t < b)
+        return float(np.sqrt(np.mean(e[m] ** 2)))
+    after = (t >= T_LOAD) & (t < T_CTRL)
+    return {"name": name, "before": rms(1.0, T_LOAD), "after": rms(T_LOAD, T_CTRL), "after_max": float(e[after].max()),
+            "worst_second": max(rms(k, k + 1.0) for k in range(int(T_CTRL))), "tau_peak": tau_peak}
+
+
 def run_case(case):
     name, cparams, pparams, dt = case
     run = cosim.cosimulate(T_EXC + T_CTRL, dt, reference=circle(start_position(pparams), 0.1, T_EXC),
@@ -149,30 +159,15 @@ def run_case(case):
                            plant_path=PLANT)
     t = run["t"] - T_EXC
     e = np.linalg.norm(run["x_ee"] - run["r"][:, :3], axis=1)
-
-    def rms(a, b):
-        m = (t >= a) & (t < b)
-        return float(np.sqrt(np.mean(e[m] ** 2)))
-    after = (t >= T_LOAD) & (t < T_CTRL)
     q = run["y"][:, :6]
-    return {"name": name, "excursion": float(np.abs(q[t < 0] - q[0]).max()), "before": rms(1.0, T_LOAD), "after": rms(T_LOAD, T_CTRL), "after_max": float(e[after].max()),
-            "worst_second": max(rms(k, k + 1.0) for k in range(int(T_CTRL))),
-            "tau_peak": float(np.abs(run["tau"][t >= 0]).max()), "mode": int(run["mode"][-1]),
-            "rank": int(run["rank"][-1])}
+    return {**metrics(name, t, e, float(np.abs(run["tau"][t >= 0]).max())), "mode": int(run["mode"][-1]),
+            "rank": int(run["rank"][-1]), "excursion": float(np.abs(q[t < 0] - q[0]).max())}
 
 
 def run_baseline_case(case):
     name, exact, pparams = case
     rows = run_baseline(exact, pparams)
-    t, e = rows[:, 0], rows[:, 1]
-
-    def rms(a, b):
-        m = (t >= a) & (t < b)
-        return float(np.sqrt(np.mean(e[m] ** 2)))
-    after = t >= T_LOAD
-    return {"name": name, "before": rms(1.0, T_LOAD), "after": rms(T_LOAD, T_CTRL), "after_max": float(e[after].max()),
-            "worst_second": max(rms(k, k + 1.0) for k in range(int(T_CTRL))), "tau_peak": float(rows[:, 2].max()),
-            "rank": "-", "excursion": None}
+    return {**metrics(name, rows[:, 0], rows[:, 1], float(rows[:, 2].max())), "rank": "-", "excursion": None}
 
 
 BASELINES = [

@@ -319,9 +319,9 @@ impl ControllerConfig {
         per("f_desired", self.f_desired.len(), self.dof, "operational coordinate")?;
         let scale = &self.excitation.gain_scale;
         if !scale.is_empty() {
-            per("excitation gain_scale", scale.len(), self.joints, "joint")?;
+            per("hold_gain_scale", scale.len(), self.joints, "joint")?;
             for (k, &g) in scale.iter().enumerate() {
-                require(g > 0.0 && g.is_finite(), format!("excitation gain_scale[{}]", k + 1), g, "> 0")?;
+                require(g > 0.0 && g.is_finite(), format!("hold_gain_scale[{}]", k + 1), g, "> 0")?;
             }
         }
         require(self.sample_time > 0.0 && self.sample_time.is_finite(), "sample_time", self.sample_time, "> 0")?;

@@ -110,6 +110,15 @@ fn columns() -> [Vector3<f64>; MAX_JOINTS] {
     [Vector3::zeros(); MAX_JOINTS]
 }
 
+/// The first `n` of the chain's 3-vector columns into the 3 x n matrix `m`.
+fn write_columns(c: &[Vector3<f64>], n: usize, mut m: MatMut<'_, f64>) {
+    for (k, col) in c.iter().enumerate().take(n) {
+        for r in 0..3 {
+            m[(r, k)] = col[r];
+        }
+    }
+}
+
 impl Kinematics for SerialChain {
     fn joints(&self) -> usize {
         self.joints.len()
@@ -120,23 +129,15 @@ impl Kinematics for SerialChain {
     fn forward(&self, q: &[f64], x: &mut [f64]) {
         x.copy_from_slice(self.tip_position(q).as_slice());
     }
-    fn jacobian(&self, q: &[f64], mut j: MatMut<'_, f64>) {
+    fn jacobian(&self, q: &[f64], j: MatMut<'_, f64>) {
         let mut c = columns();
         self.position_jacobian(q, &mut c);
-        for (k, col) in c.iter().enumerate().take(self.joints.len()) {
-            for r in 0..3 {
-                j[(r, k)] = col[r];
-            }
-        }
+        write_columns(&c, self.joints.len(), j);
     }
-    fn jacobian_dot(&self, q: &[f64], qdot: &[f64], mut jd: MatMut<'_, f64>) {
+    fn jacobian_dot(&self, q: &[f64], qdot: &[f64], jd: MatMut<'_, f64>) {
         let mut c = columns();
         self.position_jacobian_dot(q, qdot, &mut c);
-        for (k, col) in c.iter().enumerate().take(self.joints.len()) {
-            for r in 0..3 {
-                jd[(r, k)] = col[r];
-            }
-        }
+        write_columns(&c, self.joints.len(), jd);
     }
 }
 

@@ -398,20 +398,21 @@ pub const PLANAR2R_DEFAULTS: RobotDefaults = RobotDefaults {
 /// its interface; `kinematics` declares the parameters of the kinematics, if any
 /// (`l.link_length`).
 pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaration>) -> Vec<Declaration> {
-    let joints = |text: &'static str| -> Cow<'static, str> {
+    // a per-joint variable's description, naming the joints when the robot has names for them
+    let named = |decl: Declaration| -> Declaration {
         if d.joint_names.is_empty() {
-            Cow::Borrowed(text)
+            decl
         } else {
-            Cow::Owned(format!("{text}; joints: {}", d.joint_names.join(", ")))
+            Declaration { description: Cow::Owned(format!("{}; joints: {}", decl.description, d.joint_names.join(", "))), ..decl }
         }
     };
     let mut all = Vec::with_capacity(80);
     all.extend([
     input("r", l.r, "", "Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)"),
-    input("y", l.y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)"),
-    input("tau_g", l.tau_g, "N.m", "Joint-torque sensor readings"),
+    named(input("y", l.y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)")),
+    named(input("tau_g", l.tau_g, "N.m", "Joint-torque sensor readings")),
     input("f", l.f, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f"),
-    out("tau_opt", l.tau_opt, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)"),
+    named(out("tau_opt", l.tau_opt, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)")),
     out("lambda", l.lambda, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
     int_out("mode", l.mode, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU refused the last step or the initialization (fmi2Error, logged; tau_opt stays the torque published before) or failed (error state; tau_opt is 0)"),
     out("gamma", l.gamma, "", "H-infinity bound used at this sample (0 in excitation)"),
@@ -427,7 +428,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     int_par("horizon", l.horizon, &[10], 1, Some(MAX_HORIZON), "Prediction horizon i (block rows of the Hankel matrices)"),
     int_par("window", l.window, d.window, 1, Some(MAX_WINDOW), "Identification window j (columns of the Hankel matrices), j x sample_time seconds of data: a shorter window forgets a load change sooner (docs/results.md, The window length)"),
     par("excitation_time", l.excitation_time, &[11.0], Some(0.0), "s", "Length of the excitation phase (PRBS, then settling)"),
-    par("excitation_amplitude", l.excitation_amplitude, d.excitation_amplitude, Some(0.0), "N.m", "PRBS amplitude per joint"),
+    named(par("excitation_amplitude", l.excitation_amplitude, d.excitation_amplitude, Some(0.0), "N.m", "PRBS amplitude per joint")),
     int_par("excitation_seed", l.excitation_seed, &[1], 0, None, "Seed of the PRBS"),
     par("excitation_hold", l.excitation_hold, &[0.05], Some(0.0), "s", "Time the PRBS holds each level (rounded to whole samples)"),
     par("settle_time", l.settle_time, &[3.0], Some(0.0), "s", "Final part of the excitation with the PRBS off and the stiffer settle gains, so that control starts at rest"),
@@ -442,7 +443,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     },
     par("hold_gains", l.hold_gains, d.hold_gains, Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold during the PRBS"),
     par("settle_gains", l.settle_gains, d.settle_gains, Some(0.0), "", "[kp (N m/rad), kd (N m s/rad)] of the hold while settling"),
-    par("tau_max", l.tau_max, d.tau_max, Some(0.0), "N.m", "Actuator torque limits per joint"),
+    named(par("tau_max", l.tau_max, d.tau_max, Some(0.0), "N.m", "Actuator torque limits per joint")),
     Declaration {
         name: "law",
         block: l.law,
@@ -546,7 +547,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     code_par("reference_preview_code", l.reference_preview_code, &REFERENCE_PREVIEW_TYPE, "reference_preview as an Integer, for masters that do not set Enumerations (libcosim): 0 = as reference_preview says; otherwise none=1, hold=2, extrapolate=3, lead=4 (when reference_preview is also set away from its default, the two must agree)"),
     code_par("gamma_rule_code", l.gamma_rule_code, &GAMMA_RULE_TYPE, "gamma_rule as an Integer, for masters that do not set Enumerations (libcosim): 0 = as gamma_rule says; otherwise saddle=1, thesis=2 (when gamma_rule is also set away from its default, the two must agree)"),
     code_par("sampling_code", l.sampling_code, &SAMPLING_TYPE, "sampling as an Integer, for masters that do not set Enumerations (libcosim): 0 = as sampling says; otherwise direct_feedthrough=1, one_sample_delay=2 (when sampling is also set away from its default, the two must agree)"),
-        par("hold_gain_scale", l.hold_gain_scale, d.hold_gain_scale, Some(0.0), "", "Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); > 0"),
+        named(par("hold_gain_scale", l.hold_gain_scale, d.hold_gain_scale, Some(0.0), "", "Per-joint factor of hold_gains and settle_gains: a light wrist joint needs a hold in proportion to its inertia (the diagonal of M(q0), say); > 0")),
         Declaration {
             name: "refresh_in_control",
             block: l.refresh_in_control,
@@ -557,12 +558,5 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         },
         par("posture_gains", l.posture_gains, d.posture_gains, Some(0.0), "", "Posture term of a redundant arm (n > l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion's q and qdot against the excitation's q0 (docs/design.md, Redundancy); unused when n = l"),
     ]);
-    for decl in &mut all {
-        if matches!(decl.name, "y" | "tau_g" | "tau_opt" | "excitation_amplitude" | "tau_max" | "hold_gain_scale") {
-            if let Cow::Borrowed(text) = decl.description {
-                decl.description = joints(text);
-            }
-        }
-    }
     all
 }

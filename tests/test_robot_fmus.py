@@ -69,17 +69,17 @@ def test_fmu_build_refuses_a_bad_arm_with_a_message():
         assert out.returncode != 0 and says in out.stderr, (args, out.stderr[-2000:])
 
 
-def joint_names(md):
-    """The joint names the generated FMU lists in the description of y."""
+def description_and_joints(path):
+    """A generated FMU's model description and the joint names it lists in the description of y."""
+    md = fmpy.read_model_description(str(_require(path)))
     y = next(v for v in md.modelVariables if v.name == "y[1]")
-    return y.description.split("; joints: ")[1].split(", ")
+    return md, y.description.split("; joints: ")[1].split(", ")
 
 
 @pytest.mark.parametrize("robot", ["ur5", "panda"])
 def test_controller_is_sized_by_the_robot_and_starts_from_its_inertials(robot, panda):
     arm = arms(panda)[robot]
-    md = fmpy.read_model_description(str(_require(arm["controller"])))
-    names = joint_names(md)
+    md, names = description_and_joints(arm["controller"])
     n = len(names)
     assert n == (6 if robot == "ur5" else 7)
     sizes = {}
@@ -132,8 +132,7 @@ def state_params(q, qd, tau=None):
 @pytest.mark.parametrize("robot", ["ur5", "panda"])
 def test_plant_dynamics_equal_pinocchio_aba_and_rnea(robot, panda):
     arm = arms(panda)[robot]
-    md = fmpy.read_model_description(str(_require(arm["plant"])))
-    names = joint_names(md)
+    _, names = description_and_joints(arm["plant"])
     n = len(names)
     model = joint_model(arm["urdf"], names)
     rng = np.random.default_rng(11)
@@ -164,8 +163,7 @@ def test_plant_dynamics_equal_pinocchio_aba_and_rnea(robot, panda):
 def test_a_load_added_during_the_run_is_the_payload_from_then_on():
     # the arm held at rest under gravity: before load_time its qddot is that of the bare arm, after
     # it that of the arm with load_mass at the tip
-    md = fmpy.read_model_description(str(_require(UR5["plant"])))
-    names = joint_names(md)
+    _, names = description_and_joints(UR5["plant"])
     model = joint_model(UR5["urdf"], names)
     q = np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
     for steps, mass in ((49, 0.0), (60, 2.0)):

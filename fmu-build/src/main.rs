@@ -92,9 +92,12 @@ fn documentation(fmu: &Fmu, xml: &str) -> String {
     )
 }
 
-fn zip_fmu(path: &Path, fmu: &Fmu, xml: &str, binary: &[u8]) -> Result<(), String> {
+/// Zip `out_dir/<identifier>.fmu` from the FMU's library and its model description.
+fn write_fmu(out_dir: &Path, fmu: &Fmu, xml: &str) -> Result<(), String> {
     use zip::write::SimpleFileOptions;
-    let file = fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let binary = fs::read(&fmu.library).map_err(|e| format!("{}: {e}", fmu.library.display()))?;
+    let path = out_dir.join(format!("{}.fmu", fmu.identifier));
+    let file = fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let options = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let mut add = |name: &str, bytes: &[u8]| -> Result<(), String> {
@@ -102,7 +105,7 @@ fn zip_fmu(path: &Path, fmu: &Fmu, xml: &str, binary: &[u8]) -> Result<(), Strin
         zip.write_all(bytes).map_err(|e| e.to_string())
     };
     add("modelDescription.xml", xml.as_bytes())?;
-    add(&format!("binaries/linux64/{}.so", fmu.identifier), binary)?;
+    add(&format!("binaries/linux64/{}.so", fmu.identifier), &binary)?;
     add("documentation/index.html", documentation(fmu, xml).as_bytes())?;
     for (name, bytes) in &fmu.resources {
         add(&format!("resources/{name}"), bytes)?;
@@ -111,6 +114,7 @@ fn zip_fmu(path: &Path, fmu: &Fmu, xml: &str, binary: &[u8]) -> Result<(), Strin
         add(&format!("documentation/{name}"), render().as_bytes())?;
     }
     zip.finish().map_err(|e| e.to_string())?;
+    println!("wrote {}", path.display());
     Ok(())
 }
 
@@ -228,11 +232,7 @@ fn run() -> Result<(), String> {
 
     if let Some(arm) = &options.arm {
         for f in arm_fmus(&root, &target, options.debug, arm)? {
-            let xml = description_of(&f.library)?;
-            let binary = fs::read(&f.library).map_err(|e| format!("{}: {e}", f.library.display()))?;
-            let fmu_path = out_dir.join(format!("{}.fmu", f.identifier));
-            zip_fmu(&fmu_path, &f, &xml, &binary)?;
-            println!("wrote {}", fmu_path.display());
+            write_fmu(&out_dir, &f, &description_of(&f.library)?)?;
         }
         return Ok(());
     }
@@ -260,10 +260,7 @@ fn run() -> Result<(), String> {
                 continue;
             }
         }
-        let binary = fs::read(&f.library).map_err(|e| format!("{}: {e}", f.library.display()))?;
-        let fmu_path = out_dir.join(format!("{}.fmu", f.identifier));
-        zip_fmu(&fmu_path, f, &xml, &binary)?;
-        println!("wrote {}", fmu_path.display());
+        write_fmu(&out_dir, f, &xml)?;
         descriptions.push(xml);
     }
     if !stale.is_empty() {

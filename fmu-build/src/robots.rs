@@ -95,14 +95,17 @@ fn manifest(root: &Path, package: &str, dependency: &str) -> String {
     )
 }
 
+/// Write the crate of the FMU `identifier` (checked) under `target/robots/`.
 fn write_crate(
     root: &Path,
     target: &Path,
     identifier: &str,
+    summary: String,
     dependency: &str,
     lib_rs: &str,
     xml: &str,
-) -> Result<PathBuf, String> {
+) -> Result<Generated, String> {
+    check_identifier(identifier)?;
     let dir = target.join("robots").join(identifier);
     fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let package = format!("fmu-{}", identifier.to_lowercase());
@@ -114,7 +117,8 @@ fn write_crate(
     // the workspace's versions of every dependency
     let lock = fs::read_to_string(root.join("Cargo.lock")).map_err(|e| format!("Cargo.lock: {e}"))?;
     write("Cargo.lock", &lock)?;
-    Ok(dir)
+    let library = format!("lib{}.so", package.replace('-', "_"));
+    Ok(Generated { identifier: identifier.into(), dir, library, summary, urdf: xml.into() })
 }
 
 /// The `ChainSpec` literal of an FMU (`krate`: the path the generated crate names it by).
@@ -136,7 +140,6 @@ fn exports(root: &Path) -> String {
 
 /// Write the crates of the arm's FMUs (the controller's, then the plant's if asked for).
 pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>, String> {
-    check_identifier(&arm.controller)?;
     let xml = fs::read_to_string(&arm.urdf).map_err(|e| format!("{}: {e}", arm.urdf.display()))?;
     let (chain, q0) = chain_and_q0(arm, &xml)?;
     let d = arm_defaults(&chain, &q0);
@@ -168,17 +171,9 @@ pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>,
         exports = exports(root),
     );
     let dependency = format!("mfosc = {{ path = {:?}, default-features = false }}", root.display().to_string());
-    let dir = write_crate(root, target, &arm.controller, &dependency, &lib, &xml)?;
-    out.push(Generated {
-        identifier: arm.controller.clone(),
-        library: format!("libfmu_{}.so", arm.controller.to_lowercase()),
-        dir,
-        summary: summary.clone(),
-        urdf: xml.clone(),
-    });
+    out.push(write_crate(root, target, &arm.controller, summary, &dependency, &lib, &xml)?);
 
     if let Some(plant) = &arm.plant {
-        check_identifier(plant)?;
         let summary = format!(
             "Rigid-body dynamics of the {n}-joint arm of {source} ({ends}) from its inertials, with payload, gravity, friction and sensor noise: the plant the controller {} is tested on",
             arm.controller
@@ -196,14 +191,7 @@ pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>,
             exports = exports(root),
         );
         let dependency = format!("urdf-arm = {{ path = {:?} }}", root.join("urdf-arm").display().to_string());
-        let dir = write_crate(root, target, plant, &dependency, &lib, &xml)?;
-        out.push(Generated {
-            identifier: plant.clone(),
-            library: format!("libfmu_{}.so", plant.to_lowercase()),
-            dir,
-            summary,
-            urdf: xml,
-        });
+        out.push(write_crate(root, target, plant, summary, &dependency, &lib, &xml)?);
     }
     Ok(out)
 }

@@ -57,11 +57,10 @@ impl Params {
         Vector3::new(0.0, 0.0, -self.gravity)
     }
 
-    /// The friction torque acting on the joints at qdot.
-    fn friction(&self, qdot: &[f64], out: &mut [f64]) {
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = -self.viscous[k] * qdot[k] - self.coulomb[k] * (qdot[k] / self.coulomb_velocity).tanh();
-        }
+    /// The torque on the joints at qdot: the actuator's `tau` plus friction.
+    fn applied(&self, tau: &[f64], qdot: &[f64]) -> Vec<f64> {
+        let friction = |k: usize| -self.viscous[k] * qdot[k] - self.coulomb[k] * (qdot[k] / self.coulomb_velocity).tanh();
+        tau.iter().enumerate().map(|(k, t)| friction(k) + t).collect()
     }
 }
 
@@ -133,19 +132,9 @@ impl<P: Plant> UrdfArm<P> {
         Ok((loaded, params))
     }
 
-    /// The actuator torque plus friction at qdot.
-    fn applied(p: &Params, tau: &[f64], qdot: &[f64]) -> Vec<f64> {
-        let mut applied = vec![0.0; tau.len()];
-        p.friction(qdot, &mut applied);
-        for (a, t) in applied.iter_mut().zip(tau) {
-            *a += t;
-        }
-        applied
-    }
-
     /// qddot at (q, qdot) under the actuator torque tau, or None where M(q) is singular.
     fn acceleration(chain: &SerialChain, p: &Params, q: &[f64], qdot: &[f64], tau: &[f64]) -> Option<Vec<f64>> {
-        chain.forward_dynamics(q, qdot, &Self::applied(p, tau, qdot), p.gravity()).map(|a| a.as_slice().to_vec())
+        chain.forward_dynamics(q, qdot, &p.applied(tau, qdot), p.gravity()).map(|a| a.as_slice().to_vec())
     }
 
     /// Write every output from the state, under the torque `tau` (held during the last step).
@@ -258,7 +247,7 @@ impl<P: Plant> Model for UrdfArm<P> {
         let h = step / count;
         let (mut q, mut qd) = (self.q.clone(), self.qdot.clone());
         for _ in 0..count as u64 {
-            (q, qd) = chain.rk4_step(&q, &qd, |v| Self::applied(p, &tau, v), p.gravity(), h).ok_or_else(|| singular(&q))?;
+            (q, qd) = chain.rk4_step(&q, &qd, |v| p.applied(&tau, v), p.gravity(), h).ok_or_else(|| singular(&q))?;
         }
         if !q.iter().chain(&qd).all(|x| x.is_finite()) {
             return Err(ModelError::error(format!(
