@@ -6,10 +6,13 @@
 //! * `control/<law>_<dt>`: one sample in control on the synthetic 2R arm
 //!   (`identification::synthetic::Arm2R`, the plant FMU's nominal arm without friction),
 //!   tracking a circle after the default 11 s excitation.
-//! * `ur5/hinf_10ms[_frozen]`: the same on the UR5 (n = 6, l = 3, the posture term), configured
-//!   as the `MfoscUR5` FMU (its variables' defaults, from the URDF's inertials at q0), on the
-//!   URDF's rigid-body dynamics (RK4, 1 ms substeps; the arm's step is not timed), the 0.1 m
-//!   circle; `_frozen`: `refresh_in_control = false` (the law without the predictor refresh).
+//! * `ur5/...`: the same on the UR5 (n = 6), configured as the `MfoscUR5` FMU (l = 3, the
+//!   posture term) or the `MfoscUR5Pose` FMU (l = 6) (their variables' defaults, those from the
+//!   URDF's inertials at q0), on the URDF's rigid-body dynamics (RK4, 1 ms substeps; the arm's
+//!   step is not timed), the 0.1 m circle: `hinf_10ms` (the default: the predictor of the
+//!   excitation kept), `hinf_10ms_refreshed` (`refresh_in_control = true`: the predictor
+//!   refreshed every sample), `pose_10ms`, and `hinf_1ms_h20` (1 ms, `horizon` = 20,
+//!   `window` = 2000: the settings that track at 1 ms).
 //!
 //! Run: `cargo bench --bench controller`.
 
@@ -17,14 +20,12 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion};
-use mfosc::controller::{Controller, Inputs, SampleOutput};
+use mfosc::controller::{Controller, ControllerConfig, Inputs, SampleOutput};
 use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, Planar2RFmu};
 use mfosc::identification::synthetic::Arm2R;
-use mfosc::kinematics::Planar2R;
-use mfosc::urdf::{
-    arm_defaults, ChainSpec, SerialChain, UrdfSpec, URDF_HOLD_GAINS, URDF_POSTURE, URDF_SETTLE_GAINS, URDF_TAU_MAX, URDF_WINDOW,
-};
-use mfosc::variables::{RobotDefaults, PLANAR2R};
+use mfosc::kinematics::{Kinematics, Planar2R, Robot};
+use mfosc::urdf::{arm_defaults, ChainSpec, PoseChain, SerialChain, UrdfSpec, URDF_DEFAULTS, URDF_WINDOW};
+use mfosc::variables::PLANAR2R;
 use mfosc_fmi2::Model;
 use nalgebra::Vector3;
 
@@ -102,8 +103,8 @@ fn bench_control(c: &mut Criterion) {
     group.finish();
 }
 
-/// The UR5 as the `MfoscUR5` FMU sees it; the defaults that come from the inertials are set
-/// at run time from the same function fmu-build uses.
+/// The UR5 as the `MfoscUR5` and `MfoscUR5Pose` FMUs see it; the defaults that come from the
+/// inertials are set at run time from the same function fmu-build uses.
 const UR5: UrdfSpec = UrdfSpec {
     chain: ChainSpec {
         identifier: "BenchUR5",
@@ -113,67 +114,94 @@ const UR5: UrdfSpec = UrdfSpec {
         tip: "tool0",
         joints: 6,
     },
-    defaults: RobotDefaults {
-        joint_names: &[],
-        excitation_amplitude: &[1.0],
-        tau_max: &[URDF_TAU_MAX],
-        hold_gain_scale: &[1.0],
-        hold_gains: &URDF_HOLD_GAINS,
-        settle_gains: &URDF_SETTLE_GAINS,
-        window: &[URDF_WINDOW],
-        posture_gains: &URDF_POSTURE,
-    },
+    defaults: URDF_DEFAULTS,
 };
-mfosc::urdf_controller!(Ur5, UR5);
+mod position {
+    mfosc::urdf_controller!(Ur5, super::UR5);
+}
+mod pose {
+    mfosc::urdf_controller!(Ur5Pose, super::UR5, pose);
+}
 
 const UR5_Q0: [f64; 6] = [0.0, -1.2, 1.5, -1.9, -1.57, 0.0];
 
-/// The UR5 controller in closed loop with the URDF's dynamics.
-struct Ur5Loop {
-    controller: Controller<SerialChain>,
+/// A UR5 controller's configuration: the FMU `R`'s defaults, those from the inertials, then
+/// `refresh_in_control`, the sample time, the horizon and the window.
+fn ur5_config<R: FmuRobot>(refresh: bool, dt: f64, horizon: i32, window: i32) -> ControllerConfig {
+    let l = &R::LAYOUT;
+    let d = arm_defaults(&UR5.chain().expect("the UR5's URDF"), &UR5_Q0);
+    let mut v = mfosc::fmu::Mfosc::<R>::variables().start_values();
+    v.real_mut(l.excitation_amplitude).copy_from_slice(&d.excitation_amplitude);
+    v.real_mut(l.hold_gain_scale).copy_from_slice(&d.hold_gain_scale);
+    v.real_mut(l.tau_max).copy_from_slice(&d.tau_max);
+    v.boolean[l.refresh_in_control.vr as usize] = refresh;
+    v.set_r(l.sample_time, dt);
+    v.set_i(l.horizon, horizon);
+    v.set_i(l.window, window);
+    read_config::<R>(&v).expect("the UR5 FMU's defaults are valid")
+}
+
+/// A UR5 controller in closed loop with the URDF's dynamics.
+struct Ur5Loop<K: Robot> {
+    controller: Controller<K>,
     arm: SerialChain,
     q: Vec<f64>,
     qd: Vec<f64>,
     qdd: Vec<f64>,
     k: u64,
-    centre: Vector3<f64>,
+    dt: f64,
+    /// The tip's pose at q0.
+    start: [f64; 6],
     out: SampleOutput,
 }
 
-impl Ur5Loop {
-    fn new(frozen: bool) -> Self {
-        let l = &<Ur5 as FmuRobot>::LAYOUT;
+impl<K: Robot> Ur5Loop<K> {
+    fn new(config: ControllerConfig, kinematics: K) -> Self {
         let arm = UR5.chain().expect("the UR5's URDF");
-        let d = arm_defaults(&arm, &UR5_Q0);
-        let mut v = FmuModel::variables().start_values();
-        v.real_mut(l.excitation_amplitude).copy_from_slice(&d.excitation_amplitude);
-        v.real_mut(l.hold_gain_scale).copy_from_slice(&d.hold_gain_scale);
-        v.real_mut(l.tau_max).copy_from_slice(&d.tau_max);
-        v.boolean[l.refresh_in_control.vr as usize] = !frozen;
-        let config = read_config::<Ur5>(&v).expect("the UR5 FMU's defaults are valid");
-        let controller = Controller::new(config, arm.clone()).expect("valid configuration");
-        let centre = arm.tip_position(&UR5_Q0);
-        let out = SampleOutput::default();
-        Ur5Loop { controller, arm, q: UR5_Q0.to_vec(), qd: vec![0.0; 6], qdd: vec![0.0; 6], k: 0, centre, out }
+        let mut start = [0.0; 6];
+        PoseChain(arm.clone()).forward(&UR5_Q0, &mut start);
+        let dt = config.sample_time;
+        let controller = Controller::new(config, kinematics).expect("valid configuration");
+        Ur5Loop {
+            controller,
+            arm,
+            q: UR5_Q0.to_vec(),
+            qd: vec![0.0; 6],
+            qdd: vec![0.0; 6],
+            k: 0,
+            dt,
+            start,
+            out: SampleOutput::default(),
+        }
     }
 
     /// One sample; returns the time the controller took (sample and commit).
     fn step(&mut self) -> Duration {
-        let dt = 0.01;
+        let dt = self.dt;
         let t_ref = (self.k as f64 * dt - self.controller.config.excitation_time).max(0.0);
         let (w, a) = (2.0 * std::f64::consts::PI / 8.0, 0.1);
         let (c, s) = ((w * t_ref).cos(), (w * t_ref).sin());
-        let x = self.centre;
-        let r = [x[0], x[1] + a * (c - 1.0), x[2] + a * s, 0.0, -a * w * s, a * w * c, 0.0, -a * w * w * c, -a * w * w * s];
+        let x = self.start;
+        // the 0.1 m circle; a pose holds the start orientation: [p; theta; v; w; a; alpha]
+        let (p, v, acc) =
+            ([x[0], x[1] + a * (c - 1.0), x[2] + a * s], [0.0, -a * w * s, a * w * c], [0.0, -a * w * w * c, -a * w * w * s]);
+        let r: Vec<f64> = if self.controller.config.dof == 6 {
+            [&p[..], &x[3..], &v, &[0.0; 3], &acc, &[0.0; 3]].concat()
+        } else {
+            [p, v, acc].concat()
+        };
         let y: Vec<f64> = self.q.iter().chain(&self.qd).chain(&self.qdd).copied().collect();
-        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 6], f: &[0.0; 3] };
+        let f = vec![0.0; self.controller.config.dof];
+        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 6], f: &f };
         let start = Instant::now();
         self.controller.sample(&inputs, &mut self.out).expect("finite inputs");
         self.controller.commit(&inputs, &self.out).expect("commit");
         let took = start.elapsed();
         let tau = self.out.tau.to_vec();
-        for _ in 0..10 {
-            (self.q, self.qd) = self.arm.rk4_step(&self.q, &self.qd, |_| tau.clone(), Vector3::zeros(), 1e-3).expect("M(q) > 0");
+        let substeps = (dt / 1e-3).round().max(1.0) as usize;
+        for _ in 0..substeps {
+            (self.q, self.qd) =
+                self.arm.rk4_step(&self.q, &self.qd, |_| tau.clone(), Vector3::zeros(), dt / substeps as f64).expect("M(q) > 0");
         }
         self.qdd = self.arm.forward_dynamics(&self.q, &self.qd, &tau, Vector3::zeros()).expect("M(q) > 0").as_slice().to_vec();
         self.k += 1;
@@ -181,22 +209,33 @@ impl Ur5Loop {
     }
 }
 
+/// Excite, then time control samples of the loop.
+fn bench_loop<K: Robot>(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    mut l: Ur5Loop<K>,
+) {
+    let switch = (l.controller.config.excitation_time / l.dt).round() as u64;
+    while l.k < switch + 10 {
+        l.step();
+    }
+    assert!(l.controller.in_control(), "{name}: the law took over");
+    group.bench_function(name, |b| b.iter_custom(|iters| (0..iters).map(|_| l.step()).sum()));
+    println!("ur5 {name}: tracking error {:.2e} m after the measurement", l.out.tracking_error);
+    assert!(l.out.mode == 1, "{name}: still in control after the measurement");
+}
+
 fn bench_ur5(c: &mut Criterion) {
     let mut group = c.benchmark_group("ur5");
     group.sample_size(20);
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(3));
-    for (frozen, name) in [(false, "hinf_10ms"), (true, "hinf_10ms_frozen")] {
-        let mut l = Ur5Loop::new(frozen);
-        let switch = (l.controller.config.excitation_time / 0.01).round() as u64;
-        while l.k < switch + 10 {
-            l.step();
-        }
-        assert!(l.controller.in_control(), "{name}: the law took over");
-        group.bench_function(name, |b| b.iter_custom(|iters| (0..iters).map(|_| l.step()).sum()));
-        println!("ur5 {name}: tracking error {:.2e} m after the measurement", l.out.tracking_error);
-        assert!(l.out.mode == 1, "{name}: still in control after the measurement");
-    }
+    let arm = || UR5.chain().expect("the UR5's URDF");
+    let window = URDF_WINDOW;
+    bench_loop(&mut group, "hinf_10ms", Ur5Loop::new(ur5_config::<position::Ur5>(false, 0.01, 10, window), arm()));
+    bench_loop(&mut group, "hinf_10ms_refreshed", Ur5Loop::new(ur5_config::<position::Ur5>(true, 0.01, 10, window), arm()));
+    bench_loop(&mut group, "pose_10ms", Ur5Loop::new(ur5_config::<pose::Ur5Pose>(false, 0.01, 10, window), PoseChain(arm())));
+    bench_loop(&mut group, "hinf_1ms_h20", Ur5Loop::new(ur5_config::<position::Ur5>(false, 0.001, 20, 2000), arm()));
     group.finish();
 }
 

@@ -1,10 +1,11 @@
 //! The kinematics of a URDF chain at given configurations, for the Pinocchio comparison of
 //! tests/test_urdf.py: `urdf_kinematics URDF BASE TIP` reads lines of 2n numbers
-//! (q, then qdot) from stdin and prints, per line, x (3), J (3 x n, row by row) and Jdot qdot (3).
+//! (q, then qdot) from stdin and prints, per line, x (l), J (l x n, row by row) and Jdot qdot
+//! (l) of the position task (l = 3), then the same of the pose task (l = 6).
 
 use faer::Mat;
 use mfosc::kinematics::Kinematics;
-use mfosc::urdf::SerialChain;
+use mfosc::urdf::{PoseChain, SerialChain};
 use std::io::BufRead;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -21,14 +22,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             return Err(format!("expected {} numbers, got {}", 2 * n, v.len()).into());
         }
         let (q, qd) = v.split_at(n);
-        let mut x = [0.0; 3];
-        chain.forward(q, &mut x);
-        let (mut j, mut jd) = (Mat::zeros(3, n), Mat::zeros(3, n));
-        chain.jacobian(q, j.as_mut());
-        chain.jacobian_dot(q, qd, jd.as_mut());
-        let mut out: Vec<f64> = x.to_vec();
-        out.extend((0..3).flat_map(|r| (0..n).map(move |c| (r, c))).map(|(r, c)| j[(r, c)]));
-        out.extend((0..3).map(|r| (0..n).map(|c| jd[(r, c)] * qd[c]).sum::<f64>()));
+        let mut out = Vec::new();
+        let pose = PoseChain(chain.clone());
+        for task in [&chain as &dyn Kinematics, &pose] {
+            let l = task.dof();
+            let mut x = vec![0.0; l];
+            task.forward(q, &mut x);
+            let (mut j, mut jd) = (Mat::zeros(l, n), Mat::zeros(l, n));
+            task.jacobian(q, j.as_mut());
+            task.jacobian_dot(q, qd, jd.as_mut());
+            out.extend(x);
+            out.extend((0..l).flat_map(|r| (0..n).map(move |c| (r, c))).map(|(r, c)| j[(r, c)]));
+            out.extend((0..l).map(|r| (0..n).map(|c| jd[(r, c)] * qd[c]).sum::<f64>()));
+        }
         println!("{}", out.iter().map(|v| format!("{v:.17e}")).collect::<Vec<_>>().join(" "));
     }
     Ok(())

@@ -498,7 +498,7 @@
     </ScalarVariable>
     <!-- index 105 -->
     <ScalarVariable name="w1_position[1]" valueReference="104" description="Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
-      <Real start="10000.0" min="0.0"/>
+      <Real start="100000.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 106 -->
     <ScalarVariable name="w1_position[2]" valueReference="105" description="Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">
@@ -734,7 +734,7 @@
     </ScalarVariable>
     <!-- index 164 -->
     <ScalarVariable name="refresh_in_control" valueReference="163" description="Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation&apos;s PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)" causality="parameter" variability="fixed">
-      <Boolean start="true"/>
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 165 -->
     <ScalarVariable name="posture_gains[1]" valueReference="164" description="Posture term of a redundant arm (n &gt; l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion&apos;s q and qdot against the excitation&apos;s q0 (docs/design.md, Redundancy); unused when n = l" causality="parameter" variability="fixed">

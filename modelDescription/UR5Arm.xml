@@ -1,12 +1,9 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UR5Arm" guid="{a1a9e9d1-dd44-f0a4-c1b3-ccdd63b8664f}" description="Rigid-body dynamics of the 6-joint arm of ur5_robot.urdf (base_link to tool0) from its inertials, with payload, gravity, friction and sensor noise: the plant the controller MfoscUR5 is tested on" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UR5Arm" guid="{285d5d47-a8d5-61da-6d7e-4a4f435339fd}" description="Rigid-body dynamics of the 6-joint arm of ur5_robot.urdf (base_link to tool0) from its inertials, with payload, gravity, friction and sensor noise: the plant the controller MfoscUR5 is tested on" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UR5Arm" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
       <BaseUnit s="1"/>
-    </Unit>
-    <Unit name="m">
-      <BaseUnit m="1"/>
     </Unit>
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2"/>
@@ -144,191 +141,203 @@
       <Real/>
     </ScalarVariable>
     <!-- index 25 -->
-    <ScalarVariable name="x_ee[1]" valueReference="24" description="Position of the tip link tool0 in the frame of base_link" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_ee[1]" valueReference="24" description="Pose [p; theta] of the tip link tool0 in the frame of base_link: its position (m), and its orientation as a rotation vector (axis times angle, rad)" causality="output" variability="continuous" initial="calculated">
+      <Real/>
     </ScalarVariable>
     <!-- index 26 -->
-    <ScalarVariable name="x_ee[2]" valueReference="25" description="Position of the tip link tool0 in the frame of base_link" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_ee[2]" valueReference="25" description="Pose [p; theta] of the tip link tool0 in the frame of base_link: its position (m), and its orientation as a rotation vector (axis times angle, rad)" causality="output" variability="continuous" initial="calculated">
+      <Real/>
     </ScalarVariable>
     <!-- index 27 -->
-    <ScalarVariable name="x_ee[3]" valueReference="26" description="Position of the tip link tool0 in the frame of base_link" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_ee[3]" valueReference="26" description="Pose [p; theta] of the tip link tool0 in the frame of base_link: its position (m), and its orientation as a rotation vector (axis times angle, rad)" causality="output" variability="continuous" initial="calculated">
+      <Real/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="tau_g[1]" valueReference="27" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+    <ScalarVariable name="x_ee[4]" valueReference="27" description="Pose [p; theta] of the tip link tool0 in the frame of base_link: its position (m), and its orientation as a rotation vector (axis times angle, rad)" causality="output" variability="continuous" initial="calculated">
+      <Real/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="tau_g[2]" valueReference="28" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+    <ScalarVariable name="x_ee[5]" valueReference="28" description="Pose [p; theta] of the tip link tool0 in the frame of base_link: its position (m), and its orientation as a rotation vector (axis times angle, rad)" causality="output" variability="continuous" initial="calculated">
+      <Real/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="tau_g[3]" valueReference="29" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N.m"/>
+    <ScalarVariable name="x_ee[6]" valueReference="29" description="Pose [p; theta] of the tip link tool0 in the frame of base_link: its position (m), and its orientation as a rotation vector (axis times angle, rad)" causality="output" variability="continuous" initial="calculated">
+      <Real/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="tau_g[4]" valueReference="30" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau_g[1]" valueReference="30" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="tau_g[5]" valueReference="31" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau_g[2]" valueReference="31" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="tau_g[6]" valueReference="32" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau_g[3]" valueReference="32" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="f[1]" valueReference="33" description="Contact force on the tip: 0 (this plant models no environment)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="tau_g[4]" valueReference="33" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="f[2]" valueReference="34" description="Contact force on the tip: 0 (this plant models no environment)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="tau_g[5]" valueReference="34" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="f[3]" valueReference="35" description="Contact force on the tip: 0 (this plant models no environment)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="N"/>
+    <ScalarVariable name="tau_g[6]" valueReference="35" description="Joint-torque sensor: actuator torque plus gravity and friction torque acting on the joint (= M qddot + C qdot); joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="energy" valueReference="36" description="Kinetic plus potential energy (gravity)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="J"/>
+    <ScalarVariable name="f[1]" valueReference="36" description="Contact force on the tip: 0 (this plant models no environment)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 38 -->
-    <ScalarVariable name="payload_mass" valueReference="37" description="Point mass at the tip link&apos;s origin" causality="parameter" variability="fixed">
-      <Real unit="kg" start="0.0" min="0.0"/>
+    <ScalarVariable name="f[2]" valueReference="37" description="Contact force on the tip: 0 (this plant models no environment)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="gravity" valueReference="38" description="Gravity along -z of the base frame (0: off, as in the thesis)" causality="parameter" variability="fixed">
-      <Real unit="m/s2" start="0.0" min="0.0"/>
+    <ScalarVariable name="f[3]" valueReference="38" description="Contact force on the tip: 0 (this plant models no environment)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="viscous_friction[1]" valueReference="39" description="Viscous joint friction" causality="parameter" variability="fixed">
-      <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
+    <ScalarVariable name="energy" valueReference="39" description="Kinetic plus potential energy (gravity)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="viscous_friction[2]" valueReference="40" description="Viscous joint friction" causality="parameter" variability="fixed">
-      <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
+    <ScalarVariable name="payload_mass" valueReference="40" description="Point mass at the tip link&apos;s origin" causality="parameter" variability="fixed">
+      <Real unit="kg" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="viscous_friction[3]" valueReference="41" description="Viscous joint friction" causality="parameter" variability="fixed">
-      <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
+    <ScalarVariable name="gravity" valueReference="41" description="Gravity along -z of the base frame (0: off, as in the thesis)" causality="parameter" variability="fixed">
+      <Real unit="m/s2" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 43 -->
-    <ScalarVariable name="viscous_friction[4]" valueReference="42" description="Viscous joint friction" causality="parameter" variability="fixed">
+    <ScalarVariable name="viscous_friction[1]" valueReference="42" description="Viscous joint friction" causality="parameter" variability="fixed">
       <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="viscous_friction[5]" valueReference="43" description="Viscous joint friction" causality="parameter" variability="fixed">
+    <ScalarVariable name="viscous_friction[2]" valueReference="43" description="Viscous joint friction" causality="parameter" variability="fixed">
       <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="viscous_friction[6]" valueReference="44" description="Viscous joint friction" causality="parameter" variability="fixed">
+    <ScalarVariable name="viscous_friction[3]" valueReference="44" description="Viscous joint friction" causality="parameter" variability="fixed">
       <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="coulomb_friction[1]" valueReference="45" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0" min="0.0"/>
+    <ScalarVariable name="viscous_friction[4]" valueReference="45" description="Viscous joint friction" causality="parameter" variability="fixed">
+      <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="coulomb_friction[2]" valueReference="46" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0" min="0.0"/>
+    <ScalarVariable name="viscous_friction[5]" valueReference="46" description="Viscous joint friction" causality="parameter" variability="fixed">
+      <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="coulomb_friction[3]" valueReference="47" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
-      <Real unit="N.m" start="0.0" min="0.0"/>
+    <ScalarVariable name="viscous_friction[6]" valueReference="47" description="Viscous joint friction" causality="parameter" variability="fixed">
+      <Real unit="N.m.s/rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="coulomb_friction[4]" valueReference="48" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
+    <ScalarVariable name="coulomb_friction[1]" valueReference="48" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
       <Real unit="N.m" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="coulomb_friction[5]" valueReference="49" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
+    <ScalarVariable name="coulomb_friction[2]" valueReference="49" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
       <Real unit="N.m" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 51 -->
-    <ScalarVariable name="coulomb_friction[6]" valueReference="50" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
+    <ScalarVariable name="coulomb_friction[3]" valueReference="50" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
       <Real unit="N.m" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 52 -->
-    <ScalarVariable name="coulomb_velocity" valueReference="51" description="Smoothing velocity of the Coulomb friction" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.01" min="0.0"/>
+    <ScalarVariable name="coulomb_friction[4]" valueReference="51" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 53 -->
-    <ScalarVariable name="q_start[1]" valueReference="52" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
-      <Real unit="rad" start="0.0"/>
+    <ScalarVariable name="coulomb_friction[5]" valueReference="52" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 54 -->
-    <ScalarVariable name="q_start[2]" valueReference="53" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
-      <Real unit="rad" start="-1.2"/>
+    <ScalarVariable name="coulomb_friction[6]" valueReference="53" description="Coulomb joint friction, smoothed by tanh(qdot / coulomb_velocity)" causality="parameter" variability="fixed">
+      <Real unit="N.m" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 55 -->
-    <ScalarVariable name="q_start[3]" valueReference="54" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
-      <Real unit="rad" start="1.5"/>
+    <ScalarVariable name="coulomb_velocity" valueReference="54" description="Smoothing velocity of the Coulomb friction" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.01" min="0.0"/>
     </ScalarVariable>
     <!-- index 56 -->
-    <ScalarVariable name="q_start[4]" valueReference="55" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
-      <Real unit="rad" start="-1.9"/>
-    </ScalarVariable>
-    <!-- index 57 -->
-    <ScalarVariable name="q_start[5]" valueReference="56" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
-      <Real unit="rad" start="-1.57"/>
-    </ScalarVariable>
-    <!-- index 58 -->
-    <ScalarVariable name="q_start[6]" valueReference="57" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
+    <ScalarVariable name="q_start[1]" valueReference="55" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
       <Real unit="rad" start="0.0"/>
     </ScalarVariable>
+    <!-- index 57 -->
+    <ScalarVariable name="q_start[2]" valueReference="56" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
+      <Real unit="rad" start="-1.2"/>
+    </ScalarVariable>
+    <!-- index 58 -->
+    <ScalarVariable name="q_start[3]" valueReference="57" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
+      <Real unit="rad" start="1.5"/>
+    </ScalarVariable>
     <!-- index 59 -->
-    <ScalarVariable name="qdot_start[1]" valueReference="58" description="Initial joint velocities" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="q_start[4]" valueReference="58" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
+      <Real unit="rad" start="-1.9"/>
     </ScalarVariable>
     <!-- index 60 -->
-    <ScalarVariable name="qdot_start[2]" valueReference="59" description="Initial joint velocities" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="q_start[5]" valueReference="59" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
+      <Real unit="rad" start="-1.57"/>
     </ScalarVariable>
     <!-- index 61 -->
-    <ScalarVariable name="qdot_start[3]" valueReference="60" description="Initial joint velocities" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="q_start[6]" valueReference="60" description="Initial joint positions; joints: shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint" causality="parameter" variability="fixed">
+      <Real unit="rad" start="0.0"/>
     </ScalarVariable>
     <!-- index 62 -->
-    <ScalarVariable name="qdot_start[4]" valueReference="61" description="Initial joint velocities" causality="parameter" variability="fixed">
+    <ScalarVariable name="qdot_start[1]" valueReference="61" description="Initial joint velocities" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 63 -->
-    <ScalarVariable name="qdot_start[5]" valueReference="62" description="Initial joint velocities" causality="parameter" variability="fixed">
+    <ScalarVariable name="qdot_start[2]" valueReference="62" description="Initial joint velocities" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 64 -->
-    <ScalarVariable name="qdot_start[6]" valueReference="63" description="Initial joint velocities" causality="parameter" variability="fixed">
+    <ScalarVariable name="qdot_start[3]" valueReference="63" description="Initial joint velocities" causality="parameter" variability="fixed">
       <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="max_substep" valueReference="64" description="Largest RK4 substep inside a communication step" causality="parameter" variability="fixed">
-      <Real unit="s" start="0.001" min="0.0"/>
+    <ScalarVariable name="qdot_start[4]" valueReference="64" description="Initial joint velocities" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="noise_std_q" valueReference="65" description="Standard deviation of the Gaussian noise on the measured q" causality="parameter" variability="fixed">
-      <Real unit="rad" start="0.0" min="0.0"/>
+    <ScalarVariable name="qdot_start[5]" valueReference="65" description="Initial joint velocities" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="noise_std_qdot" valueReference="66" description="Standard deviation of the noise on the measured qdot" causality="parameter" variability="fixed">
-      <Real unit="rad/s" start="0.0" min="0.0"/>
+    <ScalarVariable name="qdot_start[6]" valueReference="66" description="Initial joint velocities" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.0"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="noise_std_qddot" valueReference="67" description="Standard deviation of the noise on the measured qddot" causality="parameter" variability="fixed">
-      <Real unit="rad/s2" start="0.0" min="0.0"/>
+    <ScalarVariable name="max_substep" valueReference="67" description="Largest RK4 substep inside a communication step" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.001" min="0.0"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="noise_seed" valueReference="68" description="Seed of the measurement noise" causality="parameter" variability="fixed">
-      <Integer start="1" min="0"/>
+    <ScalarVariable name="noise_std_q" valueReference="68" description="Standard deviation of the Gaussian noise on the measured q" causality="parameter" variability="fixed">
+      <Real unit="rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="load_time" valueReference="69" description="From this time on, load_mass more sits at the tip (an unannounced payload)" causality="parameter" variability="fixed">
-      <Real unit="s" start="1000000000.0"/>
+    <ScalarVariable name="noise_std_qdot" valueReference="69" description="Standard deviation of the noise on the measured qdot" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="load_mass" valueReference="70" description="The point mass added at the tip at load_time" causality="parameter" variability="fixed">
+    <ScalarVariable name="noise_std_qddot" valueReference="70" description="Standard deviation of the noise on the measured qddot" causality="parameter" variability="fixed">
+      <Real unit="rad/s2" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="noise_seed" valueReference="71" description="Seed of the measurement noise" causality="parameter" variability="fixed">
+      <Integer start="1" min="0"/>
+    </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="load_time" valueReference="72" description="From this time on, load_mass more sits at the tip (an unannounced payload)" causality="parameter" variability="fixed">
+      <Real unit="s" start="1000000000.0"/>
+    </ScalarVariable>
+    <!-- index 74 -->
+    <ScalarVariable name="load_mass" valueReference="73" description="The point mass added at the tip at load_time" causality="parameter" variability="fixed">
       <Real unit="kg" start="0.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
@@ -365,6 +374,9 @@
       <Unknown index="35" dependencies=""/>
       <Unknown index="36" dependencies=""/>
       <Unknown index="37" dependencies=""/>
+      <Unknown index="38" dependencies=""/>
+      <Unknown index="39" dependencies=""/>
+      <Unknown index="40" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="7"/>
@@ -398,6 +410,9 @@
       <Unknown index="35"/>
       <Unknown index="36"/>
       <Unknown index="37"/>
+      <Unknown index="38"/>
+      <Unknown index="39"/>
+      <Unknown index="40"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -128,10 +128,11 @@ class _Pair:
 
     def __init__(self, controller, plant):
         self.controller, self.plant = controller, plant
-        # joints n and operational coordinates l of the arm (the 2R: 2 and 2; a URDF arm: n and 3)
+        # joints n and operational coordinates l of the arm (the 2R: 2 and 2; a URDF arm: n and 3, or 6 for its pose)
         self.n, self.l = controller.size("tau_opt"), controller.size("f")
         self.plant_out = [plant.vrs("y"), plant.vrs("tau_g"), plant.vrs("f"), plant.vrs("x_ee")]
-        self.controller_in = [controller.vrs("y"), controller.vrs("tau_g"), controller.vrs("f")]
+        # a pose controller's wrench f[1..6] takes the plant's contact force in f[1..3]
+        self.controller_in = [controller.vrs("y"), controller.vrs("tau_g"), controller.vrs("f")[:plant.size("f")]]
         self.vr_r = controller.vrs("r")
         self.vr_tau_c, self.vr_tau_p = controller.vrs("tau_opt"), plant.vrs("tau")
         self.vr_diag = controller.vrs("x") + controller.vrs("y_pred") + [

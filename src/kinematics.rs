@@ -80,6 +80,13 @@ pub trait Kinematics {
     fn jacobian(&self, q: &[f64], j: MatMut<'_, f64>);
     /// Time derivative of the Jacobian Jdot(q, qdot) (3.5) into `jd` (l x n).
     fn jacobian_dot(&self, q: &[f64], qdot: &[f64], jd: MatMut<'_, f64>);
+    /// The first of the three rows of x that hold an orientation as a rotation vector (a pose:
+    /// row 3), or `None` when x is a vector (the default). An orientation's error is the
+    /// rotation from the current orientation to the reference ([`align_orientation`]), not a
+    /// difference of rotation vectors, and its rows of J give the angular velocity.
+    fn rotation_rows(&self) -> Option<usize> {
+        None
+    }
 
     /// [F(q); J qdot; Jdot qdot + J qddot] (3.1)-(3.3) from `y = [q; qdot; qddot]` (3n) into `x` (3l).
     ///
@@ -619,6 +626,26 @@ pub fn clamped_reference(r_original: &[f64], x_now: &[f64], d_max: f64, out: &mu
     }
 }
 
+/// The reference's orientation about the current one: rows o..o+3 of the reference position
+/// `r` (a rotation vector theta_r, base frame) become x_o + log(R(theta_r) R(f_o)^T), with `f`
+/// = F(q_k) the arm's orientation and `x` the controller's current position estimate (N1 y_k + c,
+/// equal to F(q_k) in the affine form).
+///
+/// The law subtracts x from r, a vector difference; after this, the orientation rows of r - x
+/// are the rotation vector that turns the arm's orientation into the reference's (in the base
+/// frame, as the angular velocity J qdot is), however far the two rotation vectors lie apart
+/// (a difference theta_r - f_o is that rotation only when both are small or share an axis).
+/// The horizon's prediction of an orientation, x_o + J_w (q - q_k), is first order about the
+/// current orientation, which is what this error is measured from.
+pub fn align_orientation(o: usize, f: &[f64], x: &[f64], r: &mut [f64]) {
+    use nalgebra::{UnitQuaternion, Vector3};
+    let rotation = |v: &[f64]| UnitQuaternion::from_scaled_axis(Vector3::new(v[o], v[o + 1], v[o + 2]));
+    let error = (rotation(r) * rotation(f).inverse()).scaled_axis();
+    for k in 0..3 {
+        r[o + k] = x[o + k] + error[k];
+    }
+}
+
 /// Clamped reference (6.7) over the horizon: each 3l block of `r_original` clamped about the same current position `x_now`.
 pub fn clamped_reference_horizon(r_original: &[f64], x_now: &[f64], l: usize, d_max: f64, out: &mut [f64]) {
     assert!(l > 0 && r_original.len().is_multiple_of(3 * l), "horizon reference is i blocks of 3l");
@@ -966,6 +993,29 @@ mod tests {
         for r in 0..6 * i {
             assert!((xs[(r, 0)] + ct[r] - x[r % 6]).abs() < 1e-13);
         }
+    }
+
+    #[test]
+    fn an_orientation_error_is_the_rotation_between_the_orientations() {
+        use nalgebra::{UnitQuaternion, Vector3};
+        // the arm near an angle of pi about z, the reference a little past it: the rotation
+        // vectors lie almost 2 pi apart, the orientations 0.02 rad
+        let (a, b) = (std::f64::consts::PI - 0.01, -std::f64::consts::PI + 0.01);
+        let f = [0.1, 0.2, 0.3, 0.0, 0.0, a];
+        let x = [0.1, 0.2, 0.3, 0.5, -0.5, 0.25]; // an estimate elsewhere (the thesis form of N1)
+        let mut r = [0.4, 0.5, 0.6, 0.0, 0.0, b];
+        align_orientation(3, &f, &x, &mut r);
+        assert_eq!(r[..3], [0.4, 0.5, 0.6], "position rows untouched");
+        let e = Vector3::new(r[3] - x[3], r[4] - x[4], r[5] - x[5]);
+        assert!((e - Vector3::new(0.0, 0.0, 0.02)).amax() < 1e-12, "{e:?}");
+        // a general case: exp(e) exp(f_o) = exp(theta_r)
+        let (fo, ro) = (Vector3::new(0.3, -1.2, 0.7), Vector3::new(-2.0, 0.4, 1.1));
+        let mut r = [0.0, 0.0, 0.0, ro[0], ro[1], ro[2]];
+        let f = [0.0, 0.0, 0.0, fo[0], fo[1], fo[2]];
+        align_orientation(3, &f, &f, &mut r);
+        let e = Vector3::new(r[3] - fo[0], r[4] - fo[1], r[5] - fo[2]);
+        let back = UnitQuaternion::from_scaled_axis(e) * UnitQuaternion::from_scaled_axis(fo);
+        assert!(back.angle_to(&UnitQuaternion::from_scaled_axis(ro)) < 1e-12);
     }
 
     #[test]

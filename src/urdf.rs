@@ -1,7 +1,8 @@
 //! Serial arms from their URDF as [`Kinematics`]: the chain of the `urdf-chain` crate (parsed
-//! by `urdf-rs`, fixed joints folded, limits read), the tip's position as the operational space
-//! (l = 3). Checked against Pinocchio on the UR5 and Panda of `example-robot-data`
-//! (tests/test_urdf.py, through `examples/urdf_kinematics.rs`).
+//! by `urdf-rs`, fixed joints folded, limits read), the tip's position (l = 3, [`SerialChain`])
+//! or its pose (l = 6, [`PoseChain`]) as the operational space. Checked against Pinocchio on
+//! the UR5 and Panda of `example-robot-data` (tests/test_urdf.py, through
+//! `examples/urdf_kinematics.rs`).
 //!
 //! A controller FMU for such an arm ([`UrdfSpec`], [`urdf_controller!`](crate::urdf_controller))
 //! has the URDF compiled in: `fmu-build --urdf` writes a small crate that instantiates the macro
@@ -12,6 +13,7 @@ use crate::kinematics::{Kinematics, MAX_JOINTS};
 use crate::variables::RobotDefaults;
 use faer::MatMut;
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 pub use urdf_chain::{ChainJoint, ChainSpec, JointKind, SerialChain, UrdfError};
 
 const _: () = assert!(urdf_chain::MAX_JOINTS == MAX_JOINTS, "a chain fits the controller's inline vectors");
@@ -43,8 +45,36 @@ pub const URDF_EXCITATION_PER_INERTIA: f64 = 5.0;
 /// The posture gains [kq, kqd] of a URDF arm's controller: the library's default (on the UR5,
 /// (1e4, 1e3) holds the 2 kg payload better but diverges under gravity: docs/robots.md).
 pub const URDF_POSTURE: [f64; 2] = [crate::controller::DEFAULT_POSTURE.kq, crate::controller::DEFAULT_POSTURE.kqd];
+/// The error weight W1 on the position rows of a URDF arm's controller, [gain, zero (rad/s),
+/// pole (rad/s)]: ten times the library's gain. On the UR5 it tracks the circle to a fortieth
+/// of the error, through a 2 kg payload the library's gain loses (docs/robots.md).
+pub const URDF_W1_POSITION: [f64; 3] = [
+    10.0 * crate::weights::DEFAULT_W1_POSITION[0],
+    crate::weights::DEFAULT_W1_POSITION[1],
+    crate::weights::DEFAULT_W1_POSITION[2],
+];
+/// Whether a URDF arm's controller refreshes its predictor in control: no. On the UR5 the data
+/// of calm tracking lose rank and the refreshed predictor tracks worse than the one identified
+/// from the excitation's PRBS data, and loses a payload (docs/robots.md).
+pub const URDF_REFRESH_IN_CONTROL: bool = false;
 /// `tau_max` of a joint whose URDF gives no effort limit (the 2R's).
 pub const URDF_TAU_MAX: f64 = 200.0;
+
+/// A URDF arm's controller defaults before those computed from its inertials ([`arm_defaults`],
+/// which fmu-build writes in with the joint names): one excitation amplitude, `tau_max` and hold
+/// scale for every joint, to be set at run time (the benchmark and the tests do).
+pub const URDF_DEFAULTS: RobotDefaults = RobotDefaults {
+    joint_names: &[],
+    excitation_amplitude: &[1.0],
+    tau_max: &[URDF_TAU_MAX],
+    hold_gain_scale: &[1.0],
+    hold_gains: &URDF_HOLD_GAINS,
+    settle_gains: &URDF_SETTLE_GAINS,
+    window: &[URDF_WINDOW],
+    posture_gains: &URDF_POSTURE,
+    w1_position: &URDF_W1_POSITION,
+    refresh_in_control: &[URDF_REFRESH_IN_CONTROL],
+};
 
 /// What a URDF arm's controller FMU starts with where arms differ, from the arm's inertials at
 /// the start configuration q0: the wrist of a UR5 is 100 times lighter than its shoulder, and
@@ -75,16 +105,23 @@ pub fn arm_defaults(chain: &SerialChain, q0: &[f64]) -> ArmDefaults {
 
 /// A controller FMU model for the serial arm of a `const` [`UrdfSpec`]: defines the
 /// [`FmuRobot`](crate::fmu::FmuRobot) `$robot` (its kinematics the URDF's chain, fixed at build
-/// time; l = 3, the tip's position) and `FmuModel`, the model the exported FMI functions serve.
+/// time) and `FmuModel`, the model the exported FMI functions serve. The operational space is
+/// the tip's position (l = 3), or with `pose` its pose (l = 6, [`PoseChain`]).
 #[macro_export]
 macro_rules! urdf_controller {
     ($robot:ident, $spec:path) => {
+        $crate::urdf_controller!(@chain $robot, $spec, $crate::urdf::SerialChain, 3, ::std::convert::identity);
+    };
+    ($robot:ident, $spec:path, pose) => {
+        $crate::urdf_controller!(@chain $robot, $spec, $crate::urdf::PoseChain, 6, $crate::urdf::PoseChain);
+    };
+    (@chain $robot:ident, $spec:path, $kinematics:ty, $dof:expr, $wrap:expr) => {
         #[derive(Clone, Copy, Debug)]
         pub struct $robot;
 
         impl $crate::fmu::FmuRobot for $robot {
-            type Robot = $crate::urdf::SerialChain;
-            const LAYOUT: $crate::variables::Layout = $crate::variables::Layout::new($spec.chain.joints, 3, 0);
+            type Robot = $kinematics;
+            const LAYOUT: $crate::variables::Layout = $crate::variables::Layout::new($spec.chain.joints, $dof, 0);
             fn info() -> &'static $crate::fmu::ModelInfo {
                 static INFO: $crate::fmu::ModelInfo = $crate::fmu::controller_info($spec.chain.identifier, $spec.chain.summary);
                 &INFO
@@ -96,8 +133,8 @@ macro_rules! urdf_controller {
                 static TABLE: $crate::fmu::TableCell = $crate::fmu::TableCell::new();
                 &TABLE
             }
-            fn robot(_: &$crate::fmu::Values) -> Result<$crate::urdf::SerialChain, $crate::controller::ConfigError> {
-                $spec.chain()
+            fn robot(_: &$crate::fmu::Values) -> Result<$kinematics, $crate::controller::ConfigError> {
+                $spec.chain().map($wrap)
             }
         }
 
@@ -138,6 +175,48 @@ impl Kinematics for SerialChain {
         let mut c = columns();
         self.position_jacobian_dot(q, qdot, &mut c);
         write_columns(&c, self.joints.len(), jd);
+    }
+}
+
+/// A serial arm whose operational space is the tip's pose (l = 6): x = [p; theta], p the tip's
+/// position and theta the rotation vector (axis times angle, |theta| <= pi) of its orientation,
+/// both in the base frame; J = [J_p; J_w] the geometric Jacobian, so that J qdot = [v; w] with w
+/// the angular velocity in the base frame (not d theta / dt), and Jdot qdot + J qddot = [a; alpha].
+/// The orientation's error is a rotation, not a difference of rotation vectors
+/// ([`Kinematics::rotation_rows`], [`align_orientation`](crate::kinematics::align_orientation)).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PoseChain(pub SerialChain);
+
+impl Kinematics for PoseChain {
+    fn joints(&self) -> usize {
+        self.0.joints.len()
+    }
+    fn dof(&self) -> usize {
+        6
+    }
+    fn forward(&self, q: &[f64], x: &mut [f64]) {
+        let pose = self.0.tip_pose(q);
+        x[..3].copy_from_slice(pose.translation.vector.as_slice());
+        x[3..].copy_from_slice(pose.rotation.scaled_axis().as_slice());
+    }
+    fn jacobian(&self, q: &[f64], mut j: MatMut<'_, f64>) {
+        let n = self.0.joints.len();
+        let mut c = columns();
+        self.0.position_jacobian(q, &mut c);
+        write_columns(&c, n, j.as_mut().subrows_mut(0, 3));
+        self.0.angular_jacobian(q, &mut c);
+        write_columns(&c, n, j.subrows_mut(3, 3));
+    }
+    fn jacobian_dot(&self, q: &[f64], qdot: &[f64], mut jd: MatMut<'_, f64>) {
+        let n = self.0.joints.len();
+        let mut c = columns();
+        self.0.position_jacobian_dot(q, qdot, &mut c);
+        write_columns(&c, n, jd.as_mut().subrows_mut(0, 3));
+        self.0.angular_jacobian_dot(q, qdot, &mut c);
+        write_columns(&c, n, jd.subrows_mut(3, 3));
+    }
+    fn rotation_rows(&self) -> Option<usize> {
+        Some(3)
     }
 }
 
@@ -185,6 +264,59 @@ mod tests {
             err = err.max(j[(2, c)].abs()).max(jd[(2, c)].abs());
         }
         assert!(err < 1e-14, "{err:e}");
+    }
+
+    #[test]
+    fn a_pose_task_measures_the_orientation_error_as_a_rotation() {
+        use crate::synthesis::problem::{GammaRule, PostureGains, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis};
+        use crate::weights::WeightDesign;
+        use nalgebra::{UnitQuaternion, Vector3};
+        // The UR5's pose at q, and a reference turned about the same axis to an angle of pi +
+        // 0.02: one rotation vector of the reference is theta_r, the other theta_r (1 - 2 pi /
+        // |theta_r|), almost 2 pi away. The law's error input must be the same for both, and
+        // the orientation rows of the aligned reference minus x the turn between the two.
+        let arm =
+            PoseChain(SerialChain::from_urdf(include_str!("../tests/data/ur5_robot.urdf"), Some("base_link"), "tool0").unwrap());
+        let q = [0.3, -1.2, 1.5, -1.9, -1.57, 0.4];
+        let mut x = [0.0; 6];
+        arm.forward(&q, &mut x);
+        let theta = Vector3::new(x[3], x[4], x[5]);
+        let turn = UnitQuaternion::from_scaled_axis(theta.normalize() * (std::f64::consts::PI - theta.norm() + 0.02));
+        let theta_r = (turn * UnitQuaternion::from_scaled_axis(theta)).scaled_axis();
+        let theta_r2 = theta_r * (1.0 - 2.0 * std::f64::consts::PI / theta_r.norm());
+        assert!((theta_r - theta_r2).norm() > 6.0, "the two rotation vectors lie far apart");
+        let setup = ProblemSetup {
+            synthesis: Synthesis::Hinf,
+            n1_form: crate::kinematics::N1Form::Affine,
+            preview: ReferencePreview::Hold,
+            gamma_rule: GammaRule::Saddle,
+            gamma_factor: 1.1,
+            lambda: 5.0,
+            d_max: 10.0,
+            sample_time: 0.01,
+            horizon: 2,
+            posture: PostureGains::default(),
+        };
+        let weights = WeightDesign::default().build(6, 0.01, 2).unwrap();
+        let mut ws = ProblemWorkspace::new(&arm, &weights, None, setup);
+        let y: Vec<f64> = q.iter().copied().chain([0.0; 12]).collect();
+        ws.update_maps(&arm, &y).unwrap();
+        let error = |ws: &mut ProblemWorkspace, theta_r: Vector3<f64>| {
+            let mut r = [0.0; 18];
+            r[..3].copy_from_slice(&[x[0] + 0.01, x[1], x[2]]);
+            r[3..6].copy_from_slice(theta_r.as_slice());
+            let mut e = [0.0; 18];
+            ws.error_input(&r, &mut e);
+            e
+        };
+        let (e1, e2) = (error(&mut ws, theta_r), error(&mut ws, theta_r2));
+        let diff = e1.iter().zip(&e2).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(diff < 1e-12 * e1.iter().map(|v| v.abs()).fold(0.0, f64::max), "{diff:e}");
+        let mut aligned = [0.0; 18];
+        aligned[3..6].copy_from_slice(theta_r2.as_slice());
+        crate::kinematics::align_orientation(3, &x, &x, &mut aligned);
+        let e = Vector3::new(aligned[3] - x[3], aligned[4] - x[4], aligned[5] - x[5]);
+        assert!((e - turn.scaled_axis()).norm() < 1e-12, "{e:?} against {:?}", turn.scaled_axis());
     }
 
     #[test]

@@ -380,6 +380,10 @@ pub struct RobotDefaults {
     pub window: &'static [i32; 1],
     /// [kq, kqd] of the posture term (unused when n = l).
     pub posture_gains: &'static [f64; 2],
+    /// [gain, zero, pole] of the error weight on the position rows.
+    pub w1_position: &'static [f64; 3],
+    /// Whether the predictor is refreshed in control as well.
+    pub refresh_in_control: &'static [bool; 1],
 }
 
 /// The defaults of the planar 2R arm (thesis Section 6.2).
@@ -392,6 +396,8 @@ pub const PLANAR2R_DEFAULTS: RobotDefaults = RobotDefaults {
     settle_gains: &[100.0, 40.0],
     window: &[200],
     posture_gains: &[crate::controller::DEFAULT_POSTURE.kq, crate::controller::DEFAULT_POSTURE.kqd],
+    w1_position: &crate::weights::DEFAULT_W1_POSITION,
+    refresh_in_control: &[true],
 };
 
 /// The variable declarations of a controller FMU of layout `l`: the one source of truth of
@@ -406,12 +412,22 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
             Declaration { description: Cow::Owned(format!("{}; joints: {}", decl.description, d.joint_names.join(", "))), ..decl }
         }
     };
+    // l = 6: the tool's pose, its orientation a rotation vector
+    let pose = l.dof == 6;
     let mut all = Vec::with_capacity(80);
     all.extend([
-    input("r", l.r, "", "Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)"),
+    if pose {
+        input("r", l.r, "", "Reference pose [p_r; theta_r; v_r; w_r; a_r; alpha_r]: tool position, its orientation as a rotation vector (axis times angle), linear and angular velocity and acceleration, all in the base frame (m, rad, m/s, rad/s, m/s2, rad/s2)")
+    } else {
+        input("r", l.r, "", "Reference in operational space [x_r; xdot_r; xddot_r] (m, m/s, m/s2)")
+    },
     named(input("y", l.y, "", "Measured [q; qdot; qddot] of the arm (rad, rad/s, rad/s2)")),
     named(input("tau_g", l.tau_g, "N.m", "Joint-torque sensor readings")),
-    input("f", l.f, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f"),
+    if pose {
+        input("f", l.f, "", "Measured contact wrench [force (N); moment about the tool (N.m)] the environment exerts on the end-effector, base frame (a plant's contact force f goes to f[1..3]); the laws use f_e = -f")
+    } else {
+        input("f", l.f, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f")
+    },
     named(out("tau_opt", l.tau_opt, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)")),
     out("lambda", l.lambda, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
     int_out("mode", l.mode, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU refused the last step or the initialization (fmi2Error, logged; tau_opt stays the torque published before) or failed (error state; tau_opt is 0)"),
@@ -419,7 +435,11 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     out("gamma_min", l.gamma_min, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
     int_out("rank", l.rank, "Numerical rank of the identification data (0 until the window is full)"),
     out("y_pred", l.y_pred, "", "One-step-ahead prediction of y (eq 2.14), 0 until a predictor exists: with one_sample_delay of y at this communication point (the y the published tau_opt was computed for), with direct_feedthrough of y at the next one"),
-    out("x", l.x, "", "Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)"),
+    if pose {
+        out("x", l.x, "", "Operational state [p; theta; v; w; a; alpha] of the arm computed from y, as r (m, rad, m/s, rad/s, m/s2, rad/s2)")
+    } else {
+        out("x", l.x, "", "Operational state [x; xdot; xddot] of the arm computed from y (m, m/s, m/s2)")
+    },
     out("prediction_error", l.prediction_error, "", "Norm of the last y minus the prediction made for it (0 until a predictor exists)"),
     ]);
     all.extend(kinematics);
@@ -455,7 +475,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     par("gamma_factor", l.gamma_factor, &[1.1], Some(1.0), "", "gamma = gamma_factor x max(gamma_min, sqrt(lambda_max(P)))"),
     par("lambda_fixed", l.lambda_fixed, &[5.0], Some(0.0), "", "Damping factor lambda of the DLS inverse (3.21)"),
     par("d_max", l.d_max, &[0.05], Some(0.0), "m", "Largest step of the clamped reference (3.12), (6.7)"),
-    par("w1_position", l.w1_position, &[1e4, 4.0 * PI, 0.5], Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
+    par("w1_position", l.w1_position, d.w1_position, Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
     par("w1_velocity_gain", l.w1_velocity_gain, &[300.0], Some(0.0), "", "Error weight W1 on the velocity rows (constant)"),
     par("w1_acceleration_gain", l.w1_acceleration_gain, &[1.0], Some(0.0), "", "Error weight W1 on the acceleration rows (constant)"),
     par("w2", l.w2, &[1.0, 2.0 * PI, 40.0 * PI], Some(0.0), "", "Torque weight W2 per joint: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
@@ -551,7 +571,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         Declaration {
             name: "refresh_in_control",
             block: l.refresh_in_control,
-            ty: Type::Boolean { start: Some(Cow::Borrowed(&[true])) },
+            ty: Type::Boolean { start: Some(Cow::Borrowed(d.refresh_in_control)) },
             causality: C::Parameter,
             variability: V::Fixed,
             description: Cow::Borrowed("Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation's PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)"),

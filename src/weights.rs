@@ -482,6 +482,9 @@ impl HorizonWeight {
     }
 }
 
+/// The default W1 on the position rows, [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole).
+pub const DEFAULT_W1_POSITION: [f64; 3] = [1e4, 4.0 * std::f64::consts::PI, 0.5];
+
 /// The user's s-domain design of W1 (per block of rows) and W2; the defaults are the prototype's dt = 10 ms design.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct WeightDesign {
@@ -499,7 +502,11 @@ impl Default for WeightDesign {
     fn default() -> Self {
         use std::f64::consts::PI;
         Self {
-            w1_position: ChannelWeight::FirstOrder { gain: 1e4, zero: Some(4.0 * PI), pole: 0.5 },
+            w1_position: ChannelWeight::FirstOrder {
+                gain: DEFAULT_W1_POSITION[0],
+                zero: Some(DEFAULT_W1_POSITION[1]),
+                pole: DEFAULT_W1_POSITION[2],
+            },
             w1_velocity: ChannelWeight::Constant { gain: 300.0 },
             w1_acceleration: ChannelWeight::Constant { gain: 1.0 },
             w2: ChannelWeight::FirstOrder { gain: 1.0, zero: Some(2.0 * PI), pole: 40.0 * PI },

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FMU_DIR = Path(os.environ.get("FUZZ_FMU_DIR", str(Path(CONTROLLER_FMU).parent)))
 CTL, PLANT = str(FMU_DIR / Path(CONTROLLER_FMU).name), str(FMU_DIR / Path(PLANT_FMU).name)
 # the FMUs of the default build (not whatever else a test built there, such as the Panda pair)
-ALL_FMUS = sorted(str(FMU_DIR / f"{name}.fmu") for name in ("MfoscPlanar2R", "Planar2RArm", "MfoscUR5", "UR5Arm"))
+ALL_FMUS = sorted(str(FMU_DIR / f"{name}.fmu") for name in ("MfoscPlanar2R", "Planar2RArm", "MfoscUR5", "MfoscUR5Pose", "UR5Arm"))
 SEED = int(os.environ.get("FUZZ_SEED", "20240601"))
 STRIDE = int(os.environ.get("FUZZ_SCAN_STRIDE", "4"))   # 1: forge every byte of the serialized states
 CASES = int(os.environ.get("FUZZ_CASES", "150"))

@@ -23,11 +23,12 @@ from fmpy.validation import validate_fmu
 import cosim
 from conftest import ROOT, _require
 from test_urdf import urdf_path
-from ur5_scenarios import (BASELINES, FROZEN, circle, joint_model, run_baseline_case, run_case, start_position,
-                           with_payload)
+from ur5_scenarios import (BASELINES, MS, PAYLOAD, T_CTRL, T_EXC, circle, joint_model, metrics, run_baseline_case, run_case,
+                           start_pose, start_position, with_payload)
 
 UR5 = {"controller": cosim.FMU_DIR / "MfoscUR5.fmu", "plant": cosim.FMU_DIR / "UR5Arm.fmu",
        "urdf": ROOT / "tests" / "data" / "ur5_robot.urdf", "tip": "tool0"}
+UR5_POSE = {**UR5, "controller": cosim.FMU_DIR / "MfoscUR5Pose.fmu"}
 PANDA_Q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 
 
@@ -44,10 +45,10 @@ def panda():
 
 
 def arms(panda_fixture):
-    return {"ur5": UR5, "panda": panda_fixture}
+    return {"ur5": UR5, "ur5_pose": UR5_POSE, "panda": panda_fixture}
 
 
-@pytest.mark.parametrize("robot", ["ur5", "panda"])
+@pytest.mark.parametrize("robot", ["ur5", "ur5_pose", "panda"])
 def test_generated_fmus_pass_fmpy_validate(robot, panda):
     for path in (arms(panda)[robot]["controller"], arms(panda)[robot]["plant"]):
         assert validate_fmu(str(_require(path))) == [], path
@@ -62,7 +63,8 @@ def test_fmu_build_refuses_a_bad_arm_with_a_message():
         (["--urdf", urdf, "--tip", "nowhere"], 'no link named "nowhere"'),
         (["--urdf", urdf, "--tip", "tool0", "--q0", "0,1"], "--q0 has 2 values"),
         (["--urdf", urdf, "--tip", "tool0", "--name", "9lives"], "model identifier"),
-        (["--urdf", urdf, "--tip", "tool0", "--space", "pose"], "not built yet"),
+        (["--urdf", urdf, "--tip", "forearm_link", "--space", "pose"], "a pose (l = 6) needs at least 6"),
+        (["--urdf", urdf, "--tip", "tool0", "--space", "twist"], "position or pose"),
         (["--tip", "tool0"], "--urdf and --tip go together"),
     ]:
         out = build(*args)
@@ -76,18 +78,20 @@ def description_and_joints(path):
     return md, y.description.split("; joints: ")[1].split(", ")
 
 
-@pytest.mark.parametrize("robot", ["ur5", "panda"])
+@pytest.mark.parametrize("robot", ["ur5", "ur5_pose", "panda"])
 def test_controller_is_sized_by_the_robot_and_starts_from_its_inertials(robot, panda):
     arm = arms(panda)[robot]
     md, names = description_and_joints(arm["controller"])
     n = len(names)
-    assert n == (6 if robot == "ur5" else 7)
+    assert n == (7 if robot == "panda" else 6)
+    l = 6 if robot == "ur5_pose" else 3   # the tip's pose or its position
     sizes = {}
     for v in md.modelVariables:
         base = v.name.split("[")[0]
         sizes[base] = sizes.get(base, 0) + 1
     assert {k: sizes[k] for k in ("r", "y", "tau_g", "f", "tau_opt", "x", "y_pred", "tau_max", "hold_gain_scale")} == \
-        {"r": 9, "y": 3 * n, "tau_g": n, "f": 3, "tau_opt": n, "x": 9, "y_pred": 3 * n, "tau_max": n, "hold_gain_scale": n}
+        {"r": 3 * l, "y": 3 * n, "tau_g": n, "f": l, "tau_opt": n, "x": 3 * l, "y_pred": 3 * n, "tau_max": n,
+         "hold_gain_scale": n}
     assert "link_length" not in sizes, "the kinematics are the URDF's, fixed at build time"
     with zipfile.ZipFile(arm["controller"]) as z:
         assert z.read("resources/robot.urdf") == open(arm["urdf"], "rb").read()
@@ -151,10 +155,13 @@ def test_plant_dynamics_equal_pinocchio_aba_and_rnea(robot, panda):
         m.gravity.linear = np.zeros(3)
         sensed = pin.rnea(m, m.createData(), q, qd, qdd)
         pin.framesForwardKinematics(m, d, q)
-        x_ref = d.oMf[m.getFrameId(arm["tip"])].translation
+        tip = d.oMf[m.getFrameId(arm["tip"])]
         assert np.array_equal(y[:2 * n], np.concatenate([q, qd]))
+        # x_ee = [p; theta]: the orientation compared as a rotation (exp(theta), pinocchio's exp3)
+        assert np.linalg.norm(x_ee[3:]) <= np.pi + 1e-15
         err = max(np.abs(y[2 * n:] - qdd).max() / max(1.0, np.abs(qdd).max()),
-                  np.abs(tau_g - sensed).max() / max(1.0, np.abs(sensed).max()), np.abs(x_ee - x_ref).max())
+                  np.abs(tau_g - sensed).max() / max(1.0, np.abs(sensed).max()), np.abs(x_ee[:3] - tip.translation).max(),
+                  np.abs(pin.exp3(x_ee[3:]) - tip.rotation).max())
         worst = max(worst, err)
     print(f"{robot}: worst relative difference from Pinocchio {worst:.1e}")
     assert worst < 1e-9, worst
@@ -188,31 +195,67 @@ def test_plant_conserves_energy_without_friction(gravity):
 
 @pytest.mark.parametrize("coupling", cosim.COUPLINGS)
 def test_mfosc_ur5_tracks_a_circle_on_the_ur5_plant(coupling):
-    # 5 s of the 5 cm circle after the 11 s of excitation; figures measured with this run
-    # (docs/robots.md): max 1.9 mm in the first second (the circle starts with its full
-    # velocity), below 0.3 mm from the third on
+    # 5 s of the 5 cm circle after the 11 s of excitation; figures measured with this run: max
+    # 0.66 mm in the first second (the circle starts with its full velocity), 0.006 mm from the
+    # third on (0.089 mm RMS); bounds at 2-8 times those
     start = 11.0
     run = cosim.cosimulate(16.0, 0.01, reference=circle(start_position({}), 0.05, start), controller_path=_require(UR5["controller"]),
                            plant_path=UR5["plant"], coupling=coupling)
     t = run["t"]
     control = t >= start
     assert (run["mode"][control] == 1).all(), "the law ran from the end of the excitation on"
-    error = np.linalg.norm(run["x_ee"] - run["r"][:, :3], axis=1)
+    error = np.linalg.norm(run["x_ee"][:, :3] - run["r"][:, :3], axis=1)
     first, settled = error[control & (t < start + 1.0)], error[t >= start + 2.0]
     rms = np.sqrt(np.mean(error[control] ** 2))
     print(f"{coupling}: RMS {rms * 1e3:.3f} mm, first second max {first.max() * 1e3:.2f} mm, "
           f"from 2 s on max {settled.max() * 1e3:.3f} mm, torque peak {np.abs(run['tau'][control]).max():.2f} N m")
     # not moving at all would leave 55 mm RMS on this circle
-    assert rms < 1e-3 and first.max() < 3e-3 and settled.max() < 0.5e-3, (rms, first.max(), settled.max())
+    assert rms < 0.3e-3 and first.max() < 1.5e-3 and settled.max() < 0.05e-3, (rms, first.max(), settled.max())
     assert np.abs(run["tau"][control]).max() < 10.0
 
 
-def test_the_predictor_of_the_excitation_tracks_the_0_1_m_circle_to_under_0_1_mm():
-    # the reference (0.1 m circle, 16 s of control) with refresh_in_control = false:
-    # measured 0.022 mm RMS after 6 s (scripts/ur5_scenarios.py, docs/robots.md)
-    r = run_case(("frozen", FROZEN, {}, 0.01))
+@pytest.mark.parametrize("space", ["position", "pose"])
+def test_the_ur5_holds_the_0_1_m_circle_through_a_2_kg_payload(space):
+    # the defaults on the reference (0.1 m circle, 16 s of control, 2 kg at the tool after
+    # 6 s): position under 0.1 mm RMS before and after, a pose under 0.5 mm and 1 mrad. Measured
+    # (scripts/ur5_scenarios.py, docs/robots.md): 0.009 / 0.009 mm; 0.023 / 0.024 mm and
+    # 0.015 / 0.017 mrad. With the library's W1 gain (1e4) the position case loses the payload.
+    case = ("payload", {}, PAYLOAD, 0.01) + (("pose",) if space == "pose" else ())
+    r = run_case(case)
     print(r)
-    assert r["mode"] == 1 and r["after"] < 0.1e-3 and r["after_max"] < 0.1e-3 and r["before"] < 1e-3, r
+    assert r["mode"] == 1, r
+    if space == "position":
+        assert r["before"] < 0.1e-3 and r["after"] < 0.1e-3 and r["after_max"] < 0.2e-3, r
+    else:
+        o = r["orientation"]
+        assert r["before"] < 0.5e-3 and r["after"] < 0.5e-3 and o["before"] < 1e-3 and o["after"] < 1e-3, r
+
+
+def test_at_1_ms_a_horizon_of_20_and_a_window_of_2000_track_the_circle():
+    # 1 ms, the settings of docs/robots.md (`horizon` 20: 20 ms ahead; `window` 2000: 2 s of
+    # data), 2 s of the 0.1 m circle: measured 0.83 um RMS (0.94 um max) in the second second,
+    # 0.34 mm max in the first (the velocity step). With the default horizon 10 it diverges
+    # (scripts/ur5_scenarios.py).
+    run = cosim.cosimulate(T_EXC + 2.0, 0.001, reference=circle(start_position({}), 0.1, T_EXC), controller_params=MS,
+                           controller_path=_require(UR5["controller"]), plant_path=UR5["plant"])
+    t = run["t"] - T_EXC
+    e = np.linalg.norm(run["x_ee"][:, :3] - run["r"][:, :3], axis=1)
+    late = t >= 1.0
+    print(f"1 ms: RMS {np.sqrt(np.mean(e[late] ** 2)) * 1e6:.2f} um from 1 s on, first second max {e[t >= 0].max() * 1e3:.2f} mm")
+    assert (run["mode"][t >= 0] == 1).all()
+    assert e[late].max() < 0.01e-3 and e[t >= 0].max() < 1e-3
+
+
+def test_the_panda_tracks_the_0_1_m_circle_with_the_same_defaults(panda):
+    # a second arm, 7 joints, built by the user's command: the URDF arm defaults, no retuning.
+    # Measured 0.045 / 0.034 mm RMS before / after 6 s (max 0.06 mm)
+    x0 = start_pose({}, panda["plant"])
+    run = cosim.cosimulate(T_EXC + T_CTRL, 0.01, reference=circle(x0[:3], 0.1, T_EXC), controller_path=panda["controller"],
+                           plant_path=panda["plant"])
+    t = run["t"] - T_EXC
+    m = metrics("panda", t, np.linalg.norm(run["x_ee"][:, :3] - run["r"][:, :3], axis=1), 0.0)
+    print(m)
+    assert (run["mode"][t >= 0] == 1).all() and m["before"] < 0.1e-3 and m["after"] < 0.1e-3 and m["after_max"] < 0.2e-3, m
 
 
 def test_computed_torque_baselines_on_the_ur5_plant():

@@ -1,7 +1,8 @@
 """Serial arms from their URDF against Pinocchio, on the UR5 and the Panda of
-example-robot-data: the kinematics of src/urdf.rs (the tip's position, its position Jacobian and
-Jdot qdot, Pinocchio's classical acceleration of the tip frame at qddot = 0) at random
-configurations and velocities, to 1e-12 (the two compute the same products of a few rigid
+example-robot-data: the kinematics of src/urdf.rs (the tip's position, or its pose with the
+orientation as a rotation vector (Pinocchio's log3), the geometric Jacobian in the base frame
+(LOCAL_WORLD_ALIGNED) and Jdot qdot (Pinocchio's classical acceleration of the tip frame at
+qddot = 0)) at random configurations and velocities, to 1e-12 (the two compute the same products of a few rigid
 transforms in double precision: their difference is rounding, ~1e-15); and the dynamics of
 urdf-chain."""
 import os
@@ -53,7 +54,9 @@ def test_urdf_kinematics_match_pinocchio(runner, robot):
     worst = 0.0
     for (q, qd), line in zip(configs, out[1:]):
         values = np.array([float(v) for v in line.split()])
-        x, jac, jdqd = values[:3], values[3:3 + 3 * n].reshape(3, n), values[3 + 3 * n:]
+        x, jac, jdqd = values[:3], values[3:3 + 3 * n].reshape(3, n), values[3 + 3 * n:6 + 3 * n]
+        pose = values[6 + 3 * n:]
+        xp, jp, jdp = pose[:6], pose[6:6 + 6 * n].reshape(6, n), pose[6 + 6 * n:]
         # the chain's joints in Pinocchio's configuration (the Panda's fingers stay at zero)
         qp, vp = pin.neutral(model), np.zeros(model.nv)
         idx_v = []
@@ -64,9 +67,16 @@ def test_urdf_kinematics_match_pinocchio(runner, robot):
         pin.forwardKinematics(model, data, qp, vp, np.zeros(model.nv))
         pin.updateFramePlacements(model, data)
         x_ref = data.oMf[frame].translation
-        j_ref = pin.computeFrameJacobian(model, data, qp, frame, pin.LOCAL_WORLD_ALIGNED)[:3, idx_v]
-        a_ref = pin.getFrameClassicalAcceleration(model, data, frame, pin.LOCAL_WORLD_ALIGNED).linear
-        err = max(np.abs(x - x_ref).max(), np.abs(jac - j_ref).max(), np.abs(jdqd - a_ref).max())
+        j_ref = pin.computeFrameJacobian(model, data, qp, frame, pin.LOCAL_WORLD_ALIGNED)[:, idx_v]
+        acc = pin.getFrameClassicalAcceleration(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+        a_ref = np.concatenate([acc.linear, acc.angular])
+        # position task: the first three rows; pose task: [p; theta], [J_p; J_w], [a; alpha]. The
+        # orientation is compared as a rotation, exp(theta) against the frame's: near an angle of
+        # pi the log map is ill-conditioned (a rounding of the matrix moves theta by eps / (pi - |theta|))
+        assert np.linalg.norm(xp[3:]) <= np.pi + 1e-15
+        err = max(np.abs(x - x_ref).max(), np.abs(jac - j_ref[:3]).max(), np.abs(jdqd - a_ref[:3]).max(),
+                  np.abs(xp[:3] - x_ref).max(), np.abs(pin.exp3(xp[3:]) - data.oMf[frame].rotation).max(),
+                  np.abs(jp - j_ref).max(), np.abs(jdp - a_ref).max())
         worst = max(worst, err)
     print(f"{robot}: n = {n}, worst difference from Pinocchio {worst:.1e}")
     assert worst < 1e-12, worst

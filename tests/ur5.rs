@@ -4,11 +4,16 @@
 //! redundant degrees of freedom held by the posture term). The excitation is scaled per joint by
 //! M_jj(q0) of the URDF's inertials (the wrist is 100 times lighter than the shoulder), as a
 //! user would scale it from the same file; the law's parameters are the 2R FMU's defaults.
+//! And the pose controller (`PoseChain`, l = 6) configured as the `MfoscUR5Pose` FMU.
 
 use mfosc::controller::{Controller, ControllerConfig, DEFAULT_POSTURE};
+use mfosc::fmu::{read_config, FmuRobot};
 use mfosc::kinematics::Kinematics;
 use mfosc::synthesis::problem::PostureGains;
-use mfosc::urdf::{arm_defaults, SerialChain, URDF_HOLD_GAINS, URDF_SETTLE_GAINS, URDF_WINDOW};
+use mfosc::urdf::{
+    arm_defaults, ChainSpec, PoseChain, SerialChain, UrdfSpec, URDF_DEFAULTS, URDF_HOLD_GAINS, URDF_SETTLE_GAINS, URDF_WINDOW,
+};
+use mfosc_fmi2::Model;
 
 mod common;
 use common::{closed_loop, sized_config, step, Run};
@@ -70,4 +75,59 @@ fn a_ur5_from_its_urdf_is_identified_and_tracks_a_circle() {
     let r0 = run(3.0, PostureGains { kq: 0.0, kqd: 0.0 });
     println!("without the posture term: {r0:?}");
     assert!(r0.drift > 1.0, "{r0:?}");
+}
+
+/// The UR5's pose controller as `MfoscUR5Pose` is built (fmu-build's defaults; those from the
+/// inertials are set at run time from the same function fmu-build uses).
+mod pose_fmu {
+    use super::*;
+    pub const SPEC: UrdfSpec = UrdfSpec {
+        chain: ChainSpec {
+            identifier: "TestUR5Pose",
+            summary: "",
+            urdf: include_str!("data/ur5_robot.urdf"),
+            base: Some("base_link"),
+            tip: "tool0",
+            joints: 6,
+        },
+        defaults: URDF_DEFAULTS,
+    };
+    mfosc::urdf_controller!(Ur5Pose, SPEC, pose);
+}
+
+#[test]
+fn the_ur5_pose_controller_tracks_a_circle_without_allocating() {
+    use pose_fmu::{FmuModel, Ur5Pose};
+    let arm = chain();
+    let l = &<Ur5Pose as FmuRobot>::LAYOUT;
+    let d = arm_defaults(&arm, &Q0);
+    let mut v = FmuModel::variables().start_values();
+    v.real_mut(l.excitation_amplitude).copy_from_slice(&d.excitation_amplitude);
+    v.real_mut(l.hold_gain_scale).copy_from_slice(&d.hold_gain_scale);
+    v.real_mut(l.tau_max).copy_from_slice(&d.tau_max);
+    let cfg = read_config::<Ur5Pose>(&v).expect("the pose FMU's defaults are valid");
+    assert_eq!((cfg.dof, cfg.refresh_in_control), (6, false));
+    let t_start = cfg.excitation_time;
+    let mut ctrl = Controller::new(cfg, PoseChain(arm.clone())).expect("a valid configuration");
+    let mut x0 = [0.0; 6];
+    PoseChain(arm.clone()).forward(&Q0, &mut x0);
+    let (radius, w) = (0.05, 2.0 * std::f64::consts::PI / 8.0);
+    // the 5 cm circle of the position test, the start orientation held: [p; theta; v; w; a; alpha]
+    let reference = |t: f64| -> Vec<f64> {
+        let (s, c) = if t < t_start { (0.0, 1.0) } else { (w * (t - t_start)).sin_cos() };
+        let on = if t < t_start { 0.0 } else { 1.0 };
+        let (a, aw, aww) = (radius, radius * w * on, radius * w * w * on);
+        let mut r = vec![0.0; 18];
+        r[..6].copy_from_slice(&[x0[0], x0[1] + a * (c - 1.0), x0[2] + a * s, x0[3], x0[4], x0[5]]);
+        r[6..9].copy_from_slice(&[0.0, -aw * s, aw * c]);
+        r[12..15].copy_from_slice(&[0.0, -aww * c, -aww * s]);
+        r
+    };
+    let r = closed_loop(&mut ctrl, &Q0, reference, |y, tau| step(&arm, 0.0, y, tau), 4.0);
+    println!("UR5 circle (pose, no gravity): {r:?}");
+    assert_eq!(r.control_samples, 400, "the law ran from the end of the excitation on");
+    assert_eq!(r.allocated, 0, "a control sample of the pose task allocates nothing");
+    // Measured: 0.011 mm RMS (0.013 mm max) of the position from 1 s on, torque peak 4.2 N m
+    // (the orientation is measured by the FMU's scenarios, docs/robots.md)
+    assert!(r.rms < 0.1e-3 && r.tau_peak < 20.0, "{r:?}");
 }

@@ -12,7 +12,7 @@
 //!
 //! Usage: `cargo run -p fmu-build [-- --update] [--debug]`, or for an arm of one's own
 //! `cargo run -p fmu-build -- --urdf PATH --tip LINK [--base LINK] [--name NAME] [--plant[=NAME]]
-//! [--q0 Q1,...]` (docs/robots.md).
+//! [--q0 Q1,...] [--space position|pose]` (docs/robots.md).
 
 use fmu_build::{bode, c_header, workspace_root};
 use std::ffi::{c_char, CStr};
@@ -119,7 +119,7 @@ fn write_fmu(out_dir: &Path, fmu: &Fmu, xml: &str) -> Result<(), String> {
 }
 
 const USAGE: &str = "usage: fmu-build [--update] [--debug]\n       \
-     fmu-build --urdf PATH --tip LINK [--base LINK] [--name NAME] [--plant[=NAME]] [--q0 Q1,Q2,...] [--space position] [--debug]";
+     fmu-build --urdf PATH --tip LINK [--base LINK] [--name NAME] [--plant[=NAME]] [--q0 Q1,Q2,...] [--space position|pose] [--debug]";
 
 /// What the command line asks for.
 struct Options {
@@ -132,6 +132,7 @@ struct Options {
 fn parse(args: &[String]) -> Result<Options, String> {
     let (mut update, mut debug) = (false, false);
     let (mut urdf, mut tip, mut base, mut name, mut plant, mut q0) = (None, None, None, None, None, None);
+    let mut pose = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let (key, inline) = match a.split_once('=') {
@@ -154,20 +155,17 @@ fn parse(args: &[String]) -> Result<Options, String> {
                 q0 = Some(q.map_err(|e| format!("--q0 {text:?}: {e}"))?);
             }
             "--space" => {
-                match value("--space")?.as_str() {
-                    "position" => {}
-                    "pose" => return Err(
-                        "--space pose: the pose space (l = 6) is not built yet; the controller tracks the tip's position (l = 3)"
-                            .into(),
-                    ),
+                pose = Some(match value("--space")?.as_str() {
+                    "position" => false,
+                    "pose" => true,
                     other => return Err(format!("--space {other:?}: position or pose")),
-                }
+                })
             }
             _ => return Err(format!("unknown argument {a:?}\n{USAGE}")),
         }
     }
     let arm = match (urdf, tip) {
-        (None, None) if base.is_none() && name.is_none() && plant.is_none() && q0.is_none() => None,
+        (None, None) if base.is_none() && name.is_none() && plant.is_none() && q0.is_none() && pose.is_none() => None,
         (Some(urdf), Some(tip)) => {
             if update {
                 return Err(
@@ -179,7 +177,7 @@ fn parse(args: &[String]) -> Result<Options, String> {
                 .map_or("Arm".to_string(), |s| s.to_string_lossy().replace(|c: char| !c.is_ascii_alphanumeric(), "_"));
             let controller = name.unwrap_or_else(|| format!("Mfosc_{stem}"));
             let plant = plant.map(|p| p.unwrap_or_else(|| format!("{controller}Arm")));
-            Some(robots::Arm { urdf, base, tip, controller, plant, q0 })
+            Some(robots::Arm { urdf, base, tip, controller, plant, q0, pose: pose.unwrap_or(false) })
         }
         _ => return Err(format!("--urdf and --tip go together, and the other arm options need them\n{USAGE}")),
     };

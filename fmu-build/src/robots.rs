@@ -4,7 +4,10 @@
 //! it (in `target/robots/target`) and packs it like the 2R FMUs, with the URDF under
 //! `resources/`.
 
-use mfosc::urdf::{arm_defaults, SerialChain, URDF_HOLD_GAINS, URDF_POSTURE, URDF_SETTLE_GAINS, URDF_WINDOW};
+use mfosc::urdf::{
+    arm_defaults, SerialChain, URDF_HOLD_GAINS, URDF_POSTURE, URDF_REFRESH_IN_CONTROL, URDF_SETTLE_GAINS, URDF_W1_POSITION,
+    URDF_WINDOW,
+};
 use std::fmt::Write as _;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -21,19 +24,25 @@ pub struct Arm {
     pub plant: Option<String>,
     /// The start configuration (the plant's q_start and where the defaults are computed).
     pub q0: Option<Vec<f64>>,
+    /// The controller's operational space: the tip's pose (l = 6) rather than its position (l = 3).
+    pub pose: bool,
 }
 
 /// The arms of the default build: the UR5 of example-robot-data, at the configuration of the
-/// tests (elbow up, tool in front of the base, away from singularities).
+/// tests (elbow up, tool in front of the base, away from singularities), with its plant and a
+/// controller of the tip's position, and a controller of its pose (for the same plant).
 pub fn default_arms(root: &Path) -> Vec<Arm> {
-    vec![Arm {
+    let ur5 = Arm {
         urdf: root.join("tests/data/ur5_robot.urdf"),
         base: Some("base_link".into()),
         tip: "tool0".into(),
         controller: "MfoscUR5".into(),
         plant: Some("UR5Arm".into()),
         q0: Some(vec![0.0, -1.2, 1.5, -1.9, -1.57, 0.0]),
-    }]
+        pose: false,
+    };
+    let pose = Arm { controller: "MfoscUR5Pose".into(), plant: None, pose: true, ..ur5.clone() };
+    vec![ur5, pose]
 }
 
 /// A crate written for one FMU: where it is, its package's library file, and the URDF text.
@@ -142,13 +151,21 @@ fn exports(root: &Path) -> String {
 pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>, String> {
     let xml = fs::read_to_string(&arm.urdf).map_err(|e| format!("{}: {e}", arm.urdf.display()))?;
     let (chain, q0) = chain_and_q0(arm, &xml)?;
+    if arm.pose && chain.joints.len() < 6 {
+        return Err(format!(
+            "--space pose: the chain to {} has {} joints; a pose (l = 6) needs at least 6",
+            arm.tip,
+            chain.joints.len()
+        ));
+    }
     let d = arm_defaults(&chain, &q0);
     let (n, source) = (chain.joints.len(), arm.urdf.file_name().map_or("the URDF".into(), |f| f.to_string_lossy().into_owned()));
     let ends = format!("{} to {}", chain.base, chain.tip);
     let mut out = Vec::new();
 
+    let space = if arm.pose { "the tip's pose (position and orientation)" } else { "the tip's position" };
     let summary = format!(
-        "Model-free operational-space H-infinity control (Saleem 2009) of the {n}-joint arm of {source} ({ends}), the tip's position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque"
+        "Model-free operational-space H-infinity control (Saleem 2009) of the {n}-joint arm of {source} ({ends}), {space} as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque"
     );
     let mut lib = String::new();
     let _ = write!(
@@ -157,7 +174,7 @@ pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>,
          const SPEC: mfosc::urdf::UrdfSpec = mfosc::urdf::UrdfSpec {{\n    chain: {chain},\n    \
          defaults: mfosc::variables::RobotDefaults {{\n        joint_names: &[{names}],\n        excitation_amplitude: &[{amp}],\n        \
          tau_max: &[{tau}],\n        hold_gain_scale: &[{scale}],\n        hold_gains: &[{hold}],\n        settle_gains: &[{settle}],\n        \
-         window: &[{window}],\n        posture_gains: &[{posture}],\n    }},\n}};\n\nmfosc::urdf_controller!(Robot, SPEC);\n\n{exports}",
+         window: &[{window}],\n        posture_gains: &[{posture}],\n        w1_position: &[{w1}],\n        refresh_in_control: &[{refresh}],\n    }},\n}};\n\nmfosc::urdf_controller!(Robot, SPEC{space});\n\n{exports}",
         id = arm.controller,
         chain = chain_spec("mfosc::urdf", &arm.controller, &summary, &arm.base, &arm.tip, n),
         names = strings(&d.joint_names),
@@ -168,6 +185,9 @@ pub fn generate(root: &Path, target: &Path, arm: &Arm) -> Result<Vec<Generated>,
         settle = floats(&URDF_SETTLE_GAINS),
         window = URDF_WINDOW,
         posture = floats(&URDF_POSTURE),
+        w1 = floats(&URDF_W1_POSITION),
+        refresh = URDF_REFRESH_IN_CONTROL,
+        space = if arm.pose { ", pose" } else { "" },
         exports = exports(root),
     );
     let dependency = format!("mfosc = {{ path = {:?}, default-features = false }}", root.display().to_string());

@@ -24,7 +24,8 @@ use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use super::SynthesisError;
 use crate::identification::Predictor;
 use crate::kinematics::{
-    clamped_reference, fill_block_diag, null_space_projector, tile, KinematicMaps, Kinematics, KinematicsError, N1Form,
+    align_orientation, clamped_reference, fill_block_diag, null_space_projector, tile, KinematicMaps, Kinematics,
+    KinematicsError, N1Form,
 };
 use crate::weights::{HorizonWeight, StateSpace, UncertaintyWeights, Weights};
 
@@ -164,6 +165,20 @@ pub struct ProblemWorkspace {
     /// The y (3n) the maps were last built at, and whether they were.
     maps_y: Vec<f64>,
     maps_valid: bool,
+    /// The rows of an orientation in x ([`Kinematics::rotation_rows`]).
+    rotation: Option<usize>,
+    /// One reference block (3l) with its orientation about the current one.
+    r_aligned: Vec<f64>,
+}
+
+/// One reference block `r` (3l) into `out` with an orientation's rows about the current
+/// orientation ([`align_orientation`]; `fq` = F(q_k), `x_now` = N1 y_k + c); a vector task's
+/// block is copied as it is.
+fn task_reference(rotation: Option<usize>, fq: &[f64], x_now: &[f64], r: &[f64], out: &mut [f64]) {
+    out.copy_from_slice(r);
+    if let Some(o) = rotation {
+        align_orientation(o, fq, x_now, out);
+    }
 }
 
 /// The weight with its dynamics dropped: z = D u (what (3.66)-(3.69) keep of W1, W2).
@@ -235,6 +250,8 @@ impl ProblemWorkspace {
             posture,
             maps_y: vec![0.0; 3 * n],
             maps_valid: false,
+            rotation: kin.rotation_rows(),
+            r_aligned: vec![0.0; 3 * l],
         }
     }
 
@@ -305,7 +322,8 @@ impl ProblemWorkspace {
     /// The weighted-error input of W1 at this sample (6.1): e = N2 (r_clamped - (N1 y_k + c)),
     /// r clamped (6.7) about the current position; needs `update_maps` first.
     pub fn error_input(&mut self, r: &[f64], e: &mut [f64]) {
-        clamped_reference(r, &self.x_now, self.setup.d_max, &mut self.r_block);
+        task_reference(self.rotation, &self.maps.fq, &self.x_now, r, &mut self.r_aligned);
+        clamped_reference(&self.r_aligned, &self.x_now, self.setup.d_max, &mut self.r_block);
         for (d, x) in self.r_block.iter_mut().zip(&self.x_now) {
             *d -= x;
         }
@@ -323,14 +341,18 @@ impl ProblemWorkspace {
             ReferencePreview::None => self.r_known.fill(0.0),
             ReferencePreview::Lead => {
                 for (p, block) in self.preview.chunks_exact(3 * l).zip(self.r_known.chunks_exact_mut(3 * l)) {
-                    clamped_reference(p, &self.x_now, self.setup.d_max, block);
+                    task_reference(self.rotation, &self.maps.fq, &self.x_now, p, &mut self.r_aligned);
+                    clamped_reference(&self.r_aligned, &self.x_now, self.setup.d_max, block);
                 }
             }
             ReferencePreview::Hold => {
-                clamped_reference(r, &self.x_now, self.setup.d_max, &mut self.r_block);
+                task_reference(self.rotation, &self.maps.fq, &self.x_now, r, &mut self.r_aligned);
+                clamped_reference(&self.r_aligned, &self.x_now, self.setup.d_max, &mut self.r_block);
                 tile(&self.r_block, &mut self.r_known);
             }
             ReferencePreview::Extrapolate => {
+                task_reference(self.rotation, &self.maps.fq, &self.x_now, r, &mut self.r_aligned);
+                let r = &self.r_aligned;
                 for (m, block) in self.r_known.chunks_exact_mut(3 * l).enumerate() {
                     let h = (m + 1) as f64 * dt;
                     for a in 0..l {

@@ -152,7 +152,10 @@ impl<P: Plant> UrdfArm<P> {
             let std = noise[k / n];
             *y = if std > 0.0 { x + std * gaussian(seed, self.steps, k as u64) } else { *x };
         }
-        v.real_mut(l.x_ee).copy_from_slice(chain.tip_position(q).as_slice());
+        let pose = chain.tip_pose(q);
+        let x_ee = v.real_mut(l.x_ee);
+        x_ee[..3].copy_from_slice(pose.translation.vector.as_slice());
+        x_ee[3..].copy_from_slice(pose.rotation.scaled_axis().as_slice());
         // the sensor reads what moves the links: M qddot + C qdot
         let sensed = chain.rnea(q, qd, &qdd, Vector3::zeros());
         v.real_mut(l.tau_g).copy_from_slice(sensed.as_slice());

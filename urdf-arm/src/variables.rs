@@ -39,7 +39,7 @@ impl Layout {
             joints,
             tau: Block::next(&mut vr, joints),
             y: Block::next(&mut vr, 3 * joints),
-            x_ee: Block::next(&mut vr, 3),
+            x_ee: Block::next(&mut vr, 6),
             tau_g: Block::next(&mut vr, joints),
             f: Block::next(&mut vr, 3),
             energy: Block::next(&mut vr, 1),
@@ -125,8 +125,12 @@ pub fn declarations(l: &Layout, spec: &ArmSpec) -> Vec<Declaration> {
             "Measurement [q; qdot; qddot] at the end of the last step; qddot under the torque held during it (rad, rad/s, rad/s2)",
         )),
         Declaration {
-            description: Cow::Owned(format!("Position of the tip link {} in the frame of {}", spec.chain.tip, spec.chain.base_name())),
-            ..out("x_ee", l.x_ee, "m", "")
+            description: Cow::Owned(format!(
+                "Pose [p; theta] of the tip link {} in the frame of {}: its position (m), and its orientation as a rotation vector (axis times angle, rad)",
+                spec.chain.tip,
+                spec.chain.base_name()
+            )),
+            ..out("x_ee", l.x_ee, "", "")
         },
         named(out(
             "tau_g",

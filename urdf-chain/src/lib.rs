@@ -2,13 +2,15 @@
 //! link, its revolute, continuous and prismatic joints (fixed joints folded into the next
 //! joint's origin or into the tip's offset), the joint limits, and the links' inertials.
 //!
-//! Kinematics of the tip's position, with p_k and z_k the origin and axis of joint k in the
-//! base frame and p the tip:
-//! - J column k: z_k x (p - p_k) (revolute), z_k (prismatic);
-//! - Jdot column k: zdot_k x (p - p_k) + z_k x (pdot - pdot_k) (revolute), zdot_k (prismatic),
-//!   with zdot_k = w_k x z_k, w_k = sum over revolute j < k of qdot_j z_j (the angular velocity
-//!   of the link joint k is mounted on), pdot = J qdot and pdot_k = sum over j < k of
-//!   J_j(p_k) qdot_j (the velocity of the point p_k).
+//! Kinematics of the tip, with p_k and z_k the origin and axis of joint k in the base frame and
+//! p the tip:
+//! - position Jacobian column k: z_k x (p - p_k) (revolute), z_k (prismatic);
+//! - its derivative, column k: zdot_k x (p - p_k) + z_k x (pdot - pdot_k) (revolute), zdot_k
+//!   (prismatic), with zdot_k = w_k x z_k, w_k = sum over revolute j < k of qdot_j z_j (the
+//!   angular velocity of the link joint k is mounted on), pdot = J qdot and pdot_k = sum over
+//!   j < k of J_j(p_k) qdot_j (the velocity of the point p_k);
+//! - angular Jacobian column k (the tip's angular velocity w = sum of its columns times qdot,
+//!   in the base frame): z_k (revolute), 0 (prismatic); its derivative zdot_k (revolute), 0.
 //!
 //! Dynamics ([`SerialChain::rnea`], [`SerialChain::mass_matrix`],
 //! [`SerialChain::forward_dynamics`]): body k is the child link of moving joint k with every
@@ -203,8 +205,8 @@ impl SerialChain {
         Ok(SerialChain { base, tip: tip.into(), joints, tip_offset: fixed, bodies })
     }
 
-    /// The joints' origins p_k and axes z_k in the base frame at q, and the tip's position.
-    pub fn frames(&self, q: &[f64], p: &mut [Vector3<f64>; MAX_JOINTS], z: &mut [Vector3<f64>; MAX_JOINTS]) -> Vector3<f64> {
+    /// The joints' origins p_k and axes z_k in the base frame at q, and the tip's pose.
+    pub fn frames(&self, q: &[f64], p: &mut [Vector3<f64>; MAX_JOINTS], z: &mut [Vector3<f64>; MAX_JOINTS]) -> Isometry3<f64> {
         let mut t = Isometry3::identity();
         for (k, j) in self.joints.iter().enumerate() {
             t *= j.origin;
@@ -215,7 +217,7 @@ impl SerialChain {
                 JointKind::Prismatic => t *= Translation3::from(j.axis.into_inner() * q[k]),
             }
         }
-        (t * self.tip_offset).translation.vector
+        t * self.tip_offset
     }
 
     /// Column k of the position Jacobian at the point `at`.
@@ -226,16 +228,21 @@ impl SerialChain {
         }
     }
 
-    /// The tip's position at q.
-    pub fn tip_position(&self, q: &[f64]) -> Vector3<f64> {
+    /// The tip's pose at q (in the base frame).
+    pub fn tip_pose(&self, q: &[f64]) -> Isometry3<f64> {
         let (mut p, mut z) = buffers();
         self.frames(q, &mut p, &mut z)
+    }
+
+    /// The tip's position at q.
+    pub fn tip_position(&self, q: &[f64]) -> Vector3<f64> {
+        self.tip_pose(q).translation.vector
     }
 
     /// The position Jacobian at q, column by column (n).
     pub fn position_jacobian(&self, q: &[f64], columns: &mut [Vector3<f64>]) {
         let (mut p, mut z) = buffers();
-        let tip = self.frames(q, &mut p, &mut z);
+        let tip = self.frames(q, &mut p, &mut z).translation.vector;
         for (k, c) in columns.iter_mut().enumerate().take(self.joints.len()) {
             *c = self.column(k, &p, &z, &tip);
         }
@@ -245,7 +252,7 @@ impl SerialChain {
     pub fn position_jacobian_dot(&self, q: &[f64], qdot: &[f64], columns: &mut [Vector3<f64>]) {
         let n = self.joints.len();
         let (mut p, mut z) = buffers();
-        let tip = self.frames(q, &mut p, &mut z);
+        let tip = self.frames(q, &mut p, &mut z).translation.vector;
         let pdot: Vector3<f64> = (0..n).map(|k| self.column(k, &p, &z, &tip) * qdot[k]).sum();
         let mut w = Vector3::zeros(); // angular velocity of the link joint k is mounted on
         for k in 0..n {
@@ -260,6 +267,37 @@ impl SerialChain {
             if self.joints[k].kind == JointKind::Revolute {
                 w += z[k] * qdot[k];
             }
+        }
+    }
+
+    /// The angular Jacobian at q, column by column (n): z_k for a revolute joint, 0 for a
+    /// prismatic one.
+    pub fn angular_jacobian(&self, q: &[f64], columns: &mut [Vector3<f64>]) {
+        let (mut p, mut z) = buffers();
+        self.frames(q, &mut p, &mut z);
+        for (k, c) in columns.iter_mut().enumerate().take(self.joints.len()) {
+            *c = match self.joints[k].kind {
+                JointKind::Revolute => z[k],
+                JointKind::Prismatic => Vector3::zeros(),
+            };
+        }
+    }
+
+    /// Its time derivative along qdot, column by column (n): zdot_k = w_k x z_k for a revolute
+    /// joint (w_k the angular velocity of the link it is mounted on), 0 for a prismatic one.
+    pub fn angular_jacobian_dot(&self, q: &[f64], qdot: &[f64], columns: &mut [Vector3<f64>]) {
+        let (mut p, mut z) = buffers();
+        self.frames(q, &mut p, &mut z);
+        let mut w = Vector3::zeros();
+        for (k, c) in columns.iter_mut().enumerate().take(self.joints.len()) {
+            *c = match self.joints[k].kind {
+                JointKind::Revolute => {
+                    let zdot = w.cross(&z[k]);
+                    w += z[k] * qdot[k];
+                    zdot
+                }
+                JointKind::Prismatic => Vector3::zeros(),
+            };
         }
     }
 
@@ -532,6 +570,29 @@ mod tests {
         let ej = (v - (xp - xm) / (2.0 * h)).amax();
         let ejd = (0..3).map(|c| (jd[c] - (jp[c] - jm[c]) / (2.0 * h)).amax()).fold(0.0, f64::max);
         assert!(ej < 1e-8 && ejd < 1e-8, "J qdot {ej:e}, Jdot {ejd:e}");
+    }
+
+    #[test]
+    fn the_angular_jacobian_gives_the_tips_angular_velocity() {
+        // the rotation between q -+ h qdot is exp(2 h w): its rotation vector / 2h = Jw qdot, and
+        // Jwdot = dJw/dt along qdot, by central differences (truncation ~ h^2, rounding ~ eps / h)
+        let chain = SerialChain::from_urdf(ARM, None, "tool").unwrap();
+        let (q, qd, h) = ([0.4, 0.3, -0.8], [0.9, -0.5, 1.3], 1e-6);
+        let at = |s: f64| {
+            let qs: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + s * b).collect();
+            let mut j = [Vector3::zeros(); 3];
+            chain.angular_jacobian(&qs, &mut j);
+            (j, chain.tip_pose(&qs).rotation)
+        };
+        let ((jp, rp), (jm, rm)) = (at(h), at(-h));
+        let (mut j, mut jd) = ([Vector3::zeros(); 3], [Vector3::zeros(); 3]);
+        chain.angular_jacobian(&q, &mut j);
+        chain.angular_jacobian_dot(&q, &qd, &mut jd);
+        assert_eq!(j[1], Vector3::zeros(), "a prismatic joint turns nothing");
+        let w: Vector3<f64> = (0..3).map(|c| j[c] * qd[c]).sum();
+        let ew = (w - (rp * rm.inverse()).scaled_axis() / (2.0 * h)).amax();
+        let ejd = (0..3).map(|c| (jd[c] - (jp[c] - jm[c]) / (2.0 * h)).amax()).fold(0.0, f64::max);
+        assert!(ew < 1e-8 && ejd < 1e-8, "Jw qdot {ew:e}, Jwdot {ejd:e}");
     }
 
     #[test]
