@@ -577,8 +577,8 @@
       <Real start="5.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="d_max" valueReference="124" description="Largest step of the clamped reference (3.12), (6.7)" causality="parameter" variability="fixed">
-      <Real unit="m" start="0.05" min="0.0"/>
+    <ScalarVariable name="d_max" valueReference="124" description="Largest step of the clamped reference (3.12), (6.7): the norm of the pose error [p (m); theta (rad)]" causality="parameter" variability="fixed">
+      <Real start="0.05" min="0.0"/>
     </ScalarVariable>
     <!-- index 126 -->
     <ScalarVariable name="w1_position[1]" valueReference="125" description="Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)" causality="parameter" variability="fixed">

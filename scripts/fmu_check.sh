@@ -1,8 +1,9 @@
 #!/bin/bash
 # The FMI Compliance Checker (modelica-tools/FMUComplianceChecker, fmuCheck) on every FMU in
-# target/fmu: builds it from source with FMI Library 2.0.3 (the version it pins), downloading
-# nothing but cmake from PyPI, into target/fmucheck, then checks each FMU (2 s at 10 ms steps)
-# and fails if any log reports a warning or an error.
+# target/fmu: builds it into target/fmucheck from the sources of the two repositories (cloned
+# from GitHub, or from local clones given as arguments) with FMI Library 2.0.3 (the version it
+# pins) and cmake from PyPI, then checks each FMU (2 s at 10 ms steps) and fails if any log
+# reports a warning or an error, or no summary.
 #
 # Usage: scripts/fmu_check.sh [CHECKER_GIT FMIL_GIT]
 #   the two git sources (URLs or local clones; default: the GitHub repositories)
@@ -51,8 +52,9 @@ fi
 status=0
 for fmu in "$ROOT"/target/fmu/*.fmu; do
   name=$(basename "$fmu" .fmu)
+  rm -f "$B/$name.log"
   "$CHECK" -h 0.01 -s 2 -o "$B/$name.csv" -e "$B/$name.log" "$fmu" >/dev/null 2>&1 || true
-  summary=$(sed -n '/FMU check summary/,$p' "$B/$name.log" | tr -s ' \t\n' ' ')
+  summary=$(sed -n '/FMU check summary/,$p' "$B/$name.log" 2>/dev/null | tr -s ' \t\n' ' ' || true)
   echo "$name: ${summary:-no summary (see $B/$name.log)}"
   case "$summary" in
     *"0 warning(s) and error(s) Checker reported: 0 Warning(s) 0 Error(s)"*) ;;

@@ -14,7 +14,8 @@ use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
 use crate::interaction::{ForceLoop, ReferenceOffset};
 use crate::kinematics::{
-    zeros, Dims, JointState, JointVector, Kinematics, KinematicsError, N1Form, Robot, TaskState, TaskVector, MAX_DOF, MAX_JOINTS,
+    shift_orientation, zeros, Dims, JointState, JointVector, Kinematics, KinematicsError, N1Form, Robot, TaskState, TaskVector,
+    MAX_DOF, MAX_JOINTS,
 };
 use crate::synthesis::problem::{
     GammaRule, PostureGains, ProblemError, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis,
@@ -1082,8 +1083,12 @@ impl<K: Robot> Controller<K> {
         }
         let mut r_law: TaskState = inputs.r.iter().copied().collect();
         if self.config.reference_preview == ReferencePreview::Extrapolate {
-            // r(t_k+1) from [x_r; xdot_r; xddot_r] at t_k, as the preview extrapolates it
+            // r(t_k+1) from [x_r; xdot_r; xddot_r] at t_k, as the preview extrapolates it; an
+            // orientation turns by its angular velocity
             taylor_shift(inputs.r, dt, &mut r_law);
+            if let Some(o) = self.kinematics.rotation_rows() {
+                shift_orientation(o, inputs.r, dt, &mut r_law);
+            }
         }
         let view = Inputs { r: &r_law, y: &y_next, tau_g: inputs.tau_g, f: inputs.f };
         self.torque_sample(&view, &tau_under_sensor, out)?;

@@ -607,7 +607,8 @@ pub fn clamp(dx: &mut [f64], d_max: f64) {
 /// Only the position block is clamped: (3.12) is stated for the position error dx, and D_max is a
 /// length ("less than half the length of a typical link"), so applying it to the stacked
 /// [m; m/s; m/s^2] vector of (6.7) would mix units; the velocity and acceleration references are
-/// passed through, as in the prototype.
+/// passed through, as in the prototype. For a pose the position block is [p (m); theta (rad)]:
+/// the clamp then takes the norm of the two together (1 rad counts as 1 m).
 pub fn clamped_reference(r_original: &[f64], x_now: &[f64], d_max: f64, out: &mut [f64]) {
     assert!(r_original.len().is_multiple_of(3), "reference is [x; xdot; xddot] (3l)");
     let l = r_original.len() / 3;
@@ -644,6 +645,20 @@ pub fn align_orientation(o: usize, f: &[f64], x: &[f64], r: &mut [f64]) {
     for k in 0..3 {
         r[o + k] = x[o + k] + error[k];
     }
+}
+
+/// A pose reference [x; xdot; xddot] (3l) moved on by `dt` at constant angular acceleration:
+/// rows o..o+3 of the position block (a rotation vector theta) become the rotation vector of
+/// exp(dt w + dt^2 alpha / 2) R(theta), w and alpha the angular velocity and acceleration rows
+/// (base frame, as J qdot gives them). `theta + dt w` is that rotation only for a small theta
+/// or a w along theta; near an angle of pi it turns the reference about another axis.
+pub fn shift_orientation(o: usize, r: &[f64], dt: f64, out: &mut [f64]) {
+    use nalgebra::{UnitQuaternion, Vector3};
+    let l = r.len() / 3;
+    let v = |k: usize| Vector3::new(r[k], r[k + 1], r[k + 2]);
+    let turn = v(l + o) * dt + v(2 * l + o) * (0.5 * dt * dt);
+    let theta = (UnitQuaternion::from_scaled_axis(turn) * UnitQuaternion::from_scaled_axis(v(o))).scaled_axis();
+    out[o..o + 3].copy_from_slice(theta.as_slice());
 }
 
 /// Clamped reference (6.7) over the horizon: each 3l block of `r_original` clamped about the same current position `x_now`.
@@ -1016,6 +1031,29 @@ mod tests {
         let e = Vector3::new(r[3] - fo[0], r[4] - fo[1], r[5] - fo[2]);
         let back = UnitQuaternion::from_scaled_axis(e) * UnitQuaternion::from_scaled_axis(fo);
         assert!(back.angle_to(&UnitQuaternion::from_scaled_axis(ro)) < 1e-12);
+    }
+
+    #[test]
+    fn an_orientation_moves_on_by_its_angular_velocity() {
+        use nalgebra::{UnitQuaternion, Vector3};
+        // near an angle of pi, about an axis across theta: the shifted orientation is the
+        // rotation w dt (+ alpha dt^2 / 2) applied to the reference's, not theta + w dt
+        let theta = Vector3::new(0.0, 0.0, 3.1);
+        let (w, alpha, dt) = (Vector3::new(0.1, 0.0, 0.0), Vector3::new(0.0, 0.2, 0.0), 0.01);
+        let mut r = [0.0; 18];
+        r[3..6].copy_from_slice(theta.as_slice());
+        r[9..12].copy_from_slice(w.as_slice());
+        r[15..18].copy_from_slice(alpha.as_slice());
+        let mut out = r;
+        shift_orientation(3, &r, dt, &mut out);
+        let moved = UnitQuaternion::from_scaled_axis(Vector3::new(out[3], out[4], out[5]));
+        let expect = UnitQuaternion::from_scaled_axis(w * dt + alpha * (0.5 * dt * dt)) * UnitQuaternion::from_scaled_axis(theta);
+        assert!(moved.angle_to(&expect) < 1e-14);
+        // the vector sum lands 0.6 mrad off: more than the sample's 1 mrad turn would allow
+        let sum = UnitQuaternion::from_scaled_axis(theta + w * dt + alpha * (0.5 * dt * dt));
+        assert!(sum.angle_to(&expect) > 5e-4, "{}", sum.angle_to(&expect));
+        assert_eq!(out[..3], r[..3]);
+        assert_eq!(out[6..], r[6..], "only the orientation rows move");
     }
 
     #[test]

@@ -474,7 +474,11 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
     },
     par("gamma_factor", l.gamma_factor, &[1.1], Some(1.0), "", "gamma = gamma_factor x max(gamma_min, sqrt(lambda_max(P)))"),
     par("lambda_fixed", l.lambda_fixed, &[5.0], Some(0.0), "", "Damping factor lambda of the DLS inverse (3.21)"),
-    par("d_max", l.d_max, &[0.05], Some(0.0), "m", "Largest step of the clamped reference (3.12), (6.7)"),
+    if pose {
+        par("d_max", l.d_max, &[0.05], Some(0.0), "", "Largest step of the clamped reference (3.12), (6.7): the norm of the pose error [p (m); theta (rad)]")
+    } else {
+        par("d_max", l.d_max, &[0.05], Some(0.0), "m", "Largest step of the clamped reference (3.12), (6.7)")
+    },
     par("w1_position", l.w1_position, d.w1_position, Some(0.0), "", "Error weight W1 on the position rows: [gain, zero (rad/s), pole (rad/s)] of gain (s + zero)/(s + pole)"),
     par("w1_velocity_gain", l.w1_velocity_gain, &[300.0], Some(0.0), "", "Error weight W1 on the velocity rows (constant)"),
     par("w1_acceleration_gain", l.w1_acceleration_gain, &[1.0], Some(0.0), "", "Error weight W1 on the acceleration rows (constant)"),

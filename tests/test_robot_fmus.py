@@ -197,7 +197,7 @@ def test_plant_conserves_energy_without_friction(gravity):
 def test_mfosc_ur5_tracks_a_circle_on_the_ur5_plant(coupling):
     # 5 s of the 5 cm circle after the 11 s of excitation; figures measured with this run: max
     # 0.66 mm in the first second (the circle starts with its full velocity), 0.006 mm from the
-    # third on (0.089 mm RMS); bounds at 2-8 times those
+    # third on (0.089 mm RMS); bounds at 2-9 times those
     start = 11.0
     run = cosim.cosimulate(16.0, 0.01, reference=circle(start_position({}), 0.05, start), controller_path=_require(UR5["controller"]),
                            plant_path=UR5["plant"], coupling=coupling)
@@ -216,19 +216,23 @@ def test_mfosc_ur5_tracks_a_circle_on_the_ur5_plant(coupling):
 
 @pytest.mark.parametrize("space", ["position", "pose"])
 def test_the_ur5_holds_the_0_1_m_circle_through_a_2_kg_payload(space):
-    # the defaults on the reference (0.1 m circle, 16 s of control, 2 kg at the tool after
-    # 6 s): position under 0.1 mm RMS before and after, a pose under 0.5 mm and 1 mrad. Measured
-    # (scripts/ur5_scenarios.py, docs/robots.md): 0.009 / 0.009 mm; 0.023 / 0.024 mm and
-    # 0.015 / 0.017 mrad. With the library's W1 gain (1e4) the position case loses the payload.
+    # the defaults on the 0.1 m circle, 16 s of control, 2 kg at the tool after 6 s. Measured
+    # (scripts/ur5_scenarios.py, docs/robots.md): position 0.009 / 0.009 mm RMS before / after
+    # (0.031 mm max after); pose 0.023 / 0.024 mm (0.074 mm max) and 0.015 / 0.017 mrad. The
+    # targets are 0.1 mm for the position, 0.5 mm and 1 mrad for the pose; the bounds here are
+    # 4-8 times the measured figures (the orientation's max after 6 s, printed here: 0.05 mrad),
+    # under the targets. With the library's W1 gain (1e4) the position loses the payload (54 mm)
+    # and the pose tracks to 4.8 mm and 0.38 mrad.
     case = ("payload", {}, PAYLOAD, 0.01) + (("pose",) if space == "pose" else ())
     r = run_case(case)
-    print(r)
-    assert r["mode"] == 1, r
+    print({k: v for k, v in r.items() if k != "series"})
+    assert r["mode"] == 1, r["mode"]
     if space == "position":
-        assert r["before"] < 0.1e-3 and r["after"] < 0.1e-3 and r["after_max"] < 0.2e-3, r
+        assert r["before"] < 0.05e-3 and r["after"] < 0.05e-3 and r["after_max"] < 0.2e-3, r
     else:
         o = r["orientation"]
-        assert r["before"] < 0.5e-3 and r["after"] < 0.5e-3 and o["before"] < 1e-3 and o["after"] < 1e-3, r
+        assert r["before"] < 0.1e-3 and r["after"] < 0.1e-3 and r["after_max"] < 0.4e-3, r
+        assert o["before"] < 0.1e-3 and o["after"] < 0.1e-3 and o["after_max"] < 0.4e-3, o
 
 
 def test_at_1_ms_a_horizon_of_20_and_a_window_of_2000_track_the_circle():

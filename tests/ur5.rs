@@ -96,7 +96,7 @@ mod pose_fmu {
 }
 
 #[test]
-fn the_ur5_pose_controller_tracks_a_circle_without_allocating() {
+fn the_ur5_pose_controller_tracks_the_position_of_a_circle_without_allocating() {
     use pose_fmu::{FmuModel, Ur5Pose};
     let arm = chain();
     let l = &<Ur5Pose as FmuRobot>::LAYOUT;
