@@ -43,9 +43,10 @@ struct Loop {
 }
 
 impl Loop {
-    fn new(law: i32, dt: f64) -> Self {
+    fn new(law: i32, dt: f64, damping: i32) -> Self {
         let mut v = MfoscPlanar2R::variables().start_values();
         v.set_i(PLANAR2R.law, law);
+        v.set_i(PLANAR2R.damping, damping);
         v.set_r(PLANAR2R.sample_time, dt);
         let config = read_config::<Planar2RFmu>(&v).expect("the default parameters are valid");
         let controller =
@@ -83,10 +84,21 @@ fn bench_control(c: &mut Criterion) {
     group.sample_size(20);
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(3));
-    let laws = [(1, "hinf"), (2, "h2"), (3, "robust"), (4, "hybrid"), (5, "impedance"), (6, "bias_removal")];
+    // (law, damping, name): damping 2 is optimal damping (Theorem 6.1)
+    let laws = [
+        (1, 1, "hinf"),
+        (2, 1, "h2"),
+        (3, 1, "robust"),
+        (4, 1, "hybrid"),
+        (5, 1, "impedance"),
+        (6, 1, "bias_removal"),
+        (1, 2, "hinf_optimal_damping"),
+        (2, 2, "h2_optimal_damping"),
+        (3, 2, "robust_optimal_damping"),
+    ];
     for dt in [0.01, 0.001] {
-        for (law, name) in laws {
-            let mut l = Loop::new(law, dt);
+        for (law, damping, name) in laws {
+            let mut l = Loop::new(law, dt, damping);
             let switch = (l.controller.config.excitation_time / dt).round() as u64;
             while l.k < switch + 10 {
                 l.step();

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{2d72bf2f-40ad-07eb-74b8-be732960f55c}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{aec77f9c-4610-fe6e-2346-3659180316df}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -7,6 +7,9 @@
     </Unit>
     <Unit name="m">
       <BaseUnit m="1"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
     </Unit>
     <Unit name="N">
       <BaseUnit kg="1" m="1" s="-2"/>
@@ -64,6 +67,12 @@
       <Enumeration>
         <Item name="direct_feedthrough" value="1" description="tau_opt at a communication point is computed from the inputs set at that point (for Gauss-Seidel masters that pass the plant&apos;s output to the controller, then the controller&apos;s to the plant)"/>
         <Item name="one_sample_delay" value="2" description="fmi2DoStep computes the torque of the next sample from the inputs present at its start; outputs change only in fmi2DoStep (any master: Jacobi or Gauss-Seidel)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="Damping" description="How the damping factor lambda of the DLS inverse (3.21) is chosen">
+      <Enumeration>
+        <Item name="fixed" value="1" description="lambda = lambda_fixed at every sample"/>
+        <Item name="optimal" value="2" description="Optimal damping (thesis Section 6.3, Theorem 6.1, in the working form of docs/design.md, Optimal damping): the joint velocity the inverse kinematics asks for is held within the game&apos;s worst case |l_wc| + Delta_d, lambda in [lambda_min_allowed, lambda_max_allowed]"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
@@ -153,7 +162,7 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 19 -->
-    <ScalarVariable name="lambda" valueReference="18" description="Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="lambda" valueReference="18" description="Damping factor of the DLS inverse kinematics at this sample: lambda_fixed, or the optimal damping&apos;s" causality="output" variability="discrete" initial="calculated">
       <Real/>
     </ScalarVariable>
     <!-- index 20 -->
@@ -522,6 +531,30 @@
     </ScalarVariable>
     <!-- index 111 -->
     <ScalarVariable name="posture_gains[2]" valueReference="110" description="Posture term of a redundant arm (n &gt; l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion&apos;s q and qdot against the excitation&apos;s q0 (docs/design.md, Redundancy); unused when n = l" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 112 -->
+    <ScalarVariable name="damping" valueReference="111" description="Damping of the DLS inverse: fixed (lambda_fixed) or optimal (Theorem 6.1)" causality="parameter" variability="fixed">
+      <Enumeration declaredType="Damping" start="1"/>
+    </ScalarVariable>
+    <!-- index 113 -->
+    <ScalarVariable name="damping_code" valueReference="112" description="damping as an Integer, for masters that do not set Enumerations (libcosim): 0 = as damping says; otherwise fixed=1, optimal=2 (when damping is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="2"/>
+    </ScalarVariable>
+    <!-- index 114 -->
+    <ScalarVariable name="delta_d" valueReference="113" description="Delta_d of (6.12), optimal damping: the joint speed per joint the inverse kinematics may ask for beyond the worst case l_wc; &gt; 0" causality="parameter" variability="fixed">
+      <Real unit="rad/s" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 115 -->
+    <ScalarVariable name="damping_w3_gain" valueReference="114" description="W3 of Theorem 6.1 (constant, every joint): the weight of the joint-velocity output z3 = H3 (l - qdot)" causality="parameter" variability="fixed">
+      <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 116 -->
+    <ScalarVariable name="lambda_min_allowed" valueReference="115" description="Smallest lambda optimal damping may choose (&gt; 0); lambda_fixed is the first sample&apos;s, clamped to the range" causality="parameter" variability="fixed">
+      <Real start="0.5" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 117 -->
+    <ScalarVariable name="lambda_max_allowed" valueReference="116" description="Largest lambda optimal damping may choose (&gt;= lambda_min_allowed)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>

@@ -17,8 +17,9 @@ use crate::kinematics::{
     shift_orientation, zeros, Dims, JointState, JointVector, Kinematics, KinematicsError, N1Form, Robot, TaskState, TaskVector,
     MAX_DOF, MAX_JOINTS,
 };
+use crate::synthesis::damping::{LambdaRule, LAMBDA_FACTOR};
 use crate::synthesis::problem::{
-    GammaRule, PostureGains, ProblemError, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis,
+    DampingSetup, GammaRule, PostureGains, ProblemError, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis,
 };
 use crate::synthesis::robust::advance_robust_weight_states;
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
@@ -147,6 +148,14 @@ pub struct ControllerConfig {
     pub law: Law,
     pub gamma_factor: f64,
     pub lambda_fixed: f64,
+    /// Fixed lambda, or optimal damping (Theorem 6.1, src/synthesis/damping.rs).
+    pub damping: DampingMode,
+    /// Delta_d of (6.12) (rad/s per joint), optimal damping.
+    pub delta_d: f64,
+    /// The constant gain of W3 on the joint velocities, optimal damping.
+    pub damping_w3_gain: f64,
+    /// [lambda_min_allowed, lambda_max_allowed] of optimal damping.
+    pub lambda_allowed: [f64; 2],
     pub d_max: f64,
     /// The s-domain weights W1, W2 (discretized by Tustin at sample_time).
     pub weights: WeightDesign,
@@ -186,6 +195,15 @@ pub struct ControllerConfig {
     /// The posture term of a redundant arm (n > l; docs/design.md, "Redundancy"): the
     /// self-motion held at the posture the excitation held. Unused when n = l.
     pub posture: PostureGains,
+}
+
+/// How the damping lambda of the DLS inverse (3.21) is chosen (`damping`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DampingMode {
+    /// lambda = lambda_fixed.
+    Fixed,
+    /// Optimal damping (Theorem 6.1 in the working form, src/synthesis/damping.rs).
+    Optimal,
 }
 
 /// The posture gains a controller gets unless told otherwise: on the planar 3R arm of
@@ -439,6 +457,28 @@ impl ControllerConfig {
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
         require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
         require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
+        if self.damping == DampingMode::Optimal {
+            let [lo, hi] = self.lambda_allowed;
+            require(
+                self.delta_d > 0.0 && self.delta_d.is_finite(),
+                "delta_d",
+                self.delta_d,
+                "> 0 (rad/s) with damping = optimal",
+            )?;
+            let g = self.damping_w3_gain;
+            require(g > 0.0 && g.is_finite(), "damping_w3_gain", g, "> 0 with damping = optimal")?;
+            require(lo > 0.0 && lo.is_finite(), "lambda_min_allowed", lo, "> 0 with damping = optimal")?;
+            require(hi >= lo && hi.is_finite(), "lambda_max_allowed", hi, "finite and >= lambda_min_allowed")?;
+            if self.has_posture_term() {
+                return Err(ConfigError::Invalid {
+                    name: "damping".into(),
+                    value: "optimal".into(),
+                    requirement: "fixed with the posture term of a redundant arm (posture_gains > 0): the game of \
+                                  Theorem 6.1 has no posture term (set posture_gains to 0 for optimal damping)"
+                        .into(),
+                });
+            }
+        }
         let PostureGains { kq, kqd } = self.posture;
         require(kq >= 0.0 && kq.is_finite(), "posture kq", kq, ">= 0")?;
         require(kqd >= 0.0 && kqd.is_finite(), "posture kqd", kqd, ">= 0")?;
@@ -470,6 +510,21 @@ impl ControllerConfig {
         }
     }
 
+    /// Whether the law's game holds the posture term (a redundant arm, hinf or h2 family, a gain set).
+    fn has_posture_term(&self) -> bool {
+        self.joints > self.dof
+            && matches!(self.law.synthesis(), Synthesis::Hinf | Synthesis::H2)
+            && (self.posture.kq > 0.0 || self.posture.kqd > 0.0)
+    }
+
+    /// The lambda of the first sample: lambda_fixed, clamped to the allowed range with optimal damping.
+    pub fn initial_lambda(&self) -> f64 {
+        match self.damping {
+            DampingMode::Fixed => self.lambda_fixed,
+            DampingMode::Optimal => self.lambda_fixed.clamp(self.lambda_allowed[0], self.lambda_allowed[1]),
+        }
+    }
+
     /// The problem's sizes: the robot's n and l, the horizon.
     pub fn dims(&self) -> Dims {
         Dims { n: self.joints, l: self.dof, i: self.horizon }
@@ -482,7 +537,16 @@ impl ControllerConfig {
             preview: self.reference_preview,
             gamma_rule: self.gamma_rule,
             gamma_factor: self.gamma_factor,
-            lambda: self.lambda_fixed,
+            lambda: self.initial_lambda(),
+            damping: (self.damping == DampingMode::Optimal).then_some(DampingSetup {
+                w3_gain: self.damping_w3_gain,
+                rule: LambdaRule {
+                    delta_d: self.delta_d,
+                    factor: LAMBDA_FACTOR,
+                    lambda_min_allowed: self.lambda_allowed[0],
+                    lambda_max_allowed: self.lambda_allowed[1],
+                },
+            }),
             d_max: self.d_max,
             sample_time: self.sample_time,
             horizon: self.horizon,
@@ -507,7 +571,10 @@ pub struct Inputs<'a> {
 pub struct SampleOutput {
     /// tau_opt (n).
     pub tau: JointVector,
+    /// The damping lambda this sample's N2 was built with.
     pub lambda: f64,
+    /// The lambda optimal damping chose for the next sample (= lambda when fixed).
+    pub lambda_next: f64,
     pub mode: i32,
     pub gamma: f64,
     pub gamma_min: f64,
@@ -539,7 +606,7 @@ impl SampleOutput {
 
     /// Every number in it is finite (a restored state is checked with this).
     pub fn is_finite(&self) -> bool {
-        [self.lambda, self.gamma, self.gamma_min, self.prediction_error, self.tracking_error]
+        [self.lambda, self.lambda_next, self.gamma, self.gamma_min, self.prediction_error, self.tracking_error]
             .iter()
             .chain(&self.tau)
             .chain(&self.y_pred)
@@ -646,6 +713,8 @@ struct State {
     reference_lead: Vec<f64>,
     /// The force loop's offset of the reference at the last committed sample.
     reference_offset: ReferenceOffset,
+    /// The damping lambda of the DLS inverse for the next sample.
+    lambda: f64,
 }
 
 /// The controller's derived, preallocated data (see [`Controller`]).
@@ -761,6 +830,7 @@ impl<K: Robot> Controller<K> {
             identifier,
             last_prediction: None,
             no_predictor_reported: false,
+            lambda: config.initial_lambda(),
         };
         Ok(Controller { scratch: Scratch(Some(Box::new(scratch))), kinematics, state, config })
     }
@@ -921,6 +991,7 @@ impl<K: Robot> Controller<K> {
         sc: &mut LawScratch,
     ) -> Result<(), LawError> {
         let predictor = self.state.identifier.predictor().ok_or(LawError::NoPredictor)?;
+        sc.problem.set_lambda(self.state.lambda);
         sc.problem.update_maps(&self.kinematics, inputs.y)?;
         // the posture: where the excitation held the arm
         sc.problem.set_posture(self.state.excitation.q0(&inputs.y[..self.config.joints]));
@@ -944,6 +1015,7 @@ impl<K: Robot> Controller<K> {
             return Err(LawError::NonFiniteTorque { joint: k + 1, value });
         }
         tau.copy_from_slice(t);
+        out.lambda_next = sc.problem.next_lambda();
         out.gamma = s.gamma;
         out.gamma_min = s.gamma_min;
         Ok(())
@@ -986,6 +1058,8 @@ impl<K: Robot> Controller<K> {
         if self.state.x_w1.iter().chain(&self.state.x_w2).chain(&self.state.x_w3).chain(&self.state.x_w4).any(|x| !x.is_finite())
             || !self.state.saturated_time.is_finite()
             || !self.state.reference_offset.is_finite()
+            || !self.state.lambda.is_finite()
+            || self.state.lambda < 0.0
         {
             return Err("controller state: weight states or the force loop's offset are not finite".into());
         }
@@ -1113,6 +1187,8 @@ impl<K: Robot> Controller<K> {
         let mut tau: JointVector = zeros(self.config.joints);
         let control = self.control_due() && has_past;
         out.reference_offset = ReferenceOffset::zero(self.config.dof);
+        out.lambda = self.state.lambda;
+        out.lambda_next = self.state.lambda;
         if control {
             out.mode = MODE_CONTROL;
             let f_e: TaskVector = law.f.iter().map(|f| -f).collect();
@@ -1142,7 +1218,6 @@ impl<K: Robot> Controller<K> {
             }
         }
         out.tau = tau;
-        out.lambda = self.config.lambda_fixed;
         out.alarm = 0;
         if control {
             let sat = if out.saturated { self.state.saturated_time + self.config.sample_time } else { 0.0 };
@@ -1176,10 +1251,12 @@ impl<K: Robot> Controller<K> {
             let mut r_law: TaskState = zeros(3 * self.config.dof);
             self.law_reference(inputs.r, &out.reference_offset, &mut r_law);
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
+            sc.problem.set_lambda(self.state.lambda);
             sc.problem.update_maps(&self.kinematics, inputs.y)?;
             sc.problem.error_input(&r_law, &mut sc.e);
             advance(&sc.weights.w1, &self.state.x_w1, &sc.e, &mut sc.x_w1_next);
             self.state.x_w1.copy_from_slice(&sc.x_w1_next);
+            self.state.lambda = out.lambda_next;
             self.state.reference_offset.clone_from(&out.reference_offset);
             // The committed sample decides (with direct feedthrough a sample may have been
             // recomputed since the one the master read): its mode, with the last message.

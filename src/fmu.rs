@@ -15,7 +15,9 @@
 //! communication step of m sample times runs m samples on inputs held over the internal ones:
 //! a closed loop uses a communication step equal to `sample_time`.
 
-use crate::controller::{require, ConfigError, Controller, ControllerConfig, Event, Inputs, Law, SampleOutput, Sampling};
+use crate::controller::{
+    require, ConfigError, Controller, ControllerConfig, DampingMode, Event, Inputs, Law, SampleOutput, Sampling,
+};
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::kinematics::{N1Form, Planar2R, Robot};
@@ -52,7 +54,7 @@ pub const fn controller_info(model_identifier: &'static str, description: &'stat
 }
 
 const ENUM_TYPES: &[&EnumType] =
-    &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE, &SAMPLING_TYPE];
+    &[&LAW_TYPE, &PREDICTOR_METHOD_TYPE, &N1_FORM_TYPE, &REFERENCE_PREVIEW_TYPE, &GAMMA_RULE_TYPE, &SAMPLING_TYPE, &DAMPING_TYPE];
 
 /// What the outputs depend on at a communication point with `sampling = direct_feedthrough`
 /// (the ModelStructure; with `one_sample_delay` no output depends on an input at the same
@@ -220,6 +222,11 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         2 => GammaRule::Thesis,
         other => return Err(ConfigError::UnknownItem { name: "gamma_rule", value: other, items: "saddle=1, thesis=2" }),
     };
+    let damping = match enum_choice::<R>(v, l.damping)? {
+        1 => DampingMode::Fixed,
+        2 => DampingMode::Optimal,
+        other => return Err(ConfigError::UnknownItem { name: "damping", value: other, items: "fixed=1, optimal=2" }),
+    };
     let (horizon, window) = (v.i(l.horizon).max(1) as usize, v.i(l.window).max(1) as usize);
     let mut identification = IdentificationConfig::new(l.joints, horizon, window);
     identification.method = method;
@@ -258,6 +265,10 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         law,
         gamma_factor: v.r(l.gamma_factor),
         lambda_fixed: v.r(l.lambda_fixed),
+        damping,
+        delta_d: v.r(l.delta_d),
+        damping_w3_gain: v.r(l.damping_w3_gain),
+        lambda_allowed: [v.r(l.lambda_min_allowed), v.r(l.lambda_max_allowed)],
         d_max: v.r(l.d_max),
         weights: WeightDesign {
             w1_position: match first_order(v, l.w1_position) {
@@ -587,7 +598,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 111);
+        assert_eq!(MfoscPlanar2R::variables().len(), 117);
     }
 
     #[test]

@@ -292,6 +292,7 @@ mod tests {
             gamma_rule: GammaRule::Saddle,
             gamma_factor: 1.1,
             lambda: 5.0,
+            damping: None,
             d_max: 10.0,
             sample_time: 0.01,
             horizon: 2,

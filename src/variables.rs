@@ -83,6 +83,12 @@ pub struct Layout {
     pub hold_gain_scale: Block,
     pub refresh_in_control: Block,
     pub posture_gains: Block,
+    pub damping: Block,
+    pub damping_code: Block,
+    pub delta_d: Block,
+    pub damping_w3_gain: Block,
+    pub lambda_min_allowed: Block,
+    pub lambda_max_allowed: Block,
 }
 
 impl Layout {
@@ -163,11 +169,17 @@ impl Layout {
             hold_gain_scale: Block::next(&mut vr, joints),
             refresh_in_control: Block::next(&mut vr, 1),
             posture_gains: Block::next(&mut vr, 2),
+            damping: Block::next(&mut vr, 1),
+            damping_code: Block::next(&mut vr, 1),
+            delta_d: Block::next(&mut vr, 1),
+            damping_w3_gain: Block::next(&mut vr, 1),
+            lambda_min_allowed: Block::next(&mut vr, 1),
+            lambda_max_allowed: Block::next(&mut vr, 1),
         }
     }
 
     /// Each Enumeration parameter with its Integer twin (0: as the Enumeration says).
-    pub const fn enum_twins(&self) -> [(Block, Block, &'static EnumType); 6] {
+    pub const fn enum_twins(&self) -> [(Block, Block, &'static EnumType); 7] {
         [
             (self.law, self.law_code, &LAW_TYPE),
             (self.predictor_method, self.predictor_method_code, &PREDICTOR_METHOD_TYPE),
@@ -175,6 +187,7 @@ impl Layout {
             (self.reference_preview, self.reference_preview_code, &REFERENCE_PREVIEW_TYPE),
             (self.gamma_rule, self.gamma_rule_code, &GAMMA_RULE_TYPE),
             (self.sampling, self.sampling_code, &SAMPLING_TYPE),
+            (self.damping, self.damping_code, &DAMPING_TYPE),
         ]
     }
 }
@@ -191,6 +204,12 @@ pub const MAX_WINDOW: i32 = crate::identification::MAX_WINDOW as i32;
 /// Largest `predictor_period` and `gram_rebuild_period` (samples): beyond 1e7 (28 h at 10 ms)
 /// they mean "never".
 pub const MAX_PERIOD: i32 = 10_000_000;
+
+/// The defaults of optimal damping (docs/design.md, "Optimal damping"): Delta_d (rad/s), the
+/// gain of W3 and [lambda_min_allowed, lambda_max_allowed].
+pub const DEFAULT_DELTA_D: f64 = 1.0;
+pub const DEFAULT_DAMPING_W3_GAIN: f64 = 1.0;
+pub const DEFAULT_LAMBDA_RANGE: [f64; 2] = [0.5, 10.0];
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -240,6 +259,16 @@ pub static REFERENCE_PREVIEW_TYPE: EnumType = EnumType {
         ("hold", 2, "The current clamped reference (6.7) held over the horizon"),
         ("extrapolate", 3, "Second-order Taylor extrapolation of [x_r; xdot_r; xddot_r] over the horizon, clamped (6.7)"),
         ("lead", 4, "The input r is the reference horizon samples ahead, r(t + horizon sample_time): the controller delays it by as much and uses the samples in between as the exact preview"),
+    ],
+};
+
+/// The damping of the DLS inverse (`damping`).
+pub static DAMPING_TYPE: EnumType = EnumType {
+    name: "Damping",
+    description: "How the damping factor lambda of the DLS inverse (3.21) is chosen",
+    items: &[
+        ("fixed", 1, "lambda = lambda_fixed at every sample"),
+        ("optimal", 2, "Optimal damping (thesis Section 6.3, Theorem 6.1, in the working form of docs/design.md, Optimal damping): the joint velocity the inverse kinematics asks for is held within the game's worst case |l_wc| + Delta_d, lambda in [lambda_min_allowed, lambda_max_allowed]"),
     ],
 };
 
@@ -429,7 +458,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         input("f", l.f, "N", "Measured contact force: the force the environment exerts on the end-effector (the plant's f); the laws use f_e = -f")
     },
     named(out("tau_opt", l.tau_opt, "N.m", "Torque command to hold until the next communication point, saturated at tau_max (sampling: when it is computed)")),
-    out("lambda", l.lambda, "", "Damping factor of the DLS inverse kinematics (lambda_fixed until optimal damping exists)"),
+    out("lambda", l.lambda, "", "Damping factor of the DLS inverse kinematics at this sample: lambda_fixed, or the optimal damping's"),
     int_out("mode", l.mode, "0: excitation, 1: control, 2: the law failed at this sample and the joint hold holds the arm, 3: the FMU refused the last step or the initialization (fmi2Error, logged; tau_opt stays the torque published before) or failed (error state; tau_opt is 0)"),
     out("gamma", l.gamma, "", "H-infinity bound used at this sample (0 in excitation)"),
     out("gamma_min", l.gamma_min, "", "Smallest achievable gamma at this sample (3.29) (0 in excitation)"),
@@ -581,6 +610,19 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
             description: Cow::Borrowed("Refresh the predictor in control as well, every predictor_period samples (false: the predictor of the excitation's PRBS data is kept: the data of calm tracking are poorer, docs/robots.md)"),
         },
         par("posture_gains", l.posture_gains, d.posture_gains, Some(0.0), "", "Posture term of a redundant arm (n > l, hinf and h2): [kq, kqd] of z3 = Kn (y_ref - yhat), the weights of the null-space motion's q and qdot against the excitation's q0 (docs/design.md, Redundancy); unused when n = l"),
+        Declaration {
+            name: "damping",
+            block: l.damping,
+            ty: Type::Enumeration { ty: &DAMPING_TYPE, start: Some(1) },
+            causality: C::Parameter,
+            variability: V::Fixed,
+            description: Cow::Borrowed("Damping of the DLS inverse: fixed (lambda_fixed) or optimal (Theorem 6.1)"),
+        },
+        code_par("damping_code", l.damping_code, &DAMPING_TYPE, "damping as an Integer, for masters that do not set Enumerations (libcosim): 0 = as damping says; otherwise fixed=1, optimal=2 (when damping is also set away from its default, the two must agree)"),
+        par("delta_d", l.delta_d, &[DEFAULT_DELTA_D], Some(0.0), "rad/s", "Delta_d of (6.12), optimal damping: the joint speed per joint the inverse kinematics may ask for beyond the worst case l_wc; > 0"),
+        par("damping_w3_gain", l.damping_w3_gain, &[DEFAULT_DAMPING_W3_GAIN], Some(0.0), "", "W3 of Theorem 6.1 (constant, every joint): the weight of the joint-velocity output z3 = H3 (l - qdot)"),
+        par("lambda_min_allowed", l.lambda_min_allowed, &[DEFAULT_LAMBDA_RANGE[0]], Some(0.0), "", "Smallest lambda optimal damping may choose (> 0); lambda_fixed is the first sample's, clamped to the range"),
+        par("lambda_max_allowed", l.lambda_max_allowed, &[DEFAULT_LAMBDA_RANGE[1]], Some(0.0), "", "Largest lambda optimal damping may choose (>= lambda_min_allowed)"),
     ]);
     all
 }

@@ -4,7 +4,7 @@
 //! sample (sample and commit, or the one-sample-delay step) allocates nothing, events
 //! included. (The posture term of a redundant arm: tests/planar3r.rs.)
 
-use mfosc::controller::{Controller, Inputs, Law, SampleOutput, Sampling};
+use mfosc::controller::{Controller, DampingMode, Inputs, Law, SampleOutput, Sampling};
 use mfosc::fmu::{read_config, FmuRobot, Planar2RFmu};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::Planar2R;
@@ -16,11 +16,12 @@ mod common;
 use common::allocations;
 
 /// Allocations over 100 control samples of `law` under `sampling`, after 100 warm-up ones.
-fn control_allocations(law: Law, sampling: Sampling) -> usize {
+fn control_allocations(law: Law, sampling: Sampling, damping: DampingMode) -> usize {
     let v = FmuModel::variables().start_values();
     let mut config = read_config::<Planar2RFmu>(&v).expect("the defaults are valid");
     config.law = law;
     config.sampling = sampling;
+    config.damping = damping;
     let dt = config.sample_time;
     let mut ctrl: Controller<Planar2R> = Controller::new(config, Planar2RFmu::robot(&v).unwrap()).expect("a valid configuration");
     let arm = Arm2R::default();
@@ -83,9 +84,12 @@ fn no_law_allocates_per_sample() {
     let mut failures = Vec::new();
     for law in [Law::Hinf, Law::H2, Law::Robust, Law::Hybrid, Law::Impedance, Law::BiasRemoval] {
         for sampling in [Sampling::DirectFeedthrough, Sampling::OneSampleDelay] {
-            let n = control_allocations(law, sampling);
-            if n != 0 {
-                failures.push(format!("{law:?} under {sampling:?}: {n} allocations in 100 control samples"));
+            for damping in [DampingMode::Fixed, DampingMode::Optimal] {
+                let n = control_allocations(law, sampling, damping);
+                if n != 0 {
+                    failures
+                        .push(format!("{law:?} under {sampling:?}, {damping:?} damping: {n} allocations in 100 control samples"));
+                }
             }
         }
     }

@@ -106,8 +106,11 @@ fn scale(mut m: MatMut<'_, f64>, f: f64) {
 /// Workspace of the law (3.28)/(3.64) for fixed (n, l, i, nw1, nw2): no allocation per sample.
 pub struct HinfWorkspace {
     n: usize,
-    l: usize,
     i: usize,
+    /// Rows of M2 and H1 (3ni; more for a stacked channel, docs of [`super::damping`]).
+    ne: usize,
+    /// Length of the disturbance r, rows of M1 (3li).
+    nr: usize,
     nw1: usize,
     nw2: usize,
     r1: Mat<f64>,
@@ -154,8 +157,9 @@ impl std::fmt::Debug for HinfWorkspace {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("HinfWorkspace")
             .field("n", &self.n)
-            .field("l", &self.l)
             .field("i", &self.i)
+            .field("ne", &self.ne)
+            .field("nr", &self.nr)
             .field("nw1", &self.nw1)
             .field("nw2", &self.nw2)
             .finish_non_exhaustive()
@@ -165,31 +169,39 @@ impl std::fmt::Debug for HinfWorkspace {
 impl HinfWorkspace {
     /// Allocate for n joints, l DOF, horizon i, W1 with nw1 states, W2 with nw2 states.
     pub fn new(n: usize, l: usize, i: usize, nw1: usize, nw2: usize) -> Self {
-        let (ni, li) = (n * i, l * i);
-        let (y3, x3) = (3 * ni, 3 * li);
+        Self::sized(n, i, 3 * n * i, 3 * l * i, nw1, nw2)
+    }
+
+    /// Allocate for n joints, horizon i, `ne` rows of M2 and H1 (error rows), a disturbance of
+    /// length `nr` (rows of M1, columns of M2), W1 with nw1 states, W2 with nw2 states: [`new`](Self::new)
+    /// has ne = 3ni, nr = 3li; a stacked channel has more ([`super::damping`]).
+    pub fn sized(n: usize, i: usize, ne: usize, nr: usize, nw1: usize, nw2: usize) -> Self {
+        let ni = n * i;
+        let (y3, x3) = (3 * ni, nr);
         let nl1 = x3 + ni;
         let req = StackReq::any_of(&[
-            llt::cholesky_in_place_scratch::<f64>(y3.max(x3).max(ni), Par::Seq, Default::default()),
+            llt::cholesky_in_place_scratch::<f64>(y3.max(x3).max(ni).max(ne), Par::Seq, Default::default()),
             evd::self_adjoint_evd_scratch::<f64>(x3, ComputeEigenvectors::No, Par::Seq, Default::default()),
             plu::lu_in_place_scratch::<usize, f64>(nl1, nl1, Par::Seq, Default::default()),
             plu_solve::solve_in_place_scratch::<usize, f64>(nl1, 1, Par::Seq),
         ]);
         Self {
             n,
-            l,
             i,
+            ne,
+            nr,
             nw1,
             nw2,
-            r1: Mat::zeros(y3, x3),
+            r1: Mat::zeros(ne, x3),
             p: Mat::zeros(x3, x3),
             b: Mat::zeros(x3, ni),
             pb: Mat::zeros(x3, ni),
             a3: Mat::zeros(ni, ni),
             l2: Mat::zeros(ni, ni),
-            rb: Mat::zeros(y3, ni),
-            kt: Mat::zeros(ni, y3),
-            gx: Mat::zeros(y3, y3),
-            y: Mat::zeros(y3, x3),
+            rb: Mat::zeros(ne, ni),
+            kt: Mat::zeros(ni, ne),
+            gx: Mat::zeros(ne, ne),
+            y: Mat::zeros(ne, x3),
             sv: Col::zeros(x3),
             yty: Mat::zeros(x3, x3),
             am: Mat::zeros(x3, x3),
@@ -199,7 +211,7 @@ impl HinfWorkspace {
             sg: Mat::zeros(ni, ni),
             lw_wp: Mat::zeros(y3, 1),
             a: Mat::zeros(x3, 1),
-            h1g1x: Mat::zeros(y3, 1),
+            h1g1x: Mat::zeros(ne, 1),
             gxv: Mat::zeros(x3, 1),
             h2g2x: Mat::zeros(ni, 1),
             offset: Mat::zeros(ni, 1),
@@ -219,19 +231,19 @@ impl HinfWorkspace {
     }
 
     fn check(&self, inp: &HinfInputs<'_>) {
-        let (ni, li) = (self.n * self.i, self.l * self.i);
-        assert_eq!(inp.m1.shape(), (3 * li, 3 * ni), "M1 size");
-        assert_eq!(inp.m2.shape(), (3 * ni, 3 * li), "M2 size");
+        let (ni, ne, nr) = (self.n * self.i, self.ne, self.nr);
+        assert_eq!(inp.m1.shape(), (nr, 3 * ni), "M1 size");
+        assert_eq!(inp.m2.shape(), (ne, nr), "M2 size");
         assert_eq!(inp.lw.shape(), (3 * ni, 4 * ni), "Lw size");
         assert_eq!(inp.ltau.shape(), (3 * ni, ni), "Ltau size");
-        assert_eq!(inp.hw1.h.shape(), (3 * ni, 3 * ni), "H1 size");
-        assert_eq!(inp.hw1.h_t_gamma.shape(), (3 * ni, self.nw1), "H1^T Gamma1 size");
+        assert_eq!(inp.hw1.h.shape(), (ne, ne), "H1 size");
+        assert_eq!(inp.hw1.h_t_gamma.shape(), (ne, self.nw1), "H1^T Gamma1 size");
         assert_eq!(inp.hw2.q.shape(), (ni, ni), "Q2 size");
         assert_eq!(inp.hw2.h_t_gamma.shape(), (ni, self.nw2), "H2^T Gamma2 size");
         assert_eq!(inp.w_p.len(), 4 * ni, "w_p length");
         assert_eq!(inp.x_w1.len(), self.nw1, "x_w1 length");
         assert_eq!(inp.x_w2.len(), self.nw2, "x_w2 length");
-        assert_eq!(inp.v.len(), 3 * li, "v length");
+        assert_eq!(inp.v.len(), nr, "v length");
         if let Some(p) = &inp.posture {
             assert_eq!(p.kn.shape(), (3 * ni, 3 * ni), "Kn size");
             assert_eq!(p.y_ref.len(), 3 * ni, "y_ref length");
@@ -518,12 +530,13 @@ impl HinfInputs<'_> {
         let nt = self.ltau.ncols();
         let ny = self.ltau.nrows(); // 3ni
         let nr = self.m1.nrows(); // 3li
+        let ne = self.m2.nrows(); // 3ni (more for a stacked channel)
         assert_eq!(self.m1.shape(), (nr, ny), "M1 size");
-        assert_eq!(self.m2.shape(), (ny, nr), "M2 size");
+        assert_eq!(self.m2.shape(), (ne, nr), "M2 size");
         assert_eq!(self.lw.shape(), (ny, 4 * nt), "Lw size");
-        assert_eq!(self.hw1.h.shape(), (ny, ny), "H1 size");
-        assert_eq!(self.hw1.gamma.shape(), (ny, self.x_w1.len()), "Gamma1 size");
-        assert_eq!(self.hw1.h_t_gamma.shape(), (ny, self.x_w1.len()), "H1^T Gamma1 size");
+        assert_eq!(self.hw1.h.shape(), (ne, ne), "H1 size");
+        assert_eq!(self.hw1.gamma.shape(), (ne, self.x_w1.len()), "Gamma1 size");
+        assert_eq!(self.hw1.h_t_gamma.shape(), (ne, self.x_w1.len()), "H1^T Gamma1 size");
         assert_eq!(self.hw2.h.ncols(), nt, "H2 size");
         assert_eq!(self.hw2.q.shape(), (nt, nt), "Q2 size");
         assert_eq!(self.hw2.gamma.shape(), (self.hw2.h.nrows(), self.x_w2.len()), "Gamma2 size");

@@ -1454,6 +1454,7 @@ pub(crate) mod tests {
             gamma_rule: GammaRule::Saddle,
             gamma_factor: 1.1,
             lambda: 0.1,
+            damping: None,
             d_max: 0.05,
             sample_time: 0.01,
             horizon: i,

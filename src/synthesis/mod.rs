@@ -1,5 +1,6 @@
 //! Control-law synthesis (thesis chapter 3): one module per law.
 
+pub mod damping;
 pub mod game;
 pub mod h2;
 pub mod hinf;

@@ -18,6 +18,7 @@
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
+use super::damping::{DampingInputs, DampingWorkspace, LambdaRule, LambdaWorkspace};
 use super::hinf::{HinfInputs, HinfScalars, HinfWorkspace, Posture};
 use super::hybrid::{fill_m3, hybrid_gamma, HybridInputs, HybridWorkspace};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
@@ -27,7 +28,7 @@ use crate::kinematics::{
     align_orientation, clamped_reference, fill_block_diag, null_space_projector, tile, KinematicMaps, Kinematics,
     KinematicsError, N1Form,
 };
-use crate::weights::{HorizonWeight, StateSpace, UncertaintyWeights, Weights};
+use crate::weights::{torque_weight, ChannelWeight, HorizonWeight, StateSpace, UncertaintyWeights, Weights};
 
 /// Where the law's known reference over the horizon comes from (`reference_preview`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -88,14 +89,38 @@ pub struct ProblemSetup {
     pub preview: ReferencePreview,
     pub gamma_rule: GammaRule,
     pub gamma_factor: f64,
-    /// Damping lambda of the DLS inverse (3.21).
+    /// Damping lambda of the DLS inverse (3.21): fixed, or the first sample's with optimal damping.
     pub lambda: f64,
+    /// Optimal damping (Theorem 6.1, [`super::damping`]), or none: lambda fixed.
+    pub damping: Option<DampingSetup>,
     /// D_max of the clamp (3.12), (6.7).
     pub d_max: f64,
     pub sample_time: f64,
     pub horizon: usize,
     /// The posture term of a redundant arm ([`Posture`]); used only where n > l, by the hinf and h2 laws.
     pub posture: PostureGains,
+}
+
+/// Optimal damping: the static weight W3 on the joint velocities and the rule for lambda.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DampingSetup {
+    /// The constant gain of W3 (every joint).
+    pub w3_gain: f64,
+    pub rule: LambdaRule,
+}
+
+/// Optimal damping's per-sample data.
+struct DampingWork {
+    rule: LambdaRule,
+    /// H3 of the static W3 over the horizon.
+    hw3: HorizonWeight,
+    /// Theorem 6.1's workspace: for the hinf and h2 laws (the others keep their own torque).
+    game: Option<DampingWorkspace>,
+    lambda_ws: LambdaWorkspace,
+    /// l_wc where the law has none (zeros, n i).
+    no_l: Vec<f64>,
+    /// The lambda for the next sample.
+    next: f64,
 }
 
 /// The gains of the posture term (docs/design.md, "Redundancy"): Kn = I_i (x) blkdiag(kq Pn, kqd Pn, 0).
@@ -169,6 +194,11 @@ pub struct ProblemWorkspace {
     rotation: Option<usize>,
     /// One reference block (3l) with its orientation about the current one.
     r_aligned: Vec<f64>,
+    /// The damping the maps are built with ([`ProblemWorkspace::set_lambda`]).
+    lambda: f64,
+    maps_lambda: f64,
+    /// Optimal damping, or none.
+    damping: Option<DampingWork>,
 }
 
 /// One reference block `r` (3l) into `out` with an orientation's rows about the current
@@ -231,6 +261,22 @@ impl ProblemWorkspace {
                 jplus: Mat::zeros(n, l),
                 g: Mat::zeros(l, l),
             });
+        let damping = setup.damping.map(|d| {
+            let w3 = torque_weight(n, ChannelWeight::Constant { gain: d.w3_gain }, setup.sample_time)
+                .expect("a constant gain is a valid weight");
+            let hw3 = HorizonWeight::new(&w3, i);
+            let game = matches!(setup.synthesis, Synthesis::Hinf | Synthesis::H2)
+                .then(|| DampingWorkspace::new(n, l, i, &weights.hw1, &hw3, nw2));
+            DampingWork {
+                rule: d.rule,
+                hw3,
+                game,
+                lambda_ws: LambdaWorkspace::new(n, l),
+                no_l: vec![0.0; n * i],
+                next: setup.lambda,
+            }
+        });
+        assert!(damping.is_none() || posture.is_none(), "optimal damping has no posture term");
         Self {
             setup,
             maps: KinematicMaps::for_kinematics(kin),
@@ -252,7 +298,21 @@ impl ProblemWorkspace {
             maps_valid: false,
             rotation: kin.rotation_rows(),
             r_aligned: vec![0.0; 3 * l],
+            lambda: setup.lambda,
+            maps_lambda: setup.lambda,
+            damping,
         }
+    }
+
+    /// The damping lambda of the DLS inverse the next [`update_maps`](Self::update_maps) builds N2 with.
+    pub fn set_lambda(&mut self, lambda: f64) {
+        self.lambda = lambda;
+    }
+
+    /// With optimal damping, the lambda the last synthesis chose for the next sample
+    /// ([`LambdaRule::lambda`]); without, the fixed lambda.
+    pub fn next_lambda(&self) -> f64 {
+        self.damping.as_ref().map_or(self.setup.lambda, |d| d.next)
     }
 
     /// Whether the posture term is in the game (a redundant arm under hinf or h2 with a gain).
@@ -284,12 +344,13 @@ impl ProblemWorkspace {
     /// feedthrough).
     pub fn update_maps<K: Kinematics + ?Sized>(&mut self, kin: &K, y: &[f64]) -> Result<(), KinematicsError> {
         let same = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(a, b)| a.to_bits() == b.to_bits());
-        if self.maps_valid && same(&self.maps_y, y) {
+        if self.maps_valid && same(&self.maps_y, y) && self.maps_lambda.to_bits() == self.lambda.to_bits() {
             return Ok(());
         }
         self.maps_valid = false;
         let n = kin.joints();
-        self.maps.update(kin, self.setup.n1_form, self.setup.lambda, &y[..n], &y[n..2 * n])?;
+        self.maps.update(kin, self.setup.n1_form, self.lambda, &y[..n], &y[n..2 * n])?;
+        self.maps_lambda = self.lambda;
         self.maps.operational(y, &mut self.x_now);
         self.maps_y.copy_from_slice(y);
         self.maps_valid = true;
@@ -307,6 +368,9 @@ impl ProblemWorkspace {
     /// controller refuses bias removal with them).
     pub fn set_torque_offset(&mut self, d: &[f64]) {
         self.law.set_torque_offset(d);
+        if let Some(g) = self.damping.as_mut().and_then(|d| d.game.as_mut()) {
+            g.set_torque_offset(d);
+        }
     }
 
     /// The reference at t_k+1 .. t_k+i (3l i) for `ReferencePreview::Lead`, before the clamp.
@@ -420,6 +484,36 @@ impl ProblemWorkspace {
             v: &self.v,
             posture: self.posture.as_ref().map(|p| Posture { kn: p.kn.as_ref(), y_ref: &p.y_ref }),
         };
+        if let Some(d) = &mut self.damping {
+            if let Some(game) = &mut d.game {
+                // Theorem 6.1: tau_opt_d (6.16) and l_wc (6.21) in one solve; h2 is its gamma -> infinity limit.
+                let din = DampingInputs { base: inputs, hw3: &d.hw3, x_w3: &[] };
+                let (gamma_min, sqrt_lmax) = game.prepare(&din)?;
+                let gamma = match (self.setup.synthesis, self.setup.gamma_rule) {
+                    (Synthesis::H2, _) => {
+                        game.solve_h2(&din)?;
+                        0.0
+                    }
+                    (_, GammaRule::Saddle) => {
+                        let gamma = self.setup.gamma_factor * gamma_min.max(sqrt_lmax);
+                        game.solve_at(&din, gamma)?;
+                        gamma
+                    }
+                    (_, GammaRule::Thesis) => {
+                        let gamma = self.setup.gamma_factor * gamma_min;
+                        game.solve_stationary(&din, gamma)?;
+                        gamma
+                    }
+                };
+                let l_wc = if self.setup.synthesis == Synthesis::H2 { &d.no_l[..] } else { game.l_wc() };
+                d.next = d.rule.lambda(&mut d.lambda_ws, self.maps.j.as_ref(), &self.r_known, l_wc)?;
+                return Ok(SampleSynthesis { gamma, gamma_min });
+            }
+        }
+        if let Some(d) = &mut self.damping {
+            // the robust and hybrid laws have no joint-velocity output: the budget is Delta_d alone
+            d.next = d.rule.lambda(&mut d.lambda_ws, self.maps.j.as_ref(), &self.r_known, &d.no_l)?;
+        }
         if self.setup.synthesis == Synthesis::Robust {
             let (u, x_w3, x_w4) = robust.expect("the robust law needs W3, W4 and their states");
             let ws = self.robust.as_mut().expect("built for Synthesis::Robust");
@@ -470,6 +564,9 @@ impl ProblemWorkspace {
 
     /// tau_opt over the horizon of the last synthesis (n i); the first n are applied (6.3).
     pub fn tau(&self) -> &[f64] {
+        if let Some(game) = self.damping.as_ref().and_then(|d| d.game.as_ref()) {
+            return game.tau();
+        }
         match (&self.robust, &self.hybrid) {
             (Some(ws), _) => ws.tau(),
             (None, Some(ws)) => ws.tau(),
@@ -503,6 +600,7 @@ mod tests {
             gamma_rule: GammaRule::Saddle,
             gamma_factor: 1.1,
             lambda: 5.0,
+            damping: None,
             d_max: 0.05,
             sample_time: 0.01,
             horizon: 4,
