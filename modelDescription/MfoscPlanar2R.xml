@@ -551,7 +551,7 @@
     </ScalarVariable>
     <!-- index 116 -->
     <ScalarVariable name="lambda_min_allowed" valueReference="115" description="Smallest lambda optimal damping may choose (&gt; 0); lambda_fixed is the first sample&apos;s, clamped to the range" causality="parameter" variability="fixed">
-      <Real start="0.5" min="0.0"/>
+      <Real start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 117 -->
     <ScalarVariable name="lambda_max_allowed" valueReference="116" description="Largest lambda optimal damping may choose (&gt;= lambda_min_allowed)" causality="parameter" variability="fixed">

@@ -879,7 +879,7 @@
     </ScalarVariable>
     <!-- index 198 -->
     <ScalarVariable name="lambda_min_allowed" valueReference="197" description="Smallest lambda optimal damping may choose (&gt; 0); lambda_fixed is the first sample&apos;s, clamped to the range" causality="parameter" variability="fixed">
-      <Real start="0.5" min="0.0"/>
+      <Real start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 199 -->
     <ScalarVariable name="lambda_max_allowed" valueReference="198" description="Largest lambda optimal damping may choose (&gt;= lambda_min_allowed)" causality="parameter" variability="fixed">

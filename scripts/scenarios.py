@@ -18,11 +18,17 @@ markers of NAME (default `scenarios`).
        .venv/bin/python scripts/scenarios.py --window-sweep [--write-docs]
 prints the window-length table (bang-bang, nominal and m2 x3 at the switch); --write-docs also
 puts it into docs/results.md (markers `window_sweep`).
+       .venv/bin/python scripts/scenarios.py --damping-sweep [--write-docs] [--out DIR]
+prints the damping tables (fixed lambda against damping = optimal: Figure 6.5's bang-bang
+reference at 10 ms, nominal and with m2 x3 at the switch; the circle and the bang-bang at 1 ms;
+a reach out to the stretched arm at 1 ms) and plots DIR/damping.png; --write-docs also puts the
+tables into docs/results.md (markers `damping_sweep`) and the plot into docs/damping.png.
 """
 import argparse
 import shlex
 import sys
 import time
+from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +54,8 @@ T_WALL_SETTLED = 6.0   # the wall metrics run from this long after the start of 
 def reference(kind, t_start, centre=XC):
     if kind == "wall":
         return wall_reference(centre, t_start)
+    if kind == "stretch":
+        return stretch_reference(centre, t_start)
     return {"circle": circle_reference, "bang": bang_sine_reference}[kind](centre, t_start=t_start)
 
 
@@ -65,6 +73,25 @@ def wall_reference(centre, t_start, depth=0.05, period=4.0, amplitude=0.05):
         return np.array([c[0] + depth * ramp, c[1] + amplitude * np.sin(w * ty),
                          depth / 2.0 if 0.0 < s < 2.0 else 0.0, on * amplitude * w * np.cos(w * ty),
                          0.0, -on * amplitude * w * w * np.sin(w * ty)])
+    return r
+
+
+STRETCH_REACH = 1.995   # m, of the 2 m the arm reaches: q2 = 0.14 rad at the far end
+
+
+def stretch_reference(centre, t_start, reach=STRETCH_REACH, period=4.0):
+    """From `centre` out along the radius to `reach` from the base and back, a cosine profile of
+    `period` repeated: the stretched-arm singularity (q2 = 0 at 2 m) approached three times."""
+    c = np.asarray(centre, float)
+    u = c / np.linalg.norm(c)
+    a = reach - np.linalg.norm(c)
+    w = 2 * np.pi / period
+
+    def r(t):
+        s = max(t - t_start, 0.0)
+        on = 1.0 if t >= t_start else 0.0
+        return np.concatenate([c + u * a * (1 - np.cos(w * s)) / 2, on * u * a * w * np.sin(w * s) / 2,
+                               on * u * a * w * w * np.cos(w * s) / 2])
     return r
 
 
@@ -301,6 +328,74 @@ def window_sweep(windows=(150, 200, 250, 400, 500)):
     return "\n".join(lines) + "\n"
 
 
+DAMPING_LAMBDAS = (0.05, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
+OPTIMAL = {"damping": 2}
+
+
+def damping_cell(m):
+    if m["diverged"]:
+        return f"lost ({1e3 * m['rms']:.0f} mm)"
+    return f"{1e3 * m['rms']:.3g} mm, {m['tau_max']:.3g} N m"
+
+
+def damping_sweep():
+    """Fixed lambda against damping = optimal; returns (markdown, {label: run}) with the runs the
+    plot shows. Cells: RMS of |x_r - x| in control, and the peak |tau|."""
+    rows = [("bang-bang, 10 ms", "bang", 0.01, {}), ("bang-bang, 10 ms, m2 x3 at the switch", "bang", 0.01,
+                                                     {**LOADS, "load_factor": 3.0}),
+            ("circle, 10 ms", "circle", 0.01, {}), ("bang-bang, 1 ms", "bang", 0.001, {}),
+            ("circle, 1 ms", "circle", 0.001, {}), (f"stretched arm (reach {STRETCH_REACH} m), 1 ms", "stretch", 0.001, {})]
+    head = "| reference | " + " | ".join(f"lambda {lam:g}" for lam in DAMPING_LAMBDAS) + " | optimal |"
+    lines = [head, "|" + "---|" * (len(DAMPING_LAMBDAS) + 2)]
+    print("\n".join(lines))
+    jobs = [(label, kind, dt, pparams, lam) for label, kind, dt, pparams in rows
+            for lam in (*(DAMPING_LAMBDAS if dt == 0.01 else DAMPING_LAMBDAS[:6]), None)]
+    with Pool(2) as pool:
+        done = pool.map(damping_job, jobs, chunksize=1)
+    shown = {}
+    for label, kind, dt, pparams in rows:
+        mine = [(lam, m, run) for (lab, _, _, _, lam), (m, run) in zip(jobs, done) if lab == label]
+        fixed = [damping_cell(m) for lam, m, _ in mine if lam is not None]
+        optimal = [damping_cell(m) for lam, m, _ in mine if lam is None]
+        cells = fixed + ["-"] * (len(DAMPING_LAMBDAS) - len(fixed)) + optimal
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+        if kind == "stretch":
+            shown = {("optimal" if lam is None else f"lambda {lam:g}"): run for lam, _, run in mine if lam in (None, 0.05, 1.0)}
+    return "\n".join(lines) + "\n", shown
+
+
+def damping_job(job):
+    label, kind, dt, pparams, lam = job
+    return run_controller_case((f"damping_{kind}", label, kind, dt, OPTIMAL if lam is None else {"lambda_fixed": lam}, pparams))
+
+
+def damping_plot(shown, path):
+    """lambda over time beside the singularity distance |det J| = l1 l2 |sin q2| (the default arm)
+    and the peak torque, on the stretched-arm reference."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for label, run in shown.items():
+        t, control = run["t"], run["t"] >= T_EXC
+        ax[0].plot(t[control], run["lambda"][control], label=label)
+        ax[1].plot(t[control], np.abs(np.sin(run["y"][control, 1])), label=label)
+        ax[2].plot(t[control], np.abs(run["tau"][control]).max(axis=1), label=label)
+    ax[0].set_ylabel("lambda")
+    ax[1].set_ylabel("|det J| = |sin q2|")
+    ax[2].set_ylabel("max |tau| [N m]")
+    ax[2].set_yscale("log")
+    ax[2].set_xlabel("time [s]")
+    for a in ax:
+        a.legend(fontsize=8)
+    fig.suptitle(f"Out to the stretched arm (reach {STRETCH_REACH} m) and back, 1 ms")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    print(f"wrote {path}")
+
+
 def write_docs(block, text):
     """Splice `text`, headed by the command that measured it, into docs/results.md between the
     markers of `block` (scripts/docs_tables.py)."""
@@ -316,6 +411,7 @@ def main():
     ap.add_argument("--only", type=lambda s: set(s.split(",")), default=None)
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--window-sweep", action="store_true")
+    ap.add_argument("--damping-sweep", action="store_true")
     ap.add_argument("--sampling", choices=sorted(SAMPLINGS), default=None,
                     help="the controller's sampling in every case (default: its own default, one_sample_delay)")
     ap.add_argument("--write-docs", action="store_true", help="also put the table into docs/results.md")
@@ -323,6 +419,13 @@ def main():
                     help="the markers in docs/results.md the table goes between (default: scenarios, "
                          "or window_sweep with --window-sweep)")
     args = ap.parse_args()
+    if args.damping_sweep:
+        text, shown = damping_sweep()
+        args.out.mkdir(parents=True, exist_ok=True)
+        damping_plot(shown, (ROOT / "docs" if args.write_docs else args.out) / "damping.png")
+        if args.write_docs:
+            write_docs(args.docs_block or "damping_sweep", text)
+        return
     if args.window_sweep:
         text = window_sweep()
         if args.write_docs:

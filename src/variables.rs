@@ -209,7 +209,7 @@ pub const MAX_PERIOD: i32 = 10_000_000;
 /// gain of W3 and [lambda_min_allowed, lambda_max_allowed].
 pub const DEFAULT_DELTA_D: f64 = 1.0;
 pub const DEFAULT_DAMPING_W3_GAIN: f64 = 1.0;
-pub const DEFAULT_LAMBDA_RANGE: [f64; 2] = [0.5, 10.0];
+pub const DEFAULT_LAMBDA_RANGE: [f64; 2] = [1.0, 10.0];
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
