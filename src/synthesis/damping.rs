@@ -18,6 +18,12 @@
 //! one solve, and the gamma_min of that solve is the max-min bound of the whole game (both
 //! maximizers, after the torque is eliminated).
 //!
+//! With a static W3 = g I (the controller's), l can also be eliminated on its own: it adds
+//! c |t3 + B3 tau|^2 to the torque's cost (c = gamma^2 g^2 / (gamma^2 - g^2), B3 = S_d Ltau,
+//! t3 = S_d Lw w_p) and l_wc = -g^2 / (gamma^2 - g^2) (t3 + B3 tau).
+//! [`HinfWorkspace::set_velocity_weight`] carries that term at the cost of Theorem 3.1, and a
+//! test checks it against the stacked form.
+//!
 //! **gamma_min_d.** (6.19) is the bound of the r block alone, with the torque's Hessian grown by
 //! Ltau^T S_d^T Q3 S_d Ltau; the true max-min bound also asks the l block, and is never smaller
 //! ([`gamma_min_d_thesis`] and the tests). Both exceed gamma_min of Theorem 3.1 (6.22).
@@ -465,6 +471,45 @@ mod tests {
             for _ in 0..3 {
                 let p = DampingProblem::random(&mut rng, i);
                 check_law::<Damping>(&p.inputs(), &mut rng);
+            }
+        }
+    }
+
+    #[test]
+    fn with_a_static_w3_the_hinf_workspace_eliminates_l_in_closed_form() {
+        // The controller's path (W3 = g I): Theorem 3.1's workspace with l eliminated against
+        // the stacked closed form (itself the direct solve of the game, tested above); and its
+        // gamma_min is (6.19). Both solves are backward stable on systems with cond(L1) below
+        // 1e7 here: 1e-8 relative.
+        use crate::synthesis::hinf::tests::rel_err;
+        let mut rng = Rng::new(0x5EED_6004);
+        for i in 3..=6 {
+            for _ in 0..3 {
+                let base = Problem::random(&mut rng, i);
+                let n = base.ltau.ncols() / i;
+                let g = rng.uniform(0.5, 3.0);
+                let w3 = torque_weight(n, ChannelWeight::Constant { gain: g }, 0.01).unwrap();
+                let p = DampingProblem { base, hw3: HorizonWeight::new(&w3, i), x_w3: vec![] };
+                let inp = p.inputs();
+                let gamma = Damping::gamma(&inp, 1.1).unwrap();
+                let (l_wc, _, tau) = closed_form(&inp, gamma).unwrap();
+                let l = p.base.m1.nrows() / (3 * i);
+                let mut ws = HinfWorkspace::new(n, l, i, p.base.x_w1.len(), p.base.x_w2.len());
+                ws.set_velocity_weight(Some(g));
+                let (gamma_min, sqrt_lmax) = ws.prepare(&inp.base).unwrap();
+                let fast_gamma = 1.1 * gamma_min.max(sqrt_lmax).max(g);
+                assert!((fast_gamma / gamma - 1.0).abs() < 1e-12, "{fast_gamma} vs {gamma}");
+                let thesis = gamma_min_d_thesis(&inp);
+                assert!((gamma_min / thesis - 1.0).abs() < 1e-8, "(6.19): {gamma_min} vs {thesis}");
+                ws.solve_at(&inp.base, gamma).unwrap();
+                assert!(rel_err(ws.tau(), &tau) < 1e-8, "tau {:e}", rel_err(ws.tau(), &tau));
+                assert!(rel_err(ws.l_wc(), &l_wc) < 1e-8, "l_wc {:e}", rel_err(ws.l_wc(), &l_wc));
+                // the h2 limit, against the stacked workspace's
+                let mut stacked = workspace_for(&inp);
+                stacked.prepare(&inp).unwrap();
+                stacked.solve_h2(&inp).unwrap();
+                ws.solve_h2(&inp.base).unwrap();
+                assert!(rel_err(ws.tau(), stacked.tau()) < 1e-8, "h2 {:e}", rel_err(ws.tau(), stacked.tau()));
             }
         }
     }

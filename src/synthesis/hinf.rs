@@ -138,6 +138,14 @@ pub struct HinfWorkspace {
     h2g2x: Mat<f64>,
     /// Known torque offset d over the horizon (ni): z2 = H2 (tau + d) + Gamma2 x_w2; zero unless set.
     offset: Mat<f64>,
+    /// The joint-velocity output of optimal damping with a static W3 = g I ([`Self::set_velocity_weight`]):
+    /// g, B3 = S_d Ltau (ni x ni), B3^T B3, t3 = S_d Lw w_p, B3^T t3, l_wc (ni each).
+    vel_gain: Option<f64>,
+    b3: Mat<f64>,
+    b3tb3: Mat<f64>,
+    t3: Mat<f64>,
+    b3tt3: Mat<f64>,
+    l_wc: Mat<f64>,
     /// Q2 plus the posture term's (Kn Ltau)^T Kn Ltau (ni x ni), Kn Ltau (3ni x ni), Kn (Lw w_p - y_ref) (3ni).
     q2e: Mat<f64>,
     kn_ltau: Mat<f64>,
@@ -215,6 +223,12 @@ impl HinfWorkspace {
             gxv: Mat::zeros(x3, 1),
             h2g2x: Mat::zeros(ni, 1),
             offset: Mat::zeros(ni, 1),
+            vel_gain: None,
+            b3: Mat::zeros(ni, ni),
+            b3tb3: Mat::zeros(ni, ni),
+            t3: Mat::zeros(ni, 1),
+            b3tt3: Mat::zeros(ni, 1),
+            l_wc: Mat::zeros(ni, 1),
             q2e: Mat::zeros(ni, ni),
             kn_ltau: Mat::zeros(y3, ni),
             kn_res: Mat::zeros(y3, 1),
@@ -258,6 +272,21 @@ impl HinfWorkspace {
         if let Some(posture) = &inp.posture {
             matmul(self.kn_ltau.as_mut(), Accum::Replace, posture.kn, inp.ltau, 1.0, Par::Seq);
             matmul(self.q2e.as_mut(), Accum::Add, self.kn_ltau.transpose(), self.kn_ltau.as_ref(), 1.0, Par::Seq);
+        }
+        if let Some(g) = self.vel_gain {
+            // B3 = S_d Ltau: the qdot rows of each step; Q2 + g^2 B3^T B3 is C of (6.19)
+            let n = self.n;
+            for (row, src) in (0..self.i).flat_map(|m| (0..n).map(move |j| (m * n + j, 3 * m * n + n + j))) {
+                for c in 0..self.b3.ncols() {
+                    self.b3[(row, c)] = inp.ltau[(src, c)];
+                }
+            }
+            matmul(self.b3tb3.as_mut(), Accum::Replace, self.b3.transpose(), self.b3.as_ref(), 1.0, Par::Seq);
+            for c in 0..self.q2e.ncols() {
+                for r in 0..self.q2e.nrows() {
+                    self.q2e[(r, c)] += g * g * self.b3tb3[(r, c)];
+                }
+            }
         }
         let q2 = self.q2e.as_ref();
         matmul(self.r1.as_mut(), Accum::Replace, inp.hw1.h.as_ref(), inp.m2, 1.0, Par::Seq); // R = H1 M2
@@ -304,9 +333,24 @@ impl HinfWorkspace {
         matmul(self.qtb.as_mut(), Accum::Replace, self.qt.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
         self.sg.copy_from(self.q2e.as_ref());
         matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
+        // with the joint-velocity output: l eliminated, c |t3 + B3 tau|^2 with c = gamma^2 g^2 / (gamma^2 - g^2)
+        let c = match self.vel_gain {
+            Some(g) if g2 > g * g => g2 * g * g / (g2 - g * g),
+            Some(_) => return Err(SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - Q3 (joint-velocity output)" }),
+            None => 0.0,
+        };
+        if let Some(g) = self.vel_gain {
+            let extra = c - g * g; // q2e holds g^2 B3^T B3 already
+            for col in 0..self.sg.ncols() {
+                for row in 0..self.sg.nrows() {
+                    self.sg[(row, col)] += extra * self.b3tb3[(row, col)];
+                }
+            }
+        }
         chol_ws(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q2")?;
         // Known vectors a = M1 Lw w_p, gxv, h2g2x and t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
         self.known_vectors(inp);
+        self.add_velocity_gradient(c);
         matmul(self.u.as_mut(), Accum::Replace, self.qt.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
         matmul(self.u.as_mut(), Accum::Add, self.x.as_ref(), self.gxv.as_ref(), -1.0, Par::Seq);
         for k in 0..self.u.nrows() {
@@ -319,7 +363,49 @@ impl HinfWorkspace {
         matmul(self.r.as_mut(), Accum::Add, self.p.as_ref(), self.t1.as_ref(), -1.0, Par::Seq);
         matmul(self.r.as_mut(), Accum::Add, self.pb.as_ref(), self.tau.as_ref(), -1.0, Par::Seq);
         chol_solve_ws(self.am.as_ref(), self.r.as_mut());
+        // l row of (6.32): l_wc = -g^2 / (gamma^2 - g^2) (t3 + B3 tau)
+        if let Some(g) = self.vel_gain {
+            self.velocity_worst_case(-g * g / (g2 - g * g));
+        }
         Ok(())
+    }
+
+    /// The joint-velocity output z3 = g (l - S_d yhat_f) of optimal damping with a static W3 = g I
+    /// (Theorem 6.1; [`super::damping`]), or none. With it, the disturbance l is eliminated in closed
+    /// form: [`solve_at`](Self::solve_at) is tau_opt_d (6.16) and [`l_wc`](Self::l_wc) is (6.21), and `prepare`'s
+    /// gamma_min is (6.19). [`solve_stationary`](Self::solve_stationary) does not take it.
+    pub fn set_velocity_weight(&mut self, gain: Option<f64>) {
+        self.vel_gain = gain;
+    }
+
+    /// t3 = S_d Lw w_p and B3^T t3 (after `known_vectors`); h2g2x gains c B3^T t3.
+    fn add_velocity_gradient(&mut self, c: f64) {
+        if self.vel_gain.is_none() {
+            return;
+        }
+        let n = self.n;
+        for m in 0..self.i {
+            for j in 0..n {
+                self.t3[(m * n + j, 0)] = self.lw_wp[(3 * m * n + n + j, 0)];
+            }
+        }
+        matmul(self.b3tt3.as_mut(), Accum::Replace, self.b3.transpose(), self.t3.as_ref(), 1.0, Par::Seq);
+        for k in 0..self.h2g2x.nrows() {
+            self.h2g2x[(k, 0)] += c * self.b3tt3[(k, 0)];
+        }
+    }
+
+    /// l_wc = kappa (t3 + B3 tau).
+    fn velocity_worst_case(&mut self, kappa: f64) {
+        self.l_wc.copy_from(self.t3.as_ref());
+        matmul(self.l_wc.as_mut(), Accum::Add, self.b3.as_ref(), self.tau.as_ref(), 1.0, Par::Seq);
+        scale(self.l_wc.as_mut(), kappa);
+    }
+
+    /// The worst-case joint-velocity disturbance l_wc (ni) of the last solve with the joint-velocity
+    /// output (zeros after `solve_h2`, its gamma -> infinity limit).
+    pub fn l_wc(&self) -> &[f64] {
+        self.l_wc.col_as_slice(0)
     }
 
     /// The stationary point of J at a given gamma: LU solve of the full system (3.58)
@@ -334,6 +420,7 @@ impl HinfWorkspace {
     pub fn solve_stationary(&mut self, inp: &HinfInputs<'_>, gamma: f64) -> Result<(), SynthesisError> {
         const STAGE: &str = "stationarity matrix L1 (3.49)";
         self.check(inp);
+        assert!(self.vel_gain.is_none(), "the joint-velocity output is solved by solve_at and solve_h2 only");
         let (nr, nt) = (self.p.nrows(), self.b.ncols());
         // L1 = [P - gamma^2 I, -P B; -(P B)^T, A3] (3.49), from the blocks of `prepare`.
         let g2 = gamma * gamma;
@@ -414,6 +501,9 @@ impl HinfWorkspace {
         self.sg.copy_from(self.a3.as_ref());
         chol_ws(self.sg.as_mut(), &mut self.mem, "B^T P B + Q2")?;
         self.known_vectors(inp);
+        // the gamma -> infinity limit of c is g^2 (A3 holds g^2 B3^T B3 already)
+        self.add_velocity_gradient(self.vel_gain.map_or(0.0, |g| g * g));
+        self.l_wc.fill(0.0);
         // u = P t1 - gxv
         matmul(self.u.as_mut(), Accum::Replace, self.p.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
         for k in 0..self.u.nrows() {

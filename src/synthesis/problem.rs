@@ -111,10 +111,13 @@ pub struct DampingSetup {
 
 /// Optimal damping's per-sample data.
 struct DampingWork {
+    w3_gain: f64,
     rule: LambdaRule,
     /// H3 of the static W3 over the horizon.
     hw3: HorizonWeight,
-    /// Theorem 6.1's workspace: for the hinf and h2 laws (the others keep their own torque).
+    /// Theorem 6.1's stacked game, for hinf under `GammaRule::Thesis` only; otherwise the hinf
+    /// and h2 laws run it in their own workspace ([`HinfWorkspace::set_velocity_weight`]) and the
+    /// robust and hybrid laws keep their own torque.
     game: Option<DampingWorkspace>,
     lambda_ws: LambdaWorkspace,
     /// l_wc where the law has none (zeros, n i).
@@ -265,9 +268,13 @@ impl ProblemWorkspace {
             let w3 = torque_weight(n, ChannelWeight::Constant { gain: d.w3_gain }, setup.sample_time)
                 .expect("a constant gain is a valid weight");
             let hw3 = HorizonWeight::new(&w3, i);
-            let game = matches!(setup.synthesis, Synthesis::Hinf | Synthesis::H2)
-                .then(|| DampingWorkspace::new(n, l, i, &weights.hw1, &hw3, nw2));
+            // the stacked game for hinf under the thesis' gamma rule (a stationary point, not a
+            // saddle: l cannot be eliminated by itself); W1 as the law uses it
+            let hw1 = feedthrough.as_ref().map_or(&weights.hw1, |(h1, _)| h1);
+            let game = (setup.synthesis == Synthesis::Hinf && setup.gamma_rule == GammaRule::Thesis)
+                .then(|| DampingWorkspace::new(n, l, i, hw1, &hw3, nw2));
             DampingWork {
+                w3_gain: d.w3_gain,
                 rule: d.rule,
                 hw3,
                 game,
@@ -277,6 +284,12 @@ impl ProblemWorkspace {
             }
         });
         assert!(damping.is_none() || posture.is_none(), "optimal damping has no posture term");
+        let mut law = HinfWorkspace::new(n, l, i, nw1, nw2);
+        if let Some(d) = &damping {
+            if d.game.is_none() && matches!(setup.synthesis, Synthesis::Hinf | Synthesis::H2) {
+                law.set_velocity_weight(Some(d.w3_gain));
+            }
+        }
         Self {
             setup,
             maps: KinematicMaps::for_kinematics(kin),
@@ -288,7 +301,7 @@ impl ProblemWorkspace {
             preview: vec![0.0; 3 * l * i],
             c_tiled: vec![0.0; 3 * l * i],
             v: vec![0.0; 3 * l * i],
-            law: HinfWorkspace::new(n, l, i, nw1, nw2),
+            law,
             feedthrough,
             robust,
             m3,
@@ -486,27 +499,27 @@ impl ProblemWorkspace {
         };
         if let Some(d) = &mut self.damping {
             if let Some(game) = &mut d.game {
-                // Theorem 6.1: tau_opt_d (6.16) and l_wc (6.21) in one solve; h2 is its gamma -> infinity limit.
+                // Theorem 6.1 under the thesis' gamma rule (the max-min point): the stacked game's stationary point
                 let din = DampingInputs { base: inputs, hw3: &d.hw3, x_w3: &[] };
-                let (gamma_min, sqrt_lmax) = game.prepare(&din)?;
-                let gamma = match (self.setup.synthesis, self.setup.gamma_rule) {
-                    (Synthesis::H2, _) => {
-                        game.solve_h2(&din)?;
-                        0.0
-                    }
-                    (_, GammaRule::Saddle) => {
-                        let gamma = self.setup.gamma_factor * gamma_min.max(sqrt_lmax);
-                        game.solve_at(&din, gamma)?;
-                        gamma
-                    }
-                    (_, GammaRule::Thesis) => {
-                        let gamma = self.setup.gamma_factor * gamma_min;
-                        game.solve_stationary(&din, gamma)?;
-                        gamma
-                    }
+                let (gamma_min, _) = game.prepare(&din)?;
+                let gamma = self.setup.gamma_factor * gamma_min;
+                game.solve_stationary(&din, gamma)?;
+                d.next = d.rule.lambda(&mut d.lambda_ws, self.maps.j.as_ref(), &self.r_known, game.l_wc())?;
+                return Ok(SampleSynthesis { gamma, gamma_min });
+            }
+            if matches!(self.setup.synthesis, Synthesis::Hinf | Synthesis::H2) {
+                // Theorem 6.1 with l eliminated in closed form (static W3): tau_opt_d (6.16) and
+                // l_wc (6.21) in one solve; h2 is its gamma -> infinity limit (l_wc = 0)
+                let (gamma_min, sqrt_lmax_p) = self.law.prepare(&inputs)?;
+                let gamma = if self.setup.synthesis == Synthesis::H2 {
+                    self.law.solve_h2(&inputs)?;
+                    0.0
+                } else {
+                    let gamma = self.setup.gamma_factor * gamma_min.max(sqrt_lmax_p).max(d.w3_gain);
+                    self.law.solve_at(&inputs, gamma)?;
+                    gamma
                 };
-                let l_wc = if self.setup.synthesis == Synthesis::H2 { &d.no_l[..] } else { game.l_wc() };
-                d.next = d.rule.lambda(&mut d.lambda_ws, self.maps.j.as_ref(), &self.r_known, l_wc)?;
+                d.next = d.rule.lambda(&mut d.lambda_ws, self.maps.j.as_ref(), &self.r_known, self.law.l_wc())?;
                 return Ok(SampleSynthesis { gamma, gamma_min });
             }
         }
@@ -688,6 +701,45 @@ mod tests {
         let (_, expect) = closed_form(&inputs, s.gamma).unwrap();
         let e = rel_err(&tau, &expect);
         assert!(e < 1e-9, "{e:e}");
+    }
+
+    #[test]
+    fn optimal_damping_runs_with_every_law_and_preview_and_keeps_lambda_in_range() {
+        use crate::synthesis::damping::LambdaRule;
+        let arm = Planar2R::new(1.0, 1.0);
+        let weights = WeightDesign::default().build(2, 0.01, 4).unwrap();
+        let uncertainty = crate::weights::UncertaintyDesign::default().build(2, 0.01, 4).unwrap();
+        let rule = LambdaRule { delta_d: 1e-3, factor: 1.1, lambda_min_allowed: 0.5, lambda_max_allowed: 10.0 };
+        let p = predictor(4);
+        let w_p = numbers(32, 5);
+        // near the stretched arm, the reference moving along the singular direction at 0.5 m/s
+        let y = [0.3, 0.02, 0.0, 0.0, 0.0, 0.0];
+        for synthesis in [Synthesis::Hinf, Synthesis::H2, Synthesis::Robust, Synthesis::Hybrid] {
+            for preview in [ReferencePreview::None, ReferencePreview::Hold, ReferencePreview::Extrapolate] {
+                let damping = Some(DampingSetup { w3_gain: 1.0, rule });
+                let s = ProblemSetup { damping, ..setup(synthesis, N1Form::Affine, preview) };
+                let mut ws = ProblemWorkspace::new(&arm, &weights, Some(&uncertainty), s);
+                ws.set_lambda(0.5);
+                ws.update_maps(&arm, &y).unwrap();
+                let x = ws.x_now.clone();
+                let r = [x[0], x[1], 0.5 * 0.3f64.cos(), 0.5 * 0.3f64.sin(), 0.0, 0.0];
+                let x_w1 = vec![0.0; weights.w1.states()];
+                let x_w2 = vec![0.0; weights.w2.states()];
+                let (x_w3, x_w4) = (vec![0.0; uncertainty.w3.states()], vec![0.0; uncertainty.w4.states()]);
+                let force = vec![0.0; 8];
+                ws.synthesize(&p, &weights, &r, &w_p, &x_w1, &x_w2, Some((&uncertainty, &x_w3, &x_w4)), Some(&force))
+                    .unwrap_or_else(|e| panic!("{synthesis:?} {preview:?}: {e}"));
+                assert!(ws.tau().iter().all(|t| t.is_finite()), "{synthesis:?} {preview:?}");
+                let next = ws.next_lambda();
+                assert!((0.5..=10.0).contains(&next), "{synthesis:?} {preview:?}: {next}");
+                // a reference moving along the singular direction needs damping; without a known reference none is seen
+                if preview == ReferencePreview::None {
+                    assert_eq!(next, 0.5, "{synthesis:?}");
+                } else {
+                    assert!(next > 0.5, "{synthesis:?} {preview:?}: {next}");
+                }
+            }
+        }
     }
 
     #[test]
