@@ -56,13 +56,17 @@ use super::hinf::{HinfInputs, HinfWorkspace};
 use super::{sym_eigs, SynthesisError};
 use crate::weights::HorizonWeight;
 
+/// The pairs (row of S_d, column of S_d) of (6.14): joint j's qdot at step m of the horizon,
+/// row m n + j of the joint velocities, row 3 m n + n + j of y = [q; qdot; qddot] per step.
+pub(crate) fn qdot_rows(n: usize, i: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..i).flat_map(move |m| (0..n).map(move |j| (m * n + j, 3 * m * n + n + j)))
+}
+
 /// S_d (6.14): the qdot rows of y = [q; qdot; qddot] at every step of the horizon, ni x 3ni.
 pub fn selection_sd(n: usize, i: usize) -> Mat<f64> {
     let mut s = Mat::zeros(n * i, 3 * n * i);
-    for m in 0..i {
-        for j in 0..n {
-            s[(m * n + j, 3 * m * n + n + j)] = 1.0;
-        }
+    for (row, col) in qdot_rows(n, i) {
+        s[(row, col)] = 1.0;
     }
     s
 }

@@ -40,6 +40,7 @@ use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
 use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
 
+use super::damping::qdot_rows;
 use super::game::{Game, Law, Layout, Role};
 use crate::weights::HorizonWeight;
 
@@ -139,10 +140,9 @@ pub struct HinfWorkspace {
     /// Known torque offset d over the horizon (ni): z2 = H2 (tau + d) + Gamma2 x_w2; zero unless set.
     offset: Mat<f64>,
     /// The joint-velocity output of optimal damping with a static W3 = g I ([`Self::set_velocity_weight`]):
-    /// g, B3 = S_d Ltau (ni x ni), B3^T B3, t3 = S_d Lw w_p, B3^T t3, l_wc (ni each).
+    /// g, B3 = S_d Ltau (ni x ni), t3 = S_d Lw w_p, B3^T t3, l_wc (ni each).
     vel_gain: Option<f64>,
     b3: Mat<f64>,
-    b3tb3: Mat<f64>,
     t3: Mat<f64>,
     b3tt3: Mat<f64>,
     l_wc: Mat<f64>,
@@ -225,7 +225,6 @@ impl HinfWorkspace {
             offset: Mat::zeros(ni, 1),
             vel_gain: None,
             b3: Mat::zeros(ni, ni),
-            b3tb3: Mat::zeros(ni, ni),
             t3: Mat::zeros(ni, 1),
             b3tt3: Mat::zeros(ni, 1),
             l_wc: Mat::zeros(ni, 1),
@@ -275,18 +274,10 @@ impl HinfWorkspace {
         }
         if let Some(g) = self.vel_gain {
             // B3 = S_d Ltau: the qdot rows of each step; Q2 + g^2 B3^T B3 is C of (6.19)
-            let n = self.n;
-            for (row, src) in (0..self.i).flat_map(|m| (0..n).map(move |j| (m * n + j, 3 * m * n + n + j))) {
-                for c in 0..self.b3.ncols() {
-                    self.b3[(row, c)] = inp.ltau[(src, c)];
-                }
+            for (row, src) in qdot_rows(self.n, self.i) {
+                self.b3.row_mut(row).copy_from(inp.ltau.row(src));
             }
-            matmul(self.b3tb3.as_mut(), Accum::Replace, self.b3.transpose(), self.b3.as_ref(), 1.0, Par::Seq);
-            for c in 0..self.q2e.ncols() {
-                for r in 0..self.q2e.nrows() {
-                    self.q2e[(r, c)] += g * g * self.b3tb3[(r, c)];
-                }
-            }
+            matmul(self.q2e.as_mut(), Accum::Add, self.b3.transpose(), self.b3.as_ref(), g * g, Par::Seq);
         }
         let q2 = self.q2e.as_ref();
         matmul(self.r1.as_mut(), Accum::Replace, inp.hw1.h.as_ref(), inp.m2, 1.0, Par::Seq); // R = H1 M2
@@ -334,18 +325,14 @@ impl HinfWorkspace {
         self.sg.copy_from(self.q2e.as_ref());
         matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
         // with the joint-velocity output: l eliminated, c |t3 + B3 tau|^2 with c = gamma^2 g^2 / (gamma^2 - g^2)
-        let c = match self.vel_gain {
-            Some(g) if g2 > g * g => g2 * g * g / (g2 - g * g),
-            Some(_) => return Err(SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - Q3 (joint-velocity output)" }),
-            None => 0.0,
-        };
+        let mut c = 0.0;
         if let Some(g) = self.vel_gain {
-            let extra = c - g * g; // q2e holds g^2 B3^T B3 already
-            for col in 0..self.sg.ncols() {
-                for row in 0..self.sg.nrows() {
-                    self.sg[(row, col)] += extra * self.b3tb3[(row, col)];
-                }
+            if g2 <= g * g {
+                return Err(SynthesisError::NotPositiveDefinite { stage: "gamma^2 I - Q3 (joint-velocity output)" });
             }
+            c = g2 * g * g / (g2 - g * g);
+            // q2e holds g^2 B3^T B3 already
+            matmul(self.sg.as_mut(), Accum::Add, self.b3.transpose(), self.b3.as_ref(), c - g * g, Par::Seq);
         }
         chol_ws(self.sg.as_mut(), &mut self.mem, "B^T Q~1 B + Q2")?;
         // Known vectors a = M1 Lw w_p, gxv, h2g2x and t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
@@ -383,11 +370,8 @@ impl HinfWorkspace {
         if self.vel_gain.is_none() {
             return;
         }
-        let n = self.n;
-        for m in 0..self.i {
-            for j in 0..n {
-                self.t3[(m * n + j, 0)] = self.lw_wp[(3 * m * n + n + j, 0)];
-            }
+        for (row, src) in qdot_rows(self.n, self.i) {
+            self.t3[(row, 0)] = self.lw_wp[(src, 0)];
         }
         matmul(self.b3tt3.as_mut(), Accum::Replace, self.b3.transpose(), self.t3.as_ref(), 1.0, Par::Seq);
         for k in 0..self.h2g2x.nrows() {

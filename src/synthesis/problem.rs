@@ -522,8 +522,6 @@ impl ProblemWorkspace {
                 d.next = d.rule.lambda(&mut d.lambda_ws, self.maps.j.as_ref(), &self.r_known, self.law.l_wc())?;
                 return Ok(SampleSynthesis { gamma, gamma_min });
             }
-        }
-        if let Some(d) = &mut self.damping {
             // the robust and hybrid laws have no joint-velocity output: the budget is Delta_d alone
             d.next = d.rule.lambda(&mut d.lambda_ws, self.maps.j.as_ref(), &self.r_known, &d.no_l)?;
         }
