@@ -27,6 +27,27 @@ pub enum KinematicsError {
         /// The damping factor that was used.
         lambda: f64,
     },
+    /// A parallel manipulator's pose where B_p is singular (src/parallel.rs): the leg lines meet
+    /// at a point and the platform moves with the actuators locked.
+    #[error("parallel singularity: B_p of the closure (5.29) is singular (relative |det| = {measure:e}); the platform is not held by its actuators here")]
+    ParallelSingularity {
+        /// |det B_p| relative to the product of its row norms.
+        measure: f64,
+    },
+    /// A parallel manipulator's leg of zero length: its actuator no longer moves the platform.
+    #[error("serial singularity: leg {leg} has length {length} m")]
+    SerialSingularity {
+        /// The leg (from 1).
+        leg: usize,
+        /// Its length.
+        length: f64,
+    },
+    /// The closure has no solution near the home pose's assembly mode at these actuator values.
+    #[error("forward kinematics: the legs do not close at these actuator values (residual {residual:e} m)")]
+    Unassembled {
+        /// The leg-length residual Newton's method stopped at.
+        residual: f64,
+    },
 }
 
 /// The most operational-space coordinates l a controller handles (a full pose).
@@ -86,6 +107,20 @@ pub trait Kinematics {
     /// difference of rotation vectors, and its rows of J give the angular velocity.
     fn rotation_rows(&self) -> Option<usize> {
         None
+    }
+    /// Whether the maps are defined at `q`, checked before they are built (the default: always;
+    /// a parallel manipulator refuses its singular poses, src/parallel.rs).
+    fn check(&self, _q: &[f64]) -> Result<(), KinematicsError> {
+        Ok(())
+    }
+    /// Number of passive joints n_p whose torques the input tau_p carries (0: a serial arm).
+    fn passive_joints(&self) -> usize {
+        0
+    }
+    /// The passive joints' torques projected onto the actuators, -B_a^T (B_p^-1)^T (5.37), into
+    /// `m4` (n x n_p): one block of M4 (5.41). A serial arm has none.
+    fn passive_projection(&self, _q: &[f64], _m4: MatMut<'_, f64>) -> Result<(), KinematicsError> {
+        Ok(())
     }
 
     /// [F(q); J qdot; Jdot qdot + J qddot] (3.1)-(3.3) from `y = [q; qdot; qddot]` (3n) into `x` (3l).
@@ -499,6 +534,7 @@ impl KinematicMaps {
         assert_eq!((kin.joints(), kin.dof()), (self.n, self.l), "maps sized for another arm");
         assert_eq!(q.len(), self.n);
         assert_eq!(qdot.len(), self.n);
+        kin.check(q)?;
         kin.forward(q, &mut self.fq);
         kin.jacobian(q, self.j.as_mut());
         kin.jacobian_dot(q, qdot, self.jd.as_mut());

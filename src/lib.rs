@@ -3,7 +3,7 @@
 //!
 //! One module per concept: [`variables`] (the FMU interface), [`fmu`] (the model behind the
 //! shared FMI glue), [`controller`] (the sequence of a sample), [`excitation`],
-//! [`identification`], [`kinematics`] (with [`urdf`]: serial arms from their URDF), [`weights`], [`synthesis`], [`interaction`] (the force loop), [`rng`] (the seeded PRNG of the tests).
+//! [`identification`], [`kinematics`] (with [`urdf`]: serial arms from their URDF, and [`parallel`]: the 3-RPR), [`weights`], [`synthesis`], [`interaction`] (the force loop), [`rng`] (the seeded PRNG of the tests).
 
 pub mod controller;
 pub mod excitation;
@@ -11,6 +11,7 @@ pub mod fmu;
 pub mod identification;
 pub mod interaction;
 pub mod kinematics;
+pub mod parallel;
 pub mod rng;
 pub mod synthesis;
 pub mod urdf;
