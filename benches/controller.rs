@@ -14,6 +14,10 @@
 //!   refreshed every sample), `pose_10ms`, and `hinf_1ms_h20` (1 ms, `horizon` = 20,
 //!   `window` = 2000: the settings that track at 1 ms).
 //!
+//! * `parallel/...`: the `MfoscPlanar3RPR` FMU's controller (law = parallel) on a stand-in
+//!   for the 3-RPR ([`ParallelLoop`]), the 0.1 m circle: `parallel_10ms`, `parallel_1ms`
+//!   (the defaults) and `parallel_1ms_h20` (`horizon` = 20, which tracks to 0.1 mm at 1 ms).
+//!
 //! Run: `cargo bench --bench controller`.
 
 use std::hint::black_box;
@@ -21,9 +25,10 @@ use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion};
 use mfosc::controller::{Controller, ControllerConfig, Inputs, SampleOutput};
-use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, Planar2RFmu};
+use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, MfoscPlanar3RPR, Planar2RFmu, Planar3RprFmu, PLANAR3RPR};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::{Kinematics, Planar2R, Robot};
+use mfosc::parallel::Planar3Rpr;
 use mfosc::urdf::{arm_defaults, ChainSpec, PoseChain, SerialChain, UrdfSpec, URDF_DEFAULTS, URDF_WINDOW};
 use mfosc::variables::PLANAR2R;
 use mfosc_fmi2::Model;
@@ -66,7 +71,7 @@ impl Loop {
         let a = 0.1;
         let r = [self.centre[0] + a * (c - 1.0), self.centre[1] + a * s, -a * w * s, a * w * c, -a * w * w * c, -a * w * w * s];
         let y = [self.q[0], self.q[1], self.qd[0], self.qd[1], self.qdd[0], self.qdd[1]];
-        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 2], f: &[0.0; 2] };
+        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 2], f: &[0.0; 2], tau_p: &[] };
         self.controller.sample(&inputs, &mut self.out).expect("finite inputs");
         self.controller.commit(&inputs, &self.out).expect("commit");
         let tau = [self.out.tau[0], self.out.tau[1]];
@@ -204,7 +209,7 @@ impl<K: Robot> Ur5Loop<K> {
         };
         let y: Vec<f64> = self.q.iter().chain(&self.qd).chain(&self.qdd).copied().collect();
         let f = vec![0.0; self.controller.config.dof];
-        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 6], f: &f };
+        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 6], f: &f, tau_p: &[] };
         let start = Instant::now();
         self.controller.sample(&inputs, &mut self.out).expect("finite inputs");
         self.controller.commit(&inputs, &self.out).expect("commit");
@@ -251,9 +256,91 @@ fn bench_ur5(c: &mut Criterion) {
     group.finish();
 }
 
+/// The `MfoscPlanar3RPR` controller on a stand-in for the 3-RPR: the platform a rigid body of
+/// constant inertia diag(6 kg, 6 kg, 0.3 kg m2) driven through the legs, M Xddot = J_a^T tau
+/// (the plant FMU's closed chain is not linked here: its library exports FMI symbols). The
+/// controller's work does not depend on the plant's fidelity; its maps are the 3-RPR's.
+struct ParallelLoop {
+    controller: Controller<Planar3Rpr>,
+    robot: Planar3Rpr,
+    x: Vector3<f64>,
+    xd: Vector3<f64>,
+    xdd: Vector3<f64>,
+    dt: f64,
+    k: u64,
+    out: SampleOutput,
+}
+
+impl ParallelLoop {
+    fn new(law: i32, dt: f64, horizon: i32) -> Self {
+        let mut v = MfoscPlanar3RPR::variables().start_values();
+        v.set_i(PLANAR3RPR.law, law);
+        v.set_i(PLANAR3RPR.horizon, horizon);
+        v.set_r(PLANAR3RPR.sample_time, dt);
+        let config = read_config::<Planar3RprFmu>(&v).expect("the default parameters are valid");
+        let robot = Planar3Rpr::default_robot();
+        let controller = Controller::new(config, robot).expect("valid configuration");
+        let x = Vector3::from(robot.home);
+        ParallelLoop { controller, robot, x, xd: Vector3::zeros(), xdd: Vector3::zeros(), dt, k: 0, out: SampleOutput::default() }
+    }
+
+    fn step(&mut self) -> Duration {
+        let t = self.k as f64 * self.dt;
+        let t_ref = (t - self.controller.config.excitation_time).max(0.0);
+        let w = 2.0 * std::f64::consts::PI / 8.0;
+        let (c, s, a) = ((w * t_ref).cos(), (w * t_ref).sin(), 0.1);
+        let h = self.robot.home;
+        let r = [h[0] + a * (c - 1.0), h[1] + a * s, h[2], -a * w * s, a * w * c, 0.0, -a * w * w * c, -a * w * w * s, 0.0];
+        let xa = [self.x[0], self.x[1], self.x[2]];
+        let ja = self.robot.inverse_jacobian(&xa);
+        let (qa, qd) = (self.robot.actuators(&xa), ja * self.xd);
+        let qdd = ja * self.xdd + self.robot.inverse_jacobian_dot(&xa, &self.xd) * self.xd;
+        let y = [qa[0], qa[1], qa[2], qd[0], qd[1], qd[2], qdd[0], qdd[1], qdd[2]];
+        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 3], f: &[0.0; 3], tau_p: &[0.0; 6] };
+        let start = Instant::now();
+        self.controller.sample(&inputs, &mut self.out).expect("finite inputs");
+        self.controller.commit(&inputs, &self.out).expect("commit");
+        let elapsed = start.elapsed();
+        let tau = Vector3::new(self.out.tau[0], self.out.tau[1], self.out.tau[2]);
+        let minv = Vector3::new(1.0 / 6.0, 1.0 / 6.0, 1.0 / 0.3);
+        let substeps = 10;
+        let hs = self.dt / substeps as f64;
+        for _ in 0..substeps {
+            let xa = [self.x[0], self.x[1], self.x[2]];
+            self.xdd = (self.robot.inverse_jacobian(&xa).transpose() * tau).component_mul(&minv);
+            self.xd += hs * self.xdd;
+            self.x += hs * self.xd;
+        }
+        self.k += 1;
+        elapsed
+    }
+}
+
+fn bench_parallel(c: &mut Criterion) {
+    let mut group = c.benchmark_group("parallel");
+    group.sample_size(20);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    for (name, law, dt, horizon) in
+        [("parallel_10ms", 7, 0.01, 10), ("parallel_1ms", 7, 0.001, 10), ("parallel_1ms_h20", 7, 0.001, 20)]
+    {
+        let mut l = ParallelLoop::new(law, dt, horizon);
+        let switch = (l.controller.config.excitation_time / dt).round() as u64;
+        while l.k < switch + 10 {
+            l.step();
+        }
+        assert!(l.controller.in_control(), "{name}: the law took over");
+        group.bench_function(name, |b| b.iter_custom(|iters| (0..iters).map(|_| l.step()).sum()));
+        println!("parallel {name}: tracking error {:.2e} m after the measurement", l.out.tracking_error);
+        assert!(l.out.mode == 1, "{name}: still in control after the measurement");
+    }
+    group.finish();
+}
+
 fn main() {
     let mut c = Criterion::default().without_plots().configure_from_args();
     bench_control(&mut c);
     bench_ur5(&mut c);
+    bench_parallel(&mut c);
     c.final_summary();
 }

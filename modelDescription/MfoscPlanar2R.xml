@@ -33,6 +33,7 @@
         <Item name="hybrid" value="4" description="Hybrid force/position control (Theorem 4.1)"/>
         <Item name="impedance" value="5" description="Impedance control (Theorem 4.2)"/>
         <Item name="bias_removal" value="6" description="Bias removal with joint-torque sensors (Proposition 5.1)"/>
+        <Item name="parallel" value="7" description="Parallel manipulator control with the passive joints&apos; torques tau_p (Proposition 5.2); parallel manipulators only"/>
       </Enumeration>
     </SimpleType>
     <SimpleType name="PredictorMethod" description="Solver of the subspace predictor [Lw Ltau] (2.13)">
@@ -490,8 +491,8 @@
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 101 -->
-    <ScalarVariable name="law_code" valueReference="100" description="law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6 (when law is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
-      <Integer start="0" min="0" max="6"/>
+    <ScalarVariable name="law_code" valueReference="100" description="law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6, parallel=7 (when law is also set away from its default, the two must agree)" causality="parameter" variability="fixed">
+      <Integer start="0" min="0" max="7"/>
     </ScalarVariable>
     <!-- index 102 -->
     <ScalarVariable name="predictor_method_code" valueReference="101" description="predictor_method as an Integer, for masters that do not set Enumerations (libcosim): 0 = as predictor_method says; otherwise pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4 (when predictor_method is also set away from its default, the two must agree)" causality="parameter" variability="fixed">

@@ -37,21 +37,24 @@ pub enum Law {
     Hybrid = 4,
     Impedance = 5,
     BiasRemoval = 6,
+    Parallel = 7,
 }
 
 impl Law {
     pub fn from_value(v: i32) -> Option<Law> {
-        [Law::Hinf, Law::H2, Law::Robust, Law::Hybrid, Law::Impedance, Law::BiasRemoval].into_iter().find(|l| *l as i32 == v)
+        [Law::Hinf, Law::H2, Law::Robust, Law::Hybrid, Law::Impedance, Law::BiasRemoval, Law::Parallel]
+            .into_iter()
+            .find(|l| *l as i32 == v)
     }
     pub fn name(self) -> &'static str {
         crate::variables::LAW_TYPE.name_of(self as i32).expect("every law is an item of the Law enumeration")
     }
 
-    /// The game the law plays (src/synthesis/): impedance (4.48) and bias removal
-    /// (Proposition 5.1) play the H-infinity game with a known torque offset.
+    /// The game the law plays (src/synthesis/): impedance (4.48), bias removal (Proposition
+    /// 5.1) and the parallel law (Proposition 5.2) play the H-infinity game with a known torque offset.
     pub fn synthesis(self) -> Synthesis {
         match self {
-            Law::Hinf | Law::Impedance | Law::BiasRemoval => Synthesis::Hinf,
+            Law::Hinf | Law::Impedance | Law::BiasRemoval | Law::Parallel => Synthesis::Hinf,
             Law::H2 => Synthesis::H2,
             Law::Robust => Synthesis::Robust,
             Law::Hybrid => Synthesis::Hybrid,
@@ -179,6 +182,11 @@ pub struct ControllerConfig {
     /// torque weight. Implied by law = bias_removal; refused with impedance (Section 5.1) and with
     /// robust and hybrid (their workspaces have no known torque offset).
     pub bias_removal: bool,
+    /// Passive joints n_p whose torques tau_p the inputs carry (the kinematics'; 0: a serial arm).
+    pub passive: usize,
+    /// law = parallel: the predictor learns from tau + M4 tau_p and the actuators get the law's
+    /// force minus M4 tau_p (docs/parallel.md); false: Proposition 5.2 as written.
+    pub passive_compensation: bool,
     /// The force loop of the hybrid and impedance laws (src/interaction.rs); false: the thesis'
     /// laws as written.
     pub force_loop: bool,
@@ -454,6 +462,22 @@ impl ControllerConfig {
                     .into(),
             });
         }
+        if self.law == Law::Parallel && self.passive == 0 {
+            return Err(ConfigError::Invalid {
+                name: "law".into(),
+                value: "parallel".into(),
+                requirement:
+                    "a parallel manipulator's law (Proposition 5.2): this robot has no passive joints and no tau_p input".into(),
+            });
+        }
+        if self.law == Law::Parallel && self.bias_removal {
+            return Err(ConfigError::Invalid {
+                name: "bias_removal".into(),
+                value: "true".into(),
+                requirement: "false with law = parallel: the parallel law's known torque is M4 tau_p (5.40), not tau_g - tau"
+                    .into(),
+            });
+        }
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
         require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
         require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
@@ -564,6 +588,8 @@ pub struct Inputs<'a> {
     pub y: &'a [f64],
     pub tau_g: &'a [f64],
     pub f: &'a [f64],
+    /// The passive joints' torques (n_p; empty for a serial arm).
+    pub tau_p: &'a [f64],
 }
 
 /// What a sample publishes.
@@ -812,6 +838,20 @@ impl<K: Robot> Controller<K> {
                 config_dof: config.dof,
             });
         }
+        if kinematics.passive_joints() != config.passive
+            || config.passive * config.joints > crate::kinematics::MAX_STACK_JACOBIAN_ENTRIES
+        {
+            return Err(ConfigError::Invalid {
+                name: "tau_p".into(),
+                value: config.passive.to_string(),
+                requirement: format!(
+                    "the robot's {} passive joints (at most {} entries of M4's block)",
+                    kinematics.passive_joints(),
+                    crate::kinematics::MAX_STACK_JACOBIAN_ENTRIES
+                )
+                .into(),
+            });
+        }
         let identifier = Identifier::new(config.identification.clone())?;
         let scratch = LawScratch::new(&config, &kinematics);
         let state = State {
@@ -921,6 +961,41 @@ impl<K: Robot> Controller<K> {
         }
     }
 
+    /// M4 tau_p (5.37), (5.41): the passive joints' torques `tau_p` projected onto the actuators
+    /// at the joints of `y`, into `out` (n); zero for a serial arm. Allocation-free.
+    fn passive_force(&self, y: &[f64], tau_p: &[f64], out: &mut JointVector) -> Result<(), KinematicsError> {
+        let (n, np) = (self.config.joints, self.config.passive);
+        out.iter_mut().for_each(|o| *o = 0.0);
+        if np == 0 {
+            return Ok(());
+        }
+        let mut buf = [0.0; crate::kinematics::MAX_STACK_JACOBIAN_ENTRIES];
+        let mut m4 = faer::MatMut::from_column_major_slice_mut(&mut buf[..n * np], n, np);
+        self.kinematics.passive_projection(&y[..n], m4.as_mut())?;
+        for (r, o) in out.iter_mut().enumerate() {
+            *o = (0..np).map(|c| m4[(r, c)] * tau_p[c]).sum();
+        }
+        Ok(())
+    }
+
+    /// Whether the parallel law's predictor learns from tau + M4 tau_p and the actuators get the
+    /// law's force minus M4 tau_p (`passive_compensation`).
+    fn compensates(&self) -> bool {
+        self.config.law == Law::Parallel && self.config.passive_compensation
+    }
+
+    /// The force the predictor sees for the actuator force `tau` under the passive torques of
+    /// `inputs`: tau + M4 tau_p when the parallel law compensates, else tau (and tau at a pose
+    /// where M4 is undefined, where the law itself falls back).
+    fn predictor_torque(&self, inputs: &Inputs, tau: &[f64]) -> JointVector {
+        let mut out: JointVector = tau.iter().copied().collect();
+        let mut p: JointVector = zeros(self.config.joints);
+        if self.compensates() && self.passive_force(inputs.y, inputs.tau_p, &mut p).is_ok() {
+            out.iter_mut().zip(&p).for_each(|(o, p)| *o += p);
+        }
+        out
+    }
+
     /// Whether joint-torque feedback (bias removal, Proposition 5.1) is on.
     fn bias_removal(&self) -> bool {
         self.config.bias_removal || self.config.law == Law::BiasRemoval
@@ -937,10 +1012,23 @@ impl<K: Robot> Controller<K> {
     }
 
     /// The known torque offset over the horizon, held (n i): M3 f (impedance; the hybrid law
-    /// gets its force as the known force instead) plus tau_g - tau_{k-1} with bias removal (5.1).
-    fn fill_offset(config: &ControllerConfig, bias: bool, inputs: &Inputs, last_tau: &[f64], sc: &mut LawScratch) {
+    /// gets its force as the known force instead) plus tau_g - tau_{k-1} with bias removal (5.1),
+    /// or M4 tau_p for the parallel law as written (5.38).
+    fn fill_offset(
+        config: &ControllerConfig,
+        bias: bool,
+        inputs: &Inputs,
+        last_tau: &[f64],
+        passive: &[f64],
+        sc: &mut LawScratch,
+    ) {
         let (n, l) = (config.joints, config.dof);
-        let mut d: JointVector = zeros(n);
+        // Proposition 5.2 as written: M4 tau_p known in the torque weight (5.38)
+        let mut d: JointVector = if config.law == Law::Parallel && !config.passive_compensation {
+            passive.iter().copied().collect()
+        } else {
+            zeros(n)
+        };
         if config.law.force_use() == ForceUse::Offset {
             let j = sc.problem.jacobian();
             for (c, dc) in d.iter_mut().enumerate() {
@@ -998,7 +1086,11 @@ impl<K: Robot> Controller<K> {
         sc.problem.error_input(&sc.r_law, &mut sc.e);
         advance(&sc.weights.w1, &self.state.x_w1, &sc.e, &mut sc.x_w1_next);
         Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
-        Self::fill_offset(&self.config, bias, inputs, last_tau, sc);
+        let mut passive: JointVector = zeros(self.config.joints);
+        if self.config.law == Law::Parallel {
+            self.passive_force(inputs.y, inputs.tau_p, &mut passive)?;
+        }
+        Self::fill_offset(&self.config, bias, inputs, last_tau, &passive, sc);
         sc.problem.set_torque_offset(&sc.offset);
         let s = sc.problem.synthesize(
             predictor,
@@ -1015,6 +1107,11 @@ impl<K: Robot> Controller<K> {
             return Err(LawError::NonFiniteTorque { joint: k + 1, value });
         }
         tau.copy_from_slice(t);
+        if self.compensates() {
+            // the law's tau is the force the active coordinates should feel: the actuators add
+            // what the passive joints do not (docs/parallel.md)
+            tau.iter_mut().zip(&passive).for_each(|(t, p)| *t -= p);
+        }
         out.lambda_next = sc.problem.next_lambda();
         out.gamma = s.gamma;
         out.gamma_min = s.gamma_min;
@@ -1079,9 +1176,13 @@ impl<K: Robot> Controller<K> {
     /// Refuse an input of the wrong size or not finite, naming it.
     fn check_inputs(&self, inputs: &Inputs) -> Result<(), SampleError> {
         let Dims { n, l, .. } = self.dims();
-        for (name, values, len) in
-            [("r", inputs.r, 3 * l), ("y", inputs.y, 3 * n), ("tau_g", inputs.tau_g, n), ("f", inputs.f, l)]
-        {
+        for (name, values, len) in [
+            ("r", inputs.r, 3 * l),
+            ("y", inputs.y, 3 * n),
+            ("tau_g", inputs.tau_g, n),
+            ("f", inputs.f, l),
+            ("tau_p", inputs.tau_p, self.config.passive),
+        ] {
             if values.len() != len {
                 return Err(SampleError::InputSize { name, len: values.len(), expected: len });
             }
@@ -1117,8 +1218,9 @@ impl<K: Robot> Controller<K> {
         out.y_pred = zeros(3 * self.config.joints);
         out.has_prediction = false;
         if let (true, Some(p)) = (has_past, self.state.identifier.predictor()) {
+            let tau = self.predictor_torque(inputs, &out.tau);
             let w_p = &self.scratch.0.as_ref().expect("built by fill_past").w_p;
-            p.predict_next(w_p, &out.tau, &mut out.y_pred)?;
+            p.predict_next(w_p, &tau, &mut out.y_pred)?;
             out.has_prediction = true;
         }
         Ok(())
@@ -1147,7 +1249,8 @@ impl<K: Robot> Controller<K> {
         let mut y_next: JointState = zeros(3 * self.config.joints);
         let predicted = match self.state.identifier.predictor() {
             Some(p) if self.state.identifier.window().len() >= self.config.horizon => {
-                p.predict_next_from_window(self.state.identifier.window(), &published.tau, &mut y_next)?;
+                let tau = self.predictor_torque(inputs, &published.tau);
+                p.predict_next_from_window(self.state.identifier.window(), &tau, &mut y_next)?;
                 y_next.iter().all(|v| v.is_finite())
             }
             _ => false,
@@ -1164,7 +1267,7 @@ impl<K: Robot> Controller<K> {
                 shift_orientation(o, inputs.r, dt, &mut r_law);
             }
         }
-        let view = Inputs { r: &r_law, y: &y_next, tau_g: inputs.tau_g, f: inputs.f };
+        let view = Inputs { r: &r_law, y: &y_next, tau_g: inputs.tau_g, f: inputs.f, tau_p: inputs.tau_p };
         self.torque_sample(&view, &tau_under_sensor, out)?;
         if !predicted {
             y_next.iter_mut().for_each(|v| *v = 0.0);
@@ -1252,10 +1355,14 @@ impl<K: Robot> Controller<K> {
             self.law_reference(inputs.r, &out.reference_offset, &mut r_law);
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             sc.problem.set_lambda(self.state.lambda);
-            sc.problem.update_maps(&self.kinematics, inputs.y)?;
-            sc.problem.error_input(&r_law, &mut sc.e);
-            advance(&sc.weights.w1, &self.state.x_w1, &sc.e, &mut sc.x_w1_next);
-            self.state.x_w1.copy_from_slice(&sc.x_w1_next);
+            // At a pose the kinematics refuse (a parallel manipulator's singular or unassembled
+            // pose) W1 holds its state; the law's next sample fails at the same maps and falls
+            // back to the joint hold with a warning.
+            if sc.problem.update_maps(&self.kinematics, inputs.y).is_ok() {
+                sc.problem.error_input(&r_law, &mut sc.e);
+                advance(&sc.weights.w1, &self.state.x_w1, &sc.e, &mut sc.x_w1_next);
+                self.state.x_w1.copy_from_slice(&sc.x_w1_next);
+            }
             self.state.lambda = out.lambda_next;
             self.state.reference_offset.clone_from(&out.reference_offset);
             // The committed sample decides (with direct feedthrough a sample may have been
@@ -1287,12 +1394,18 @@ impl<K: Robot> Controller<K> {
         {
             let bias = self.bias_removal();
             let interaction = control && self.config.law.force_use() != ForceUse::None;
+            // (5.40): with the parallel law W2 (the thesis writes W1) is fed tau + M4 tau_p
+            let mut passive: JointVector = zeros(self.config.joints);
+            if control && self.config.law == Law::Parallel && self.passive_force(inputs.y, inputs.tau_p, &mut passive).is_err() {
+                passive.iter_mut().for_each(|p| *p = 0.0); // undefined at this pose: the law falls back
+            }
             let sc = self.scratch.0.get_or_insert_with(|| Box::new(LawScratch::new(&self.config, &self.kinematics)));
             if bias && control {
                 sc.w2_in.copy_from_slice(inputs.tau_g);
             } else {
                 sc.w2_in.copy_from_slice(&out.tau);
             }
+            sc.w2_in.iter_mut().zip(&passive).for_each(|(w, p)| *w += p);
             if interaction {
                 // J(q_k) is in the maps (updated above for this sample); f_k as the law used it.
                 Self::sample_force(&self.config, inputs.f, &mut sc.f_k);
@@ -1317,7 +1430,9 @@ impl<K: Robot> Controller<K> {
             self.state.x_w4.copy_from_slice(&sc.x_w4_next);
         }
         if let Some(tau) = &self.state.last_tau {
-            self.state.identifier.push(tau, inputs.y)?;
+            // with passive compensation the data are (tau + M4 tau_p, y): tau_p measured with y
+            let tau = self.predictor_torque(inputs, tau);
+            self.state.identifier.push(&tau, inputs.y)?;
             let due = self.state.k.is_multiple_of(self.config.predictor_period as u64);
             if self.state.identifier.window().is_full() && due && self.refresh_allowed(t) {
                 let outcome = self.state.identifier.refresh()?;

@@ -60,7 +60,7 @@ const ENUM_TYPES: &[&EnumType] =
 /// (the ModelStructure; with `one_sample_delay` no output depends on an input at the same
 /// point): the torque and what describes it on every input, x and prediction_error on y,
 /// tracking_error on r and y; lambda, rank and tau_recorded on none.
-const ALL_INPUTS: &[&str] = &["r", "y", "tau_g", "f"];
+const ALL_INPUTS: &[&str] = &["r", "y", "tau_g", "f", "tau_p"];
 const FEEDTHROUGH: &[(&str, &[&str])] = &[
     ("tau_opt", ALL_INPUTS),
     ("mode", ALL_INPUTS),
@@ -132,6 +132,61 @@ impl FmuRobot for Planar2RFmu {
 
 /// The controller FMU of the planar 2R arm.
 pub type MfoscPlanar2R = Mfosc<Planar2RFmu>;
+
+/// The 3-RPR parallel manipulator of `MfoscPlanar3RPR` (docs/parallel.md): its actuators are
+/// the joints (n = 3), the platform pose the operational space (l = 3), six passive joints
+/// whose torques come in as tau_p; the geometry is the plant `Planar3RPR`'s default, fixed at
+/// build time.
+#[derive(Clone, Copy, Debug)]
+pub struct Planar3RprFmu;
+
+/// The layout of `MfoscPlanar3RPR`.
+pub const PLANAR3RPR: Layout = Layout::parallel(3, 3, 0, crate::parallel::PASSIVE);
+
+/// The defaults of `MfoscPlanar3RPR`: forces in N on legs of a few kg of effective mass; the
+/// excitation moves each leg by about amplitude / kp = 0.1 m against the hold.
+pub const PLANAR3RPR_DEFAULTS: RobotDefaults = RobotDefaults {
+    joint_names: &["leg1", "leg2", "leg3"],
+    excitation_amplitude: &[3.0],
+    tau_max: &[200.0],
+    hold_gain_scale: &[1.0],
+    hold_gains: &[30.0, 10.0],
+    settle_gains: &[100.0, 40.0],
+    // 200 samples (the 2R's) lose the loop at 1 ms: the excitation moves the legs too little in
+    // 0.2 s for the predictor (docs/parallel.md)
+    window: &[400],
+    posture_gains: &[0.0, 0.0],
+    w1_position: &crate::weights::DEFAULT_W1_POSITION,
+    // the predictor of the excitation's PRBS is kept, as on the URDF arms: the calm tracking
+    // data, with friction in the passive joints, make poorer predictors (docs/parallel.md)
+    refresh_in_control: &[false],
+};
+
+static PLANAR3RPR_INFO: ModelInfo = controller_info(
+    "MfoscPlanar3RPR",
+    "Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints' torques tau_p as a known input (law = parallel)",
+);
+
+impl FmuRobot for Planar3RprFmu {
+    type Robot = crate::parallel::Planar3Rpr;
+    const LAYOUT: Layout = PLANAR3RPR;
+    fn info() -> &'static ModelInfo {
+        &PLANAR3RPR_INFO
+    }
+    fn declarations() -> Vec<Declaration> {
+        declarations(&PLANAR3RPR, &PLANAR3RPR_DEFAULTS, None)
+    }
+    fn table_cell() -> &'static TableCell {
+        static TABLE: TableCell = TableCell::new();
+        &TABLE
+    }
+    fn robot(_: &Values) -> Result<crate::parallel::Planar3Rpr, ConfigError> {
+        Ok(crate::parallel::Planar3Rpr::default_robot())
+    }
+}
+
+/// The controller FMU of the 3-RPR.
+pub type MfoscPlanar3RPR = Mfosc<Planar3RprFmu>;
 
 /// A controller FMU: the parameters configure a [`Controller`], the inputs feed its samples,
 /// the outputs publish them.
@@ -291,6 +346,8 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         force_scale: v.r(l.force_scale),
         reference_scale: v.r(l.reference_scale),
         bias_removal: v.b(l.bias_removal),
+        passive: l.passive,
+        passive_compensation: l.passive > 0 && v.b(l.passive_compensation),
         force_loop: v.b(l.force_loop),
         admittance_damping: v.r(l.admittance_damping),
         impedance_stiffness: v.r(l.impedance_stiffness),
@@ -304,7 +361,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
 }
 
 fn inputs<'a>(l: &Layout, v: &'a Values) -> Inputs<'a> {
-    Inputs { r: v.real(l.r), y: v.real(l.y), tau_g: v.real(l.tau_g), f: v.real(l.f) }
+    Inputs { r: v.real(l.r), y: v.real(l.y), tau_g: v.real(l.tau_g), f: v.real(l.f), tau_p: v.real(l.tau_p) }
 }
 
 /// A sample for the inputs set in `v`, not committed ([`Controller::sample`]).
@@ -687,6 +744,24 @@ mod tests {
             v.set_i(L.law, law);
             assert!(read_config(&v).is_ok(), "law {law} with bias_removal");
         }
+        // the parallel law needs passive joints: refused on the 2R, accepted on the 3-RPR
+        let mut v = MfoscPlanar2R::variables().start_values();
+        v.set_i(L.law, 7);
+        let e = read_config(&v).unwrap_err().to_string();
+        assert!(e.contains("parallel") && e.contains("passive joints"), "{e}");
+        let mut v = MfoscPlanar3RPR::variables().start_values();
+        v.set_i(PLANAR3RPR.law, 7);
+        assert!(super::read_config::<Planar3RprFmu>(&v).is_ok());
+    }
+
+    #[test]
+    fn the_3rpr_controller_declares_tau_p_and_the_serial_ones_do_not() {
+        let names = |d: Vec<Declaration>| d.into_iter().map(|d| d.name).collect::<Vec<_>>();
+        let parallel = names(Planar3RprFmu::declarations());
+        assert!(parallel.contains(&"tau_p") && parallel.contains(&"passive_compensation"));
+        assert_eq!(PLANAR3RPR.tau_p.len, 6);
+        let serial = names(Planar2RFmu::declarations());
+        assert!(!serial.contains(&"tau_p") && !serial.contains(&"passive_compensation"));
     }
 }
 

@@ -89,12 +89,25 @@ pub struct Layout {
     pub damping_w3_gain: Block,
     pub lambda_min_allowed: Block,
     pub lambda_max_allowed: Block,
+    /// Passive joints n_p of a parallel manipulator (0: a serial arm, no tau_p input).
+    pub passive: usize,
+    /// tau_p (5.36): the passive joints' torques (n_p; empty for a serial arm).
+    pub tau_p: Block,
+    /// Whether the actuators are given the law's force minus M4 tau_p (empty for a serial arm).
+    pub passive_compensation: Block,
 }
 
 impl Layout {
     /// The layout of an arm of `joints` joints and `dof` operational coordinates whose
     /// kinematics have `kinematic_parameters` parameters (0: none, fixed at build time).
     pub const fn new(joints: usize, dof: usize, kinematic_parameters: usize) -> Layout {
+        Self::parallel(joints, dof, kinematic_parameters, 0)
+    }
+
+    /// The layout of a parallel manipulator with `passive` passive joints: that of a serial
+    /// arm, then the input tau_p and the parameter passive_compensation (none when `passive` is
+    /// 0, so that a serial arm's value references do not change).
+    pub const fn parallel(joints: usize, dof: usize, kinematic_parameters: usize, passive: usize) -> Layout {
         let mut vr = 0;
         Layout {
             joints,
@@ -175,6 +188,9 @@ impl Layout {
             damping_w3_gain: Block::next(&mut vr, 1),
             lambda_min_allowed: Block::next(&mut vr, 1),
             lambda_max_allowed: Block::next(&mut vr, 1),
+            passive,
+            tau_p: Block::next(&mut vr, passive),
+            passive_compensation: Block::next(&mut vr, if passive > 0 { 1 } else { 0 }),
         }
     }
 
@@ -237,6 +253,11 @@ pub static LAW_TYPE: EnumType = EnumType {
         ("hybrid", 4, "Hybrid force/position control (Theorem 4.1)"),
         ("impedance", 5, "Impedance control (Theorem 4.2)"),
         ("bias_removal", 6, "Bias removal with joint-torque sensors (Proposition 5.1)"),
+        (
+            "parallel",
+            7,
+            "Parallel manipulator control with the passive joints' torques tau_p (Proposition 5.2); parallel manipulators only",
+        ),
     ],
 };
 
@@ -594,7 +615,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         description: Cow::Borrowed("When tau_opt is computed (docs/sampling.md): one_sample_delay for any master, direct_feedthrough for Gauss-Seidel masters"),
     },
     out("tau_recorded", l.tau_recorded, "N.m", "The torque the controller recorded as applied over the last communication step (what its identification data pair with the y that follows)"),
-    code_par("law_code", l.law_code, &LAW_TYPE, "law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6 (when law is also set away from its default, the two must agree)"),
+    code_par("law_code", l.law_code, &LAW_TYPE, "law as an Integer, for masters that do not set Enumerations (libcosim): 0 = as law says; otherwise hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6, parallel=7 (when law is also set away from its default, the two must agree)"),
     code_par("predictor_method_code", l.predictor_method_code, &PREDICTOR_METHOD_TYPE, "predictor_method as an Integer, for masters that do not set Enumerations (libcosim): 0 = as predictor_method says; otherwise pseudo_inverse=1, qr_svd=2, cholesky_svd=3, rank_deficient_cholesky=4 (when predictor_method is also set away from its default, the two must agree)"),
     code_par("n1_form_code", l.n1_form_code, &N1_FORM_TYPE, "n1_form as an Integer, for masters that do not set Enumerations (libcosim): 0 = as n1_form says; otherwise affine=1, thesis=2 (when n1_form is also set away from its default, the two must agree)"),
     code_par("reference_preview_code", l.reference_preview_code, &REFERENCE_PREVIEW_TYPE, "reference_preview as an Integer, for masters that do not set Enumerations (libcosim): 0 = as reference_preview says; otherwise none=1, hold=2, extrapolate=3, lead=4 (when reference_preview is also set away from its default, the two must agree)"),
@@ -624,5 +645,18 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         par("lambda_min_allowed", l.lambda_min_allowed, &[DEFAULT_LAMBDA_RANGE[0]], Some(0.0), "", "Smallest lambda optimal damping may choose (> 0); lambda_fixed is the first sample's, clamped to the range"),
         par("lambda_max_allowed", l.lambda_max_allowed, &[DEFAULT_LAMBDA_RANGE[1]], Some(0.0), "", "Largest lambda optimal damping may choose (>= lambda_min_allowed)"),
     ]);
+    if l.passive > 0 {
+        all.extend([
+            input("tau_p", l.tau_p, "N.m", "Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant's tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)"),
+            Declaration {
+                name: "passive_compensation",
+                block: l.passive_compensation,
+                ty: Type::Boolean { start: Some(Cow::Borrowed(&[true])) },
+                causality: C::Parameter,
+                variability: V::Fixed,
+                description: Cow::Borrowed("law = parallel: the predictor learns from the actuator force plus M4 tau_p, and the actuators get the law's force minus M4 tau_p (docs/parallel.md); false: Proposition 5.2 as written, M4 tau_p known in the torque weight only"),
+            },
+        ]);
+    }
     all
 }

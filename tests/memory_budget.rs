@@ -81,7 +81,7 @@ fn measure(horizon: i32, window: i32, method: i32) -> (usize, u64) {
                 -0.1 * t.sin(),
                 -0.169 * (1.3 * t).cos(),
             ];
-            let inputs = Inputs { r: &r, y: &y, tau_g: &tau_g, f: &f };
+            let inputs = Inputs { r: &r, y: &y, tau_g: &tau_g, f: &f, tau_p: &[] };
             let mut out = SampleOutput::default();
             controller.sample(&inputs, &mut out).unwrap();
             controller.commit(&inputs, &out).unwrap();

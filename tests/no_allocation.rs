@@ -44,7 +44,7 @@ fn control_allocations(law: Law, sampling: Sampling, damping: DampingMode) -> us
             -0.0125 * s * on,
         ];
         let y = [q[0], q[1], qd[0], qd[1], qdd[0], qdd[1]];
-        let inputs = Inputs { r: &r, y: &y, tau_g: &zeros_n, f: &zeros_l };
+        let inputs = Inputs { r: &r, y: &y, tau_g: &zeros_n, f: &zeros_l, tau_p: &[] };
         if control == 100 {
             before = allocations();
         }
@@ -99,4 +99,93 @@ fn no_law_allocates_per_sample() {
     let probe = std::hint::black_box(vec![0u8; 16]);
     assert_eq!(allocations(), before + 1);
     drop(probe);
+}
+
+/// Allocations over 100 control samples of the 3-RPR's controller (law = parallel, the passive
+/// torques fed) under `sampling`, after 100 warm-up ones, on a stand-in for the 3-RPR: the
+/// platform a rigid body of inertia diag(6, 6, 0.3) driven through the legs, M xddot = J_a^T tau.
+fn parallel_allocations(sampling: Sampling, compensation: bool) -> usize {
+    use mfosc::fmu::{MfoscPlanar3RPR, Planar3RprFmu};
+    use mfosc::parallel::Planar3Rpr;
+    use nalgebra::Vector3;
+    let v = MfoscPlanar3RPR::variables().start_values();
+    let mut config = read_config::<Planar3RprFmu>(&v).expect("the defaults are valid");
+    config.law = Law::Parallel;
+    config.sampling = sampling;
+    config.passive_compensation = compensation;
+    let dt = config.sample_time;
+    let robot = Planar3Rpr::default_robot();
+    let mut ctrl = Controller::new(config, robot).expect("a valid configuration");
+    let (mut x, mut xd, mut xdd) = (Vector3::from(robot.home), Vector3::zeros(), Vector3::zeros());
+    let tau_p = [0.1, -0.05, 0.02, 0.1, -0.1, 0.03];
+    let mut pending = SampleOutput::default();
+    let (mut control, mut counted, mut before) = (0, 0, 0);
+    for k in 0..3000 {
+        let t = k as f64 * dt;
+        let (s, c) = (0.5 * (t - 11.0).max(0.0)).sin_cos();
+        let on = if t >= 11.0 { 1.0 } else { 0.0 };
+        let h = robot.home;
+        let r = [
+            h[0] + 0.05 * (c - 1.0),
+            h[1] + 0.05 * s,
+            0.0,
+            -0.025 * s * on,
+            0.025 * c * on,
+            0.0,
+            -0.0125 * c * on,
+            -0.0125 * s * on,
+            0.0,
+        ];
+        let xa = [x[0], x[1], x[2]];
+        let ja = robot.inverse_jacobian(&xa);
+        let (qa, qd) = (robot.actuators(&xa), ja * xd);
+        let qdd = ja * xdd + robot.inverse_jacobian_dot(&xa, &xd) * xd;
+        let y = [qa[0], qa[1], qa[2], qd[0], qd[1], qd[2], qdd[0], qdd[1], qdd[2]];
+        let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 3], f: &[0.0; 3], tau_p: &tau_p };
+        if control == 100 {
+            before = allocations();
+        }
+        let mut out = SampleOutput::default();
+        match sampling {
+            Sampling::DirectFeedthrough => {
+                ctrl.sample(&inputs, &mut out).expect("a sample");
+                ctrl.commit(&inputs, &out).expect("a commit");
+                pending = out;
+            }
+            Sampling::OneSampleDelay => {
+                if k == 0 {
+                    ctrl.sample(&inputs, &mut pending).expect("the first sample");
+                }
+                ctrl.advance_delayed(&inputs, &pending, &mut out).expect("a step");
+                std::mem::swap(&mut pending, &mut out);
+            }
+        }
+        if pending.mode == MODE_CONTROL {
+            control += 1;
+        }
+        if control == 200 {
+            counted = allocations() - before;
+            break;
+        }
+        let tau = Vector3::new(pending.tau[0], pending.tau[1], pending.tau[2]);
+        let substeps = 10;
+        for _ in 0..substeps {
+            let xa = [x[0], x[1], x[2]];
+            xdd = (robot.inverse_jacobian(&xa).transpose() * tau).component_mul(&Vector3::new(1.0 / 6.0, 1.0 / 6.0, 1.0 / 0.3));
+            xd += dt / substeps as f64 * xdd;
+            x += dt / substeps as f64 * xd;
+        }
+    }
+    assert_eq!(control, 200, "parallel under {sampling:?}: the law ran for {control} samples only");
+    counted
+}
+
+#[test]
+fn the_parallel_law_does_not_allocate_per_sample() {
+    for sampling in [Sampling::DirectFeedthrough, Sampling::OneSampleDelay] {
+        for compensation in [true, false] {
+            let n = parallel_allocations(sampling, compensation);
+            assert_eq!(n, 0, "parallel under {sampling:?}, compensation {compensation}: {n} allocations in 100 control samples");
+        }
+    }
 }

@@ -1,7 +1,7 @@
 //! `fmu-build`: builds the controller and plant FMUs.
 //!
-//! 1. `cargo build --release` of the 2R cdylibs, and of the crates it writes for the arms of
-//!    URDFs ([`robots`]: the UR5 by default, or the one of `--urdf`);
+//! 1. `cargo build --release` of the 2R cdylibs and the 3-RPR plant's, and of the crates it
+//!    writes for the arms of URDFs ([`robots`]: the UR5 by default, or the one of `--urdf`);
 //! 2. reads each binary's own model description (`mfosc_model_description`, generated from
 //!    the model's variable declarations) and checks it against the checked-in copy under
 //!    `modelDescription/` (`--update` rewrites the copy instead);
@@ -43,7 +43,8 @@ type Figure = (&'static str, fn() -> String);
 const WEIGHTS_SECTION: &str = "<h2>Default weights</h2>\n<p>Magnitude of the default error weight W1 (per row block) and torque weight W2, s-domain and Tustin at 10 ms \
      (parameters w1_position, w1_velocity_gain, w1_acceleration_gain, w2).</p>\n<img src=\"weights_bode.svg\" alt=\"Bode plot of the default weights\">\n";
 
-/// The FMUs of the workspace's own crates: the 2R controller, then its plant.
+/// The FMUs of the workspace's own crates: the 2R controller, then its plant (the SSP takes
+/// these two first), then the 3-RPR parallel manipulator's plant.
 fn planar2r_fmus(lib_dir: &Path) -> Vec<Fmu> {
     vec![
         Fmu {
@@ -57,6 +58,13 @@ fn planar2r_fmus(lib_dir: &Path) -> Vec<Fmu> {
             identifier: "Planar2RArm".into(),
             library: lib_dir.join("libplanar2r_arm.so"),
             summary: "Rigid two-link planar arm (thesis Section 6.2): the plant the controller is tested on.".into(),
+            figures: None,
+            resources: Vec::new(),
+        },
+        Fmu {
+            identifier: "Planar3RPR".into(),
+            library: lib_dir.join("libplanar3rpr_plant.so"),
+            summary: "Rigid 3-RPR planar parallel manipulator (thesis Section 5.2): actuated prismatic legs between passive revolutes, in minimal coordinates.".into(),
             figures: None,
             resources: Vec::new(),
         },
@@ -219,6 +227,20 @@ fn arm_fmus(root: &Path, target: &Path, debug: bool, arm: &robots::Arm) -> Resul
     Ok(fmus)
 }
 
+/// The 3-RPR's controller FMU, built from its generated crate.
+fn parallel_controller_fmu(root: &Path, target: &Path, debug: bool) -> Result<Fmu, String> {
+    let robots_target = target.join("robots").join("target");
+    let g = robots::parallel_controller(root, target)?;
+    cargo_build(root, &robots_target, debug, &["--manifest-path", &g.dir.join("Cargo.toml").display().to_string()])?;
+    Ok(Fmu {
+        identifier: g.identifier,
+        library: robots_target.join(if debug { "debug" } else { "release" }).join(&g.library),
+        summary: g.summary,
+        figures: None,
+        resources: Vec::new(),
+    })
+}
+
 fn run() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let options = parse(&args)?;
@@ -235,13 +257,14 @@ fn run() -> Result<(), String> {
         return Ok(());
     }
 
-    cargo_build(&root, &target, options.debug, &["-p", "mfosc", "-p", "planar2r-arm"])?;
+    cargo_build(&root, &target, options.debug, &["-p", "mfosc", "-p", "planar2r-arm", "-p", "planar3rpr-plant"])?;
     let header = c_header(&root)?;
     fs::write(out_dir.join("include/mfosc_fmi2_exports.h"), header).map_err(|e| e.to_string())?;
     let mut fmus = planar2r_fmus(&lib_dir);
     for arm in robots::default_arms(&root) {
         fmus.extend(arm_fmus(&root, &target, options.debug, &arm)?);
     }
+    fmus.push(parallel_controller_fmu(&root, &target, options.debug)?);
 
     let mut stale = Vec::new();
     let mut descriptions = Vec::new();

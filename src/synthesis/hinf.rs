@@ -799,12 +799,18 @@ pub(crate) mod tests {
         }
 
         fn on_arm<K: Kinematics>(rng: &mut Rng, i: usize, arm: &K, posture: Option<(f64, f64)>) -> Self {
-            let (n, l) = (arm.joints(), arm.dof());
-            let mut maps = KinematicMaps::for_kinematics(arm);
+            let n = arm.joints();
             // the outer joints away from the singularities 0, pi so that M2 has full column rank.
             let q: Vec<f64> = (0..n).map(|k| if k == 0 { rng.uniform(-3.0, 3.0) } else { rng.uniform(0.4, 2.6) }).collect();
+            Self::on_arm_at(rng, i, arm, &q, posture)
+        }
+
+        /// A random sample on `arm` at the joints `q` (random joint rates, weights and predictor).
+        pub(crate) fn on_arm_at<K: Kinematics>(rng: &mut Rng, i: usize, arm: &K, q: &[f64], posture: Option<(f64, f64)>) -> Self {
+            let (n, l) = (arm.joints(), arm.dof());
+            let mut maps = KinematicMaps::for_kinematics(arm);
             let qd: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
-            maps.update(arm, N1Form::Affine, 0.1, &q, &qd).unwrap();
+            maps.update(arm, N1Form::Affine, 0.1, q, &qd).unwrap();
             let mut m1 = Mat::zeros(3 * l * i, 3 * n * i);
             let mut m2 = Mat::zeros(3 * n * i, 3 * l * i);
             fill_block_diag(maps.n1.as_ref(), i, m1.as_mut());

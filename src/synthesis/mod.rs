@@ -6,6 +6,7 @@ pub mod h2;
 pub mod hinf;
 pub mod hybrid;
 pub mod impedance;
+pub mod parallel;
 pub mod problem;
 pub mod robust;
 

@@ -131,7 +131,7 @@ pub fn closed_loop<K: Robot>(
     let mut y: Vec<f64> = q0.iter().copied().chain(vec![0.0; 2 * n]).collect();
     let mut pending = SampleOutput::default();
     let r0 = reference(0.0);
-    ctrl.sample(&Inputs { r: &r0, y: &y, tau_g: &tau_g, f: &f }, &mut pending).expect("first sample");
+    ctrl.sample(&Inputs { r: &r0, y: &y, tau_g: &tau_g, f: &f, tau_p: &[] }, &mut pending).expect("first sample");
     let mut run = Run { rms: 0.0, max: 0.0, drift: 0.0, tau_peak: 0.0, control_samples: 0, allocated: 0 };
     let (mut sum, mut count, mut q_switch) = (0.0, 0usize, None);
     for k in 0..((t_start + seconds) / DT).round() as usize {
@@ -139,7 +139,7 @@ pub fn closed_loop<K: Robot>(
         let r = reference(t);
         let mut out = SampleOutput::default();
         let before = allocations();
-        ctrl.advance_delayed(&Inputs { r: &r, y: &y, tau_g: &tau_g, f: &f }, &pending, &mut out).expect("a sample");
+        ctrl.advance_delayed(&Inputs { r: &r, y: &y, tau_g: &tau_g, f: &f, tau_p: &[] }, &pending, &mut out).expect("a sample");
         if (100..200).contains(&run.control_samples) {
             run.allocated += allocations() - before;
         }
