@@ -133,6 +133,12 @@ class _Pair:
         self.plant_out = [plant.vrs("y"), plant.vrs("tau_g"), plant.vrs("f"), plant.vrs("x_ee")]
         # a pose controller's wrench f[1..6] takes the plant's contact force in f[1..3]
         self.controller_in = [controller.vrs("y"), controller.vrs("tau_g"), controller.vrs("f")[:plant.size("f")]]
+        self.fed_outputs = [0, 1, 2]
+        # a parallel manipulator's passive joint torques tau_p, when both have them
+        if controller.size("tau_p") and plant.size("tau_p"):
+            self.plant_out.append(plant.vrs("tau_p"))
+            self.controller_in.append(controller.vrs("tau_p"))
+            self.fed_outputs.append(4)
         self.vr_r = controller.vrs("r")
         self.vr_tau_c, self.vr_tau_p = controller.vrs("tau_opt"), plant.vrs("tau")
         self.vr_diag = controller.vrs("x") + controller.vrs("y_pred") + [
@@ -141,13 +147,13 @@ class _Pair:
         self.vr_int = [controller.vr[n] for n in ("mode", "rank", "alarm")]
 
     def plant_outputs(self):
-        """[y, tau_g, f, x_ee] of the plant: its state at the end of its last step."""
+        """[y, tau_g, f, x_ee] of the plant (and tau_p of a parallel one): its state at the end of its last step."""
         return [self.plant.fmu.getReal(vr) for vr in self.plant_out]
 
     def feed_controller(self, plant_outputs, r):
-        """The plant's y, tau_g, f and the reference r into the controller's inputs."""
-        for vr, values in zip(self.controller_in, plant_outputs):
-            self.controller.fmu.setReal(vr, values)
+        """The plant's y, tau_g, f (and tau_p) and the reference r into the controller's inputs."""
+        for vr, k in zip(self.controller_in, self.fed_outputs):
+            self.controller.fmu.setReal(vr, plant_outputs[k])
         self.controller.fmu.setReal(self.vr_r, list(np.asarray(r, float)))
 
     def torque(self):
@@ -253,7 +259,7 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
 
 def _record(rec, t, r, outputs, tau, diagnostics):
     """Append the row of communication point t."""
-    y, _, f, x_ee = outputs
+    y, _, f, x_ee = outputs[:4]
     for key, value in (("t", t), ("y", y), ("r", r), ("tau", tau), ("x_ee", x_ee), ("f", f),
                        ("diag", diagnostics[0]), ("mode_rank", diagnostics[1])):
         rec[key].append(value)
