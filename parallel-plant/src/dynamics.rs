@@ -125,27 +125,9 @@ pub const DEFAULT_MAX_SUBSTEP: f64 = 1e-4;
 /// below it the pose is taken as a type II singularity.
 pub const SINGULARITY_THRESHOLD: f64 = 1e-9;
 
-/// A wall: the plane `{E : normal . E = offset}` of the base frame, touching the platform's
-/// point E. `normal` points out of the free half-space `normal . E < offset`, i.e. into the
-/// wall. With penetration `d = normal . E - offset > 0` the wall pushes E with
-/// `f = -normal max(0, stiffness d + damping normal . Edot)` (unilateral: it never pulls).
-/// `normal` is only a direction; [`RprParameters::normalized`] stores the unit vector.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Wall {
-    pub normal: [f64; 2],
-    pub offset: f64,
-    /// N/m
-    pub stiffness: f64,
-    /// N s/m
-    pub damping: f64,
-}
-
-impl Wall {
-    fn unit_normal(&self) -> Vector2<f64> {
-        let n = Vector2::new(self.normal[0], self.normal[1]);
-        n / n.norm()
-    }
-}
+/// The contact wall ([`urdf_arm::wall::Wall`], shared with the 2R plant) touches the
+/// platform's point E. [`RprParameters::normalized`] stores its unit normal.
+pub use urdf_arm::wall::Wall;
 
 /// Geometry, bodies and forces of the manipulator. [`Default`] is the default robot: an
 /// equilateral base of side 2 m, a platform of radius 0.4 m, legs 0.5 m long at `q_a = 0`, no
@@ -646,22 +628,15 @@ pub fn passive_torque(p: &RprParameters, pose: &Pose, xdot: &Vector3<f64>) -> Ve
 }
 
 /// Penetration `d = n . E - offset` and unit normal of the wall (None without a wall).
-fn penetration<'a>(p: &'a RprParameters, x: &Vector3<f64>) -> Option<(f64, Vector2<f64>, &'a Wall)> {
-    let w = p.wall.as_ref()?;
-    let n = w.unit_normal();
-    Some((n.dot(&Vector2::new(x[0], x[1])) - w.offset, n, w))
-}
-
 /// The contact wrench of the wall on the platform at E, `(f_x, f_y, 0)` (N, N, N m); zero
 /// without a wall or out of contact. See [`Wall`] for the law.
 pub fn contact_force(p: &RprParameters, x: &Vector3<f64>, xdot: &Vector3<f64>) -> Vector3<f64> {
-    match penetration(p, x) {
-        Some((d, n, w)) if d > 0.0 => {
-            let rate = n.dot(&Vector2::new(xdot[0], xdot[1]));
-            let f = -n * (w.stiffness * d + w.damping * rate).max(0.0);
+    match &p.wall {
+        Some(w) => {
+            let f = w.force(&Vector2::new(x[0], x[1]), &Vector2::new(xdot[0], xdot[1]));
             Vector3::new(f.x, f.y, 0.0)
         }
-        _ => Vector3::zeros(),
+        None => Vector3::zeros(),
     }
 }
 
@@ -758,10 +733,7 @@ fn kinetic(r: &RigidBody, xdot: &Vector3<f64>) -> f64 {
 fn elastic_energy(p: &RprParameters, pose: &Pose) -> f64 {
     let q_p = pose.q_p();
     let springs: f64 = (0..6).map(|i| wrap_angle(q_p[i] - p.passive_rest[i]).powi(2)).sum::<f64>() * 0.5 * p.passive_stiffness;
-    let wall = match penetration(p, &pose.x) {
-        Some((d, _, w)) if d > 0.0 => 0.5 * w.stiffness * d * d,
-        _ => 0.0,
-    };
+    let wall = p.wall.as_ref().map_or(0.0, |w| w.energy(&Vector2::new(pose.x[0], pose.x[1])));
     springs + wall
 }
 

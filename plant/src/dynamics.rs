@@ -49,29 +49,9 @@ use thiserror::Error;
 /// without gravity (table in the module doc); 10 substeps per 1 ms communication step.
 pub const DEFAULT_MAX_SUBSTEP: f64 = 1e-4;
 
-/// A wall: the plane `{x : normal . x = offset}` of the base frame. `normal` points out of the
-/// free half-space `normal . x < offset`, i.e. into the wall. With penetration
-/// `d = normal . x_ee - offset > 0` the wall pushes the end-effector with
-/// `f = -normal * max(0, stiffness d + damping normal . xdot_ee)` (unilateral: it never pulls).
-/// `normal` is only a direction: the functions of this module divide it by its norm, and
-/// `offset` is the signed distance of the plane from the base origin along the unit normal.
-/// [`ArmParameters::normalized`] stores the unit vector.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Wall {
-    pub normal: [f64; 2],
-    pub offset: f64,
-    /// N/m
-    pub stiffness: f64,
-    /// N s/m
-    pub damping: f64,
-}
-
-impl Wall {
-    fn unit_normal(&self) -> Vector2<f64> {
-        let n = Vector2::new(self.normal[0], self.normal[1]);
-        n / n.norm()
-    }
-}
+/// The contact wall ([`urdf_arm::wall::Wall`], shared with the 3-RPR plant) touches the
+/// end-effector. [`ArmParameters::normalized`] stores its unit normal.
+pub use urdf_arm::wall::Wall;
 
 /// Physical parameters of the arm. [`Default`] is the thesis arm (Section 6.2): uniform rods
 /// of 1 m and 1 kg, no payload, gravity, friction or wall.
@@ -309,22 +289,12 @@ pub fn jacobian_dot(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>) ->
     Matrix2::new(-l1 * c1 * w1 - l2 * c12 * w12, -l2 * c12 * w12, -l1 * s1 * w1 - l2 * s12 * w12, -l2 * s12 * w12)
 }
 
-/// Penetration `d` and unit normal of the wall at configuration q (None without a wall).
-fn penetration<'a>(p: &'a ArmParameters, q: &Vector2<f64>) -> Option<(f64, Vector2<f64>, &'a Wall)> {
-    let w = p.wall.as_ref()?;
-    let n = w.unit_normal();
-    Some((n.dot(&forward_kinematics(p, q)) - w.offset, n, w))
-}
-
 /// Force the wall exerts ON the end-effector (base frame, N); zero without a wall or out of
 /// contact. See [`Wall`] for the law; it is unilateral (`normal . f <= 0` always).
 pub fn contact_force(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>) -> Vector2<f64> {
-    match penetration(p, q) {
-        Some((d, n, w)) if d > 0.0 => {
-            let rate = n.dot(&(jacobian(p, q) * qdot));
-            -n * (w.stiffness * d + w.damping * rate).max(0.0)
-        }
-        _ => Vector2::zeros(),
+    match &p.wall {
+        Some(w) => w.force(&forward_kinematics(p, q), &(jacobian(p, q) * qdot)),
+        None => Vector2::zeros(),
     }
 }
 
@@ -367,10 +337,7 @@ pub fn kinetic_energy(p: &ArmParameters, q: &Vector2<f64>, qdot: &Vector2<f64>) 
 pub fn potential_energy(p: &ArmParameters, q: &Vector2<f64>) -> f64 {
     let k = moments(p);
     let v_grav = p.gravity * ((k.s1 + k.m2 * k.l1) * q[0].sin() + k.s2 * (q[0] + q[1]).sin());
-    let v_wall = match penetration(p, q) {
-        Some((d, _, w)) if d > 0.0 => 0.5 * w.stiffness * d * d,
-        _ => 0.0,
-    };
+    let v_wall = p.wall.as_ref().map_or(0.0, |w| w.energy(&forward_kinematics(p, q)));
     v_grav + v_wall
 }
 

@@ -12,6 +12,7 @@
 
 pub mod model;
 pub mod variables;
+pub mod wall;
 
 pub use model::{ArmSpec, UrdfArm};
 pub use urdf_chain::ChainSpec;
