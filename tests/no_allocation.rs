@@ -15,6 +15,32 @@ use mfosc_fmi2::Model;
 mod common;
 use common::allocations;
 
+/// One sample of `ctrl` under `sampling` (the `k`-th): sample and commit, or the
+/// one-sample-delay step; `pending` is the sample whose torque the plant applies next.
+fn sample_once<K: mfosc::kinematics::Robot>(
+    ctrl: &mut Controller<K>,
+    sampling: Sampling,
+    k: usize,
+    inputs: &Inputs,
+    pending: &mut SampleOutput,
+) {
+    let mut out = SampleOutput::default();
+    match sampling {
+        Sampling::DirectFeedthrough => {
+            ctrl.sample(inputs, &mut out).expect("a sample");
+            ctrl.commit(inputs, &out).expect("a commit");
+            *pending = out;
+        }
+        Sampling::OneSampleDelay => {
+            if k == 0 {
+                ctrl.sample(inputs, pending).expect("the first sample");
+            }
+            ctrl.advance_delayed(inputs, pending, &mut out).expect("a step");
+            std::mem::swap(pending, &mut out);
+        }
+    }
+}
+
 /// Allocations over 100 control samples of `law` under `sampling`, after 100 warm-up ones.
 fn control_allocations(law: Law, sampling: Sampling, damping: DampingMode) -> usize {
     let v = FmuModel::variables().start_values();
@@ -48,21 +74,7 @@ fn control_allocations(law: Law, sampling: Sampling, damping: DampingMode) -> us
         if control == 100 {
             before = allocations();
         }
-        let mut out = SampleOutput::default();
-        match sampling {
-            Sampling::DirectFeedthrough => {
-                ctrl.sample(&inputs, &mut out).expect("a sample");
-                ctrl.commit(&inputs, &out).expect("a commit");
-                pending = out;
-            }
-            Sampling::OneSampleDelay => {
-                if k == 0 {
-                    ctrl.sample(&inputs, &mut pending).expect("the first sample");
-                }
-                ctrl.advance_delayed(&inputs, &pending, &mut out).expect("a step");
-                std::mem::swap(&mut pending, &mut out);
-            }
-        }
+        sample_once(&mut ctrl, sampling, k, &inputs, &mut pending);
         if pending.mode == MODE_CONTROL {
             control += 1;
         }
@@ -145,21 +157,7 @@ fn parallel_allocations(sampling: Sampling, compensation: bool) -> usize {
         if control == 100 {
             before = allocations();
         }
-        let mut out = SampleOutput::default();
-        match sampling {
-            Sampling::DirectFeedthrough => {
-                ctrl.sample(&inputs, &mut out).expect("a sample");
-                ctrl.commit(&inputs, &out).expect("a commit");
-                pending = out;
-            }
-            Sampling::OneSampleDelay => {
-                if k == 0 {
-                    ctrl.sample(&inputs, &mut pending).expect("the first sample");
-                }
-                ctrl.advance_delayed(&inputs, &pending, &mut out).expect("a step");
-                std::mem::swap(&mut pending, &mut out);
-            }
-        }
+        sample_once(&mut ctrl, sampling, k, &inputs, &mut pending);
         if pending.mode == MODE_CONTROL {
             control += 1;
         }
