@@ -55,7 +55,27 @@ def turn(t_start, swing=0.3, reach=0.05, period=PERIOD, centre=HOME):
     return r
 
 
-REFERENCES = {"circle": circle, "turn": turn}
+def wall(t_start, depth=0.05, period=4.0, amplitude=0.05, centre=HOME):
+    """Into the wall and along it (the serial arm's wall reference): x a 2 s ramp of `depth`
+    towards +x (the wall is 2 cm in front of the centre, so the reference ends 3 cm behind
+    it), y a sine of `amplitude` along the wall from t_start + 2 s; constant orientation."""
+    w = 2 * np.pi / period
+
+    def r(t):
+        s = t - t_start
+        ramp = min(max(s / 2.0, 0.0), 1.0)
+        ty = max(s - 2.0, 0.0)
+        on = 1.0 if s > 2.0 else 0.0
+        return np.array([centre[0] + depth * ramp, centre[1] + amplitude * np.sin(w * ty), centre[2],
+                         depth / 2.0 if 0.0 < s < 2.0 else 0.0, on * amplitude * w * np.cos(w * ty), 0.0,
+                         0.0, -on * amplitude * w * w * np.sin(w * ty), 0.0])
+    return r
+
+
+REFERENCES = {"circle": circle, "turn": turn, "wall": wall}
+# a wall 2 cm in front of the home pose, normal +x, 1e4 N/m (the serial arm's stiff wall)
+WALL = {"wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0, "wall_offset": HOME[0] + 0.02,
+        "wall_stiffness": 1e4, "wall_damping": 50.0}
 
 
 def run_case(kind, dt, cparams=None, pparams=None, coupling="gauss_seidel"):
@@ -95,6 +115,17 @@ def metrics(run, dt, t0=T_EXC):
 TUNED_10MS = {"law": 7, "w1_position[1]": 1e5, "reference_preview": 4}
 TUNED_1MS = {"law": 7, "horizon": 20}
 
+def wall_metrics(run, t0=T_EXC + 4.0, f_desired=10.0):
+    """From t0 (2 s after the reference reaches its depth): the contact force's mean and
+    worst deviation from f_desired (N; the force the platform exerts, -f_x), and the RMS of
+    the error along the wall (y, mm)."""
+    c = run["t"] >= t0 - 1e-9
+    f_e = -run["f"][c, 0]
+    ey = (run["r"][c, 1] - run["x_ee"][c, 1]) * 1e3
+    return {"force_mean": float(np.mean(f_e)), "force_worst": float(np.max(np.abs(f_e - f_desired))),
+            "along_rms_mm": float(np.sqrt(np.mean(ey ** 2)))}
+
+
 CASES = [
     # (key, label, kind, dt, controller parameters, plant parameters)
     ("circle_10ms", "circle, 10 ms, law parallel", "circle", 0.01, {"law": 7}, {}),
@@ -102,6 +133,11 @@ CASES = [
     ("circle_1ms", "circle, 1 ms, law parallel", "circle", 0.001, {"law": 7}, {}),
     ("circle_1ms_h20", "circle, 1 ms, horizon 20", "circle", 0.001, TUNED_1MS, {}),
     ("turn_10ms", "pose, 0.3 rad turn, 10 ms", "turn", 0.01, {"law": 7}, {}),
+    ("turn_1ms", "pose, 0.3 rad turn, 1 ms", "turn", 0.001, {"law": 7}, {}),
+    ("wall_hybrid_1ms", "hybrid, f_d = 10 N into a 1e4 N/m wall, 1 ms", "wall", 0.001,
+     {"law": 4, "f_desired[1]": 10.0}, WALL),
+    ("wall_hybrid_10ms", "hybrid, f_d = 10 N into a 1e3 N/m wall, 10 ms", "wall", 0.01,
+     {"law": 4, "f_desired[1]": 10.0}, {**WALL, "wall_stiffness": 1e3}),
     ("payload_10ms", "circle, platform mass x2 at t = 15 s", "circle", 0.01, {"law": 7},
      {"load_time": T_EXC + 4.0, "load_factor": 2.0}),
     ("loaded_fed", "loaded passive joints, tau_p fed (compensation)", "circle", 0.01, {"law": 7}, LOADED_JOINTS),
@@ -137,6 +173,10 @@ def main():
         runs[key] = run
         print(f"{label:<52} {m['rms_mm']:8.3f} {m['worst_1s_mm']:9.3f} {m['rms_mrad']:9.3f} {m['worst_1s_mrad']:9.3f} "
               f"{m['peak_force']:8.1f} {m['held']}")
+        if kind == "wall":
+            w = wall_metrics(run)
+            print(f"{'':<52} contact force {w['force_mean']:.3f} N (worst {w['force_worst']:.3f} N from f_d), "
+                  f"along the wall {w['along_rms_mm']:.3f} mm RMS")
     if args.plot and runs:
         import matplotlib
         matplotlib.use("Agg")

@@ -107,3 +107,12 @@ def test_fed_passive_torques_help_where_the_predictor_learns_in_control():
     assert fed["held"] and fed["rms_mm"] < 2.0, fed
     for other in (ignored, written):
         assert not other["held"] or other["rms_mm"] > 2.0 * fed["rms_mm"], (other, fed)
+
+
+def test_hybrid_law_holds_the_desired_force_against_a_wall_at_10ms():
+    m, run = case("wall_hybrid_10ms")
+    assert m["held"], m
+    w = ps.wall_metrics(run)
+    # measured 10.014 N, at most 0.23 N off f_d = 10 N, 0.018 mm along the wall; the bounds are
+    # 5 % of f_d and the unloaded circle's 0.285 mm
+    assert abs(w["force_mean"] - 10.0) < 0.1 and w["force_worst"] < 0.5 and w["along_rms_mm"] < 0.285, w
