@@ -611,12 +611,12 @@ def test_integer_below_min_is_refused(model, new):
     assert s == OK and v[0] != bad
 
 
-@pytest.mark.parametrize("law", [0, 7, -1, 2**31 - 1])
+@pytest.mark.parametrize("law", [0, 8, -1, 2**31 - 1])
 def test_enumeration_law_outside_its_items_is_refused(ctl, new, law):
     inst = new(ctl)
     vr = inst.vr("law")
     expect_error(inst, lambda: inst.set_integer([vr], [law]), f"fmi2SetInteger: law = {law} is not an item of enumeration "
-                 "Law (hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6)")
+                 "Law (hinf=1, h2=2, robust=3, hybrid=4, impedance=5, bias_removal=6, parallel=7)")
     assert inst.enter_init() == OK
     assert inst.get_integer([vr]) == (OK, [1])
     assert_usable(inst, SPEC["controller"], "initializationMode")
