@@ -1,7 +1,8 @@
 """The 3-RPR parallel manipulator in closed loop: the controller FMU MfoscPlanar3RPR on the plant
 FMU Planar3RPR (docs/parallel.md), against exact-model computed torque in the same harness
-(scripts/parallel_baselines.py). Figures in docs/parallel.md come from
-`.venv/bin/python scripts/parallel_scenarios.py` and `scripts/parallel_baselines.py`.
+(scripts/parallel_scenarios.py, scripts/parallel_baselines.py, which measure the figures of
+docs/parallel.md). The 10 ms cases only: a 1 ms run takes 25 s to 90 s, beyond the suite's time
+budget; the 1 ms figures are the scripts'.
 """
 import sys
 from pathlib import Path
@@ -64,13 +65,6 @@ def test_circle_at_10ms_beats_exact_model_computed_torque_with_its_settings():
     ct, _ = baseline("circle_10ms")
     assert m["held"] and ct["held"]
     assert m["rms_mm"] <= ct["rms_mm"], (m, ct)
-
-
-def test_circle_at_1ms_tracks_with_the_defaults():
-    # the 3-RPR's default window (400) holds the loop at 1 ms, where the 2R's 200 loses it;
-    # measured 0.228 mm (0.0997 mm with horizon 20: scripts/parallel_scenarios.py, too slow here)
-    m, _ = case("circle_1ms")
-    assert m["held"] and m["rms_mm"] < 0.3, m
 
 
 def test_orientation_turn_is_tracked():
