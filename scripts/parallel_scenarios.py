@@ -13,7 +13,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from baselines import circle_reference  # noqa: E402
 from cosim import FMU_DIR, cosimulate  # noqa: E402
+from scenarios import wall_reference  # noqa: E402
 
 CONTROLLER = FMU_DIR / "MfoscPlanar3RPR.fmu"
 PLANT = FMU_DIR / "Planar3RPR.fmu"
@@ -26,19 +28,19 @@ PERIOD = 8.0
 LOADED_JOINTS = {"passive_friction": 0.5, "passive_damping": 0.5}
 
 
-def circle(t_start, radius=0.1, period=PERIOD, centre=HOME):
-    """The platform's centre on a circle of `radius` through `centre`, constant orientation."""
-    w = 2 * np.pi / period
-
+def planar(r2, phi):
+    """The pose reference of a planar position reference r2(t) = [x; xdot; xddot] (6), at the
+    constant orientation phi."""
     def r(t):
-        s = max(t - t_start, 0.0)
-        on = 1.0 if t >= t_start else 0.0
-        c, si = np.cos(w * s), np.sin(w * s)
-        x = [centre[0] + radius * (c - 1), centre[1] + radius * si, centre[2]]
-        v = [-on * radius * w * si, on * radius * w * c, 0.0]
-        a = [-on * radius * w * w * c, -on * radius * w * w * si, 0.0]
-        return np.array(x + v + a)
+        x = r2(t)
+        return np.array([x[0], x[1], phi, x[2], x[3], 0.0, x[4], x[5], 0.0])
     return r
+
+
+def circle(t_start, radius=0.1, period=PERIOD, centre=HOME):
+    """The platform's centre on the serial arm's circle of `radius` through `centre`
+    (baselines.circle_reference), constant orientation."""
+    return planar(circle_reference(centre[:2], radius, period, t_start), centre[2])
 
 
 def turn(t_start, swing=0.3, reach=0.05, period=PERIOD, centre=HOME):
@@ -55,21 +57,11 @@ def turn(t_start, swing=0.3, reach=0.05, period=PERIOD, centre=HOME):
     return r
 
 
-def wall(t_start, depth=0.05, period=4.0, amplitude=0.05, centre=HOME):
-    """Into the wall and along it (the serial arm's wall reference): x a 2 s ramp of `depth`
-    towards +x (the wall is 2 cm in front of the centre, so the reference ends 3 cm behind
-    it), y a sine of `amplitude` along the wall from t_start + 2 s; constant orientation."""
-    w = 2 * np.pi / period
-
-    def r(t):
-        s = t - t_start
-        ramp = min(max(s / 2.0, 0.0), 1.0)
-        ty = max(s - 2.0, 0.0)
-        on = 1.0 if s > 2.0 else 0.0
-        return np.array([centre[0] + depth * ramp, centre[1] + amplitude * np.sin(w * ty), centre[2],
-                         depth / 2.0 if 0.0 < s < 2.0 else 0.0, on * amplitude * w * np.cos(w * ty), 0.0,
-                         0.0, -on * amplitude * w * w * np.sin(w * ty), 0.0])
-    return r
+def wall(t_start, centre=HOME):
+    """Into the wall and along it, the serial arm's wall reference (scenarios.wall_reference: x
+    a 2 s ramp of 5 cm towards +x, to 3 cm behind a wall 2 cm in front of the centre, y a sine of
+    5 cm along it from t_start + 2 s), constant orientation."""
+    return planar(wall_reference(centre[:2], t_start), centre[2])
 
 
 REFERENCES = {"circle": circle, "turn": turn, "wall": wall}
