@@ -55,9 +55,11 @@ def test_generated_fmus_pass_fmpy_validate(robot, panda):
 
 
 def test_fmu_build_refuses_a_bad_arm_with_a_message():
+    # the binary the README's commands built (`cargo run` would check the workspace six times)
+    binary = str(_require(ROOT / "target" / "release" / "fmu-build"))
+
     def build(*args):
-        return subprocess.run(["cargo", "run", "-q", "--release", "-p", "fmu-build", "--", *args], cwd=ROOT,
-                              capture_output=True, text=True)
+        return subprocess.run([binary, *args], cwd=ROOT, capture_output=True, text=True)
     urdf = str(UR5["urdf"])
     for args, says in [
         (["--urdf", urdf, "--tip", "nowhere"], 'no link named "nowhere"'),
@@ -237,10 +239,13 @@ def test_the_ur5_holds_the_0_1_m_circle_through_a_2_kg_payload(space):
 
 def test_at_1_ms_a_horizon_of_20_and_a_window_of_2000_track_the_circle():
     # 1 ms, the settings of docs/robots.md (`horizon` 20: 20 ms ahead; `window` 2000: 2 s of
-    # data), 2 s of the 0.1 m circle: measured 0.83 um RMS (0.94 um max) in the second second,
-    # 0.34 mm max in the first (the velocity step). With the default horizon 10 it diverges
-    # (scripts/ur5_scenarios.py).
-    run = cosim.cosimulate(T_EXC + 2.0, 0.001, reference=circle(start_position({}), 0.1, T_EXC), controller_params=MS,
+    # data), 2 s of the 0.1 m circle. With the default horizon 10 it diverges
+    # (scripts/ur5_scenarios.py). The predictor is refreshed every 10 samples here, not every
+    # sample, which cuts the run from 204 s to 64 s (the PRBS' refreshes at 6 joints x 20 dominate):
+    # measured 1.01 um RMS (1.12 um max) in the second second, 0.33 mm max in the first (the
+    # velocity step); every sample gives 0.83 um (0.94 um), 0.34 mm.
+    run = cosim.cosimulate(T_EXC + 2.0, 0.001, reference=circle(start_position({}), 0.1, T_EXC),
+                           controller_params={**MS, "predictor_period": 10},
                            controller_path=_require(UR5["controller"]), plant_path=UR5["plant"])
     t = run["t"] - T_EXC
     e = np.linalg.norm(run["x_ee"][:, :3] - run["r"][:, :3], axis=1)
