@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planar2RArm" guid="{85739b83-f655-cd5a-6f79-9d4fd5775d8f}" description="Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planar2RArm" guid="{9c45c5f2-0b26-ecaf-8ee9-a11cba13be26}" description="Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planar2RArm" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -243,6 +243,10 @@
     <!-- index 47 -->
     <ScalarVariable name="load_factor" valueReference="46" description="From load_time on, link 2&apos;s mass and inertia are multiplied by this (1: no change; &gt; 0); its centre of mass stays" causality="parameter" variability="fixed">
       <Real start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 48 -->
+    <ScalarVariable name="wall_time" valueReference="47" description="Time from which the wall (wall_enabled) is there: a first contact during the run, after an excitation in free space" causality="parameter" variability="fixed">
+      <Real unit="s" start="0.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

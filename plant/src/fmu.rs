@@ -27,6 +27,9 @@ pub struct Planar2RArm {
     /// The load change (load_time, load_factor) has been applied to `params`.
     #[serde(default)]
     loaded: bool,
+    /// The wall before wall_time: moved into `params` then.
+    #[serde(default)]
+    pending_wall: Option<Wall>,
 }
 
 impl Planar2RArm {
@@ -59,6 +62,9 @@ impl Planar2RArm {
                 v.r(LOAD_TIME)
             )));
         }
+        if !v.r(WALL_TIME).is_finite() {
+            return Err(ModelError::refused(format!("parameter wall_time = {} must be finite", v.r(WALL_TIME))));
+        }
         if v.r(MAX_SUBSTEP).is_nan() || v.r(MAX_SUBSTEP) <= 0.0 {
             return Err(ModelError::refused(format!("parameter max_substep must be > 0, got {}", v.r(MAX_SUBSTEP))));
         }
@@ -88,8 +94,17 @@ impl Planar2RArm {
         self.state = ArmState { q: v.real2(Q_START).into(), qdot: v.real2(QDOT_START).into() };
         self.steps = 0;
         self.loaded = false;
+        self.pending_wall = self.params.wall.take();
         self.apply_load(v, time);
+        self.apply_wall(v, time);
         Ok(())
+    }
+
+    /// From wall_time on, the wall is there.
+    fn apply_wall(&mut self, v: &Values, time: f64) {
+        if self.pending_wall.is_some() && time >= v.r(WALL_TIME) - 1e-9 {
+            self.params.wall = self.pending_wall.take();
+        }
     }
 
     /// From load_time on, link 2 is load_factor times heavier (mass and inertia about its
@@ -124,6 +139,7 @@ impl Model for Planar2RArm {
             state: ArmState { q: Vector2::zeros(), qdot: Vector2::zeros() },
             steps: 0,
             loaded: false,
+            pending_wall: None,
         }
     }
 
@@ -151,6 +167,7 @@ impl Model for Planar2RArm {
         let max_substep = v.r(MAX_SUBSTEP);
         plan_substeps(step, max_substep, time, ctx)?;
         self.apply_load(v, time);
+        self.apply_wall(v, time);
         let tau = Vector2::from(v.real2(TAU));
         let next = dynamics::integrate(&self.params, &self.state, &tau, step, max_substep);
         if !(next.q.iter().chain(next.qdot.iter()).all(|x| x.is_finite())) {
@@ -172,7 +189,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(Planar2RArm::variables().len(), 47);
+        assert_eq!(Planar2RArm::variables().len(), 48);
     }
 }
 

@@ -34,6 +34,7 @@ pub const WALL_STIFFNESS: Block = Block::scalar(43);
 pub const WALL_DAMPING: Block = Block::scalar(44);
 pub const LOAD_TIME: Block = Block::scalar(45);
 pub const LOAD_FACTOR: Block = Block::scalar(46);
+pub const WALL_TIME: Block = Block::scalar(47);
 
 pub const DECLARATIONS: &[Declaration] = &[
     Declaration {
@@ -116,5 +117,13 @@ pub const DECLARATIONS: &[Declaration] = &[
         Some(0.0),
         "",
         "From load_time on, link 2's mass and inertia are multiplied by this (1: no change; > 0); its centre of mass stays",
+    ),
+    par(
+        "wall_time",
+        WALL_TIME,
+        &[0.0],
+        Some(0.0),
+        "s",
+        "Time from which the wall (wall_enabled) is there: a first contact during the run, after an excitation in free space",
     ),
 ];
