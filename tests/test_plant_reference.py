@@ -204,3 +204,26 @@ def test_energy_conserved_over_10_s(fmu_files, gravity):
     plant.fmu.freeInstance()
     assert np.all(np.isfinite(q_end)) and np.any(q_end != q0)
     assert worst <= 1e-8, f"relative energy drift {worst:.3e} (max_substep default {default_substep})"
+
+
+def test_the_wall_is_there_from_wall_time_on(fmu_files):
+    """The end-effector starts 5 cm inside the wall's half-space (1e4 N/m: 500 N at rest): with
+    wall_time = 0 the force is there at once; with 0.05 s the arm rests, without force, until the
+    step that starts at 0.05 s, which throws it out of the wall."""
+    x_start = 1.0 * np.cos(0.7) + 1.0 * np.cos(2.2)   # F(q_start) of the default arm, x
+
+    def run(wall_time):
+        plant = Plant(fmu_files, {"wall_enabled": True, "wall_offset": x_start - 0.05, "wall_time": wall_time})
+        plant.fmu.exitInitializationMode()
+        rows = []
+        for k in range(8):
+            rows.append(plant.get("f[1]", "x_ee[1]"))
+            plant.fmu.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+        plant.fmu.terminate()
+        plant.fmu.freeInstance()
+        return np.array(rows)
+
+    assert np.isclose(run(0.0)[0, 0], -500.0)
+    late = run(0.05)
+    assert np.all(late[:6, 0] == 0.0) and np.allclose(late[:6, 1], x_start, atol=1e-12), late
+    assert late[7, 1] < x_start - 0.01, late
