@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{aec77f9c-4610-fe6e-2346-3659180316df}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{887a1c8b-a98d-6bd7-9e72-0efc43317760}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -22,6 +22,9 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m/s">
+      <BaseUnit kg="1" m="2" s="-3"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -296,11 +299,11 @@
     </ScalarVariable>
     <!-- index 52 -->
     <ScalarVariable name="settle_gains[1]" valueReference="51" description="[kp (N m/rad), kd (N m s/rad)] of the hold while settling" causality="parameter" variability="fixed">
-      <Real start="100.0" min="0.0"/>
+      <Real start="30.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 53 -->
     <ScalarVariable name="settle_gains[2]" valueReference="52" description="[kp (N m/rad), kd (N m s/rad)] of the hold while settling" causality="parameter" variability="fixed">
-      <Real start="40.0" min="0.0"/>
+      <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 54 -->
     <ScalarVariable name="tau_max[1]" valueReference="53" description="Actuator torque limits per joint" causality="parameter" variability="fixed">
@@ -558,6 +561,38 @@
     <ScalarVariable name="lambda_max_allowed" valueReference="116" description="Largest lambda optimal damping may choose (&gt;= lambda_min_allowed)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
+    <!-- index 118 -->
+    <ScalarVariable name="change_threshold" valueReference="117" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 119 -->
+    <ScalarVariable name="change_memory" valueReference="118" description="Time constant of the running RMS of prediction_error that change_threshold compares with; &gt; 0" causality="parameter" variability="fixed">
+      <Real unit="s" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 120 -->
+    <ScalarVariable name="change_dither" valueReference="119" description="Dither while a detected change holds the predictor, a fraction of excitation_amplitude as dither (the larger of the two applies)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 121 -->
+    <ScalarVariable name="change_gamma_factor" valueReference="120" description="gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin" causality="parameter" variability="fixed">
+      <Real start="2.0" min="1.0"/>
+    </ScalarVariable>
+    <!-- index 122 -->
+    <ScalarVariable name="torque_rate_limit" valueReference="121" description="In control the torque of each joint changes by at most this per second (0: no limit); logged when it starts to act (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
+      <Real unit="N.m/s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 123 -->
+    <ScalarVariable name="change_contact_force" valueReference="122" description="A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)" causality="parameter" variability="fixed">
+      <Real unit="N" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 124 -->
+    <ScalarVariable name="change_detected" valueReference="123" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 125 -->
+    <ScalarVariable name="predictor_age" valueReference="124" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="s"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -587,6 +622,8 @@
       <Unknown index="94" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
       <Unknown index="99" dependencies=""/>
       <Unknown index="100" dependencies=""/>
+      <Unknown index="124" dependencies=""/>
+      <Unknown index="125" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="17"/>
@@ -615,6 +652,8 @@
       <Unknown index="94"/>
       <Unknown index="99"/>
       <Unknown index="100"/>
+      <Unknown index="124"/>
+      <Unknown index="125"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

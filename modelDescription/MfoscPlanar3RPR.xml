@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{bbc5fdd0-e7ac-454b-8517-43f25e74c0a8}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{7086d0b9-e885-7b2a-69d8-676939e3062b}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar3RPR" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -22,6 +22,9 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m/s">
+      <BaseUnit kg="1" m="2" s="-3"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -635,53 +638,85 @@
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 137 -->
-    <ScalarVariable name="tau_p[1]" valueReference="136" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+    <ScalarVariable name="change_threshold" valueReference="136" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 138 -->
-    <ScalarVariable name="tau_p[2]" valueReference="137" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+    <ScalarVariable name="change_memory" valueReference="137" description="Time constant of the running RMS of prediction_error that change_threshold compares with; &gt; 0" causality="parameter" variability="fixed">
+      <Real unit="s" start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 139 -->
-    <ScalarVariable name="tau_p[3]" valueReference="138" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+    <ScalarVariable name="change_dither" valueReference="138" description="Dither while a detected change holds the predictor, a fraction of excitation_amplitude as dither (the larger of the two applies)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 140 -->
-    <ScalarVariable name="tau_p[4]" valueReference="139" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+    <ScalarVariable name="change_gamma_factor" valueReference="139" description="gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin" causality="parameter" variability="fixed">
+      <Real start="2.0" min="1.0"/>
     </ScalarVariable>
     <!-- index 141 -->
-    <ScalarVariable name="tau_p[5]" valueReference="140" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+    <ScalarVariable name="torque_rate_limit" valueReference="140" description="In control the torque of each joint changes by at most this per second (0: no limit); logged when it starts to act (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
+      <Real unit="N.m/s" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 142 -->
-    <ScalarVariable name="tau_p[6]" valueReference="141" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+    <ScalarVariable name="change_contact_force" valueReference="141" description="A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)" causality="parameter" variability="fixed">
+      <Real unit="N" start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 143 -->
-    <ScalarVariable name="passive_compensation" valueReference="142" description="law = parallel: the predictor learns from the actuator force plus M4 tau_p, and the actuators get the law&apos;s force minus M4 tau_p (docs/parallel.md); false: Proposition 5.2 as written, M4 tau_p known in the torque weight only" causality="parameter" variability="fixed">
+    <ScalarVariable name="change_detected" valueReference="142" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 144 -->
+    <ScalarVariable name="predictor_age" valueReference="143" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="s"/>
+    </ScalarVariable>
+    <!-- index 145 -->
+    <ScalarVariable name="tau_p[1]" valueReference="144" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 146 -->
+    <ScalarVariable name="tau_p[2]" valueReference="145" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 147 -->
+    <ScalarVariable name="tau_p[3]" valueReference="146" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 148 -->
+    <ScalarVariable name="tau_p[4]" valueReference="147" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 149 -->
+    <ScalarVariable name="tau_p[5]" valueReference="148" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 150 -->
+    <ScalarVariable name="tau_p[6]" valueReference="149" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 151 -->
+    <ScalarVariable name="passive_compensation" valueReference="150" description="law = parallel: the predictor learns from the actuator force plus M4 tau_p, and the actuators get the law&apos;s force minus M4 tau_p (docs/parallel.md); false: Proposition 5.2 as written, M4 tau_p known in the torque weight only" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="25" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="27" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
+      <Unknown index="25" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="27" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
       <Unknown index="28" dependencies=""/>
-      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="30" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="31" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
+      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="30" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="31" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
       <Unknown index="32" dependencies=""/>
-      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
+      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
       <Unknown index="42" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="43" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="44" dependencies="10 11 12 13 14 15 16 17 18"/>
@@ -693,13 +728,15 @@
       <Unknown index="50" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="51" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="88" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18"/>
-      <Unknown index="89" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="109" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="110" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
-      <Unknown index="111" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 137 138 139 140 141 142"/>
+      <Unknown index="89" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="109" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="110" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
+      <Unknown index="111" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 145 146 147 148 149 150"/>
       <Unknown index="116" dependencies=""/>
       <Unknown index="117" dependencies=""/>
       <Unknown index="118" dependencies=""/>
+      <Unknown index="143" dependencies=""/>
+      <Unknown index="144" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="25"/>
@@ -737,6 +774,8 @@
       <Unknown index="116"/>
       <Unknown index="117"/>
       <Unknown index="118"/>
+      <Unknown index="143"/>
+      <Unknown index="144"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{11e6230d-aada-0556-e706-073dcda3e377}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{ab9105c6-307b-99d6-29a7-daf813312179}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -22,6 +22,9 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m/s">
+      <BaseUnit kg="1" m="2" s="-3"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -778,6 +781,38 @@
     <ScalarVariable name="lambda_max_allowed" valueReference="171" description="Largest lambda optimal damping may choose (&gt;= lambda_min_allowed)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
+    <!-- index 173 -->
+    <ScalarVariable name="change_threshold" valueReference="172" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 174 -->
+    <ScalarVariable name="change_memory" valueReference="173" description="Time constant of the running RMS of prediction_error that change_threshold compares with; &gt; 0" causality="parameter" variability="fixed">
+      <Real unit="s" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 175 -->
+    <ScalarVariable name="change_dither" valueReference="174" description="Dither while a detected change holds the predictor, a fraction of excitation_amplitude as dither (the larger of the two applies)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 176 -->
+    <ScalarVariable name="change_gamma_factor" valueReference="175" description="gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin" causality="parameter" variability="fixed">
+      <Real start="2.0" min="1.0"/>
+    </ScalarVariable>
+    <!-- index 177 -->
+    <ScalarVariable name="torque_rate_limit" valueReference="176" description="In control the torque of each joint changes by at most this per second (0: no limit); logged when it starts to act (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
+      <Real unit="N.m/s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 178 -->
+    <ScalarVariable name="change_contact_force" valueReference="177" description="A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)" causality="parameter" variability="fixed">
+      <Real unit="N" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 179 -->
+    <ScalarVariable name="change_detected" valueReference="178" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 180 -->
+    <ScalarVariable name="predictor_age" valueReference="179" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="s"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -831,6 +866,8 @@
       <Unknown index="149" dependencies=""/>
       <Unknown index="150" dependencies=""/>
       <Unknown index="151" dependencies=""/>
+      <Unknown index="179" dependencies=""/>
+      <Unknown index="180" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="37"/>
@@ -883,6 +920,8 @@
       <Unknown index="149"/>
       <Unknown index="150"/>
       <Unknown index="151"/>
+      <Unknown index="179"/>
+      <Unknown index="180"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

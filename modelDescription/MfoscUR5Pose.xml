@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{2b36d327-16b2-1047-52e2-3d31fe80a9f4}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{635d2a66-0660-b8d7-1f34-1124c8c20e06}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5Pose" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -22,6 +22,9 @@
     </Unit>
     <Unit name="N.m">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N.m/s">
+      <BaseUnit kg="1" m="2" s="-3"/>
     </Unit>
   </UnitDefinitions>
   <TypeDefinitions>
@@ -886,6 +889,38 @@
     <ScalarVariable name="lambda_max_allowed" valueReference="198" description="Largest lambda optimal damping may choose (&gt;= lambda_min_allowed)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
+    <!-- index 200 -->
+    <ScalarVariable name="change_threshold" valueReference="199" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+      <Real start="10.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 201 -->
+    <ScalarVariable name="change_memory" valueReference="200" description="Time constant of the running RMS of prediction_error that change_threshold compares with; &gt; 0" causality="parameter" variability="fixed">
+      <Real unit="s" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 202 -->
+    <ScalarVariable name="change_dither" valueReference="201" description="Dither while a detected change holds the predictor, a fraction of excitation_amplitude as dither (the larger of the two applies)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 203 -->
+    <ScalarVariable name="change_gamma_factor" valueReference="202" description="gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin" causality="parameter" variability="fixed">
+      <Real start="2.0" min="1.0"/>
+    </ScalarVariable>
+    <!-- index 204 -->
+    <ScalarVariable name="torque_rate_limit" valueReference="203" description="In control the torque of each joint changes by at most this per second (0: no limit); logged when it starts to act (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
+      <Real unit="N.m/s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 205 -->
+    <ScalarVariable name="change_contact_force" valueReference="204" description="A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)" causality="parameter" variability="fixed">
+      <Real unit="N" start="1.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 206 -->
+    <ScalarVariable name="change_detected" valueReference="205" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 207 -->
+    <ScalarVariable name="predictor_age" valueReference="206" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="s"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
@@ -951,6 +986,8 @@
       <Unknown index="176" dependencies=""/>
       <Unknown index="177" dependencies=""/>
       <Unknown index="178" dependencies=""/>
+      <Unknown index="206" dependencies=""/>
+      <Unknown index="207" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="49"/>
@@ -1015,6 +1052,8 @@
       <Unknown index="176"/>
       <Unknown index="177"/>
       <Unknown index="178"/>
+      <Unknown index="206"/>
+      <Unknown index="207"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

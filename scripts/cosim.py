@@ -142,9 +142,10 @@ class _Pair:
         self.vr_r = controller.vrs("r")
         self.vr_tau_c, self.vr_tau_p = controller.vrs("tau_opt"), plant.vrs("tau")
         self.vr_diag = controller.vrs("x") + controller.vrs("y_pred") + [
-            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error")
+            controller.vr[n] for n in ("lambda", "gamma", "gamma_min", "prediction_error", "tracking_error", "predictor_age")
         ] + controller.vrs("tau_recorded")
         self.vr_int = [controller.vr[n] for n in ("mode", "rank", "alarm")]
+        self.vr_bool = [controller.vr["change_detected"]]
 
     def plant_outputs(self):
         """[y, tau_g, f, x_ee] of the plant (and tau_p of a parallel one): its state at the end of its last step."""
@@ -164,8 +165,10 @@ class _Pair:
         self.plant.fmu.setReal(self.vr_tau_p, tau)
 
     def diagnostics(self):
-        """The controller's diagnostic outputs (Real, then mode, rank, alarm) as a master reads them now."""
-        return self.controller.fmu.getReal(self.vr_diag), self.controller.fmu.getInteger(self.vr_int)
+        """The controller's diagnostic outputs (Real; mode, rank, alarm and change_detected as Integers) as a
+        master reads them now."""
+        flags = [int(b) for b in self.controller.fmu.getBoolean(self.vr_bool)]
+        return self.controller.fmu.getReal(self.vr_diag), self.controller.fmu.getInteger(self.vr_int) + flags
 
     def gauss_seidel_exchange(self, r):
         """Plant outputs -> controller, r -> controller, then the controller's torque -> plant.
@@ -315,14 +318,14 @@ def _jacobi_transfer(pair, r):
 def _arrays(rec, n, l):
     """The record as arrays, the diagnostics split by name (n joints, l coordinates)."""
     out = {k: np.asarray(v) for k, v in rec.items()}
-    d = out.pop("diag").reshape(-1, 3 * l + 3 * n + 5 + n)
+    d = out.pop("diag").reshape(-1, 3 * l + 3 * n + 6 + n)
     out["x"], out["y_pred"] = d[:, :3 * l], d[:, 3 * l:3 * l + 3 * n]
     k = 3 * l + 3 * n
     out["lambda"], out["gamma"], out["gamma_min"], out["prediction_error"] = d[:, k], d[:, k + 1], d[:, k + 2], d[:, k + 3]
-    out["tracking_error"] = d[:, k + 4]
-    out["tau_recorded"] = d[:, k + 5:]   # at t_k: the torque the controller recorded for [t_k-1, t_k)
-    mr = out.pop("mode_rank").reshape(-1, 3)
-    out["mode"], out["rank"], out["alarm"] = mr[:, 0], mr[:, 1], mr[:, 2]
+    out["tracking_error"], out["predictor_age"] = d[:, k + 4], d[:, k + 5]
+    out["tau_recorded"] = d[:, k + 6:]   # at t_k: the torque the controller recorded for [t_k-1, t_k)
+    mr = out.pop("mode_rank").reshape(-1, 4)
+    out["mode"], out["rank"], out["alarm"], out["change_detected"] = mr[:, 0], mr[:, 1], mr[:, 2], mr[:, 3]
     return out
 
 

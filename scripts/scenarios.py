@@ -59,19 +59,20 @@ def reference(kind, t_start, centre=XC):
     return {"circle": circle_reference, "bang": bang_sine_reference}[kind](centre, t_start=t_start)
 
 
-def wall_reference(centre, t_start, depth=0.05, period=4.0, amplitude=0.05):
-    """x: a 2 s ramp of `depth` towards +x (the wall is 2 cm in front of the centre, so the
-    reference ends 3 cm behind it), y: a sine of `amplitude` along the wall from t_start + 2 s."""
+def wall_reference(centre, t_start, depth=0.05, period=4.0, amplitude=0.05, ramp_time=2.0):
+    """x: a ramp of `depth` towards +x over `ramp_time` (the wall is 2 cm in front of the centre,
+    so the reference ends 3 cm behind it; 2 s: 2.5 cm/s), y: a sine of `amplitude` along the wall
+    from t_start + 2 s."""
     c = np.asarray(centre, float)
     w = 2 * np.pi / period
 
     def r(t):
         s = t - t_start
-        ramp = min(max(s / 2.0, 0.0), 1.0)
+        ramp = min(max(s / ramp_time, 0.0), 1.0)
         ty = max(s - 2.0, 0.0)
         on = 1.0 if s > 2.0 else 0.0
         return np.array([c[0] + depth * ramp, c[1] + amplitude * np.sin(w * ty),
-                         depth / 2.0 if 0.0 < s < 2.0 else 0.0, on * amplitude * w * np.cos(w * ty),
+                         depth / ramp_time if 0.0 < s < ramp_time else 0.0, on * amplitude * w * np.cos(w * ty),
                          0.0, -on * amplitude * w * w * np.sin(w * ty)])
     return r
 

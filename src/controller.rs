@@ -10,8 +10,9 @@
 //! - one-sample delay: [`Controller::advance_delayed`] commits tau_k, computed one sample
 //!   earlier, with y_k, then computes tau_k+1 at the y_k+1 predicted from y_k and tau_k.
 
+use crate::change::{ChangeConfig, ChangeMonitor};
 use crate::excitation::{Excitation, ExcitationConfig};
-use crate::identification::{IdentificationConfig, IdentificationError, Identifier, RefreshOutcome};
+use crate::identification::{IdentificationConfig, IdentificationError, Identifier, Predictor, RefreshOutcome};
 use crate::interaction::{ForceLoop, ReferenceOffset};
 use crate::kinematics::{
     shift_orientation, zeros, Dims, JointState, JointVector, Kinematics, KinematicsError, N1Form, Robot, TaskState, TaskVector,
@@ -143,6 +144,13 @@ pub struct ControllerConfig {
     /// PRBS, frozen: docs/robots.md, "Refreshing in control").
     #[serde(default = "refresh_in_control_default")]
     pub refresh_in_control: bool,
+    /// The law's torque changes by at most this per second and joint (N.m/s; 0: no limit).
+    #[serde(default)]
+    pub torque_rate_limit: f64,
+    /// Change detection on the prediction error, and the predictor held after a change
+    /// (src/change.rs).
+    #[serde(default = "change_default")]
+    pub change: ChangeConfig,
     pub excitation_time: f64,
     pub settle_time: f64,
     pub excitation: ExcitationConfig,
@@ -241,6 +249,10 @@ pub enum ConfigError {
 
 fn refresh_in_control_default() -> bool {
     true
+}
+
+fn change_default() -> ChangeConfig {
+    ChangeConfig::OFF
 }
 
 pub(crate) fn require(
@@ -479,6 +491,14 @@ impl ControllerConfig {
             });
         }
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
+        let rate = self.torque_rate_limit;
+        require(rate >= 0.0 && rate.is_finite(), "torque_rate_limit", rate, ">= 0 (N.m/s; 0: no limit)")?;
+        let c = &self.change;
+        require(c.threshold >= 0.0 && c.threshold.is_finite(), "change_threshold", c.threshold, ">= 0 (0: no detection)")?;
+        require(c.memory > 0.0 && c.memory.is_finite(), "change_memory", c.memory, "> 0 (s)")?;
+        require((0.0..=1.0).contains(&c.dither), "change_dither", c.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
+        require(c.gamma_factor >= 1.0 && c.gamma_factor.is_finite(), "change_gamma_factor", c.gamma_factor, ">= 1")?;
+        require(c.contact_force >= 0.0 && c.contact_force.is_finite(), "change_contact_force", c.contact_force, ">= 0 (N)")?;
         require(self.alarm_saturation_time > 0.0, "alarm_saturation_time", self.alarm_saturation_time, "> 0")?;
         require(self.alarm_error > 0.0, "alarm_error", self.alarm_error, "> 0")?;
         if self.damping == DampingMode::Optimal {
@@ -616,10 +636,16 @@ pub struct SampleOutput {
     pub alarm: i32,
     /// The torque hit tau_max on some joint.
     pub saturated: bool,
+    /// torque_rate_limit held the torque of some joint back.
+    pub rate_limited: bool,
     /// What the force loop added to the reference the law tracks (control mode only).
     pub reference_offset: ReferenceOffset,
     /// `y_pred` holds a prediction (a predictor existed for this sample).
     pub has_prediction: bool,
+    /// A change was detected within the last window: the predictor is held (src/change.rs).
+    pub change_detected: bool,
+    /// Time since the current predictor was accepted (s; 0 before the first).
+    pub predictor_age: f64,
 }
 
 impl SampleOutput {
@@ -632,12 +658,20 @@ impl SampleOutput {
 
     /// Every number in it is finite (a restored state is checked with this).
     pub fn is_finite(&self) -> bool {
-        [self.lambda, self.lambda_next, self.gamma, self.gamma_min, self.prediction_error, self.tracking_error]
-            .iter()
-            .chain(&self.tau)
-            .chain(&self.y_pred)
-            .chain(&self.x)
-            .all(|v| v.is_finite())
+        [
+            self.lambda,
+            self.lambda_next,
+            self.gamma,
+            self.gamma_min,
+            self.prediction_error,
+            self.tracking_error,
+            self.predictor_age,
+        ]
+        .iter()
+        .chain(&self.tau)
+        .chain(&self.y_pred)
+        .chain(&self.x)
+        .all(|v| v.is_finite())
             && self.reference_offset.is_finite()
     }
 }
@@ -679,11 +713,16 @@ pub enum Event {
     SynthesisFailed(Option<LawError>),
     /// An alarm flag rose (ALARM_SATURATION or ALARM_TRACKING).
     Alarm { flag: i32, tracking_error: f64, saturated_time: f64 },
+    /// The prediction error jumped (src/change.rs): the predictor is held for `hold` s.
+    ChangeDetected { prediction_error: f64, hold: f64 },
+    /// torque_rate_limit started to hold the torque back (after a sample it did not).
+    RateLimited,
 }
 
-/// The most events a committed sample reports: the start of control, a failed synthesis and
-/// two alarms (the end of the excitation without a predictor excludes the first two).
-pub const MAX_EVENTS: usize = 4;
+/// The most events a committed sample reports: the start of control, a failed synthesis, two
+/// alarms, a detected change and the rate limit (the end of the excitation without a predictor
+/// excludes the first two).
+pub const MAX_EVENTS: usize = 6;
 
 /// What a committed sample did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -741,6 +780,19 @@ struct State {
     reference_offset: ReferenceOffset,
     /// The damping lambda of the DLS inverse for the next sample.
     lambda: f64,
+    /// The change monitor on the prediction error.
+    #[serde(default)]
+    change: ChangeMonitor,
+    /// torque_rate_limit acted at the last committed sample.
+    #[serde(default)]
+    rate_limited: bool,
+    /// The sample count k at which the current predictor was accepted.
+    #[serde(default)]
+    accepted_at: u64,
+    /// The predictor of the excitation's PRBS data, saved at the first control sample and
+    /// reinstated when a change is detected (src/change.rs); None before.
+    #[serde(default)]
+    anchor: Option<Predictor>,
 }
 
 /// The controller's derived, preallocated data (see [`Controller`]).
@@ -871,6 +923,10 @@ impl<K: Robot> Controller<K> {
             last_prediction: None,
             no_predictor_reported: false,
             lambda: config.initial_lambda(),
+            change: ChangeMonitor::default(),
+            rate_limited: false,
+            accepted_at: 0,
+            anchor: None,
         };
         Ok(Controller { scratch: Scratch(Some(Box::new(scratch))), kinematics, state, config })
     }
@@ -894,7 +950,28 @@ impl<K: Robot> Controller<K> {
     /// excitation phase; not while settling, so that the first predictor comes from the
     /// PRBS data (a window of calm data predicts badly; docs/design.md, "Excitation").
     fn refresh_allowed(&self, t: f64) -> bool {
-        t < self.config.excitation.prbs_end || (t >= self.config.excitation_time && self.config.refresh_in_control)
+        t < self.config.excitation.prbs_end
+            || (t >= self.config.excitation_time && self.config.refresh_in_control && !self.state.change.holding())
+    }
+
+    /// The gamma_factor of a control sample: `gamma_factor`, or while a change holds the
+    /// predictor the change's if larger.
+    fn gamma_factor_now(&self) -> f64 {
+        if self.state.change.holding() {
+            self.config.gamma_factor.max(self.config.change.gamma_factor)
+        } else {
+            self.config.gamma_factor
+        }
+    }
+
+    /// The dither of a control sample: `dither`, or while a change holds the predictor the
+    /// change's burst if larger.
+    fn dither_now(&self) -> f64 {
+        if self.state.change.holding() {
+            self.config.dither.max(self.config.change.dither)
+        } else {
+            self.config.dither
+        }
     }
 
     /// Fill w_p (2.14) for this sample: the window's newest i - 1 pairs and the pair
@@ -1080,6 +1157,7 @@ impl<K: Robot> Controller<K> {
     ) -> Result<(), LawError> {
         let predictor = self.state.identifier.predictor().ok_or(LawError::NoPredictor)?;
         sc.problem.set_lambda(self.state.lambda);
+        sc.problem.set_gamma_factor(self.gamma_factor_now());
         sc.problem.update_maps(&self.kinematics, inputs.y)?;
         // the posture: where the excitation held the arm
         sc.problem.set_posture(self.state.excitation.q0(&inputs.y[..self.config.joints]));
@@ -1159,6 +1237,12 @@ impl<K: Robot> Controller<K> {
             || self.state.lambda < 0.0
         {
             return Err("controller state: weight states or the force loop's offset are not finite".into());
+        }
+        if self.state.anchor.as_ref().is_some_and(|p| !p.fits(n, i)) {
+            return Err("controller state: the saved excitation predictor has the wrong size".into());
+        }
+        if !self.state.change.is_valid() || self.state.accepted_at > self.state.k {
+            return Err("controller state: the change monitor's state is not one it can be in".into());
         }
         self.state.excitation.validate(n)
     }
@@ -1302,8 +1386,8 @@ impl<K: Robot> Controller<K> {
                 // the joint hold holds the arm: the force loop holds its offset, no wind-up
                 out.reference_offset =
                     ReferenceOffset { position: self.state.reference_offset.position.clone(), velocity: zeros(self.config.dof) };
-            } else if self.config.dither > 0.0 {
-                self.state.excitation.dither(self.config.dither, &mut tau);
+            } else if self.dither_now() > 0.0 {
+                self.state.excitation.dither(self.dither_now(), &mut tau);
             }
             self.scratch().failure = failure;
         }
@@ -1312,6 +1396,18 @@ impl<K: Robot> Controller<K> {
             // PRBS is off by then and the settle gains hold the arm at rest), and the fallback
             // when the law fails at a sample.
             self.state.excitation.torque(self.time(), law.y, &mut tau);
+        }
+        out.rate_limited = false;
+        if let (true, Some(last)) = (control && self.config.torque_rate_limit > 0.0, self.state.last_tau.as_ref()) {
+            // the torque applied before this one: the last committed (one-sample delay commits
+            // before it computes, direct feedthrough after)
+            let d = self.config.torque_rate_limit * self.config.sample_time;
+            for (t, &l) in tau.iter_mut().zip(last) {
+                if (*t - l).abs() > d {
+                    *t = t.clamp(l - d, l + d);
+                    out.rate_limited = true;
+                }
+            }
         }
         out.saturated = false;
         for (t, &max) in tau.iter_mut().zip(&self.config.tau_max) {
@@ -1332,6 +1428,11 @@ impl<K: Robot> Controller<K> {
             }
         }
         out.rank = self.state.identifier.last_rank() as i32;
+        out.change_detected = self.state.change.holding();
+        out.predictor_age = match self.state.identifier.predictor() {
+            Some(_) => (self.state.k - self.state.accepted_at) as f64 * self.config.sample_time,
+            None => 0.0,
+        };
         Ok(has_past)
     }
 
@@ -1373,6 +1474,8 @@ impl<K: Robot> Controller<K> {
             }
             if !self.state.in_control {
                 self.state.in_control = true;
+                // one allocation, at the switch: the excitation's predictor, kept
+                self.state.anchor = self.state.identifier.predictor().cloned();
                 report.events.push(Event::ControlStarted { rank: self.state.identifier.predictor().map_or(0, |p| p.rank) });
             }
             self.state.saturated_time = if out.saturated { self.state.saturated_time + self.config.sample_time } else { 0.0 };
@@ -1387,6 +1490,10 @@ impl<K: Robot> Controller<K> {
                 }
             }
             self.state.alarm = out.alarm;
+            if out.rate_limited && !self.state.rate_limited {
+                report.events.push(Event::RateLimited);
+            }
+            self.state.rate_limited = out.rate_limited;
         }
         // x_w2 <- A2 x_w2 + B2 u (6.2), from the first sample on (bumpless switch): u is the
         // torque applied, plus alpha J^T f for the interaction laws (docs/thesis-errata.md, (4.52), (4.68));
@@ -1433,9 +1540,26 @@ impl<K: Robot> Controller<K> {
             // with passive compensation the data are (tau + M4 tau_p, y): tau_p measured with y
             let tau = self.predictor_torque(inputs, tau);
             self.state.identifier.push(&tau, inputs.y)?;
+            if control && self.state.last_prediction.is_some() {
+                let hold = self.config.identification.samples_needed() as u64;
+                let armed = inputs.f.iter().all(|f| f.abs() <= self.config.change.contact_force);
+                if self.state.change.observe(&self.config.change, out.prediction_error, self.config.sample_time, hold, armed) {
+                    if let Some(anchor) = &self.state.anchor {
+                        self.state.identifier.reinstate(anchor)?;
+                        self.state.accepted_at = self.state.k + 1;
+                    }
+                    report.events.push(Event::ChangeDetected {
+                        prediction_error: out.prediction_error,
+                        hold: hold as f64 * self.config.sample_time,
+                    });
+                }
+            }
             let due = self.state.k.is_multiple_of(self.config.predictor_period as u64);
             if self.state.identifier.window().is_full() && due && self.refresh_allowed(t) {
                 let outcome = self.state.identifier.refresh()?;
+                if outcome.accepted() {
+                    self.state.accepted_at = self.state.k + 1;
+                }
                 report.refresh = Some(outcome);
             }
         }

@@ -15,6 +15,7 @@
 //! communication step of m sample times runs m samples on inputs held over the internal ones:
 //! a closed loop uses a communication step equal to `sample_time`.
 
+use crate::change::ChangeConfig;
 use crate::controller::{
     require, ConfigError, Controller, ControllerConfig, DampingMode, Event, Inputs, Law, SampleOutput, Sampling,
 };
@@ -303,6 +304,14 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         identification,
         predictor_period: v.i(l.predictor_period).max(1) as usize,
         refresh_in_control: v.b(l.refresh_in_control),
+        torque_rate_limit: v.r(l.torque_rate_limit),
+        change: ChangeConfig {
+            threshold: v.r(l.change_threshold),
+            memory: v.r(l.change_memory),
+            dither: v.r(l.change_dither),
+            gamma_factor: v.r(l.change_gamma_factor),
+            contact_force: v.r(l.change_contact_force),
+        },
         excitation_time,
         settle_time,
         excitation: ExcitationConfig {
@@ -383,6 +392,8 @@ fn publish(l: &Layout, v: &mut Values, out: &SampleOutput) {
     v.set_r(l.prediction_error, out.prediction_error);
     v.set_r(l.tracking_error, out.tracking_error);
     v.set_i(l.alarm, out.alarm);
+    v.set_b(l.change_detected, out.change_detected);
+    v.set_r(l.predictor_age, out.predictor_age);
     v.real_mut(l.reference_offset).copy_from_slice(&out.reference_offset.position);
 }
 
@@ -501,6 +512,23 @@ fn log_event<K: Robot>(ctx: &Context, controller: &Controller<K>, event: &Event,
             };
             ctx.warning(&format!("t = {t:.6} s: divergence alarm: {what} (output alarm = {flag})"));
             true
+        }
+        Event::RateLimited => {
+            ctx.debug(
+                "logControl",
+                &format!("t = {t:.6} s: torque_rate_limit holds the law's torque back (the torque would change faster)"),
+            );
+            false
+        }
+        Event::ChangeDetected { prediction_error, hold } => {
+            ctx.debug(
+                "logControl",
+                &format!(
+                    "t = {t:.6} s: change detected (prediction error {prediction_error:.3e}, change_threshold times its running \
+                     RMS); the predictor is held for {hold:.3} s (output change_detected = true)"
+                ),
+            );
+            false
         }
     }
 }
@@ -655,7 +683,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 117);
+        assert_eq!(MfoscPlanar2R::variables().len(), 125);
     }
 
     #[test]

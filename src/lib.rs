@@ -3,8 +3,9 @@
 //!
 //! One module per concept: [`variables`] (the FMU interface), [`fmu`] (the model behind the
 //! shared FMI glue), [`controller`] (the sequence of a sample), [`excitation`],
-//! [`identification`], [`kinematics`] (with [`urdf`]: serial arms from their URDF, and [`parallel`]: the 3-RPR), [`weights`], [`synthesis`], [`interaction`] (the force loop), [`rng`] (the seeded PRNG of the tests).
+//! [`identification`], [`change`] (sudden changes of the arm), [`kinematics`] (with [`urdf`]: serial arms from their URDF, and [`parallel`]: the 3-RPR), [`weights`], [`synthesis`], [`interaction`] (the force loop), [`rng`] (the seeded PRNG of the tests).
 
+pub mod change;
 pub mod controller;
 pub mod excitation;
 pub mod fmu;

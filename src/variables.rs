@@ -89,6 +89,14 @@ pub struct Layout {
     pub damping_w3_gain: Block,
     pub lambda_min_allowed: Block,
     pub lambda_max_allowed: Block,
+    pub change_threshold: Block,
+    pub change_memory: Block,
+    pub change_dither: Block,
+    pub change_gamma_factor: Block,
+    pub torque_rate_limit: Block,
+    pub change_contact_force: Block,
+    pub change_detected: Block,
+    pub predictor_age: Block,
     /// Passive joints n_p of a parallel manipulator (0: a serial arm, no tau_p input).
     pub passive: usize,
     /// tau_p (5.36): the passive joints' torques (n_p; empty for a serial arm).
@@ -188,6 +196,14 @@ impl Layout {
             damping_w3_gain: Block::next(&mut vr, 1),
             lambda_min_allowed: Block::next(&mut vr, 1),
             lambda_max_allowed: Block::next(&mut vr, 1),
+            change_threshold: Block::next(&mut vr, 1),
+            change_memory: Block::next(&mut vr, 1),
+            change_dither: Block::next(&mut vr, 1),
+            change_gamma_factor: Block::next(&mut vr, 1),
+            torque_rate_limit: Block::next(&mut vr, 1),
+            change_contact_force: Block::next(&mut vr, 1),
+            change_detected: Block::next(&mut vr, 1),
+            predictor_age: Block::next(&mut vr, 1),
             passive,
             tau_p: Block::next(&mut vr, passive),
             passive_compensation: Block::next(&mut vr, if passive > 0 { 1 } else { 0 }),
@@ -226,6 +242,10 @@ pub const MAX_PERIOD: i32 = 10_000_000;
 pub const DEFAULT_DELTA_D: f64 = 1.0;
 pub const DEFAULT_DAMPING_W3_GAIN: f64 = 1.0;
 pub const DEFAULT_LAMBDA_RANGE: [f64; 2] = [1.0, 10.0];
+
+/// The defaults of change detection (docs/design.md, "Sudden changes").
+pub const DEFAULT_CHANGE: crate::change::ChangeConfig =
+    crate::change::ChangeConfig { threshold: 10.0, memory: 1.0, dither: 0.0, gamma_factor: 2.0, contact_force: 1.0 };
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -354,6 +374,17 @@ const fn out(name: &'static str, block: Block, u: &'static str, description: &'s
     }
 }
 
+const fn bool_out(name: &'static str, block: Block, description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Boolean { start: None },
+        causality: C::Output,
+        variability: V::Discrete,
+        description: Cow::Borrowed(description),
+    }
+}
+
 const fn int_out(name: &'static str, block: Block, description: &'static str) -> Declaration {
     Declaration {
         name,
@@ -443,7 +474,9 @@ pub const PLANAR2R_DEFAULTS: RobotDefaults = RobotDefaults {
     tau_max: &[200.0],
     hold_gain_scale: &[1.0],
     hold_gains: &[30.0, 10.0],
-    settle_gains: &[100.0, 40.0],
+    // not stiffer than the hold: kd dt / M_22 must stay well below 2 at 10 ms on the lightest
+    // arm of the tested family (docs/design.md, "Sudden changes")
+    settle_gains: &[30.0, 10.0],
     window: &[200],
     posture_gains: &[crate::controller::DEFAULT_POSTURE.kq, crate::controller::DEFAULT_POSTURE.kqd],
     w1_position: &crate::weights::DEFAULT_W1_POSITION,
@@ -644,6 +677,14 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         par("damping_w3_gain", l.damping_w3_gain, &[DEFAULT_DAMPING_W3_GAIN], Some(0.0), "", "W3 of Theorem 6.1 (constant, every joint): the weight of the joint-velocity output z3 = H3 (l - qdot)"),
         par("lambda_min_allowed", l.lambda_min_allowed, &[DEFAULT_LAMBDA_RANGE[0]], Some(0.0), "", "Smallest lambda optimal damping may choose (> 0); lambda_fixed is the first sample's, clamped to the range"),
         par("lambda_max_allowed", l.lambda_max_allowed, &[DEFAULT_LAMBDA_RANGE[1]], Some(0.0), "", "Largest lambda optimal damping may choose (>= lambda_min_allowed)"),
+        par("change_threshold", l.change_threshold, &[DEFAULT_CHANGE.threshold], Some(0.0), "", "A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it"),
+        par("change_memory", l.change_memory, &[DEFAULT_CHANGE.memory], Some(0.0), "s", "Time constant of the running RMS of prediction_error that change_threshold compares with; > 0"),
+        par("change_dither", l.change_dither, &[DEFAULT_CHANGE.dither], Some(0.0), "", "Dither while a detected change holds the predictor, a fraction of excitation_amplitude as dither (the larger of the two applies)"),
+        par("change_gamma_factor", l.change_gamma_factor, &[DEFAULT_CHANGE.gamma_factor], Some(1.0), "", "gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin"),
+        par("torque_rate_limit", l.torque_rate_limit, &[0.0], Some(0.0), "N.m/s", "In control the torque of each joint changes by at most this per second (0: no limit); logged when it starts to act (docs/design.md, Sudden changes)"),
+        par("change_contact_force", l.change_contact_force, &[DEFAULT_CHANGE.contact_force], Some(0.0), "N", "A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)"),
+        bool_out("change_detected", l.change_detected, "A change was detected within the last window: the predictor is held, not refreshed (change_threshold)"),
+        out("predictor_age", l.predictor_age, "s", "Time since the current predictor passed the rank gate (0 before the first)"),
     ]);
     if l.passive > 0 {
         all.extend([

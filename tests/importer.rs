@@ -106,7 +106,7 @@ fn excitation_through_the_fmi_importer_moves_the_arm_within_the_torque_limits() 
 
 #[test]
 fn the_packaged_description_reads_back_with_fmi_schema() {
-    for (id, outputs) in [("MfoscPlanar2R", 26), ("Planar2RArm", 13)] {
+    for (id, outputs) in [("MfoscPlanar2R", 28), ("Planar2RArm", 13)] {
         let fmu = Fmu::load(id);
         let md = fmu.import.model_description();
         assert_eq!(md.model_name, id);

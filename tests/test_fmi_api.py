@@ -1793,7 +1793,9 @@ def r_at(y):
 
 @pytest.mark.parametrize("law", [1, 2, 3, 4, 5, 6])
 def test_controller_law_takes_over_after_the_excitation(ctl, new, law):
-    inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1},
+    # change detection off: on this made-up motion (a 10-sample window) it finds changes, which
+    # it logs under logControl too
+    inst = initialized(new, ctl, real={"excitation_time": 0.5, "settle_time": 0.2, "taper_time": 0.1, "change_threshold": 0.0},
                        integer={"law": law, "horizon": 2, "window": 10, "min_rank": 1})
     assert inst.set_debug_logging(True, ["logControl"]) == OK
     h = 0.01

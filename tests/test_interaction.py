@@ -57,7 +57,14 @@ def stable(m):
     return not m["diverged"] and m["alarm"] == 0 and m["mode_control"]
 
 
-@pytest.mark.parametrize("key, f_d, free", [("wall_hybrid", 10.0, "wall_free_hinf"), ("wall_hybrid_fd5", 5.0, "wall_free_hinf"),
+# f_d = 5 N at 10 ms is lost since the excitation settles with the hold's gains (30, 10) instead
+# of (100, 40), which drove the lightest arms of scripts/family.py unstable: contact at 10 ms holds
+# for some excitations and not others (docs/sampling.md, "Contact at 10 ms"); strict, so that a fix shows
+LOST_AT_10MS = pytest.mark.xfail(strict=True, reason="contact at 10 ms, lost with the settle gains (30, 10)")
+
+
+@pytest.mark.parametrize("key, f_d, free", [("wall_hybrid", 10.0, "wall_free_hinf"),
+                                             pytest.param("wall_hybrid_fd5", 5.0, "wall_free_hinf", marks=LOST_AT_10MS),
                                              ("wall_hybrid_stiff_1ms", 10.0, "wall_free_hinf_1ms")])
 def test_hybrid_settles_the_contact_force_at_f_desired(results, key, f_d, free):
     """With f_d set the contact force settles near f_d while the tangential motion

@@ -174,7 +174,7 @@ def fmpy_ssp_loop(package, initial_exchange=False):
         def read(name, connector):
             s = slaves[name]
             vr = [s.vr[connector]]
-            return {"Real": s.fmu.getReal, "Integer": s.fmu.getInteger}[s.types[connector]](vr)[0]
+            return {"Real": s.fmu.getReal, "Integer": s.fmu.getInteger, "Boolean": s.fmu.getBoolean}[s.types[connector]](vr)[0]
 
         values = {(name, k): 0.0 for name, connectors in components.items() for k in connectors}
         if initial_exchange:

@@ -453,6 +453,9 @@ impl Values {
     pub fn b(&self, b: Block) -> bool {
         self.boolean[b.vr as usize]
     }
+    pub fn set_b(&mut self, b: Block, x: bool) {
+        self.boolean[b.vr as usize] = x;
+    }
     /// Two-element Real block as an array.
     pub fn real2(&self, b: Block) -> [f64; 2] {
         let s = self.real(b);
@@ -477,6 +480,7 @@ pub const UNITS: &[(&str, [i32; 4])] = &[
     ("N.s/m", [1, 0, -1, 0]),
     ("N.m", [1, 2, -2, 0]),
     ("N.m.s/rad", [1, 2, -1, -1]),
+    ("N.m/s", [1, 2, -3, 0]),
     ("J", [1, 2, -2, 0]),
 ];
 

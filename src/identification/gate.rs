@@ -51,15 +51,7 @@ pub struct GatedPredictor {
 impl GatedPredictor {
     /// Check the sizes of a deserialized gate against `config`.
     pub(super) fn check_consistent(&self, config: &super::IdentificationConfig) -> Result<(), String> {
-        let ni = config.joints * config.horizon;
-        let p = &self.current;
-        let ok = p.joints() == config.joints
-            && p.horizon() == config.horizon
-            && p.lw.nrows() == 3 * ni
-            && p.lw.ncols() == 4 * ni
-            && p.ltau.nrows() == 3 * ni
-            && p.ltau.ncols() == ni
-            && self.min_rank == config.min_rank;
+        let ok = self.current.fits(config.joints, config.horizon) && self.min_rank == config.min_rank;
         if ok {
             Ok(())
         } else {
@@ -93,6 +85,14 @@ impl GatedPredictor {
             self.rejected += 1;
             RefreshOutcome::Rejected { rank, min_rank: self.min_rank, kept_previous: self.valid }
         }
+    }
+
+    /// Makes a copy of `p` current (no allocation: the storage is reused), as if accepted.
+    pub fn reinstate(&mut self, p: &Predictor) {
+        self.current.lw.copy_from(&p.lw);
+        self.current.ltau.copy_from(&p.ltau);
+        self.current.rank = p.rank;
+        self.valid = true;
     }
 
     /// The last accepted predictor, if any.

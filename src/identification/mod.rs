@@ -361,6 +361,20 @@ impl Identifier {
         self.gated.current()
     }
 
+    /// Makes a copy of `p` (of this identifier's sizes) the current predictor, bypassing the
+    /// gate: a predictor saved earlier, reinstated after a change (src/change.rs).
+    pub fn reinstate(&mut self, p: &Predictor) -> Result<(), IdentificationError> {
+        if p.joints() != self.config.joints || p.horizon() != self.config.horizon {
+            return Err(IdentificationError::DimensionMismatch {
+                what: "reinstated predictor joints x horizon",
+                expected: self.config.joints * self.config.horizon,
+                got: p.joints() * p.horizon(),
+            });
+        }
+        self.gated.reinstate(p);
+        Ok(())
+    }
+
     /// The gate with its counters.
     pub fn gate(&self) -> &GatedPredictor {
         &self.gated

@@ -37,6 +37,16 @@ impl Predictor {
         self.horizon
     }
 
+    /// Whether it is a predictor for `joints` joints and horizon `horizon`, every matrix of
+    /// its size (a restored state is checked with this).
+    pub fn fits(&self, joints: usize, horizon: usize) -> bool {
+        let ni = joints * horizon;
+        self.joints == joints
+            && self.horizon == horizon
+            && (self.lw.nrows(), self.lw.ncols()) == (3 * ni, 4 * ni)
+            && (self.ltau.nrows(), self.ltau.ncols()) == (3 * ni, ni)
+    }
+
     /// `(n i, 3 n i)`: torque and output sizes over the horizon.
     pub fn sizes(&self) -> (usize, usize) {
         (self.ltau.ncols(), self.ltau.nrows())

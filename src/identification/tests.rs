@@ -623,3 +623,22 @@ fn pivoted_cholesky_reveals_rank_and_ignores_input_order() {
         assert!((l2[(k, k)] - l[(k, k)]).abs() <= 1e-12 * l[(0, 0)]);
     }
 }
+
+/// A saved predictor reinstated later is the current one, bit for bit, whatever was accepted
+/// in between; one of other sizes is refused.
+#[test]
+fn a_saved_predictor_is_reinstated_exactly() {
+    let (n, i, j) = (2, 3, 40);
+    let rec = random_record(n, 300, 0.3, 11);
+    let mut id = Identifier::new(config(n, i, j)).unwrap();
+    push_range(&mut id, &rec, 0..2 * i + j - 1);
+    assert!(id.refresh().unwrap().accepted());
+    let saved = id.predictor().unwrap().clone();
+    push_range(&mut id, &rec, 2 * i + j - 1..200);
+    assert!(id.refresh().unwrap().accepted());
+    assert_ne!(id.predictor().unwrap(), &saved);
+    id.reinstate(&saved).unwrap();
+    assert_eq!(id.predictor().unwrap(), &saved);
+    assert!(id.reinstate(&Predictor::zeros(n, i + 1)).is_err());
+    assert!(id.reinstate(&Predictor::zeros(n + 1, i)).is_err());
+}

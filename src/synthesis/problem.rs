@@ -317,6 +317,12 @@ impl ProblemWorkspace {
         }
     }
 
+    /// The gamma_factor of the next syntheses (the controller raises it while a detected change
+    /// holds the predictor: src/change.rs).
+    pub fn set_gamma_factor(&mut self, gamma_factor: f64) {
+        self.setup.gamma_factor = gamma_factor;
+    }
+
     /// The damping lambda of the DLS inverse the next [`update_maps`](Self::update_maps) builds N2 with.
     pub fn set_lambda(&mut self, lambda: f64) {
         self.lambda = lambda;

@@ -1,0 +1,56 @@
+"""Sudden changes on a family of two-link arms (scripts/family.py, docs/results.md "Sudden changes").
+
+A payload doubled after 8 s of calm tracking, at 10 ms, on five arms of other masses, lengths and
+friction than the default, the controller told the link lengths only: the largest error in the 2 s
+after the change stays within 5 mm on every arm with the default change detection (measured at
+most 3.9 mm, on light_long), where without it four arms are thrown 18 mm to 0.84 m away. The 1 ms
+figures and the first-contact tables are the script's (a 1 ms run costs 30 s).
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
+import family  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def payload_runs(controller_fmu, plant_fmu):
+    return {name: family.payload(name, 0.01) for name in family.ARMS}
+
+
+@pytest.mark.parametrize("name", list(family.ARMS))
+def test_a_payload_after_calm_tracking_throws_no_arm_of_the_family_about(payload_runs, name):
+    m, run = payload_runs[name]
+    print(name, m)
+    assert not m["failed"], m
+    assert m["max_after"] <= 5e-3, m
+    # the predictor is held in the second after the payload: a change detected then (light_long:
+    # after 0.6 s), or one detected earlier still holding it (friction: from 17.3 s to 19.5 s)
+    t = run["t"]
+    after = (t >= family.T_LOAD) & (t < family.T_LOAD + 1.0)
+    assert run["change_detected"][after].any(), t[1:][np.diff(run["change_detected"]) != 0]
+    # and tracking recovers: within 0.5 mm RMS from 2 s after (measured 0.002-0.36 mm)
+    assert m["late"] <= 0.5e-3, m
+
+
+def test_predictor_age_counts_from_the_accepted_predictor(payload_runs):
+    _, run = payload_runs["default"]
+    t, age = run["t"], run["predictor_age"]
+    control = t >= family.T_EXC
+    # it grows by one sample between refreshes and falls back to 0 at each acceptance
+    d = np.diff(age[control])
+    assert np.all((np.abs(d - 0.01) < 1e-9) | (age[control][1:] < 0.01 + 1e-9)), d[np.abs(d - 0.01) > 1e-9][:5]
+    # the predictor is held after the change: no acceptance for a window (2.19 s) after its detection
+    first = t[1:][np.diff(run["change_detected"]) > 0][0]
+    held = (t > first + 0.02) & (t < first + 2.0)
+    assert np.all(np.diff(age[held]) > 0), "a predictor was accepted while the change held it"
+
+
+def test_without_change_detection_the_payload_throws_the_default_arm_about(controller_fmu, plant_fmu):
+    # what the mechanism buys, on the default arm (measured 242 mm; 0.073 mm with it)
+    m, _ = family.payload("default", 0.01, {"change_threshold": 0.0})
+    print(m)
+    assert m["max_after"] > 50e-3, m
