@@ -240,12 +240,12 @@ def test_the_ur5_holds_the_0_1_m_circle_through_a_2_kg_payload(space):
 def test_at_1_ms_a_horizon_of_20_and_a_window_of_2000_track_the_circle():
     # 1 ms, the settings of docs/robots.md (`horizon` 20: 20 ms ahead; `window` 2000: 2 s of
     # data), 2 s of the 0.1 m circle. With the default horizon 10 it diverges
-    # (scripts/ur5_scenarios.py). The predictor is refreshed every 10 samples here, not every
-    # sample, which cuts the run from 204 s to 64 s (the PRBS' refreshes at 6 joints x 20 dominate):
-    # measured 1.01 um RMS (1.12 um max) in the second second, 0.33 mm max in the first (the
+    # (scripts/ur5_scenarios.py). The predictor is refreshed every 50 samples here, not every
+    # sample, which cuts the run from 204 s to 37 s (the PRBS' refreshes at 6 joints x 20 dominate):
+    # measured 0.86 um RMS (0.96 um max) in the second second, 0.34 mm max in the first (the
     # velocity step); every sample gives 0.83 um (0.94 um), 0.34 mm.
     run = cosim.cosimulate(T_EXC + 2.0, 0.001, reference=circle(start_position({}), 0.1, T_EXC),
-                           controller_params={**MS, "predictor_period": 10},
+                           controller_params={**MS, "predictor_period": 50},
                            controller_path=_require(UR5["controller"]), plant_path=UR5["plant"])
     t = run["t"] - T_EXC
     e = np.linalg.norm(run["x_ee"][:, :3] - run["r"][:, :3], axis=1)
