@@ -1,6 +1,6 @@
-"""Sudden changes on a family of two-link arms (docs/results.md, "Sudden changes"): a payload
-picked up after calm tracking, and a first contact with a wall, on five `Planar2RArm` variants,
-the controller told the link lengths and nothing else.
+"""Sudden changes on a family of two-link arms (docs/results.md, "Sudden changes on a family of
+arms"): a payload picked up after calm tracking, and a first contact with a wall, on five
+`Planar2RArm` variants, the controller told the link lengths and nothing else.
 
 The arms (uniform rods: centre of mass at l / 2, inertia m l^2 / 12):
   default       l = (1, 1) m,     m = (1, 1) kg
@@ -34,12 +34,11 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baselines import circle_reference  # noqa: E402
+from baselines import Q0, ArmModel, circle_reference  # noqa: E402
 from cosim import cosimulate  # noqa: E402
 from docs_tables import ROOT as DOCS_ROOT, splice  # noqa: E402
 from scenarios import T_EXC, T_WALL_SETTLED, wall_metrics, wall_reference  # noqa: E402
 
-Q_START = (0.7, 1.5)   # the plant's default q_start
 T_LOAD = T_EXC + 8.0    # the payload, after 8 s of calm tracking
 F_DESIRED = 10.0        # N, hybrid
 WALLS = {0.01: 1e3, 0.001: 1e4}   # N/m: the wall held at each sample time
@@ -73,9 +72,7 @@ def lengths(name):
 
 def centre(name):
     """F(q_start) of the arm: where the excitation holds it, the centre of the references."""
-    l1, l2 = lengths(name)
-    q1, q12 = Q_START[0], Q_START[0] + Q_START[1]
-    return np.array([l1 * np.cos(q1) + l2 * np.cos(q12), l1 * np.sin(q1) + l2 * np.sin(q12)])
+    return ArmModel.from_params(ARMS[name]).fk(Q0)
 
 
 def controller_params(name, extra=None):

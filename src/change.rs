@@ -6,13 +6,15 @@
 //! change the window mixes both regimes, and a predictor fitted to the mixture (the rank gate
 //! passes it) can throw the arm about, while the predictor of before the change, stale as it
 //! is, holds the arm as a computed-torque law holds it with a stale model
-//! (docs/results.md, "Sudden changes"). The thesis refreshes at every sample (Section 6.1).
+//! (docs/results.md, "Sudden changes on a family of arms"). The thesis refreshes at every
+//! sample (Section 6.1).
 //!
 //! Detection: with `e_k` the prediction error (the `prediction_error` output) and `s_k` its
 //! running mean square (an exponential average of time constant `memory`), a change is detected
-//! at `e_k > threshold sqrt(s_k-1)`, once `memory` s of control have been observed. From then on no refresh is accepted for `window + 2i - 1`
-//! samples (every detection restarts the count), optionally with a burst of dither. In contact
-//! (a measured force above `contact_force`) nothing is detected.
+//! at `e_k > threshold sqrt(s_k-1)`, once `memory` s of control have been observed. From then
+//! on no refresh is accepted for `window + 2i - 1` samples (every detection restarts the
+//! count), optionally with a burst of dither. In contact (a measured force above
+//! `contact_force`) nothing is detected.
 
 use serde::{Deserialize, Serialize};
 
@@ -45,15 +47,14 @@ impl ChangeConfig {
 /// The monitor's state (part of the FMU state).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ChangeMonitor {
-    /// Running mean square of the prediction error (None before the first control sample).
-    mean_square: Option<f64>,
+    /// Running mean square of the prediction error (meaningless while `observed` is 0).
+    mean_square: f64,
     /// Samples the predictor is still held for.
     hold: u64,
     /// Changes detected so far.
     detections: u64,
     /// Samples observed so far: nothing is detected before `memory` s of them (the running
     /// RMS means nothing yet).
-    #[serde(default)]
     observed: u64,
 }
 
@@ -62,15 +63,13 @@ impl ChangeMonitor {
     /// is how long a detection holds the predictor, `armed` whether one may happen now (not in
     /// contact). Returns whether a change was detected now.
     pub fn observe(&mut self, config: &ChangeConfig, error: f64, dt: f64, hold_samples: u64, armed: bool) -> bool {
+        // memory > 0, so nothing is detected at the first observation, before mean_square exists
         let warm = self.observed as f64 * dt >= config.memory;
-        let detected = match self.mean_square {
-            Some(ms) => armed && warm && config.threshold > 0.0 && error * error > config.threshold * config.threshold * ms,
-            None => false,
-        };
-        self.observed = self.observed.saturating_add(1);
-        let a = (dt / config.memory).min(1.0);
         let e2 = error * error;
-        self.mean_square = Some(self.mean_square.map_or(e2, |ms| (1.0 - a) * ms + a * e2));
+        let detected = armed && warm && config.threshold > 0.0 && e2 > config.threshold * config.threshold * self.mean_square;
+        let a = (dt / config.memory).min(1.0);
+        self.mean_square = if self.observed == 0 { e2 } else { (1.0 - a) * self.mean_square + a * e2 };
+        self.observed = self.observed.saturating_add(1);
         if detected {
             self.hold = hold_samples;
             self.detections += 1;
@@ -92,7 +91,7 @@ impl ChangeMonitor {
 
     /// Whether the state is one the monitor can be in (a restored FMU state).
     pub fn is_valid(&self) -> bool {
-        self.mean_square.is_none_or(|ms| ms.is_finite() && ms >= 0.0)
+        self.mean_square.is_finite() && self.mean_square >= 0.0
     }
 }
 

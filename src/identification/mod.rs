@@ -364,7 +364,7 @@ impl Identifier {
     /// Makes a copy of `p` (of this identifier's sizes) the current predictor, bypassing the
     /// gate: a predictor saved earlier, reinstated after a change (src/change.rs).
     pub fn reinstate(&mut self, p: &Predictor) -> Result<(), IdentificationError> {
-        if p.joints() != self.config.joints || p.horizon() != self.config.horizon {
+        if !p.fits(self.config.joints, self.config.horizon) {
             return Err(IdentificationError::DimensionMismatch {
                 what: "reinstated predictor joints x horizon",
                 expected: self.config.joints * self.config.horizon,
