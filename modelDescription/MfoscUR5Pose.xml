@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{635d2a66-0660-b8d7-1f34-1124c8c20e06}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{3d3fb308-b4f5-aa09-313e-26433a10b6c0}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5Pose" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -914,11 +914,19 @@
       <Real unit="N" start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 206 -->
-    <ScalarVariable name="change_detected" valueReference="205" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="differenced_velocity" valueReference="205" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 207 -->
-    <ScalarVariable name="predictor_age" valueReference="206" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="differenced_acceleration" valueReference="206" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 208 -->
+    <ScalarVariable name="change_detected" valueReference="207" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 209 -->
+    <ScalarVariable name="predictor_age" valueReference="208" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -986,8 +994,8 @@
       <Unknown index="176" dependencies=""/>
       <Unknown index="177" dependencies=""/>
       <Unknown index="178" dependencies=""/>
-      <Unknown index="206" dependencies=""/>
-      <Unknown index="207" dependencies=""/>
+      <Unknown index="208" dependencies=""/>
+      <Unknown index="209" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="49"/>
@@ -1052,8 +1060,8 @@
       <Unknown index="176"/>
       <Unknown index="177"/>
       <Unknown index="178"/>
-      <Unknown index="206"/>
-      <Unknown index="207"/>
+      <Unknown index="208"/>
+      <Unknown index="209"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

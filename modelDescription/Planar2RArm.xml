@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="Planar2RArm" guid="{9c45c5f2-0b26-ecaf-8ee9-a11cba13be26}" description="Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Planar2RArm" guid="{871ce8e7-8b83-0718-8f0d-8efdc59d809b}" description="Rigid two-link planar arm (thesis Section 6.2) with payload, gravity, friction, sensor noise and a contact wall" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Planar2RArm" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -247,6 +247,10 @@
     <!-- index 48 -->
     <ScalarVariable name="wall_time" valueReference="47" description="Time from which the wall (wall_enabled) is there: a first contact during the run, after an excitation in free space" causality="parameter" variability="fixed">
       <Real unit="s" start="0.0" min="0.0"/>
+    </ScalarVariable>
+    <!-- index 49 -->
+    <ScalarVariable name="encoder_resolution" valueReference="48" description="The measured q is rounded to a multiple of this, after its noise (an encoder; 0: not rounded)" causality="parameter" variability="fixed">
+      <Real unit="rad" start="0.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="UR5Arm" guid="{285d5d47-a8d5-61da-6d7e-4a4f435339fd}" description="Rigid-body dynamics of the 6-joint arm of ur5_robot.urdf (base_link to tool0) from its inertials, with payload, gravity, friction and sensor noise: the plant the controller MfoscUR5 is tested on" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="UR5Arm" guid="{2d68172c-b885-5814-df93-da5587afa7b5}" description="Rigid-body dynamics of the 6-joint arm of ur5_robot.urdf (base_link to tool0) from its inertials, with payload, gravity, friction and sensor noise: the plant the controller MfoscUR5 is tested on" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="UR5Arm" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -333,11 +333,15 @@
       <Integer start="1" min="0"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="load_time" valueReference="72" description="From this time on, load_mass more sits at the tip (an unannounced payload)" causality="parameter" variability="fixed">
-      <Real unit="s" start="1000000000.0"/>
+    <ScalarVariable name="encoder_resolution" valueReference="72" description="The measured q is rounded to a multiple of this, after its noise (an encoder; 0: not rounded)" causality="parameter" variability="fixed">
+      <Real unit="rad" start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="load_mass" valueReference="73" description="The point mass added at the tip at load_time" causality="parameter" variability="fixed">
+    <ScalarVariable name="load_time" valueReference="73" description="From this time on, load_mass more sits at the tip (an unannounced payload)" causality="parameter" variability="fixed">
+      <Real unit="s" start="1000000000.0"/>
+    </ScalarVariable>
+    <!-- index 75 -->
+    <ScalarVariable name="load_mass" valueReference="74" description="The point mass added at the tip at load_time" causality="parameter" variability="fixed">
       <Real unit="kg" start="0.0" min="0.0"/>
     </ScalarVariable>
   </ModelVariables>

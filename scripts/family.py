@@ -18,11 +18,13 @@ Scenarios (the controller's defaults except `link_length` and `sample_time`):
             the excitation runs in free space; 1e3 N/m at 10 ms, 1e4 N/m at 1 ms (50 N s/m). Metrics:
             the largest |x_r - x| and contact force over the 6 s after the switch (the approach), then
             the force, the tangential RMS and the apparent stiffness (scenarios.wall_metrics).
+  noise     the payload scenario with the sensors of `sensor`: q only, differenced by the controller, exact or
+            from an encoder of ENCODER_RESOLUTION; or y measured with white noise of the same levels.
 
-Usage: .venv/bin/python scripts/family.py [--only payload|contact] [--dt 0.01|0.001] [--set NAME=VALUE ...]
-                                          [--jobs N] [--write-docs]
+Usage: .venv/bin/python scripts/family.py [--only payload|contact|noise] [--dt 0.01|0.001] [--set NAME=VALUE ...]
+                                          [--jobs N] [--write-docs [--block NAME]]
 prints the tables; --set passes a controller parameter to every run (the mechanism tables);
---write-docs puts them into docs/results.md (markers `family`).
+--write-docs puts them into docs/results.md (markers `family`, or those of --block).
 """
 import argparse
 import json
@@ -88,9 +90,28 @@ def rms(e, mask):
     return float(np.sqrt(np.mean(e[mask] ** 2))) if mask.any() else float("nan")
 
 
-def payload(name, dt, extra=None):
+ENCODER_RESOLUTION = 1e-5   # rad: an encoder of 2^19 to 2^20 counts per turn
+SENSORS = ("differenced", "encoder", "white")
+
+
+def sensor(kind, dt):
+    """(plant, controller) parameters of the sensors `kind` at sample time `dt`:
+    differenced  q exact, qdot and qddot the controller's backward differences of it (no noise);
+    encoder  q rounded to ENCODER_RESOLUTION, qdot and qddot the controller's backward differences of it;
+    white    y measured, with white Gaussian noise of the standard deviations the encoder's differences
+             have: delta / sqrt 12 on q, sqrt 2 times that / dt on qdot, sqrt 6 times that / dt^2 on qddot."""
+    differenced = {"differenced_velocity": True, "differenced_acceleration": True}
+    if kind == "differenced":
+        return {}, differenced
+    if kind == "encoder":
+        return {"encoder_resolution": ENCODER_RESOLUTION}, differenced
+    s = ENCODER_RESOLUTION / np.sqrt(12.0)
+    return {"noise_std_q": s, "noise_std_qdot": np.sqrt(2.0) * s / dt, "noise_std_qddot": np.sqrt(6.0) * s / dt ** 2}, {}
+
+
+def payload(name, dt, extra=None, plant_extra=None):
     """The payload scenario on arm `name` at `dt`: (metrics, run)."""
-    plant = {**ARMS[name], "load_time": T_LOAD, "load_factor": 2.0}
+    plant = {**ARMS[name], "load_time": T_LOAD, "load_factor": 2.0, **(plant_extra or {})}
     run = cosimulate(T_LOAD + 8.0, dt, controller_params=controller_params(name, extra), plant_params=plant,
                      reference=circle_reference(centre(name), t_start=T_EXC))
     t, e = run["t"], errors(run)
@@ -118,7 +139,11 @@ def contact(name, dt, law, extra=None):
 
 def job(spec):
     kind, name, dt, law, extra = spec
-    m = (payload(name, dt, extra) if kind == "payload" else contact(name, dt, law, extra))[0]
+    if kind == "noise":
+        plant, controller = sensor(law, dt)
+        m = payload(name, dt, {**controller, **(extra or {})}, plant)[0]
+    else:
+        m = (payload(name, dt, extra) if kind == "payload" else contact(name, dt, law, extra))[0]
     return {**m, "kind": kind, "arm": name, "dt": dt, "law": law}
 
 
@@ -130,6 +155,8 @@ def specs(only=None, dts=(0.01, 0.001), extra=None):
                 out.append(("payload", name, dt, None, extra))
             if only in (None, "contact"):
                 out.extend(("contact", name, dt, law, extra) for law in CONTACT_LAWS)
+            if only in (None, "noise"):
+                out.extend(("noise", name, dt, kind, extra) for kind in SENSORS)
     return out
 
 
@@ -146,6 +173,13 @@ def tables(results):
         lines += [f"| {r['arm']} | {r['dt'] * 1e3:g} ms | {mm(r['before'], '.4f')} | {mm(r['max_after'])} | {mm(r['late'], '.4f')} "
                   f"| {r['changes']} | {'yes' if r['failed'] else 'no'} |" for r in pay]
         lines.append("")
+    noisy = [r for r in results if r["kind"] == "noise"]
+    if noisy:
+        lines += ["| arm | dt | sensors | RMS before (mm) | max in the 2 s after (mm) | RMS from 2 s after (mm) | changes detected | failed |",
+                  "|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['arm']} | {r['dt'] * 1e3:g} ms | {r['law']} | {mm(r['before'], '.4f')} | {mm(r['max_after'])} "
+                  f"| {mm(r['late'], '.4f')} | {r['changes']} | {'yes' if r['failed'] else 'no'} |" for r in noisy]
+        lines.append("")
     con = [r for r in results if r["kind"] == "contact"]
     if con:
         lines += ["| arm | dt | law | max error, approach (mm) | max force, approach (N) | force settled (N) | "
@@ -159,11 +193,12 @@ def tables(results):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--only", choices=["payload", "contact"])
+    ap.add_argument("--only", choices=["payload", "contact", "noise"])
     ap.add_argument("--dt", type=float, action="append")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--write-docs", action="store_true")
+    ap.add_argument("--block", default="family", help="the docs/results.md block --write-docs replaces")
     args = ap.parse_args()
     extra = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
     with Pool(args.jobs) as pool:
@@ -172,7 +207,7 @@ def main():
     print(text)
     if args.write_docs:
         command = shlex.join([".venv/bin/python", "scripts/family.py", *sys.argv[1:]])
-        splice(DOCS_ROOT / "docs" / "results.md", "family", f"Measured with `{command}`:\n\n{text}")
+        splice(DOCS_ROOT / "docs" / "results.md", args.block, f"Measured with `{command}`:\n\n{text}")
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ use crate::kinematics::{
     shift_orientation, zeros, Dims, JointState, JointVector, Kinematics, KinematicsError, N1Form, Robot, TaskState, TaskVector,
     MAX_DOF, MAX_JOINTS,
 };
+use crate::measurement::Differencing;
 use crate::synthesis::damping::{LambdaRule, LAMBDA_FACTOR};
 use crate::synthesis::problem::{
     DampingSetup, GammaRule, PostureGains, ProblemError, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis,
@@ -208,6 +209,10 @@ pub struct ControllerConfig {
     pub alarm_error: f64,
     /// When the torque is computed.
     pub sampling: Sampling,
+    /// qdot and qddot estimated from q by backward differences instead of taken from y
+    /// (src/measurement.rs).
+    #[serde(default)]
+    pub differencing: Differencing,
     /// The posture term of a redundant arm (n > l; docs/design.md, "Redundancy"): the
     /// self-motion held at the posture the excitation held. Unused when n = l.
     pub posture: PostureGains,
@@ -793,6 +798,9 @@ struct State {
     /// reinstated when a change is detected (src/change.rs); None before.
     #[serde(default)]
     anchor: Option<Predictor>,
+    /// The y taken at the last committed sample, with `differencing` (None before the first).
+    #[serde(default)]
+    last_y: Option<JointState>,
 }
 
 /// The controller's derived, preallocated data (see [`Controller`]).
@@ -927,6 +935,7 @@ impl<K: Robot> Controller<K> {
             rate_limited: false,
             accepted_at: 0,
             anchor: None,
+            last_y: None,
         };
         Ok(Controller { scratch: Scratch(Some(Box::new(scratch))), kinematics, state, config })
     }
@@ -1227,16 +1236,18 @@ impl<K: Robot> Controller<K> {
             || !sized(self.state.last_prediction.as_deref(), 3 * n)
             || !sized(Some(&self.state.reference_offset.position), l)
             || !sized(Some(&self.state.reference_offset.velocity), l)
+            || !sized(self.state.last_y.as_deref(), 3 * n)
         {
-            return Err("controller state: the last torque, prediction or force loop offset has the wrong size".into());
+            return Err("controller state: the last torque, prediction, y or force loop offset has the wrong size".into());
         }
         if self.state.x_w1.iter().chain(&self.state.x_w2).chain(&self.state.x_w3).chain(&self.state.x_w4).any(|x| !x.is_finite())
             || !self.state.saturated_time.is_finite()
             || !self.state.reference_offset.is_finite()
+            || self.state.last_y.iter().flatten().any(|v| !v.is_finite())
             || !self.state.lambda.is_finite()
             || self.state.lambda < 0.0
         {
-            return Err("controller state: weight states or the force loop's offset are not finite".into());
+            return Err("controller state: weight states, the last y or the force loop's offset are not finite".into());
         }
         if self.state.anchor.as_ref().is_some_and(|p| !p.fits(n, i)) {
             return Err("controller state: the saved excitation predictor has the wrong size".into());
@@ -1296,6 +1307,8 @@ impl<K: Robot> Controller<K> {
     /// the torque from the y set now (`sampling = direct_feedthrough`).
     pub fn sample(&mut self, inputs: &Inputs, out: &mut SampleOutput) -> Result<(), SampleError> {
         self.check_inputs(inputs)?;
+        let mut y = JointState::new();
+        let inputs = &self.measured(inputs, &mut y);
         self.diagnose(inputs, self.state.last_prediction.as_deref(), out);
         let tau_under_sensor = self.recorded_torque();
         let has_past = self.torque_sample(inputs, &tau_under_sensor, out)?;
@@ -1323,9 +1336,11 @@ impl<K: Robot> Controller<K> {
         out: &mut SampleOutput,
     ) -> Result<CommitReport, SampleError> {
         self.check_inputs(inputs)?;
+        let mut y = JointState::new();
+        let inputs = &self.measured(inputs, &mut y);
         self.diagnose(inputs, published.has_prediction.then_some(&published.y_pred[..]), out);
         let tau_under_sensor = self.recorded_torque();
-        let report = self.commit(inputs, published)?;
+        let report = self.commit_measured(inputs, published)?;
         let dt = self.config.sample_time;
         // y_k+1: the one-step prediction (2.14) from the window, which now ends with
         // (tau_k-1, y_k), and the committed tau_k; before a predictor exists, y_k extrapolated
@@ -1446,6 +1461,23 @@ impl<K: Robot> Controller<K> {
     /// identification data, refresh the predictor when due, advance the weight states, the
     /// excitation and the sample counter.
     pub fn commit(&mut self, inputs: &Inputs, out: &SampleOutput) -> Result<CommitReport, SampleError> {
+        let mut y = JointState::new();
+        let inputs = &self.measured(inputs, &mut y);
+        self.commit_measured(inputs, out)
+    }
+
+    /// The inputs with the y the controller takes from them (src/measurement.rs): `inputs`
+    /// itself unless `differencing` estimates derivatives, then the estimate in `y`.
+    fn measured<'a>(&self, inputs: &Inputs<'a>, y: &'a mut JointState) -> Inputs<'a> {
+        if !self.config.differencing.any() {
+            return *inputs;
+        }
+        self.config.differencing.estimate(inputs.y, self.state.last_y.as_deref(), self.config.sample_time, y);
+        Inputs { y, ..*inputs }
+    }
+
+    /// [`Controller::commit`] of inputs whose y is the one the controller takes.
+    fn commit_measured(&mut self, inputs: &Inputs, out: &SampleOutput) -> Result<CommitReport, SampleError> {
         let mut report = CommitReport::default();
         let t = self.time();
         let control = out.mode != MODE_EXCITATION;
@@ -1576,6 +1608,9 @@ impl<K: Robot> Controller<K> {
         self.state.last_prediction = out.has_prediction.then(|| out.y_pred.clone());
         self.state.last_tau = Some(out.tau.clone());
         self.state.excitation.commit(inputs.y);
+        if self.config.differencing.any() {
+            self.state.last_y = Some(inputs.y.iter().copied().collect());
+        }
         self.state.k += 1;
         if !self.state.in_control
             && self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time

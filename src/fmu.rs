@@ -22,6 +22,7 @@ use crate::controller::{
 use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::kinematics::{N1Form, Planar2R, Robot};
+use crate::measurement::Differencing;
 use crate::synthesis::problem::{GammaRule, PostureGains, ReferencePreview};
 use crate::variables::*;
 use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
@@ -305,6 +306,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         predictor_period: v.i(l.predictor_period).max(1) as usize,
         refresh_in_control: v.b(l.refresh_in_control),
         torque_rate_limit: v.r(l.torque_rate_limit),
+        differencing: Differencing { velocity: v.b(l.differenced_velocity), acceleration: v.b(l.differenced_acceleration) },
         change: ChangeConfig {
             threshold: v.r(l.change_threshold),
             memory: v.r(l.change_memory),
@@ -683,7 +685,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 125);
+        assert_eq!(MfoscPlanar2R::variables().len(), 127);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //!
 //! One module per concept: [`variables`] (the FMU interface), [`fmu`] (the model behind the
 //! shared FMI glue), [`controller`] (the sequence of a sample), [`excitation`],
-//! [`identification`], [`change`] (sudden changes of the arm), [`kinematics`] (with [`urdf`]: serial arms from their URDF, and [`parallel`]: the 3-RPR), [`weights`], [`synthesis`], [`interaction`] (the force loop), [`rng`] (the seeded PRNG of the tests).
+//! [`identification`], [`change`] (sudden changes of the arm), [`measurement`] (the y taken: measured or differenced), [`kinematics`] (with [`urdf`]: serial arms from their URDF, and [`parallel`]: the 3-RPR), [`weights`], [`synthesis`], [`interaction`] (the force loop), [`rng`] (the seeded PRNG of the tests).
 
 pub mod change;
 pub mod controller;
@@ -12,6 +12,7 @@ pub mod fmu;
 pub mod identification;
 pub mod interaction;
 pub mod kinematics;
+pub mod measurement;
 pub mod parallel;
 pub mod rng;
 pub mod synthesis;

@@ -95,6 +95,8 @@ pub struct Layout {
     pub change_gamma_factor: Block,
     pub torque_rate_limit: Block,
     pub change_contact_force: Block,
+    pub differenced_velocity: Block,
+    pub differenced_acceleration: Block,
     pub change_detected: Block,
     pub predictor_age: Block,
     /// Passive joints n_p of a parallel manipulator (0: a serial arm, no tau_p input).
@@ -202,6 +204,8 @@ impl Layout {
             change_gamma_factor: Block::next(&mut vr, 1),
             torque_rate_limit: Block::next(&mut vr, 1),
             change_contact_force: Block::next(&mut vr, 1),
+            differenced_velocity: Block::next(&mut vr, 1),
+            differenced_acceleration: Block::next(&mut vr, 1),
             change_detected: Block::next(&mut vr, 1),
             predictor_age: Block::next(&mut vr, 1),
             passive,
@@ -381,6 +385,18 @@ const fn bool_out(name: &'static str, block: Block, description: &'static str) -
         ty: Type::Boolean { start: None },
         causality: C::Output,
         variability: V::Discrete,
+        description: Cow::Borrowed(description),
+    }
+}
+
+/// A fixed Boolean parameter.
+const fn bool_par(name: &'static str, block: Block, start: &'static [bool], description: &'static str) -> Declaration {
+    Declaration {
+        name,
+        block,
+        ty: Type::Boolean { start: Some(Cow::Borrowed(start)) },
+        causality: C::Parameter,
+        variability: V::Fixed,
         description: Cow::Borrowed(description),
     }
 }
@@ -683,6 +699,8 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         par("change_gamma_factor", l.change_gamma_factor, &[DEFAULT_CHANGE.gamma_factor], Some(1.0), "", "gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin"),
         par("torque_rate_limit", l.torque_rate_limit, &[0.0], Some(0.0), "N.m/s", "In control the torque of each joint changes by at most this per second (0: no limit); logged when it starts to act (docs/design.md, Sudden changes)"),
         par("change_contact_force", l.change_contact_force, &[DEFAULT_CHANGE.contact_force], Some(0.0), "N", "A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)"),
+        bool_par("differenced_velocity", l.differenced_velocity, &[false], "Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input's qdot is ignored (docs/design.md, Measured and differenced y)"),
+        bool_par("differenced_acceleration", l.differenced_acceleration, &[false], "Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input's qddot is ignored"),
         bool_out("change_detected", l.change_detected, "A change was detected within the last window: the predictor is held, not refreshed (change_threshold)"),
         out("predictor_age", l.predictor_age, "s", "Time since the current predictor passed the rank gate (0 before the first)"),
     ]);

@@ -218,7 +218,12 @@ def plant_steps(inst, k0, k1, h):
 RUNS = {
     # model: (parameters, step size, runner)
     "controller": (dict(real={"sample_time": 0.001}), 0.001, controller_steps),
-    "plant": (dict(real={"noise_std_q": 1e-3, "noise_std_qdot": 1e-2, "noise_std_qddot": 0.1}), 0.001, plant_steps),
+    "plant": (dict(real={"noise_std_q": 1e-3, "noise_std_qdot": 1e-2, "noise_std_qddot": 0.1, "encoder_resolution": 1e-4}),
+              0.001, plant_steps),
+    # the last y taken is part of the state when the controller differences q
+    "controller_differenced": (dict(real={"sample_time": 0.001},
+                                    boolean={"differenced_velocity": True, "differenced_acceleration": True}),
+                               0.001, controller_steps),
 }
 
 
@@ -1031,11 +1036,11 @@ def test_reset_returns_to_instantiated_with_start_values(model, new, state):
 # fmi2GetFMUstate / fmi2SetFMUstate / fmi2FreeFMUstate
 # ---------------------------------------------------------------------------------------------
 
-@pytest.fixture(params=["controller", "plant"])
+@pytest.fixture(params=list(RUNS))
 def run(request, libs):
     """(name, library, parameters, step, runner) of the deterministic runs."""
     params, h, steps = RUNS[request.param]
-    return request.param, libs[request.param], params, h, steps
+    return request.param, libs[request.param.split("_")[0]], params, h, steps
 
 
 def test_get_set_fmu_state_continues_bit_identically(run, new):

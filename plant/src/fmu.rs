@@ -11,7 +11,7 @@ use crate::variables::*;
 use mfosc_fmi2::{Context, Declaration, Model, ModelError, ModelInfo, ModelResult, StepStatus, TableCell, Values};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
-use urdf_arm::{gaussian, plan_substeps};
+use urdf_arm::{plan_substeps, sense_y};
 
 pub static INFO: ModelInfo = urdf_arm::model::plant_info(
     "Planar2RArm",
@@ -77,12 +77,10 @@ impl Planar2RArm {
         let (q, qd) = (&self.state.q, &self.state.qdot);
         let qdd = dynamics::acceleration(p, q, qd, tau);
         let noise = [v.r(NOISE_STD_Q), v.r(NOISE_STD_QDOT), v.r(NOISE_STD_QDDOT)];
-        let seed = v.i(NOISE_SEED) as u64;
-        let clean = [q[0], q[1], qd[0], qd[1], qdd[0], qdd[1]];
-        for (k, (y, x)) in v.real_mut(Y).iter_mut().zip(clean).enumerate() {
-            let std = noise[k / 2];
-            *y = if std > 0.0 { x + std * gaussian(seed, self.steps, k as u64) } else { x };
-        }
+        let (seed, resolution) = (v.i(NOISE_SEED) as u64, v.r(ENCODER_RESOLUTION));
+        let y = v.real_mut(Y);
+        y.copy_from_slice(&[q[0], q[1], qd[0], qd[1], qdd[0], qdd[1]]);
+        sense_y(y, noise, resolution, seed, self.steps);
         v.real_mut(X_EE).copy_from_slice(dynamics::forward_kinematics(p, q).as_slice());
         v.real_mut(TAU_G).copy_from_slice(dynamics::joint_torque_sensor(p, q, qd, tau).as_slice());
         v.real_mut(F).copy_from_slice(dynamics::contact_force(p, q, qd).as_slice());
@@ -189,7 +187,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(Planar2RArm::variables().len(), 48);
+        assert_eq!(Planar2RArm::variables().len(), 49);
     }
 }
 

@@ -35,6 +35,7 @@ pub const WALL_DAMPING: Block = Block::scalar(44);
 pub const LOAD_TIME: Block = Block::scalar(45);
 pub const LOAD_FACTOR: Block = Block::scalar(46);
 pub const WALL_TIME: Block = Block::scalar(47);
+pub const ENCODER_RESOLUTION: Block = Block::scalar(48);
 
 pub const DECLARATIONS: &[Declaration] = &[
     Declaration {
@@ -82,6 +83,14 @@ pub const DECLARATIONS: &[Declaration] = &[
     par("noise_std_q", NOISE_STD_Q, &[0.0], Some(0.0), "rad", "Standard deviation of the Gaussian noise on the measured q"),
     par("noise_std_qdot", NOISE_STD_QDOT, &[0.0], Some(0.0), "rad/s", "Standard deviation of the noise on the measured qdot"),
     par("noise_std_qddot", NOISE_STD_QDDOT, &[0.0], Some(0.0), "rad/s2", "Standard deviation of the noise on the measured qddot"),
+    par(
+        "encoder_resolution",
+        ENCODER_RESOLUTION,
+        &[0.0],
+        Some(0.0),
+        "rad",
+        "The measured q is rounded to a multiple of this, after its noise (an encoder; 0: not rounded)",
+    ),
     Declaration {
         name: "noise_seed",
         block: NOISE_SEED,

@@ -33,6 +33,23 @@ pub fn gaussian(seed: u64, step: u64, channel: u64) -> f64 {
     rng.sample(rand_distr::StandardNormal)
 }
 
+/// The sensors' reading of y = [q; qdot; qddot] (n joints each), in place of the exact one:
+/// Gaussian noise of standard deviation `std[0]`, `std[1]`, `std[2]` on q, qdot and qddot
+/// ([`gaussian`], channel the index in y), then q rounded to the nearest multiple of
+/// `encoder_resolution` (an encoder's quantization; 0: not rounded).
+pub fn sense_y(y: &mut [f64], std: [f64; 3], encoder_resolution: f64, seed: u64, step: u64) {
+    let n = y.len() / 3;
+    for (k, y) in y.iter_mut().enumerate() {
+        let s = std[k / n];
+        if s > 0.0 {
+            *y += s * gaussian(seed, step, k as u64);
+        }
+        if k < n && encoder_resolution > 0.0 {
+            *y = (*y / encoder_resolution).round() * encoder_resolution;
+        }
+    }
+}
+
 /// The number of RK4 substeps of a step `dt` with substeps of at most `max_substep`, tolerating
 /// `dt` being a multiple of `max_substep` up to rounding (1 ms / 0.1 ms -> 10); at least 1.
 pub fn substeps(dt: f64, max_substep: f64) -> f64 {
@@ -89,6 +106,24 @@ macro_rules! urdf_plant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn encoders_round_q_only() {
+        let clean = [0.123456, -0.5, 1.0, 2.0, 3.0, 4.0];
+        let mut y = clean;
+        sense_y(&mut y, [0.0; 3], 1e-3, 1, 0);
+        assert_eq!(y, [0.123, -0.5, 1.0, 2.0, 3.0, 4.0]);
+        let mut y = clean;
+        sense_y(&mut y, [0.0; 3], 0.0, 1, 0);
+        assert_eq!(y, clean);
+        // noise first, then the encoder's rounding: q stays on the grid
+        let mut y = clean;
+        sense_y(&mut y, [1e-2, 0.0, 0.0], 1e-3, 1, 7);
+        for (q, c) in y[..2].iter().zip(&clean) {
+            assert!(((q / 1e-3).round() * 1e-3 - q).abs() < 1e-15 && (q - c).abs() < 0.1, "{y:?}");
+        }
+        assert_eq!(&y[2..], &clean[2..]);
+    }
 
     #[test]
     fn noise_is_standard_normal_and_reproducible() {

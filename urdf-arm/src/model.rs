@@ -1,7 +1,7 @@
 //! The plant as an FMI model: parameters in, one RK4-integrated communication step at a time.
 
 use crate::variables::{declarations, Layout};
-use crate::{gaussian, plan_substeps};
+use crate::{plan_substeps, sense_y};
 use mfosc_fmi2::{Context, Declaration, DefaultExperiment, Model, ModelError, ModelResult, StepStatus, Values};
 pub use mfosc_fmi2::{ModelInfo, TableCell};
 use nalgebra::Vector3;
@@ -146,12 +146,12 @@ impl<P: Plant> UrdfArm<P> {
         let (q, qd) = (&self.q, &self.qdot);
         let qdd = Self::acceleration(chain, p, q, qd, tau).ok_or_else(|| singular(q))?;
         let noise = [v.r(l.noise_std_q), v.r(l.noise_std_qdot), v.r(l.noise_std_qddot)];
-        let seed = v.i(l.noise_seed) as u64;
-        let n = q.len();
-        for (k, (y, x)) in v.real_mut(l.y).iter_mut().zip(q.iter().chain(qd).chain(&qdd)).enumerate() {
-            let std = noise[k / n];
-            *y = if std > 0.0 { x + std * gaussian(seed, self.steps, k as u64) } else { *x };
+        let (seed, resolution) = (v.i(l.noise_seed) as u64, v.r(l.encoder_resolution));
+        let y = v.real_mut(l.y);
+        for (y, x) in y.iter_mut().zip(q.iter().chain(qd).chain(&qdd)) {
+            *y = *x;
         }
+        sense_y(y, noise, resolution, seed, self.steps);
         let pose = chain.tip_pose(q);
         let x_ee = v.real_mut(l.x_ee);
         x_ee[..3].copy_from_slice(pose.translation.vector.as_slice());

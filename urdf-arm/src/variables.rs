@@ -27,6 +27,7 @@ pub struct Layout {
     pub noise_std_qdot: Block,
     pub noise_std_qddot: Block,
     pub noise_seed: Block,
+    pub encoder_resolution: Block,
     pub load_time: Block,
     pub load_mass: Block,
 }
@@ -55,6 +56,7 @@ impl Layout {
             noise_std_qdot: Block::next(&mut vr, 1),
             noise_std_qddot: Block::next(&mut vr, 1),
             noise_seed: Block::next(&mut vr, 1),
+            encoder_resolution: Block::next(&mut vr, 1),
             load_time: Block::next(&mut vr, 1),
             load_mass: Block::next(&mut vr, 1),
         }
@@ -166,6 +168,7 @@ pub fn declarations(l: &Layout, spec: &ArmSpec) -> Vec<Declaration> {
             variability: V::Fixed,
             description: Cow::Borrowed("Seed of the measurement noise"),
         },
+        par("encoder_resolution", l.encoder_resolution, &[0.0], Some(0.0), "rad", "The measured q is rounded to a multiple of this, after its noise (an encoder; 0: not rounded)"),
         par("load_time", l.load_time, &[1e9], None, "s", "From this time on, load_mass more sits at the tip (an unannounced payload)"),
         par("load_mass", l.load_mass, &[0.0], Some(0.0), "kg", "The point mass added at the tip at load_time"),
     ]
