@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{50c9027d-6e21-f358-051e-172417649d1b}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{0a8175a3-c396-8c4a-1774-9ccbf15a59a9}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -806,19 +806,23 @@
       <Real unit="N" start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 179 -->
-    <ScalarVariable name="differenced_velocity" valueReference="178" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
+    <ScalarVariable name="change_at_contact" valueReference="178" description="The start of a contact (a measured force above change_contact_force after a control sample without one) is a change: the excitation&apos;s predictor is reinstated and held as after change_threshold (docs/results.md, Sudden changes on a family of arms: it holds two more arms at 10 ms and costs a third at 1 ms)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 180 -->
-    <ScalarVariable name="differenced_acceleration" valueReference="179" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+    <ScalarVariable name="differenced_velocity" valueReference="179" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 181 -->
-    <ScalarVariable name="change_detected" valueReference="180" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="differenced_acceleration" valueReference="180" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 182 -->
-    <ScalarVariable name="predictor_age" valueReference="181" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="change_detected" valueReference="181" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 183 -->
+    <ScalarVariable name="predictor_age" valueReference="182" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -874,8 +878,8 @@
       <Unknown index="149" dependencies=""/>
       <Unknown index="150" dependencies=""/>
       <Unknown index="151" dependencies=""/>
-      <Unknown index="181" dependencies=""/>
       <Unknown index="182" dependencies=""/>
+      <Unknown index="183" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="37"/>
@@ -928,8 +932,8 @@
       <Unknown index="149"/>
       <Unknown index="150"/>
       <Unknown index="151"/>
-      <Unknown index="181"/>
       <Unknown index="182"/>
+      <Unknown index="183"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{3d3fb308-b4f5-aa09-313e-26433a10b6c0}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{7d82781b-d077-bc73-3e81-40954f693752}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5Pose" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -914,19 +914,23 @@
       <Real unit="N" start="1.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 206 -->
-    <ScalarVariable name="differenced_velocity" valueReference="205" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
+    <ScalarVariable name="change_at_contact" valueReference="205" description="The start of a contact (a measured force above change_contact_force after a control sample without one) is a change: the excitation&apos;s predictor is reinstated and held as after change_threshold (docs/results.md, Sudden changes on a family of arms: it holds two more arms at 10 ms and costs a third at 1 ms)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 207 -->
-    <ScalarVariable name="differenced_acceleration" valueReference="206" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+    <ScalarVariable name="differenced_velocity" valueReference="206" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 208 -->
-    <ScalarVariable name="change_detected" valueReference="207" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="differenced_acceleration" valueReference="207" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 209 -->
-    <ScalarVariable name="predictor_age" valueReference="208" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="change_detected" valueReference="208" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 210 -->
+    <ScalarVariable name="predictor_age" valueReference="209" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -994,8 +998,8 @@
       <Unknown index="176" dependencies=""/>
       <Unknown index="177" dependencies=""/>
       <Unknown index="178" dependencies=""/>
-      <Unknown index="208" dependencies=""/>
       <Unknown index="209" dependencies=""/>
+      <Unknown index="210" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="49"/>
@@ -1060,8 +1064,8 @@
       <Unknown index="176"/>
       <Unknown index="177"/>
       <Unknown index="178"/>
-      <Unknown index="208"/>
       <Unknown index="209"/>
+      <Unknown index="210"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

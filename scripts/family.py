@@ -122,14 +122,15 @@ def payload(name, dt, extra=None, plant_extra=None):
     return m, run
 
 
-def contact(name, dt, law, extra=None):
-    """The first-contact scenario on arm `name` at `dt` under `law`: (metrics, run)."""
+def contact(name, dt, law, extra=None, before_step=None):
+    """The first-contact scenario on arm `name` at `dt` under `law`: (metrics, run); `before_step` as
+    cosim.cosimulate's."""
     c = centre(name)
     plant = {**ARMS[name], "wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0,
              "wall_offset": float(c[0]) + 0.02, "wall_stiffness": WALLS[dt], "wall_damping": 50.0, "wall_time": T_EXC}
     cp = {"law": CONTACT_LAWS[law], **({"f_desired[1]": F_DESIRED} if law == "hybrid" else {}), **(extra or {})}
     run = cosimulate(T_EXC + 12.0, dt, controller_params=controller_params(name, cp), plant_params=plant,
-                     reference=wall_reference(c, T_EXC, ramp_time=1.0))
+                     reference=wall_reference(c, T_EXC, ramp_time=1.0), before_step=before_step)
     t, e = run["t"], errors(run)
     approach = (t >= T_EXC) & (t < T_EXC + T_WALL_SETTLED)
     m = dict(max_error=float(e[approach].max()), max_force=float((-run["f"][approach, 0]).max()),

@@ -10,7 +10,7 @@
 //! - one-sample delay: [`Controller::advance_delayed`] commits tau_k, computed one sample
 //!   earlier, with y_k, then computes tau_k+1 at the y_k+1 predicted from y_k and tau_k.
 
-use crate::change::{ChangeConfig, ChangeMonitor};
+use crate::change::{ChangeConfig, ChangeKind, ChangeMonitor};
 use crate::excitation::{Excitation, ExcitationConfig};
 use crate::identification::{IdentificationConfig, IdentificationError, Identifier, Predictor, RefreshOutcome};
 use crate::interaction::{ForceLoop, ReferenceOffset};
@@ -719,7 +719,7 @@ pub enum Event {
     /// An alarm flag rose (ALARM_SATURATION or ALARM_TRACKING).
     Alarm { flag: i32, tracking_error: f64, saturated_time: f64 },
     /// The prediction error jumped (src/change.rs): the predictor is held for `hold` s.
-    ChangeDetected { prediction_error: f64, hold: f64 },
+    ChangeDetected { kind: ChangeKind, prediction_error: f64, hold: f64 },
     /// torque_rate_limit started to hold the torque back (after a sample it did not).
     RateLimited,
 }
@@ -1574,13 +1574,16 @@ impl<K: Robot> Controller<K> {
             self.state.identifier.push(&tau, inputs.y)?;
             if control && self.state.last_prediction.is_some() {
                 let hold = self.config.identification.samples_needed() as u64;
-                let armed = inputs.f.iter().all(|f| f.abs() <= self.config.change.contact_force);
-                if self.state.change.observe(&self.config.change, out.prediction_error, self.config.sample_time, hold, armed) {
+                let contact = inputs.f.iter().any(|f| f.abs() > self.config.change.contact_force);
+                let observed =
+                    self.state.change.observe(&self.config.change, out.prediction_error, self.config.sample_time, hold, contact);
+                if let Some(kind) = observed {
                     if let Some(anchor) = &self.state.anchor {
                         self.state.identifier.reinstate(anchor)?;
                         self.state.accepted_at = self.state.k + 1;
                     }
                     report.events.push(Event::ChangeDetected {
+                        kind,
                         prediction_error: out.prediction_error,
                         hold: hold as f64 * self.config.sample_time,
                     });

@@ -15,7 +15,7 @@
 //! communication step of m sample times runs m samples on inputs held over the internal ones:
 //! a closed loop uses a communication step equal to `sample_time`.
 
-use crate::change::ChangeConfig;
+use crate::change::{ChangeConfig, ChangeKind};
 use crate::controller::{
     require, ConfigError, Controller, ControllerConfig, DampingMode, Event, Inputs, Law, SampleOutput, Sampling,
 };
@@ -313,6 +313,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
             dither: v.r(l.change_dither),
             gamma_factor: v.r(l.change_gamma_factor),
             contact_force: v.r(l.change_contact_force),
+            at_contact: v.b(l.change_at_contact),
         },
         excitation_time,
         settle_time,
@@ -522,12 +523,18 @@ fn log_event<K: Robot>(ctx: &Context, controller: &Controller<K>, event: &Event,
             );
             false
         }
-        Event::ChangeDetected { prediction_error, hold } => {
+        Event::ChangeDetected { kind, prediction_error, hold } => {
+            let from = match kind {
+                ChangeKind::PredictionError => {
+                    format!("prediction error {prediction_error:.3e}, change_threshold times its running RMS")
+                }
+                ChangeKind::Contact => "a contact started: change_at_contact".to_string(),
+            };
             ctx.debug(
                 "logControl",
                 &format!(
-                    "t = {t:.6} s: change detected (prediction error {prediction_error:.3e}, change_threshold times its running \
-                     RMS); the predictor is held for {hold:.3} s (output change_detected = true)"
+                    "t = {t:.6} s: change detected ({from}); the excitation's predictor is reinstated and held for {hold:.3} s \
+                     (output change_detected = true)"
                 ),
             );
             false
@@ -685,7 +692,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 127);
+        assert_eq!(MfoscPlanar2R::variables().len(), 128);
     }
 
     #[test]

@@ -95,6 +95,7 @@ pub struct Layout {
     pub change_gamma_factor: Block,
     pub torque_rate_limit: Block,
     pub change_contact_force: Block,
+    pub change_at_contact: Block,
     pub differenced_velocity: Block,
     pub differenced_acceleration: Block,
     pub change_detected: Block,
@@ -204,6 +205,7 @@ impl Layout {
             change_gamma_factor: Block::next(&mut vr, 1),
             torque_rate_limit: Block::next(&mut vr, 1),
             change_contact_force: Block::next(&mut vr, 1),
+            change_at_contact: Block::next(&mut vr, 1),
             differenced_velocity: Block::next(&mut vr, 1),
             differenced_acceleration: Block::next(&mut vr, 1),
             change_detected: Block::next(&mut vr, 1),
@@ -248,8 +250,14 @@ pub const DEFAULT_DAMPING_W3_GAIN: f64 = 1.0;
 pub const DEFAULT_LAMBDA_RANGE: [f64; 2] = [1.0, 10.0];
 
 /// The defaults of change detection (docs/design.md, "Sudden changes").
-pub const DEFAULT_CHANGE: crate::change::ChangeConfig =
-    crate::change::ChangeConfig { threshold: 10.0, memory: 1.0, dither: 0.0, gamma_factor: 2.0, contact_force: 1.0 };
+pub const DEFAULT_CHANGE: crate::change::ChangeConfig = crate::change::ChangeConfig {
+    threshold: 10.0,
+    memory: 1.0,
+    dither: 0.0,
+    gamma_factor: 2.0,
+    contact_force: 1.0,
+    at_contact: false,
+};
 
 /// The sample time the default weights were designed for (s).
 pub const W1_DESIGN_SAMPLE_TIME: f64 = 0.01;
@@ -699,6 +707,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         par("change_gamma_factor", l.change_gamma_factor, &[DEFAULT_CHANGE.gamma_factor], Some(1.0), "", "gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin"),
         par("torque_rate_limit", l.torque_rate_limit, &[0.0], Some(0.0), "N.m/s", "In control the torque of each joint changes by at most this per second (0: no limit); logged when it starts to act (docs/design.md, Sudden changes)"),
         par("change_contact_force", l.change_contact_force, &[DEFAULT_CHANGE.contact_force], Some(0.0), "N", "A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)"),
+        bool_par("change_at_contact", l.change_at_contact, &[false], "The start of a contact (a measured force above change_contact_force after a control sample without one) is a change: the excitation's predictor is reinstated and held as after change_threshold (docs/results.md, Sudden changes on a family of arms: it holds two more arms at 10 ms and costs a third at 1 ms)"),
         bool_par("differenced_velocity", l.differenced_velocity, &[false], "Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input's qdot is ignored (docs/design.md, Measured and differenced y)"),
         bool_par("differenced_acceleration", l.differenced_acceleration, &[false], "Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input's qddot is ignored"),
         bool_out("change_detected", l.change_detected, "A change was detected within the last window: the predictor is held, not refreshed (change_threshold)"),

@@ -54,3 +54,22 @@ def test_without_change_detection_the_payload_throws_the_default_arm_about(contr
     m, _ = family.payload("default", 0.01, {"change_threshold": 0.0})
     print(m)
     assert m["max_after"] > 50e-3, m
+
+
+def test_change_at_contact_brings_a_heavy_arm_through_a_first_contact_at_10_ms(controller_fmu, plant_fmu):
+    def log_control(k, controller, plant):
+        if k == 0:
+            controller.fmu.setDebugLogging(True, ["logControl"])
+
+    m, run = family.contact("heavy_short", 0.01, "hybrid", {"change_at_contact": True}, before_step=log_control)
+    print(m)
+    # the targets for a first contact at 5 cm/s: 30 mm and 50 N during the approach
+    # (measured 22.3 mm, 23.5 N), the force then within 2 % of f_d
+    assert not m["failed"] and m["max_error"] <= 30e-3 and m["max_force"] <= 50.0, m
+    assert abs(m["force_mean"] - family.F_DESIRED) <= 0.02 * family.F_DESIRED, m
+    touched = run["t"][np.argmax(-run["f"][:, 0] > 1.0)]
+    assert run["change_detected"][(run["t"] > touched) & (run["t"] < touched + 0.1)].all()
+    assert any("a contact started" in text for _, _, text in run["messages"]), run["messages"][-5:]
+    # without it the contact throws the arm (measured 2.67 m, 522 N)
+    base, _ = family.contact("heavy_short", 0.01, "hybrid")
+    assert base["max_error"] > 1.0, base
