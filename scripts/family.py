@@ -165,22 +165,23 @@ def mm(x, spec=".3f"):
     return "" if x is None or not np.isfinite(x) else format(x * 1e3, spec)
 
 
+def payload_table(rows, sensors=False):
+    """The lines of the payload table of `rows` (with a sensors column: the noise scenario)."""
+    column = "| sensors " if sensors else ""
+    lines = [f"| arm | dt {column}| RMS before (mm) | max in the 2 s after (mm) | RMS from 2 s after (mm) | changes detected | failed |",
+             "|---|---|" + ("---|" if sensors else "") + "---|---|---|---|---|"]
+    lines += [f"| {r['arm']} | {r['dt'] * 1e3:g} ms " + (f"| {r['law']} " if sensors else "")
+              + f"| {mm(r['before'], '.4f')} | {mm(r['max_after'])} | {mm(r['late'], '.4f')} "
+              f"| {r['changes']} | {'yes' if r['failed'] else 'no'} |" for r in rows]
+    return lines + [""]
+
+
 def tables(results):
     lines = []
-    pay = [r for r in results if r["kind"] == "payload"]
-    if pay:
-        lines += ["| arm | dt | RMS before (mm) | max in the 2 s after (mm) | RMS from 2 s after (mm) | changes detected | failed |",
-                  "|---|---|---|---|---|---|---|"]
-        lines += [f"| {r['arm']} | {r['dt'] * 1e3:g} ms | {mm(r['before'], '.4f')} | {mm(r['max_after'])} | {mm(r['late'], '.4f')} "
-                  f"| {r['changes']} | {'yes' if r['failed'] else 'no'} |" for r in pay]
-        lines.append("")
-    noisy = [r for r in results if r["kind"] == "noise"]
-    if noisy:
-        lines += ["| arm | dt | sensors | RMS before (mm) | max in the 2 s after (mm) | RMS from 2 s after (mm) | changes detected | failed |",
-                  "|---|---|---|---|---|---|---|---|"]
-        lines += [f"| {r['arm']} | {r['dt'] * 1e3:g} ms | {r['law']} | {mm(r['before'], '.4f')} | {mm(r['max_after'])} "
-                  f"| {mm(r['late'], '.4f')} | {r['changes']} | {'yes' if r['failed'] else 'no'} |" for r in noisy]
-        lines.append("")
+    for kind in ("payload", "noise"):
+        rows = [r for r in results if r["kind"] == kind]
+        if rows:
+            lines += payload_table(rows, sensors=kind == "noise")
     con = [r for r in results if r["kind"] == "contact"]
     if con:
         lines += ["| arm | dt | law | max error, approach (mm) | max force, approach (N) | force settled (N) | "

@@ -718,7 +718,8 @@ pub enum Event {
     SynthesisFailed(Option<LawError>),
     /// An alarm flag rose (ALARM_SATURATION or ALARM_TRACKING).
     Alarm { flag: i32, tracking_error: f64, saturated_time: f64 },
-    /// The prediction error jumped (src/change.rs): the predictor is held for `hold` s.
+    /// A change was detected (src/change.rs), from the prediction error or the start of a
+    /// contact: the predictor is held for `hold` s.
     ChangeDetected { kind: ChangeKind, prediction_error: f64, hold: f64 },
     /// torque_rate_limit started to hold the torque back (after a sample it did not).
     RateLimited,
