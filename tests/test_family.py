@@ -63,7 +63,7 @@ def test_change_at_contact_brings_a_heavy_arm_through_a_first_contact_at_10_ms(c
 
     m, run = family.contact("heavy_short", 0.01, "hybrid", {"change_at_contact": True}, before_step=log_control)
     print(m)
-    # the targets for a first contact at 5 cm/s: 30 mm and 50 N during the approach
+    # the targets for a first contact at 5 cm/s (docs/results.md): 30 mm and 50 N during the approach
     # (measured 22.3 mm, 23.5 N), the force then within 2 % of f_d
     assert not m["failed"] and m["max_error"] <= 30e-3 and m["max_force"] <= 50.0, m
     assert abs(m["force_mean"] - family.F_DESIRED) <= 0.02 * family.F_DESIRED, m
