@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{a9b69a63-084f-02f4-16ff-0abfe1d56d23}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{3c4f36b5-c564-56b0-9745-cca0f2e8584d}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -590,19 +590,23 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="differenced_velocity" valueReference="124" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
-      <Boolean start="false"/>
+    <ScalarVariable name="ridge" valueReference="124" description="Ridge term of the predictor&apos;s least squares (not in the thesis): ridge x window added to the diagonal of the row-scaled Gram matrix, rank_deficient_cholesky only; every window then has full rank, so use it with refresh_in_control = false (docs/design.md, A ridge on the predictor)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 126 -->
-    <ScalarVariable name="differenced_acceleration" valueReference="125" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+    <ScalarVariable name="differenced_velocity" valueReference="125" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 127 -->
-    <ScalarVariable name="change_detected" valueReference="126" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="differenced_acceleration" valueReference="126" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 128 -->
-    <ScalarVariable name="predictor_age" valueReference="127" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="change_detected" valueReference="127" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 129 -->
+    <ScalarVariable name="predictor_age" valueReference="128" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -634,8 +638,8 @@
       <Unknown index="94" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16"/>
       <Unknown index="99" dependencies=""/>
       <Unknown index="100" dependencies=""/>
-      <Unknown index="127" dependencies=""/>
       <Unknown index="128" dependencies=""/>
+      <Unknown index="129" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="17"/>
@@ -664,8 +668,8 @@
       <Unknown index="94"/>
       <Unknown index="99"/>
       <Unknown index="100"/>
-      <Unknown index="127"/>
       <Unknown index="128"/>
+      <Unknown index="129"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{cbb665b9-883f-f226-019f-c9a6bd70428f}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{f24a8aca-7e92-0063-2f6c-bb8dfd0fc044}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar3RPR" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -666,69 +666,73 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 144 -->
-    <ScalarVariable name="differenced_velocity" valueReference="143" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
-      <Boolean start="false"/>
+    <ScalarVariable name="ridge" valueReference="143" description="Ridge term of the predictor&apos;s least squares (not in the thesis): ridge x window added to the diagonal of the row-scaled Gram matrix, rank_deficient_cholesky only; every window then has full rank, so use it with refresh_in_control = false (docs/design.md, A ridge on the predictor)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 145 -->
-    <ScalarVariable name="differenced_acceleration" valueReference="144" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+    <ScalarVariable name="differenced_velocity" valueReference="144" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 146 -->
-    <ScalarVariable name="change_detected" valueReference="145" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="differenced_acceleration" valueReference="145" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 147 -->
-    <ScalarVariable name="predictor_age" valueReference="146" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
-      <Real unit="s"/>
+    <ScalarVariable name="change_detected" valueReference="146" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
     <!-- index 148 -->
-    <ScalarVariable name="tau_p[1]" valueReference="147" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
-      <Real unit="N.m" start="0.0"/>
+    <ScalarVariable name="predictor_age" valueReference="147" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+      <Real unit="s"/>
     </ScalarVariable>
     <!-- index 149 -->
-    <ScalarVariable name="tau_p[2]" valueReference="148" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+    <ScalarVariable name="tau_p[1]" valueReference="148" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
     <!-- index 150 -->
-    <ScalarVariable name="tau_p[3]" valueReference="149" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+    <ScalarVariable name="tau_p[2]" valueReference="149" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
     <!-- index 151 -->
-    <ScalarVariable name="tau_p[4]" valueReference="150" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+    <ScalarVariable name="tau_p[3]" valueReference="150" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
     <!-- index 152 -->
-    <ScalarVariable name="tau_p[5]" valueReference="151" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+    <ScalarVariable name="tau_p[4]" valueReference="151" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
     <!-- index 153 -->
-    <ScalarVariable name="tau_p[6]" valueReference="152" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+    <ScalarVariable name="tau_p[5]" valueReference="152" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
     <!-- index 154 -->
-    <ScalarVariable name="passive_compensation" valueReference="153" description="law = parallel: the predictor learns from the actuator force plus M4 tau_p, and the actuators get the law&apos;s force minus M4 tau_p (docs/parallel.md); false: Proposition 5.2 as written, M4 tau_p known in the torque weight only" causality="parameter" variability="fixed">
+    <ScalarVariable name="tau_p[6]" valueReference="153" description="Torques of the passive joints (5.36), as torque sensors in them measure them, positive along the passive joints (the plant&apos;s tau_p); law = parallel projects them onto the actuators by -B_a^T (B_p^-1)^T (5.37)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <!-- index 155 -->
+    <ScalarVariable name="passive_compensation" valueReference="154" description="law = parallel: the predictor learns from the actuator force plus M4 tau_p, and the actuators get the law&apos;s force minus M4 tau_p (docs/parallel.md); false: Proposition 5.2 as written, M4 tau_p known in the torque weight only" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="25" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="27" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
+      <Unknown index="25" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="26" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="27" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
       <Unknown index="28" dependencies=""/>
-      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="30" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="31" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
+      <Unknown index="29" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="30" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="31" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
       <Unknown index="32" dependencies=""/>
-      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
+      <Unknown index="33" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="34" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="35" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="36" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="37" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="38" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="39" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="40" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="41" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
       <Unknown index="42" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="43" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="44" dependencies="10 11 12 13 14 15 16 17 18"/>
@@ -740,15 +744,15 @@
       <Unknown index="50" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="51" dependencies="10 11 12 13 14 15 16 17 18"/>
       <Unknown index="88" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18"/>
-      <Unknown index="89" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="109" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="110" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
-      <Unknown index="111" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 148 149 150 151 152 153"/>
+      <Unknown index="89" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="109" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="110" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
+      <Unknown index="111" dependencies="1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 149 150 151 152 153 154"/>
       <Unknown index="116" dependencies=""/>
       <Unknown index="117" dependencies=""/>
       <Unknown index="118" dependencies=""/>
-      <Unknown index="146" dependencies=""/>
       <Unknown index="147" dependencies=""/>
+      <Unknown index="148" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="25"/>
@@ -786,8 +790,8 @@
       <Unknown index="116"/>
       <Unknown index="117"/>
       <Unknown index="118"/>
-      <Unknown index="146"/>
       <Unknown index="147"/>
+      <Unknown index="148"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{0a8175a3-c396-8c4a-1774-9ccbf15a59a9}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{3aec64c6-5d1b-6f29-3e85-424cd4f857a0}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -810,19 +810,23 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 180 -->
-    <ScalarVariable name="differenced_velocity" valueReference="179" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
-      <Boolean start="false"/>
+    <ScalarVariable name="ridge" valueReference="179" description="Ridge term of the predictor&apos;s least squares (not in the thesis): ridge x window added to the diagonal of the row-scaled Gram matrix, rank_deficient_cholesky only; every window then has full rank, so use it with refresh_in_control = false (docs/design.md, A ridge on the predictor)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 181 -->
-    <ScalarVariable name="differenced_acceleration" valueReference="180" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+    <ScalarVariable name="differenced_velocity" valueReference="180" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 182 -->
-    <ScalarVariable name="change_detected" valueReference="181" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="differenced_acceleration" valueReference="181" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 183 -->
-    <ScalarVariable name="predictor_age" valueReference="182" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="change_detected" valueReference="182" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 184 -->
+    <ScalarVariable name="predictor_age" valueReference="183" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -878,8 +882,8 @@
       <Unknown index="149" dependencies=""/>
       <Unknown index="150" dependencies=""/>
       <Unknown index="151" dependencies=""/>
-      <Unknown index="182" dependencies=""/>
       <Unknown index="183" dependencies=""/>
+      <Unknown index="184" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="37"/>
@@ -932,8 +936,8 @@
       <Unknown index="149"/>
       <Unknown index="150"/>
       <Unknown index="151"/>
-      <Unknown index="182"/>
       <Unknown index="183"/>
+      <Unknown index="184"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{7d82781b-d077-bc73-3e81-40954f693752}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{08b0e7ab-82a4-0edd-d02b-971f9e1e0312}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5Pose" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -918,19 +918,23 @@
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 207 -->
-    <ScalarVariable name="differenced_velocity" valueReference="206" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
-      <Boolean start="false"/>
+    <ScalarVariable name="ridge" valueReference="206" description="Ridge term of the predictor&apos;s least squares (not in the thesis): ridge x window added to the diagonal of the row-scaled Gram matrix, rank_deficient_cholesky only; every window then has full rank, so use it with refresh_in_control = false (docs/design.md, A ridge on the predictor)" causality="parameter" variability="fixed">
+      <Real start="0.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 208 -->
-    <ScalarVariable name="differenced_acceleration" valueReference="207" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+    <ScalarVariable name="differenced_velocity" valueReference="207" description="Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input&apos;s qdot is ignored (docs/design.md, Measured and differenced y)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 209 -->
-    <ScalarVariable name="change_detected" valueReference="208" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
-      <Boolean/>
+    <ScalarVariable name="differenced_acceleration" valueReference="208" description="Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input&apos;s qddot is ignored" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
     <!-- index 210 -->
-    <ScalarVariable name="predictor_age" valueReference="209" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="change_detected" valueReference="209" description="A change was detected within the last window: the predictor is held, not refreshed (change_threshold)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
+    </ScalarVariable>
+    <!-- index 211 -->
+    <ScalarVariable name="predictor_age" valueReference="210" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
     </ScalarVariable>
   </ModelVariables>
@@ -998,8 +1002,8 @@
       <Unknown index="176" dependencies=""/>
       <Unknown index="177" dependencies=""/>
       <Unknown index="178" dependencies=""/>
-      <Unknown index="209" dependencies=""/>
       <Unknown index="210" dependencies=""/>
+      <Unknown index="211" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="49"/>
@@ -1064,8 +1068,8 @@
       <Unknown index="176"/>
       <Unknown index="177"/>
       <Unknown index="178"/>
-      <Unknown index="209"/>
       <Unknown index="210"/>
+      <Unknown index="211"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

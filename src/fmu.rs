@@ -288,6 +288,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
     let mut identification = IdentificationConfig::new(l.joints, horizon, window);
     identification.method = method;
     identification.rank_tolerance = v.r(l.rank_tolerance);
+    identification.ridge = v.r(l.ridge);
     identification.rebuild_period = v.i(l.gram_rebuild_period).max(0) as usize;
     if v.i(l.min_rank) > 0 {
         identification.min_rank = v.i(l.min_rank) as usize;
@@ -692,7 +693,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 128);
+        assert_eq!(MfoscPlanar2R::variables().len(), 129);
     }
 
     #[test]

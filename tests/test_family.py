@@ -73,3 +73,17 @@ def test_change_at_contact_brings_a_heavy_arm_through_a_first_contact_at_10_ms(c
     # without it the contact throws the arm (measured 2.67 m, 522 N)
     base, _ = family.contact("heavy_short", 0.01, "hybrid")
     assert base["max_error"] > 1.0, base
+
+
+RIDGE = {"ridge": 1e-4, "refresh_in_control": False}
+
+
+@pytest.mark.parametrize("name", list(family.ARMS))
+def test_a_ridge_on_the_kept_prbs_predictor_holds_a_first_contact_at_10_ms(controller_fmu, plant_fmu, name):
+    # the targets for a first contact at 5 cm/s (docs/results.md): 30 mm and 50 N during the
+    # approach, the force then within 2 % of f_d (measured 20.1-20.5 mm, 17.3-22.2 N), where the
+    # defaults throw every arm 1.5-4.2 m
+    m, _ = family.contact(name, 0.01, "hybrid", RIDGE)
+    print(name, m)
+    assert not m["failed"] and m["max_error"] <= 30e-3 and m["max_force"] <= 50.0, m
+    assert abs(m["force_mean"] - family.F_DESIRED) <= 0.02 * family.F_DESIRED, m

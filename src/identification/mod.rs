@@ -162,6 +162,13 @@ pub struct IdentificationConfig {
     /// Rank gate (Section 6.1): a new predictor replaces the current one only if its numerical
     /// rank is at least this. Default `2in + 2n` (prototype).
     pub min_rank: usize,
+    /// Ridge (Tikhonov) term of the least squares (2.13), not in the thesis: `ridge * j` added to
+    /// the diagonal of the row-scaled Gram matrix `D G G^T D` (rows of unit variance, so a
+    /// fraction `ridge` of each diagonal entry) before the factorization; `rank_deficient_cholesky`
+    /// only. A ridge makes every window full rank, so the rank gate passes every refresh: it is
+    /// meant with the PRBS predictor kept (docs/design.md, "A ridge on the predictor"). Default 0.
+    #[serde(default)]
+    pub ridge: f64,
 }
 
 impl IdentificationConfig {
@@ -175,6 +182,7 @@ impl IdentificationConfig {
             rank_tolerance: 1e-7,
             rebuild_period: 1000,
             min_rank: 2 * horizon * joints + 2 * joints,
+            ridge: 0.0,
         }
     }
 
@@ -208,6 +216,14 @@ impl IdentificationConfig {
         }
         if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
             return bad(format!("rank_tolerance must lie in (0, 1), got {}", self.rank_tolerance));
+        }
+        if !(self.ridge >= 0.0 && self.ridge.is_finite())
+            || (self.ridge > 0.0 && self.method != PredictorMethod::RankDeficientCholesky)
+        {
+            return bad(format!(
+                "ridge = {} must be finite and >= 0, and 0 unless predictor_method is rank_deficient_cholesky",
+                self.ridge
+            ));
         }
         if self.min_rank > self.rows_g() {
             return bad(format!(
@@ -347,7 +363,7 @@ impl Identifier {
     /// Computes a predictor with `method` into the candidate slot without touching the
     /// current predictor or the gate (for comparisons and benchmarks).
     pub fn compute_candidate(&mut self, method: PredictorMethod) -> Result<&Predictor, IdentificationError> {
-        self.solver.solve(&self.window, method, self.config.rank_tolerance, &mut self.candidate)?;
+        self.solver.solve(&self.window, method, self.config.rank_tolerance, self.config.ridge, &mut self.candidate)?;
         Ok(&self.candidate)
     }
 

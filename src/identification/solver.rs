@@ -256,6 +256,7 @@ impl SolverWorkspace {
         window: &DataWindow,
         method: PredictorMethod,
         rtol: f64,
+        ridge: f64,
         out: &mut Predictor,
     ) -> Result<(), IdentificationError> {
         if window.joints() != self.n || window.horizon() != self.i || window.columns() != self.j {
@@ -275,6 +276,11 @@ impl SolverWorkspace {
         if !(rtol > 0.0 && rtol < 1.0) {
             return Err(IdentificationError::InvalidConfig(format!("rank_tolerance must lie in (0, 1), got {rtol}")));
         }
+        if !(ridge >= 0.0 && ridge.is_finite()) || (ridge > 0.0 && method != PredictorMethod::RankDeficientCholesky) {
+            return Err(IdentificationError::InvalidConfig(format!(
+                "ridge = {ridge} must be finite and >= 0, and 0 unless predictor_method is rank_deficient_cholesky"
+            )));
+        }
         if !window.is_full() {
             return Err(IdentificationError::NotEnoughSamples { have: window.len(), need: window.capacity() });
         }
@@ -283,7 +289,7 @@ impl SolverWorkspace {
         let rank = match method {
             PredictorMethod::RankDeficientCholesky => {
                 // Unscales straight from its permuted workspace (one pass less).
-                return self.rank_deficient_cholesky(window, rtol, out);
+                return self.rank_deficient_cholesky(window, rtol, ridge, out);
             }
             PredictorMethod::CholeskySvd => self.cholesky_svd(window, rtol)?,
             PredictorMethod::QrSvd => self.qr_svd(window, rtol)?,
@@ -323,6 +329,7 @@ impl SolverWorkspace {
         &mut self,
         window: &DataWindow,
         rtol: f64,
+        ridge: f64,
         out: &mut Predictor,
     ) -> Result<(), IdentificationError> {
         let (m, p) = (self.m, self.p);
@@ -337,6 +344,12 @@ impl SolverWorkspace {
             for (k, &gk) in w.perm.iter().enumerate().skip(l) {
                 dst[k] = d[gk] * src[gk] * dl;
             }
+        }
+        // The ridge term (not in the thesis; IdentificationConfig::ridge): rho j on the diagonal
+        // of the row-scaled Gram matrix, whose rows have unit variance, so about rho of each
+        // diagonal entry.
+        for k in 0..m {
+            w.gg[(k, k)] += ridge * self.j as f64;
         }
         let r = pivoted_cholesky(w.gg.as_mut(), &mut w.perm, &mut w.dg, gram_pivot_tolerance(rtol, m));
         // Right-hand side, transposed: xt[:, k] = d[pi_k] (Yf G^T)[:, pi_k].

@@ -642,3 +642,38 @@ fn a_saved_predictor_is_reinstated_exactly() {
     assert!(id.reinstate(&Predictor::zeros(n, i + 1)).is_err());
     assert!(id.reinstate(&Predictor::zeros(n + 1, i)).is_err());
 }
+
+#[test]
+fn ridge_solves_the_regularized_normal_equations() {
+    // Theta (G G^T + ridge j S^2) = Yf G^T, S the row scales: the closed form of the ridge term
+    // against the Gram matrix itself (a direct solve of its normal equations)
+    let (n, i, j, ridge) = (2, 3, 200, 1e-2);
+    let rec = random_record(n, 2 * i + j - 1, 1.0, 7);
+    let mut cfg = config(n, i, j);
+    cfg.ridge = ridge;
+    let mut id = Identifier::new(cfg).unwrap();
+    push_range(&mut id, &rec, 0..rec.len());
+    let th = theta(id.compute_candidate(PredictorMethod::RankDeficientCholesky).unwrap());
+    let gram = id.window().gram().unwrap();
+    let (m, q) = (5 * i * n, 3 * i * n);
+    let (mut ts, mut ys) = (vec![0.0; n], vec![0.0; 3 * n]);
+    id.window().scales(&mut ts, &mut ys).unwrap();
+    // rows of G: Tp (in), Yp (3in), Tf (in)
+    let scale = |k: usize| match k {
+        k if k < i * n => ts[k % n],
+        k if k < 4 * i * n => ys[(k - i * n) % (3 * n)],
+        k => ts[(k - 4 * i * n) % n],
+    };
+    let regularized = |k: usize, c: usize| gram[(k, c)] + if k == c { ridge * j as f64 * scale(k).powi(2) } else { 0.0 };
+    let lhs = Mat::from_fn(q, m, |r, c| (0..m).map(|k| th[(r, k)] * regularized(k, c)).sum::<f64>());
+    let rhs = Mat::from_fn(q, m, |r, c| gram[(m + r, c)]);
+    let e = rel_max(lhs.as_ref(), rhs.as_ref());
+    assert!(e < 1e-9, "{e:e}");
+    // it is not the least-squares solution, and the other solvers refuse a ridge
+    let plain = theta(&predictor_for(&rec, n, i, j, rec.len(), PredictorMethod::RankDeficientCholesky, 1e-7));
+    assert!(rel_max(th.as_ref(), plain.as_ref()) > 1e-3);
+    let mut other = config(n, i, j);
+    other.ridge = ridge;
+    other.method = PredictorMethod::QrSvd;
+    assert!(Identifier::new(other).is_err());
+}
