@@ -56,6 +56,13 @@ def test_without_change_detection_the_payload_throws_the_default_arm_about(contr
     assert m["max_after"] > 50e-3, m
 
 
+def assert_first_contact_targets(m):
+    """The targets for a first contact at 5 cm/s (docs/results.md): 30 mm and 50 N during the
+    approach, the force then within 2 % of f_d."""
+    assert not m["failed"] and m["max_error"] <= 30e-3 and m["max_force"] <= 50.0, m
+    assert abs(m["force_mean"] - family.F_DESIRED) <= 0.02 * family.F_DESIRED, m
+
+
 def test_change_at_contact_brings_a_heavy_arm_through_a_first_contact_at_10_ms(controller_fmu, plant_fmu):
     def log_control(k, controller, plant):
         if k == 0:
@@ -63,10 +70,7 @@ def test_change_at_contact_brings_a_heavy_arm_through_a_first_contact_at_10_ms(c
 
     m, run = family.contact("heavy_short", 0.01, "hybrid", {"change_at_contact": True}, before_step=log_control)
     print(m)
-    # the targets for a first contact at 5 cm/s (docs/results.md): 30 mm and 50 N during the approach
-    # (measured 22.3 mm, 23.5 N), the force then within 2 % of f_d
-    assert not m["failed"] and m["max_error"] <= 30e-3 and m["max_force"] <= 50.0, m
-    assert abs(m["force_mean"] - family.F_DESIRED) <= 0.02 * family.F_DESIRED, m
+    assert_first_contact_targets(m)   # measured 22.3 mm, 23.5 N
     touched = run["t"][np.argmax(-run["f"][:, 0] > 1.0)]
     assert run["change_detected"][(run["t"] > touched) & (run["t"] < touched + 0.1)].all()
     assert any("a contact started" in text for _, _, text in run["messages"]), run["messages"][-5:]
@@ -80,10 +84,7 @@ RIDGE = {"ridge": 1e-4, "refresh_in_control": False}
 
 @pytest.mark.parametrize("name", list(family.ARMS))
 def test_a_ridge_on_the_kept_prbs_predictor_holds_a_first_contact_at_10_ms(controller_fmu, plant_fmu, name):
-    # the targets for a first contact at 5 cm/s (docs/results.md): 30 mm and 50 N during the
-    # approach, the force then within 2 % of f_d (measured 20.1-20.5 mm, 17.3-22.2 N), where the
-    # defaults throw every arm 1.5-4.2 m
+    # measured 20.1-20.5 mm, 17.3-22.2 N, where the defaults throw every arm 1.5-4.2 m
     m, _ = family.contact(name, 0.01, "hybrid", RIDGE)
     print(name, m)
-    assert not m["failed"] and m["max_error"] <= 30e-3 and m["max_force"] <= 50.0, m
-    assert abs(m["force_mean"] - family.F_DESIRED) <= 0.02 * family.F_DESIRED, m
+    assert_first_contact_targets(m)

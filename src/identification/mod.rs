@@ -171,6 +171,17 @@ pub struct IdentificationConfig {
     pub ridge: f64,
 }
 
+/// Refuse a `ridge` that is negative or not finite, or not 0 with a `method` other than
+/// `rank_deficient_cholesky` (the only solver that takes it).
+pub(crate) fn check_ridge(ridge: f64, method: PredictorMethod) -> Result<(), IdentificationError> {
+    if !(ridge >= 0.0 && ridge.is_finite()) || (ridge > 0.0 && method != PredictorMethod::RankDeficientCholesky) {
+        return Err(IdentificationError::InvalidConfig(format!(
+            "ridge = {ridge} must be finite and >= 0, and 0 unless predictor_method is rank_deficient_cholesky"
+        )));
+    }
+    Ok(())
+}
+
 impl IdentificationConfig {
     /// Defaults for `n` joints, horizon `i` and window `j` (see the field docs).
     pub fn new(joints: usize, horizon: usize, window: usize) -> Self {
@@ -217,14 +228,7 @@ impl IdentificationConfig {
         if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
             return bad(format!("rank_tolerance must lie in (0, 1), got {}", self.rank_tolerance));
         }
-        if !(self.ridge >= 0.0 && self.ridge.is_finite())
-            || (self.ridge > 0.0 && self.method != PredictorMethod::RankDeficientCholesky)
-        {
-            return bad(format!(
-                "ridge = {} must be finite and >= 0, and 0 unless predictor_method is rank_deficient_cholesky",
-                self.ridge
-            ));
-        }
+        check_ridge(self.ridge, self.method)?;
         if self.min_rank > self.rows_g() {
             return bad(format!(
                 "min_rank = {} exceeds the 5in = {} rows of G, no predictor could pass",

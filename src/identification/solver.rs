@@ -276,11 +276,7 @@ impl SolverWorkspace {
         if !(rtol > 0.0 && rtol < 1.0) {
             return Err(IdentificationError::InvalidConfig(format!("rank_tolerance must lie in (0, 1), got {rtol}")));
         }
-        if !(ridge >= 0.0 && ridge.is_finite()) || (ridge > 0.0 && method != PredictorMethod::RankDeficientCholesky) {
-            return Err(IdentificationError::InvalidConfig(format!(
-                "ridge = {ridge} must be finite and >= 0, and 0 unless predictor_method is rank_deficient_cholesky"
-            )));
-        }
+        super::check_ridge(ridge, method)?;
         if !window.is_full() {
             return Err(IdentificationError::NotEnoughSamples { have: window.len(), need: window.capacity() });
         }
@@ -348,8 +344,10 @@ impl SolverWorkspace {
         // The ridge term (not in the thesis; IdentificationConfig::ridge): rho j on the diagonal
         // of the row-scaled Gram matrix, whose rows have unit variance, so about rho of each
         // diagonal entry.
-        for k in 0..m {
-            w.gg[(k, k)] += ridge * self.j as f64;
+        if ridge > 0.0 {
+            for k in 0..m {
+                w.gg[(k, k)] += ridge * self.j as f64;
+            }
         }
         let r = pivoted_cholesky(w.gg.as_mut(), &mut w.perm, &mut w.dg, gram_pivot_tolerance(rtol, m));
         // Right-hand side, transposed: xt[:, k] = d[pi_k] (Yf G^T)[:, pi_k].
