@@ -64,20 +64,25 @@ class Slave:
         path = str(path)
         if not Path(path).is_file():
             raise FileNotFoundError(f"{path} is missing: build the FMUs with `cargo run -p fmu-build`")
-        self.md = fmpy.read_model_description(path)
-        self.dir = fmpy.extract(path)
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.types = {v.name: v.type for v in self.md.modelVariables}
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
-        self.messages = []
         if name in _SINKS:
             raise ValueError(f"an instance named {name!r} exists already (messages are routed by name)")
-        _SINKS[name] = logger or self.messages.append
+        self.md = fmpy.read_model_description(path)
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.types = {v.name: v.type for v in self.md.modelVariables}
+        self.messages = []
         self.name = name
-        self.fmu.instantiate(callbacks=_shared_callbacks())
-        self.fmu.setupExperiment(startTime=0.0)
-        self.set(params or {})
+        self.dir = fmpy.extract(path)
+        self.fmu = None
+        try:
+            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                                 modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+            _SINKS[name] = logger or self.messages.append
+            self.fmu.instantiate(callbacks=_shared_callbacks())
+            self.fmu.setupExperiment(startTime=0.0)
+            self.set(params or {})
+        except BaseException:
+            self.close()  # a refused parameter leaves neither an instance nor the extracted files
+            raise
 
     def set(self, values):
         for name, value in values.items():
@@ -104,13 +109,19 @@ class Slave:
         return n
 
     def close(self):
+        fmu, self.fmu = self.fmu, None
         try:
-            self.fmu.terminate()
-        except Exception:
-            pass
-        self.fmu.freeInstance()
-        _SINKS.pop(self.name, None)
-        shutil.rmtree(self.dir, ignore_errors=True)
+            if fmu is not None and getattr(fmu, "component", None) is not None:
+                try:
+                    fmu.terminate()
+                except Exception:
+                    pass
+                fmu.freeInstance()
+            elif fmu is not None:
+                fmu.freeLibrary()
+        finally:
+            _SINKS.pop(self.name, None)
+            shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def hold_reference(x0):
@@ -233,7 +244,11 @@ def cosimulate(duration, dt, controller_params=None, plant_params=None, referenc
     clock, t_end = communication_points(duration, dt, times, steps)
     cparams = {"sample_time": dt, **(controller_params or {})}
     controller = Slave(controller_path, "controller", cparams)
-    plant = Slave(plant_path, "plant", plant_params or {})
+    try:
+        plant = Slave(plant_path, "plant", plant_params or {})
+    except BaseException:
+        controller.close()
+        raise
     try:
         for s in (controller, plant):
             s.fmu.enterInitializationMode()

@@ -5,6 +5,11 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 bash scripts/setup.sh
+# Every temporary file of the run (FMPy's extracted FMUs, the fuzzer's and the masters' work
+# directories) under one directory that goes with the run, even when a test leaves one behind.
+TMPDIR="$(mktemp -d "${TMPDIR:-/tmp}/mfosc-test.XXXXXX")"
+export TMPDIR
+trap 'rm -rf "$TMPDIR"' EXIT
 echo "== cargo fmt --check (rustfmt.toml)"
 cargo fmt --all --check
 echo "== cargo test (release profile: shares the FMU build's artifacts)"
