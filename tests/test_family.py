@@ -5,6 +5,10 @@ friction than the default, the controller told the link lengths only: the larges
 after the change stays within 5 mm on every arm with the default change detection (measured at
 most 3.9 mm, on light_long), where without it four arms are thrown 18 mm to 0.84 m away. The 1 ms
 figures and the first-contact tables are the script's (a 1 ms run costs 30 s).
+
+light_long's 3.9 mm is one draw: with gamma moved by one part in 1e12 the same run gives 9.7 to
+38 mm (docs/results.md, "light_long's figure at 10 ms hangs on rounding"). Its assertion holds for
+these exact parameters; it does not show that the target is met robustly, which it is not.
 """
 import sys
 from pathlib import Path
