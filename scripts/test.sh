@@ -14,15 +14,18 @@ echo "== cargo fmt --check (rustfmt.toml)"
 cargo fmt --all --check
 echo "== cargo test (release profile: shares the FMU build's artifacts)"
 cargo test -q --release --workspace
-# clippy and rustdoc beside pytest: pytest mostly keeps one core busy, and the two would otherwise add up.
+# clippy and rustdoc beside pytest, in a target directory of their own: in the shared one they
+# would hold cargo's lock while the tests that build an example or an arm's FMUs wait for it.
 echo "== cargo clippy -D warnings, cargo doc -D warnings (in the background, reported after pytest)"
 clippy_log="$(mktemp)"
-(cargo clippy -q --workspace --all-targets --release -- -D warnings &&
+(export CARGO_TARGET_DIR="$ROOT/target/lint"
+    cargo clippy -q --workspace --all-targets --release -- -D warnings &&
     RUSTDOCFLAGS="-D warnings" cargo doc -q --workspace --no-deps) >"$clippy_log" 2>&1 &
 clippy_pid=$!
-echo "== pytest"
+# one worker per core, each taking whole modules (a module's fixtures run once, on one worker)
+echo "== pytest (pytest-xdist: -n auto --dist loadfile)"
 pytest_status=0
-.venv/bin/python -m pytest -q tests || pytest_status=$?
+.venv/bin/python -m pytest -q -n auto --dist loadfile tests || pytest_status=$?
 clippy_status=0
 wait "$clippy_pid" || clippy_status=$?
 if [ "$clippy_status" -ne 0 ]; then
