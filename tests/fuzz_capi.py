@@ -85,10 +85,13 @@ from fmi_ctypes import (  # noqa: E402
     Logger, LogMessage, fmi2FMUstate, vr_array, bits,
 )
 
-DEFAULT_TIMEOUT = 5.0
+# A hang is a call that does not return. The watchdogs must exceed the slowest legitimate call:
+# one fmi2DoStep may run MAX_INTERNAL_STEPS = 100 000 RK4 substeps (fmi2/src/instance.rs), 3.5 s
+# on the UR5 plant on an idle core of this machine, and the suite runs beside another test worker.
+DEFAULT_TIMEOUT = 30.0                    # seconds per case (up to 200 calls)
 ALLOW_FATAL = os.environ.get("FUZZ_ALLOW_FATAL") == "1"   # fmi2Fatal (a caught panic) is a failure unless set
 DEFAULT_MEMORY_LIMIT = 4 << 30          # bytes of address space per child
-SHRINK_TIMEOUT = 2.0                      # a hang reproduces if the call runs past this while shrinking
+SHRINK_TIMEOUT = 12.0                     # a hang reproduces if the call runs past this while shrinking
 STATUS_NAMES = {0: "fmi2OK", 1: "fmi2Warning", 2: "fmi2Discard", 3: "fmi2Error", 4: "fmi2Fatal", 5: "fmi2Pending"}
 
 # =============================================================================================
