@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{3c4f36b5-c564-56b0-9745-cca0f2e8584d}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{eaf42fe6-8fe9-c1b7-3dcc-6d8743ba5552}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -562,7 +562,7 @@
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 118 -->
-    <ScalarVariable name="change_threshold" valueReference="117" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+    <ScalarVariable name="change_threshold" valueReference="117" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never (with change_after_calm false as well, the predictor is refreshed as the thesis has it)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 119 -->
@@ -608,6 +608,10 @@
     <!-- index 129 -->
     <ScalarVariable name="predictor_age" valueReference="128" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
+    </ScalarVariable>
+    <!-- index 130 -->
+    <ScalarVariable name="change_after_calm" valueReference="129" description="In control, after the rank gate rejected every window for a whole window (calm tracking), a window it would accept is a change: that predictor is discarded and the current one held as after change_threshold (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

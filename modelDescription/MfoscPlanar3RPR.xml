@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{f24a8aca-7e92-0063-2f6c-bb8dfd0fc044}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{2fb348df-1f1c-fd35-d786-22986fe647f6}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar3RPR" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -638,7 +638,7 @@
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 137 -->
-    <ScalarVariable name="change_threshold" valueReference="136" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+    <ScalarVariable name="change_threshold" valueReference="136" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never (with change_after_calm false as well, the predictor is refreshed as the thesis has it)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 138 -->
@@ -711,6 +711,10 @@
     </ScalarVariable>
     <!-- index 155 -->
     <ScalarVariable name="passive_compensation" valueReference="154" description="law = parallel: the predictor learns from the actuator force plus M4 tau_p, and the actuators get the law&apos;s force minus M4 tau_p (docs/parallel.md); false: Proposition 5.2 as written, M4 tau_p known in the torque weight only" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 156 -->
+    <ScalarVariable name="change_after_calm" valueReference="155" description="In control, after the rank gate rejected every window for a whole window (calm tracking), a window it would accept is a change: that predictor is discarded and the current one held as after change_threshold (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>

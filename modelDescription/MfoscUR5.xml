@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{3aec64c6-5d1b-6f29-3e85-424cd4f857a0}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{6f3719f6-db1e-cafd-920c-65c574a1bc70}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -782,7 +782,7 @@
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 173 -->
-    <ScalarVariable name="change_threshold" valueReference="172" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+    <ScalarVariable name="change_threshold" valueReference="172" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never (with change_after_calm false as well, the predictor is refreshed as the thesis has it)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 174 -->
@@ -828,6 +828,10 @@
     <!-- index 184 -->
     <ScalarVariable name="predictor_age" valueReference="183" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
+    </ScalarVariable>
+    <!-- index 185 -->
+    <ScalarVariable name="change_after_calm" valueReference="184" description="In control, after the rank gate rejected every window for a whole window (calm tracking), a window it would accept is a change: that predictor is discarded and the current one held as after change_threshold (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

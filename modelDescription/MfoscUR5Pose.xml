@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{08b0e7ab-82a4-0edd-d02b-971f9e1e0312}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5Pose" guid="{b89931e0-05c9-3188-0f65-4e59f77ea8eb}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s pose (position and orientation) as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5Pose" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -890,7 +890,7 @@
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 200 -->
-    <ScalarVariable name="change_threshold" valueReference="199" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it" causality="parameter" variability="fixed">
+    <ScalarVariable name="change_threshold" valueReference="199" description="A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never (with change_after_calm false as well, the predictor is refreshed as the thesis has it)" causality="parameter" variability="fixed">
       <Real start="10.0" min="0.0"/>
     </ScalarVariable>
     <!-- index 201 -->
@@ -936,6 +936,10 @@
     <!-- index 211 -->
     <ScalarVariable name="predictor_age" valueReference="210" description="Time since the current predictor passed the rank gate (0 before the first)" causality="output" variability="discrete" initial="calculated">
       <Real unit="s"/>
+    </ScalarVariable>
+    <!-- index 212 -->
+    <ScalarVariable name="change_after_calm" valueReference="211" description="In control, after the rank gate rejected every window for a whole window (calm tracking), a window it would accept is a change: that predictor is discarded and the current one held as after change_threshold (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

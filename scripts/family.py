@@ -109,11 +109,11 @@ def sensor(kind, dt):
     return {"noise_std_q": s, "noise_std_qdot": np.sqrt(2.0) * s / dt, "noise_std_qddot": np.sqrt(6.0) * s / dt ** 2}, {}
 
 
-def payload(name, dt, extra=None, plant_extra=None):
-    """The payload scenario on arm `name` at `dt`: (metrics, run)."""
+def payload(name, dt, extra=None, plant_extra=None, before_step=None):
+    """The payload scenario on arm `name` at `dt`: (metrics, run); `before_step` as cosim.cosimulate's."""
     plant = {**ARMS[name], "load_time": T_LOAD, "load_factor": 2.0, **(plant_extra or {})}
     run = cosimulate(T_LOAD + 8.0, dt, controller_params=controller_params(name, extra), plant_params=plant,
-                     reference=circle_reference(centre(name), t_start=T_EXC))
+                     reference=circle_reference(centre(name), t_start=T_EXC), before_step=before_step)
     t, e = run["t"], errors(run)
     after = (t >= T_LOAD) & (t < T_LOAD + 2.0)
     m = dict(before=rms(e, (t >= T_EXC + 2.0) & (t < T_LOAD)), max_after=float(e[after].max()) if after.any() else np.nan,

@@ -17,6 +17,11 @@
 //! `contact_force`) nothing is detected from the error; with `at_contact` the start of a contact
 //! is a change itself (the force sensor sees the arm change before the error does; off by
 //! default: docs/results.md, "Sudden changes on a family of arms").
+//!
+//! With `after_calm` the controller also takes as a change the first window the rank gate would
+//! accept after it rejected every window of calm control for a whole window: that candidate is
+//! discarded and the current predictor held ([`ChangeMonitor::hold_now`]). A payload that barely
+//! moves the prediction error is seen so, before the predictor of both regimes is accepted.
 
 use serde::{Deserialize, Serialize};
 
@@ -42,6 +47,10 @@ pub struct ChangeConfig {
     /// without one) is a change.
     #[serde(default)]
     pub at_contact: bool,
+    /// A window the rank gate would accept after it rejected every window of calm control for
+    /// a whole window is a change: that candidate is discarded and the current predictor held.
+    #[serde(default)]
+    pub after_calm: bool,
 }
 
 /// What a detected change was detected from.
@@ -51,12 +60,23 @@ pub enum ChangeKind {
     PredictionError,
     /// A contact started (`at_contact`).
     Contact,
+    /// The rank gate would accept a window after it rejected every window of calm control for
+    /// a whole window (`after_calm`): the window's newest samples differ from the arm the
+    /// calm ones showed.
+    AcceptedAfterCalm,
 }
 
 impl ChangeConfig {
     /// No detection: every refresh is offered to the rank gate.
-    pub const OFF: ChangeConfig =
-        ChangeConfig { threshold: 0.0, memory: 1.0, dither: 0.0, gamma_factor: 1.0, contact_force: 1.0, at_contact: false };
+    pub const OFF: ChangeConfig = ChangeConfig {
+        threshold: 0.0,
+        memory: 1.0,
+        dither: 0.0,
+        gamma_factor: 1.0,
+        contact_force: 1.0,
+        at_contact: false,
+        after_calm: false,
+    };
 }
 
 /// The monitor's state (part of the FMU state).
@@ -112,6 +132,13 @@ impl ChangeMonitor {
         kind
     }
 
+    /// A change seen by the controller itself (`ChangeKind::AcceptedAfterCalm`): the predictor
+    /// is held for `hold_samples` from now.
+    pub fn hold_now(&mut self, hold_samples: u64) {
+        self.hold = hold_samples;
+        self.detections += 1;
+    }
+
     /// Whether the predictor is held (a change was detected within the last window).
     pub fn holding(&self) -> bool {
         self.hold > 0
@@ -132,8 +159,15 @@ impl ChangeMonitor {
 mod tests {
     use super::*;
 
-    const ON: ChangeConfig =
-        ChangeConfig { threshold: 10.0, memory: 1.0, dither: 0.0, gamma_factor: 3.0, contact_force: 1.0, at_contact: false };
+    const ON: ChangeConfig = ChangeConfig {
+        threshold: 10.0,
+        memory: 1.0,
+        dither: 0.0,
+        gamma_factor: 3.0,
+        contact_force: 1.0,
+        at_contact: false,
+        after_calm: false,
+    };
     const FREE: bool = false;
     const CONTACT: bool = true;
     const ERROR: Option<ChangeKind> = Some(ChangeKind::PredictionError);
@@ -203,6 +237,19 @@ mod tests {
         let hits = (0..300).filter(|_| m.observe(&ON, 5e-2, 0.01, 7, FREE).is_some()).count();
         assert!((1..=30).contains(&hits), "{hits}");
         assert_eq!(m.observe(&ON, 5e-2, 0.01, 7, FREE), None);
+    }
+
+    #[test]
+    fn a_hold_started_by_the_controller_counts_as_a_detection_and_runs_out() {
+        let mut m = ChangeMonitor::default();
+        m.hold_now(3);
+        assert!(m.holding());
+        assert_eq!(m.detections(), 1);
+        for _ in 0..3 {
+            assert!(m.holding());
+            m.observe(&ON, 1e-3, 0.01, 7, FREE);
+        }
+        assert!(!m.holding());
     }
 
     #[test]

@@ -795,6 +795,10 @@ struct State {
     /// The sample count k at which the current predictor was accepted.
     #[serde(default)]
     accepted_at: u64,
+    /// In control: the sample count k from which every refresh was rejected (the switch to
+    /// control, the last accepted refresh or the end of a hold after a change).
+    #[serde(default)]
+    calm_since: u64,
     /// The predictor of the excitation's PRBS data, saved at the first control sample and
     /// reinstated when a change is detected (src/change.rs); None before.
     #[serde(default)]
@@ -935,6 +939,7 @@ impl<K: Robot> Controller<K> {
             change: ChangeMonitor::default(),
             rate_limited: false,
             accepted_at: 0,
+            calm_since: 0,
             anchor: None,
             last_y: None,
         };
@@ -1509,6 +1514,7 @@ impl<K: Robot> Controller<K> {
                 self.state.in_control = true;
                 // one allocation, at the switch: the excitation's predictor, kept
                 self.state.anchor = self.state.identifier.predictor().cloned();
+                self.state.calm_since = self.state.k;
                 report.events.push(Event::ControlStarted { rank: self.state.identifier.predictor().map_or(0, |p| p.rank) });
             }
             self.state.saturated_time = if out.saturated { self.state.saturated_time + self.config.sample_time } else { 0.0 };
@@ -1583,6 +1589,8 @@ impl<K: Robot> Controller<K> {
                         self.state.identifier.reinstate(anchor)?;
                         self.state.accepted_at = self.state.k + 1;
                     }
+                    // the window after the hold holds only later samples: its refresh is the re-learning
+                    self.state.calm_since = self.state.k + 1 + hold;
                     report.events.push(Event::ChangeDetected {
                         kind,
                         prediction_error: out.prediction_error,
@@ -1592,11 +1600,30 @@ impl<K: Robot> Controller<K> {
             }
             let due = self.state.k.is_multiple_of(self.config.predictor_period as u64);
             if self.state.identifier.window().is_full() && due && self.refresh_allowed(t) {
-                let outcome = self.state.identifier.refresh()?;
-                if outcome.accepted() {
-                    self.state.accepted_at = self.state.k + 1;
+                let hold = self.config.identification.samples_needed() as u64;
+                // in control, every refresh rejected for a whole window: a window the gate
+                // would accept now differs by its newest samples (src/change.rs)
+                let calm = self.state.in_control
+                    && self.config.change.after_calm
+                    && self.state.k.saturating_sub(self.state.calm_since) >= hold;
+                match self.state.identifier.refresh_unless(calm)? {
+                    Some(outcome) => {
+                        if outcome.accepted() {
+                            self.state.accepted_at = self.state.k + 1;
+                            self.state.calm_since = self.state.k + 1;
+                        }
+                        report.refresh = Some(outcome);
+                    }
+                    None => {
+                        self.state.change.hold_now(hold);
+                        self.state.calm_since = self.state.k + 1 + hold;
+                        report.events.push(Event::ChangeDetected {
+                            kind: ChangeKind::AcceptedAfterCalm,
+                            prediction_error: out.prediction_error,
+                            hold: hold as f64 * self.config.sample_time,
+                        });
+                    }
                 }
-                report.refresh = Some(outcome);
             }
         }
         if self.config.reference_preview == ReferencePreview::Lead {

@@ -315,6 +315,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
             gamma_factor: v.r(l.change_gamma_factor),
             contact_force: v.r(l.change_contact_force),
             at_contact: v.b(l.change_at_contact),
+            after_calm: v.b(l.change_after_calm),
         },
         excitation_time,
         settle_time,
@@ -525,18 +526,20 @@ fn log_event<K: Robot>(ctx: &Context, controller: &Controller<K>, event: &Event,
             false
         }
         Event::ChangeDetected { kind, prediction_error, hold } => {
-            let from = match kind {
+            let reinstated = "the excitation's predictor is reinstated and";
+            let (from, kept) = match kind {
                 ChangeKind::PredictionError => {
-                    format!("prediction error {prediction_error:.3e}, change_threshold times its running RMS")
+                    (format!("prediction error {prediction_error:.3e}, change_threshold times its running RMS"), reinstated)
                 }
-                ChangeKind::Contact => "a contact started: change_at_contact".to_string(),
+                ChangeKind::Contact => ("a contact started: change_at_contact".to_string(), reinstated),
+                ChangeKind::AcceptedAfterCalm => (
+                    "the rank gate would accept a window after a whole window of calm control: change_after_calm".to_string(),
+                    "that predictor is discarded and the current one",
+                ),
             };
             ctx.debug(
                 "logControl",
-                &format!(
-                    "t = {t:.6} s: change detected ({from}); the excitation's predictor is reinstated and held for {hold:.3} s \
-                     (output change_detected = true)"
-                ),
+                &format!("t = {t:.6} s: change detected ({from}); {kept} held for {hold:.3} s (output change_detected = true)"),
             );
             false
         }
@@ -693,7 +696,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 129);
+        assert_eq!(MfoscPlanar2R::variables().len(), 130);
     }
 
     #[test]

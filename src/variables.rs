@@ -107,6 +107,7 @@ pub struct Layout {
     pub tau_p: Block,
     /// Whether the actuators are given the law's force minus M4 tau_p (empty for a serial arm).
     pub passive_compensation: Block,
+    pub change_after_calm: Block,
 }
 
 impl Layout {
@@ -215,6 +216,7 @@ impl Layout {
             passive,
             tau_p: Block::next(&mut vr, passive),
             passive_compensation: Block::next(&mut vr, if passive > 0 { 1 } else { 0 }),
+            change_after_calm: Block::next(&mut vr, 1),
         }
     }
 
@@ -259,6 +261,7 @@ pub const DEFAULT_CHANGE: crate::change::ChangeConfig = crate::change::ChangeCon
     gamma_factor: 2.0,
     contact_force: 1.0,
     at_contact: false,
+    after_calm: true,
 };
 
 /// The sample time the default weights were designed for (s).
@@ -703,7 +706,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         par("damping_w3_gain", l.damping_w3_gain, &[DEFAULT_DAMPING_W3_GAIN], Some(0.0), "", "W3 of Theorem 6.1 (constant, every joint): the weight of the joint-velocity output z3 = H3 (l - qdot)"),
         par("lambda_min_allowed", l.lambda_min_allowed, &[DEFAULT_LAMBDA_RANGE[0]], Some(0.0), "", "Smallest lambda optimal damping may choose (> 0); lambda_fixed is the first sample's, clamped to the range"),
         par("lambda_max_allowed", l.lambda_max_allowed, &[DEFAULT_LAMBDA_RANGE[1]], Some(0.0), "", "Largest lambda optimal damping may choose (>= lambda_min_allowed)"),
-        par("change_threshold", l.change_threshold, &[DEFAULT_CHANGE.threshold], Some(0.0), "", "A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never, the predictor is refreshed as the thesis has it"),
+        par("change_threshold", l.change_threshold, &[DEFAULT_CHANGE.threshold], Some(0.0), "", "A change of the arm (a payload, a contact) is detected when prediction_error exceeds this multiple of its running RMS; the predictor is then held until the window holds only later samples (docs/design.md, Sudden changes); 0: never (with change_after_calm false as well, the predictor is refreshed as the thesis has it)"),
         par("change_memory", l.change_memory, &[DEFAULT_CHANGE.memory], Some(0.0), "s", "Time constant of the running RMS of prediction_error that change_threshold compares with; > 0"),
         par("change_dither", l.change_dither, &[DEFAULT_CHANGE.dither], Some(0.0), "", "Dither while a detected change holds the predictor, a fraction of excitation_amplitude as dither (the larger of the two applies)"),
         par("change_gamma_factor", l.change_gamma_factor, &[DEFAULT_CHANGE.gamma_factor], Some(1.0), "", "gamma_factor while a detected change holds the predictor (the larger of the two applies): the held predictor is stale, its law needs the margin"),
@@ -711,6 +714,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         par("change_contact_force", l.change_contact_force, &[DEFAULT_CHANGE.contact_force], Some(0.0), "N", "A measured force f above this (any coordinate) is a contact, and change_threshold detects nothing in contact (the interaction laws and the refreshed predictor take it)"),
         par("ridge", l.ridge, &[0.0], Some(0.0), "", "Ridge term of the predictor's least squares (not in the thesis): ridge x window added to the diagonal of the row-scaled Gram matrix, rank_deficient_cholesky only; every window then has full rank, so use it with refresh_in_control = false (docs/design.md, A ridge on the predictor)"),
         bool_par("change_at_contact", l.change_at_contact, &[false], "The start of a contact (a measured force above change_contact_force after a control sample without one) is a change: the excitation's predictor is reinstated and held as after change_threshold (docs/results.md, Sudden changes on a family of arms: it holds two more arms at 10 ms and costs a third at 1 ms)"),
+        bool_par("change_after_calm", l.change_after_calm, &[DEFAULT_CHANGE.after_calm], "In control, after the rank gate rejected every window for a whole window (calm tracking), a window it would accept is a change: that predictor is discarded and the current one held as after change_threshold (docs/design.md, Sudden changes)"),
         bool_par("differenced_velocity", l.differenced_velocity, &[false], "Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input's qdot is ignored (docs/design.md, Measured and differenced y)"),
         bool_par("differenced_acceleration", l.differenced_acceleration, &[false], "Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input's qddot is ignored"),
         bool_out("change_detected", l.change_detected, "A change was detected within the last window: the predictor is held, not refreshed (change_threshold)"),

@@ -3,12 +3,12 @@
 A payload doubled after 8 s of calm tracking, at 10 ms, on five arms of other masses, lengths and
 friction than the default, the controller told the link lengths only: the largest error in the 2 s
 after the change stays within 5 mm on every arm with the default change detection (measured at
-most 3.9 mm, on light_long), where without it four arms are thrown 18 mm to 0.84 m away. The 1 ms
+most 0.53 mm, on friction), where without it four arms are thrown 18 mm to 0.84 m away. The 1 ms
 figures and the first-contact tables are the script's (a 1 ms run costs 30 s).
 
-light_long's 3.9 mm is one draw: with gamma moved by one part in 1e12 the same run gives 9.7 to
-38 mm (docs/results.md, "light_long's figure at 10 ms hangs on rounding"). Its assertion holds for
-these exact parameters; it does not show that the target is met robustly, which it is not.
+light_long's figure no longer hangs on rounding (docs/results.md, "light_long's figure at 10 ms
+hangs on rounding"): with gamma moved by one part in 1e12 it stays at 0.048 mm, where without
+change_after_calm it was 3.9 to 38 mm.
 """
 import sys
 from pathlib import Path
@@ -32,7 +32,8 @@ def test_a_payload_after_calm_tracking_throws_no_arm_of_the_family_about(payload
     assert not m["failed"], m
     assert m["max_after"] <= 5e-3, m
     # the predictor is held in the second after the payload: a change detected then (light_long:
-    # after 0.6 s), or one detected earlier still holding it (friction: from 17.3 s to 19.5 s)
+    # after 0.41 s, change_after_calm), or one detected earlier still holding it (friction: from
+    # 17.2 s to 19.4 s)
     t = run["t"]
     after = (t >= family.T_LOAD) & (t < family.T_LOAD + 1.0)
     assert run["change_detected"][after].any(), t[1:][np.diff(run["change_detected"]) != 0]
@@ -53,9 +54,36 @@ def test_predictor_age_counts_from_the_accepted_predictor(payload_runs):
     assert np.all(np.diff(age[held]) > 0), "a predictor was accepted while the change held it"
 
 
+@pytest.mark.parametrize("factor", [1 + 1e-12, 1 - 1e-12])
+def test_the_payload_figure_of_light_long_does_not_hang_on_rounding(controller_fmu, plant_fmu, factor):
+    """light_long's calm windows are rejected for the 8 s before the payload; the first window the
+    gate would accept after it is the change (change_after_calm), withheld 0.4 s after the payload,
+    before a predictor of both regimes throws the arm. gamma moved by one part in 1e12 (the order of
+    the synthesis' rounding) then changes nothing: measured 0.048 mm both ways."""
+    def log_control(k, controller, plant):
+        if k == 0:
+            controller.fmu.setDebugLogging(True, ["logControl"])
+
+    m, run = family.payload("light_long", 0.01, {"gamma_factor": 1.1 * factor}, before_step=log_control)
+    print(m)
+    assert not m["failed"] and m["max_after"] <= 5e-3, m
+    t = run["t"]
+    first = t[1:][np.diff(run["change_detected"]) > 0][0]
+    assert family.T_LOAD < first < family.T_LOAD + 0.5, first
+    assert any("change_after_calm" in text for _, _, text in run["messages"]), run["messages"][-5:]
+
+
+def test_without_change_after_calm_the_payload_throws_light_long_further(controller_fmu, plant_fmu):
+    # what the rule buys (measured 3.85 mm, against 0.048 mm with it; 4 to 38 mm under a 1e-12
+    # perturbation of gamma)
+    m, _ = family.payload("light_long", 0.01, {"change_after_calm": False})
+    print(m)
+    assert m["max_after"] > 1e-3, m
+
+
 def test_without_change_detection_the_payload_throws_the_default_arm_about(controller_fmu, plant_fmu):
     # what the mechanism buys, on the default arm (measured 242 mm; 0.073 mm with it)
-    m, _ = family.payload("default", 0.01, {"change_threshold": 0.0})
+    m, _ = family.payload("default", 0.01, {"change_threshold": 0.0, "change_after_calm": False})
     print(m)
     assert m["max_after"] > 50e-3, m
 

@@ -364,6 +364,16 @@ impl Identifier {
         Ok(self.gated.offer(&mut self.candidate))
     }
 
+    /// As [`Identifier::refresh`], except that with `withhold` a candidate the gate would accept
+    /// is discarded instead (None; the current predictor stays).
+    pub fn refresh_unless(&mut self, withhold: bool) -> Result<Option<RefreshOutcome>, IdentificationError> {
+        self.compute_candidate(self.config.method)?;
+        if withhold && self.candidate.rank >= self.gated.min_rank() {
+            return Ok(None);
+        }
+        Ok(Some(self.gated.offer(&mut self.candidate)))
+    }
+
     /// Computes a predictor with `method` into the candidate slot without touching the
     /// current predictor or the gate (for comparisons and benchmarks).
     pub fn compute_candidate(&mut self, method: PredictorMethod) -> Result<&Predictor, IdentificationError> {

@@ -389,6 +389,34 @@ fn rank_gate_keeps_last_good_predictor() {
 }
 
 #[test]
+fn a_withheld_refresh_discards_a_candidate_the_gate_would_accept() {
+    let (n, i, j) = (2, 3, 100);
+    let mut cfg = config(n, i, j);
+    cfg.min_rank = 2 * i * n + 2 * n;
+    let mut id = Identifier::new(cfg).unwrap();
+    let rec = random_record(n, 300, 1.0, 41);
+    push_range(&mut id, &rec, 0..300);
+    assert!(id.refresh().unwrap().accepted());
+    let first = id.predictor().unwrap().clone();
+    // other rich data: withheld, the first predictor stays bit for bit and the gate counts nothing
+    let other = random_record(n, 300, 1.0, 42);
+    push_range(&mut id, &other, 0..300);
+    assert_eq!(id.refresh_unless(true).unwrap(), None);
+    assert_eq!(id.predictor().unwrap(), &first);
+    assert_eq!((id.gate().accepted_count(), id.gate().rejected_count()), (1, 0));
+    // a candidate the gate rejects is offered (and rejected) either way
+    let (tau0, y0) = ([0.5, -0.2], [1.0, 2.0, 0.0, 0.0, 0.0, 0.0]);
+    for _ in 0..id.config().samples_needed() {
+        id.push(&tau0, &y0).unwrap();
+    }
+    assert!(matches!(id.refresh_unless(true).unwrap(), Some(RefreshOutcome::Rejected { kept_previous: true, .. })));
+    // not withheld: the same as refresh
+    push_range(&mut id, &other, 0..300);
+    assert_eq!(id.refresh_unless(false).unwrap(), Some(RefreshOutcome::Accepted { rank: 30 }));
+    assert_ne!(id.predictor().unwrap(), &first);
+}
+
+#[test]
 fn predict_next_is_first_block_row_with_held_torque() {
     let (n, i) = (2, 4);
     let mut rng = Rng::new(5);
