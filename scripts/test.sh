@@ -14,12 +14,11 @@ echo "== cargo fmt --check (rustfmt.toml)"
 cargo fmt --all --check
 echo "== cargo test (release profile: shares the FMU build's artifacts)"
 cargo test -q --release --workspace
-# clippy and rustdoc beside pytest, in a target directory of their own: in the shared one they
-# would hold cargo's lock while the tests that build an example or an arm's FMUs wait for it.
+# clippy and rustdoc beside pytest; no test runs cargo (they use the binaries built above),
+# so none waits for the lock they hold.
 echo "== cargo clippy -D warnings, cargo doc -D warnings (in the background, reported after pytest)"
 clippy_log="$(mktemp)"
-(export CARGO_TARGET_DIR="$ROOT/target/lint"
-    cargo clippy -q --workspace --all-targets --release -- -D warnings &&
+(cargo clippy -q --workspace --all-targets --release -- -D warnings &&
     RUSTDOCFLAGS="-D warnings" cargo doc -q --workspace --no-deps) >"$clippy_log" 2>&1 &
 clippy_pid=$!
 # one worker per core, each taking whole modules (a module's fixtures run once, on one worker)

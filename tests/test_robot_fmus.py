@@ -36,7 +36,8 @@ PANDA_Q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 def panda():
     """MfoscPanda and PandaArm, built from example-robot-data's panda.urdf by the user's command."""
     urdf = urdf_path("panda_description/urdf/panda.urdf")
-    cmd = ["cargo", "run", "-q", "--release", "-p", "fmu-build", "--", "--urdf", urdf, "--base", "panda_link0",
+    # the binary the README's commands built (`cargo run` would wait for cargo's lock)
+    cmd = [str(_require(ROOT / "target" / "release" / "fmu-build")), "--urdf", urdf, "--base", "panda_link0",
            "--tip", "panda_hand", "--name", "MfoscPanda", "--plant=PandaArm", "--q0", ",".join(map(str, PANDA_Q0))]
     out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr[-3000:]

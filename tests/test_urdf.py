@@ -5,14 +5,13 @@ orientation as a rotation vector (Pinocchio's log3), the geometric Jacobian in t
 qddot = 0)) at random configurations and velocities, to 1e-12 (the two compute the same products of a few rigid
 transforms in double precision: their difference is rounding, ~1e-15); and the dynamics of
 urdf-chain."""
-import os
 import subprocess
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, _require
 
 ROBOTS = {
     # name: (URDF under example-robot-data's robots/, base link, tip link)
@@ -27,10 +26,16 @@ def urdf_path(relative):
     return str(distribution("example-robot-data").locate_file(f"cmeel.prefix/share/example-robot-data/robots/{relative}"))
 
 
+def example(name):
+    """An example binary as the test command's `cargo test --release --workspace` built it (a
+    `cargo build --example` here would select one package, unify its features otherwise and
+    rebuild the crates under it)."""
+    return str(_require(ROOT / "target" / "release" / "examples" / name))
+
+
 @pytest.fixture(scope="module")
 def runner():
-    subprocess.run(["cargo", "build", "-q", "--release", "--example", "urdf_kinematics"], cwd=ROOT, check=True)
-    return os.path.join(ROOT, "target", "release", "examples", "urdf_kinematics")
+    return example("urdf_kinematics")
 
 
 @pytest.mark.parametrize("robot", sorted(ROBOTS))
@@ -84,8 +89,7 @@ def test_urdf_kinematics_match_pinocchio(runner, robot):
 
 @pytest.fixture(scope="module")
 def dynamics_runner():
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "urdf-chain", "--example", "urdf_dynamics"], cwd=ROOT, check=True)
-    return os.path.join(ROOT, "target", "release", "examples", "urdf_dynamics")
+    return example("urdf_dynamics")
 
 
 @pytest.mark.parametrize("robot", sorted(ROBOTS))
