@@ -57,12 +57,21 @@ def _shared_callbacks():
     return _CALLBACKS
 
 
+class Refused(ValueError):
+    """A value an FMU refused, with the FMU's own message."""
+
+
 class Slave:
-    """One FMU instance with variables by name; parameters are set before initialization."""
+    """One FMU instance with variables by name; parameters are set before initialization.
+
+    `path`: the .fmu (extracted for this instance, the files removed at close), or the directory
+    of an FMU extracted already (used as it is and left in place: a campaign worker extracts
+    each FMU once, scripts/campaign.py)."""
 
     def __init__(self, path, name, params=None, logger=None):
         path = str(path)
-        if not Path(path).is_file():
+        extracted = Path(path).is_dir()
+        if not extracted and not Path(path).is_file():
             raise FileNotFoundError(f"{path} is missing: build the FMUs with `cargo run -p fmu-build`")
         if name in _SINKS:
             raise ValueError(f"an instance named {name!r} exists already (messages are routed by name)")
@@ -71,10 +80,11 @@ class Slave:
         self.types = {v.name: v.type for v in self.md.modelVariables}
         self.messages = []
         self.name = name
-        self.dir = fmpy.extract(path)
+        self.dir = None if extracted else fmpy.extract(path)
+        unzipped = path if extracted else self.dir
         self.fmu = None
         try:
-            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=unzipped,
                                  modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
             _SINKS[name] = logger or self.messages.append
             self.fmu.instantiate(callbacks=_shared_callbacks())
@@ -85,16 +95,23 @@ class Slave:
             raise
 
     def set(self, values):
+        """Set variables by name; a value the FMU refuses raises Refused with the FMU's message."""
         for name, value in values.items():
+            if name not in self.vr:
+                raise KeyError(f"{self.name}: no variable {name!r} in {self.md.modelName}")
             vr, ty = self.vr[name], self.types[name]
-            if ty == "Real":
-                self.fmu.setReal([vr], [float(value)])
-            elif ty in ("Integer", "Enumeration"):
-                self.fmu.setInteger([vr], [int(value)])
-            elif ty == "Boolean":
-                self.fmu.setBoolean([vr], [bool(value)])
-            else:
-                raise TypeError(f"{name}: type {ty}")
+            try:
+                if ty == "Real":
+                    self.fmu.setReal([vr], [float(value)])
+                elif ty in ("Integer", "Enumeration"):
+                    self.fmu.setInteger([vr], [int(value)])
+                elif ty == "Boolean":
+                    self.fmu.setBoolean([vr], [bool(value)])
+                else:
+                    raise TypeError(f"{name}: type {ty}")
+            except FMICallException as exc:
+                said = "; ".join(m[2] for m in self.messages[-2:]) or "(no message logged)"
+                raise Refused(f"{self.name} refused {name} = {value!r}: {said}") from exc
 
     def vrs(self, name, n=None):
         """The value references of name[1..n] (n: all of the array's)."""
@@ -121,7 +138,8 @@ class Slave:
                 fmu.freeLibrary()
         finally:
             _SINKS.pop(self.name, None)
-            shutil.rmtree(self.dir, ignore_errors=True)
+            if self.dir is not None:
+                shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def hold_reference(x0):
