@@ -20,44 +20,31 @@ extracted once per worker process), runs the co-simulation (scripts/cosim.py) an
 its parameters, its status (ok, diverged, timeout, crashed, error), its metrics.
 """
 import argparse
-import atexit
 import hashlib
-import io
 import itertools
 import json
 import os
 import shlex
-import shutil
 import signal
 import socket
 import sys
-import tempfile
 import time
 import tomllib
-import zipfile
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baselines import Q0, ArmModel, bang_sine_reference, circle_reference, metrics  # noqa: E402
-from cosim import FMU_DIR, ROOT, cosimulate  # noqa: E402
-from family import arm, errors, rms  # noqa: E402
-from scenarios import stretch_reference, wall_reference  # noqa: E402
+from cosim import FMU_DIR, ROOT  # noqa: E402
+from runs import REFERENCES, SECTIONS, FmuFile, RunTimeout, SpecError, check_name, simulate  # noqa: E402
 
-REFERENCES = ("circle", "bang", "wall", "stretch", "hold")
-SECTIONS = ("controller", "plant", "arm", "wall", "reference")   # the namespaces of a run's parameters
-RUN_KEYS = ("dt", "duration", "controller_fmu", "plant_fmu", "series_every", "fault")
-ARM_KEYS = {"l1": 1.0, "l2": 1.0, "m1": 1.0, "m2": 1.0, "friction": 0.0}
-WALL_KEYS = {"stiffness": 1e3, "damping": 50.0, "gap": 0.02, "from_switch": True}
 FAILED = ("timeout", "crashed", "error")   # a run that gave no metrics
 ALLOWED_FAILURES = 2   # a run on a worker that died this many times more is recorded as crashed
 DEFAULT_TIMEOUT = 600.0   # s of wall clock per run
 DEFAULT_OUT = ROOT / "out" / "campaigns"
 
 
-class CampaignError(ValueError):
+class CampaignError(SpecError):
     """A campaign file that cannot be run, with the reason."""
 
 
@@ -88,9 +75,29 @@ def _fixed(c):
 
 
 def _check_axis(name):
-    section = name.split(".", 1)[0]
-    if name not in RUN_KEYS and ("." not in name or section not in SECTIONS):
-        raise CampaignError(f"axis {name!r}: one of {RUN_KEYS} or SECTION.NAME with SECTION in {SECTIONS}")
+    try:
+        check_name(name)
+    except SpecError as exc:
+        raise CampaignError(f"axis {exc}") from None
+
+
+def _explicit(c):
+    """The campaign's explicit runs (`runs`, default one empty run), each with the named parameter
+    sets of its `use` ([sets.NAME] tables of flat keys) merged first."""
+    sets = c.get("sets", {})
+    out = []
+    for k, run in enumerate(c.get("runs", [{}])):
+        run = dict(run)
+        merged = {}
+        for name in run.pop("use", []):
+            if name not in sets:
+                raise CampaignError(f"run {run.get('key', k)}: no [sets.{name}] (sets: {sorted(sets)})")
+            merged.update(sets[name])
+        merged.update(run)
+        for name in merged:
+            _check_axis(name)
+        out.append(merged)
+    return out
 
 
 def _draw(rng, name, law):
@@ -116,8 +123,9 @@ def axes(c):
 
 
 def expand(c):
-    """The runs of campaign `c`: every point of its grid (the axes' values crossed, in the file's
-    order) with every random sample (`samples` draws with `seed`), over the fixed parameters."""
+    """The runs of campaign `c`: each of its explicit runs (`runs`) crossed with every point of its
+    grid (the axes' values crossed, in the file's order) and every random sample (`samples` draws
+    with `seed`), over the fixed parameters."""
     grid = c.get("grid", {})
     random = dict(c.get("random", {}))
     for name in axes(c):
@@ -131,7 +139,7 @@ def expand(c):
             raise CampaignError("[random] needs `samples`")
         samples = [{name: _draw(rng, name, law) for name, law in random.items()} for _ in range(int(n))]
     fixed = _fixed(c)
-    runs = [{**fixed, **p, **s} for p in points for s in samples]
+    runs = [{**fixed, **e, **p, **s} for e in _explicit(c) for p in points for s in samples]
     for spec in runs:
         if spec["reference.kind"] not in REFERENCES:
             raise CampaignError(f"reference {spec['reference.kind']!r}: one of {REFERENCES}")
@@ -144,13 +152,6 @@ def run_id(spec):
 
 
 # ------------------------------------------------------------------------------- in the worker
-class FmuFile(NamedTuple):
-    """An FMU's bytes, sent to a worker once and kept there (see _distributed)."""
-    name: str
-    digest: str
-    data: bytes
-
-
 def fmu_files(c):
     """The controller's and the plant's FmuFile of every run of campaign `c` (by FMU name or path)."""
     out = {}
@@ -166,149 +167,11 @@ def fmu_files(c):
     return out
 
 
-_EXTRACTED = {}   # digest -> directory, in this process
-_SCRATCH = []
-
-
-def extracted(fmu):
-    """The directory of `fmu` extracted in this process, once (removed when the process exits)."""
-    d = _EXTRACTED.get(fmu.digest)
-    if d is None:
-        if not _SCRATCH:
-            _SCRATCH.append(tempfile.mkdtemp(prefix="mfosc-campaign-"))
-            atexit.register(shutil.rmtree, _SCRATCH[0], True)
-        d = os.path.join(_SCRATCH[0], fmu.digest[:16])
-        with zipfile.ZipFile(io.BytesIO(fmu.data)) as z:
-            z.extractall(d)
-        _EXTRACTED[fmu.digest] = d
-    return d
-
-
-class RunTimeout(Exception):
-    """A run that took longer than its campaign's timeout."""
-
-
-def setup(spec):
-    """(controller parameters, plant parameters, reference, duration, t_start, lead) of a run."""
-    sections = {s: {} for s in SECTIONS}
-    for key, value in spec.items():
-        if "." in key:
-            section, name = key.split(".", 1)
-            sections[section][name] = value
-    controller, plant = {}, {}
-    if sections["arm"]:
-        unknown = set(sections["arm"]) - set(ARM_KEYS)
-        if unknown:
-            raise CampaignError(f"arm.{sorted(unknown)[0]}: the arm's keys are {sorted(ARM_KEYS)}")
-        a = {**ARM_KEYS, **sections["arm"]}
-        plant.update(arm(a["l1"], a["l2"], a["m1"], a["m2"], a["friction"]))
-        controller.update({"link_length[1]": a["l1"], "link_length[2]": a["l2"]})   # told the lengths, nothing else
-    plant.update(sections["plant"])
-    controller.update(sections["controller"])
-    t_start = float(controller.get("excitation_time", 11.0))
-    ref = sections["reference"]
-    q_start = np.array([plant.get("q_start[1]", Q0[0]), plant.get("q_start[2]", Q0[1])], float)
-    centre = np.asarray(ref["centre"], float) if "centre" in ref else ArmModel.from_params(plant).fk(q_start)
-    if sections["wall"]:
-        unknown = set(sections["wall"]) - set(WALL_KEYS)
-        if unknown:
-            raise CampaignError(f"wall.{sorted(unknown)[0]}: the wall's keys are {sorted(WALL_KEYS)}")
-        w = {**WALL_KEYS, **sections["wall"]}
-        plant.update({"wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0,
-                      "wall_offset": float(centre[0]) + w["gap"], "wall_stiffness": w["stiffness"],
-                      "wall_damping": w["damping"], **({"wall_time": t_start} if w["from_switch"] else {})})
-    kind = ref["kind"]
-    reference = {
-        "circle": lambda: circle_reference(centre, radius=ref.get("radius", 0.1), period=ref.get("period", 8.0),
-                                           t_start=t_start),
-        "bang": lambda: bang_sine_reference(centre, amplitude=ref.get("amplitude", 0.1), t_start=t_start),
-        "wall": lambda: wall_reference(centre, t_start, ramp_time=ref.get("ramp_time", 2.0)),
-        "stretch": lambda: stretch_reference(centre, t_start),
-        "hold": lambda: None,
-    }[kind]()
-    # with reference_preview = lead (4) the master feeds the reference `horizon` samples ahead
-    lead = controller.get("horizon", 10) * spec["dt"] if controller.get("reference_preview") == 4 else 0.0
-    duration = float(spec.get("duration", t_start + 12.0))
-    return controller, plant, reference, duration, t_start, lead
-
-
-def simulate(spec, fmus, deadline=None):
-    """Run `spec` with the FmuFiles `fmus` (name -> FmuFile); (metrics, run). Raises RunTimeout
-    after the wall-clock time `deadline` (time.monotonic)."""
-    controller, plant, reference, duration, t_start, lead = setup(spec)
-
-    def watchdog(k, _controller, _plant):
-        if deadline is not None and k % 50 == 0 and time.monotonic() > deadline:
-            raise RunTimeout(f"still running at t = {k * spec['dt']:.2f} s of {duration:g} s")
-
-    run = cosimulate(duration, spec["dt"], controller_params=controller, plant_params=plant, reference=reference,
-                     controller_path=extracted(fmus[spec["controller_fmu"]]),
-                     plant_path=extracted(fmus[spec["plant_fmu"]]), before_step=watchdog, reference_lead=lead)
-    return measure(run, spec, t_start, plant), run
-
-
-def _f(x):
-    """A metric as a plain float (NaN for none)."""
-    return float("nan") if x is None else float(x)
-
-
-def measure(run, spec, t_start, plant):
-    """The metrics of a run (SI units; t_start: the switch to control).
-
-    rms, max: |x_r - x_ee| in control; rms_final: over the last 2 s; rms_settled (bang): from 1 s
-    after each jump to 0.15 s before the next; tau_max; diverged (non-finite, |q - q_start| > 1.5
-    rad, or the plant refused a step), t_diverged; alarm: the alarm bits seen in control; changes:
-    the change detections in control; control_fraction: of the samples after the switch, those in
-    control mode (the controller stays in excitation, with a warning, until a predictor passes
-    its rank gate); warnings: the controller's log messages of status warning and above. With plant.load_time in the run: rms_before (from 2 s after
-    the switch to the change), max_after (2 s after it), rms_late (from 2 s after it). With a wall:
-    max_force (in the 6 s after the switch), force_settled and rms_tangential (from 6 s after),
-    stiffness (settled force over the mean depth behind the reference)."""
-    t, e = run["t"], errors(run)
-    control = t >= t_start - 1e-9
-    out = {"steps": int(len(t))}
-    if control.any():
-        m = metrics(run, t0=t_start, settled=2.0 if spec["reference.kind"] == "bang" else None)
-        out.update(rms=m["rms"], max=m["max"], tau_max=m["tau_max"], diverged=m["diverged"], t_diverged=_f(m["t_diverged"]))
-        if "rms_settled" in m:
-            out["rms_settled"] = m["rms_settled"]
-    else:
-        # a run that ends before the switch to control has no tracking metrics
-        out.update(rms=float("nan"), max=float("nan"), tau_max=float("nan"), diverged=False, t_diverged=float("nan"))
-    if run["plant_failure"] is not None:
-        out["diverged"], out["t_diverged"] = True, float(run["plant_failure"][0])
-    out["diverged"] = bool(out["diverged"] or not np.all(np.isfinite(e)))
-    out["rms_final"] = rms(e, t >= t[-1] - 2.0 + 1e-9)
-    out["control_fraction"] = float(np.mean(run["mode"][control] == 1)) if control.any() else float("nan")
-    out["warnings"] = int(sum(status >= 1 for status, _, _ in run["messages"]))
-    out["alarm"] = int(np.bitwise_or.reduce(run["alarm"][control])) if control.any() else 0
-    out["changes"] = int(np.sum(np.diff(run["change_detected"][control].astype(int)) > 0)) if control.any() else 0
-    load_time = plant.get("load_time")
-    if load_time is not None:
-        after = (t >= load_time) & (t < load_time + 2.0)
-        out.update(rms_before=rms(e, (t >= t_start + 2.0) & (t < load_time)),
-                   max_after=float(e[after].max()) if after.any() else float("nan"),
-                   rms_late=rms(e, t >= load_time + 2.0))
-    if plant.get("wall_enabled"):
-        fx = -run["f"][:, 0]   # the end-effector pushes on the wall (normal +x) with -f
-        approach, late = control & (t < t_start + 6.0), t >= t_start + 6.0
-        force = float(fx[late].mean()) if late.any() else float("nan")
-        depth = float((run["r"][late, 0] - run["x_ee"][late, 0]).mean()) if late.any() else float("nan")
-        out.update(max_force=float(fx[approach].max()) if approach.any() else float("nan"), force_settled=force,
-                   rms_tangential=rms(run["r"][:, 1] - run["x_ee"][:, 1], late),
-                   stiffness=force / abs(depth) if force > 0.1 else float("nan"))
-    every = int(spec.get("series_every", 0) or 0)
-    if every > 0:
-        out.update({"series.t": run["t"][::every].tolist(), "series.error": e[::every].tolist(),
-                    "series.tau_max": np.abs(run["tau"][::every]).max(axis=1).tolist()})
-    return {k: (float(v) if isinstance(v, np.floating) else v) for k, v in out.items()}
-
-
 def execute(spec, fmus, timeout=DEFAULT_TIMEOUT):
     """One run as a row: its id, parameters, status and metrics (the task a worker runs; it never
     raises: an exception in the run is recorded as the run's error)."""
     start = time.perf_counter()
-    row = {"run_id": run_id(spec), **spec}
+    row = {"run_id": run_id(spec), **spec, "fmus": fmu_digest(spec, fmus)}
     try:
         if spec.get("fault") == "crash":   # the drill of docs/campaigns.md: a run that kills its worker
             os.kill(os.getpid(), signal.SIGKILL)
@@ -322,14 +185,20 @@ def execute(spec, fmus, timeout=DEFAULT_TIMEOUT):
     return row
 
 
+def fmu_digest(spec, fmus):
+    """Which FMUs a run ran with (their digests): a row made with others is not this run's."""
+    return "+".join(fmus[spec[k]].digest[:16] for k in ("controller_fmu", "plant_fmu"))
+
+
 def _hold(fmu):
     """The task whose result is an FMU's bytes (see _distributed)."""
     return fmu
 
 
-def crashed(spec, reason):
-    """The row of a run whose worker died under it (as often as the scheduler allows)."""
-    return {"run_id": run_id(spec), **spec, "status": "crashed", "error": reason}
+def crashed(spec, fmus, reason, status="crashed"):
+    """The row of a run whose worker died under it (as often as the scheduler allows), or of
+    another run the cluster could not run."""
+    return {"run_id": run_id(spec), **spec, "fmus": fmu_digest(spec, fmus), "status": status, "error": reason}
 
 
 # ------------------------------------------------------------------------------- the results
@@ -345,14 +214,19 @@ class Results:
             import pyarrow.parquet as pq
             for row in pq.read_table(self.path).to_pylist():
                 self.rows[row["run_id"]] = row
-        self._written = 0.0
+        self._written, self._cost = 0.0, 0.0
+
+    def has(self, rid, fmus):
+        """Whether the file holds run `rid` made with the FMUs of digest `fmus`."""
+        return rid in self.rows and self.rows[rid].get("fmus") == fmus
 
     def failed(self, rid):
         return self.rows[rid]["status"] in FAILED
 
     def add(self, row):
         self.rows[row["run_id"]] = row
-        if time.monotonic() - self._written > 1.0:
+        # at most once a second, and spending at most a tenth of the time writing (rows with time series)
+        if time.monotonic() - self._written > max(1.0, 10 * self._cost):
             self.flush()
 
     def flush(self):
@@ -364,9 +238,11 @@ class Results:
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **self.meta})
         self.path.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.path.with_name(self.path.name + ".tmp")
+        start = time.monotonic()
         pq.write_table(table, tmp)
         os.replace(tmp, self.path)
         self._written = time.monotonic()
+        self._cost = self._written - start
 
 
 def read(path):
@@ -390,8 +266,10 @@ def local_cluster(workers=None):
     from distributed import LocalCluster
     n = workers or len(os.sched_getaffinity(0))
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+        # the workers' own logs stay quiet (a run's failure is in its row; a worker that dies under a
+        # run is counted by the scheduler), down to the heartbeats they miss while the cluster closes
         return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                            silence_logs=logging.ERROR)
+                            silence_logs=logging.CRITICAL)
 
 
 def connect(scheduler=None, workers=None):
@@ -428,7 +306,8 @@ def run(campaign, out=None, scheduler=None, workers=None, plain=False, retry_fai
     out = Path(out or DEFAULT_OUT / f"{campaign['name']}.parquet")
     results = Results(out, campaign)
     specs = expand(campaign)
-    todo = [s for s in specs if run_id(s) not in results.rows or (retry_failed and results.failed(run_id(s)))]
+    fmus = fmu_files(campaign)
+    todo = [s for s in specs if not results.has(run_id(s), fmu_digest(s, fmus)) or (retry_failed and results.failed(run_id(s)))]
     if len(set(map(run_id, specs))) != len(specs):
         raise CampaignError("two runs of the campaign have the same parameters")
     todo = todo[:max_runs] if max_runs is not None else todo
@@ -444,7 +323,6 @@ def run(campaign, out=None, scheduler=None, workers=None, plain=False, retry_fai
 
     try:
         if todo:
-            fmus = fmu_files(campaign)
             if plain:
                 for spec in todo:
                     record(execute(spec, fmus, timeout))
@@ -474,11 +352,11 @@ def _distributed(todo, fmus, timeout, record, client, scheduler, workers):
             try:
                 record(future.result())
             except KilledWorker as exc:
-                record(crashed(spec, f"its worker died {ALLOWED_FAILURES + 1} times running it (KilledWorker: {exc})"))
+                record(crashed(spec, fmus, f"its worker died {ALLOWED_FAILURES + 1} times running it (KilledWorker: {exc})"))
             except FutureCancelledError as exc:
-                record(crashed(spec, f"cancelled: {exc}"))
+                record(crashed(spec, fmus, f"cancelled: {exc}"))
             except Exception as exc:   # noqa: BLE001 -- e.g. a worker that cannot import this module
-                record({"run_id": run_id(spec), **spec, "status": "error", "error": f"{type(exc).__name__}: {exc}"})
+                record(crashed(spec, fmus, f"{type(exc).__name__}: {exc}", status="error"))
             future.release()
     finally:
         if own:
@@ -545,7 +423,8 @@ def _metric_rows(rows):
     return sorted(({k: v for k, v in r.items() if k not in METRIC_SKIP} for r in rows), key=lambda r: r["run_id"])
 
 
-def _same(a, b):
+def same_value(a, b):
+    """Equal, or both NaN."""
     return a == b or (isinstance(a, float) and isinstance(b, float) and np.isnan(a) and np.isnan(b))
 
 
@@ -553,7 +432,7 @@ def same_metrics(rows_a, rows_b):
     """Whether two executions of the same runs gave bit-identical rows (NaN equal to NaN), apart from
     the per-execution columns (elapsed, host, pid)."""
     a, b = _metric_rows(rows_a), _metric_rows(rows_b)
-    return len(a) == len(b) and all(x.keys() == y.keys() and all(_same(x[k], y[k]) for k in x) for x, y in zip(a, b))
+    return len(a) == len(b) and all(x.keys() == y.keys() and all(same_value(x[k], y[k]) for k in x) for x, y in zip(a, b))
 
 
 def main(argv=None):

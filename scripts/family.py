@@ -17,7 +17,7 @@ Scenarios (the controller's defaults except `link_length` and `sample_time`):
             front of the centre, there only from the switch to control (the plant's wall_time), so
             the excitation runs in free space; 1e3 N/m at 10 ms, 1e4 N/m at 1 ms (50 N s/m). Metrics:
             the largest |x_r - x| and contact force over the 6 s after the switch (the approach), then
-            the force, the tangential RMS and the apparent stiffness (scenarios.wall_metrics).
+            the force, the tangential RMS and the apparent stiffness (runs.wall_metrics).
   noise     the payload scenario with the sensors of `sensor`: q only, differenced by the controller, exact or
             from an encoder of ENCODER_RESOLUTION; or y measured with white noise of the same levels.
 
@@ -39,23 +39,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baselines import Q0, ArmModel, circle_reference  # noqa: E402
 from cosim import cosimulate  # noqa: E402
 from docs_tables import ROOT as DOCS_ROOT, splice  # noqa: E402
-from scenarios import T_EXC, T_WALL_SETTLED, wall_metrics, wall_reference  # noqa: E402
+from runs import T_EXC, T_WALL_SETTLED, arm, errors, rms, wall_metrics, wall_reference  # noqa: E402
 
 T_LOAD = T_EXC + 8.0    # the payload, after 8 s of calm tracking
 F_DESIRED = 10.0        # N, hybrid
 WALLS = {0.01: 1e3, 0.001: 1e4}   # N/m: the wall held at each sample time
-
-
-def arm(l1, l2, m1, m2, friction=0.0):
-    """Plant parameters of a two-link arm of uniform rods (friction: viscous, half of it Coulomb)."""
-    p = {"link_length[1]": l1, "link_length[2]": l2, "link_mass[1]": m1, "link_mass[2]": m2,
-         "com_distance[1]": l1 / 2, "com_distance[2]": l2 / 2,
-         "link_inertia[1]": m1 * l1 * l1 / 12, "link_inertia[2]": m2 * l2 * l2 / 12}
-    if friction:
-        p.update({f"viscous_friction[{j}]": friction for j in (1, 2)})
-        p.update({f"coulomb_friction[{j}]": friction / 2 for j in (1, 2)})
-    return p
-
 
 ARMS = {
     "default": arm(1.0, 1.0, 1.0, 1.0),
@@ -80,14 +68,6 @@ def centre(name):
 def controller_params(name, extra=None):
     l1, l2 = lengths(name)
     return {"link_length[1]": l1, "link_length[2]": l2, **(extra or {})}
-
-
-def errors(run):
-    return np.linalg.norm(run["r"][:, :2] - run["x_ee"], axis=1)
-
-
-def rms(e, mask):
-    return float(np.sqrt(np.mean(e[mask] ** 2))) if mask.any() else float("nan")
 
 
 ENCODER_RESOLUTION = 1e-5   # rad: an encoder of 2^19 to 2^20 counts per turn

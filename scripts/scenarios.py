@@ -9,9 +9,14 @@ before the step), settled RMS on the bang-bang reference (1.0 s after a jump to 
 the next), max |tau|, diverged (|q - q_start| > 1.5 rad or the plant failed), and the
 controller's alarm output.
 
+The cases are the runs of scripts/campaigns/scenarios.toml, run by the campaign runner
+(scripts/campaign.py: a LocalCluster of this machine's cores, or --plain, or --scheduler).
+
 Usage: .venv/bin/python scripts/scenarios.py [--out DIR] [--only KEY,...] [--no-plots] [--sampling S]
+                                             [--plain | --scheduler ADDRESS] [--resume]
                                              [--write-docs [--docs-block NAME]]
-writes DIR/scenarios.md (the tables) and DIR/scenario_<key>.png; default DIR out/;
+writes DIR/scenarios.md (the tables), DIR/scenario_<key>.png and the results DIR/scenarios.parquet
+(from scratch unless --resume); default DIR out/;
 --sampling direct_feedthrough runs every controller case with that sampling instead of the
 default one_sample_delay; --write-docs also puts the tables into docs/results.md, between the
 markers of NAME (default `scenarios`).
@@ -34,224 +39,102 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baselines import (XC, bang_sine_reference, circle_reference, heavy_link2,  # noqa: E402
-                       metrics, run_baseline)
-from cosim import ROOT, cosimulate  # noqa: E402
+import campaign  # noqa: E402
+import runs  # noqa: E402
+from baselines import XC  # noqa: E402
+from cosim import ROOT  # noqa: E402
+from runs import (STRETCH_REACH, T_EXC, T_WALL_SETTLED, stretch_reference, wall_metrics,  # noqa: E402,F401
+                  wall_reference)
 
-T_EXC = 11.0     # the controller's default excitation_time
-T_CTRL = 12.0    # tracking time after it
-THESIS = {"n1_form": 2, "reference_preview": 1, "gamma_rule": 2}   # the thesis' law as written
-LOADS = {"load_time": T_EXC}
+T_CTRL = 12.0    # tracking time after the switch
+CAMPAIGN = ROOT / "scripts" / "campaigns" / "scenarios.toml"   # the cases: one run each
+SCENARIOS = campaign.load(CAMPAIGN)
 
 
-GRAVITY = {"gravity": 9.81}
-WALL = {"wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0, "wall_offset": float(XC[0]) + 0.02,
-        "wall_stiffness": 1e3, "wall_damping": 50.0}
-STIFF_WALL = {**WALL, "wall_stiffness": 1e4}   # the stiff wall, held at 1 ms
-T_WALL_SETTLED = 6.0   # the wall metrics run from this long after the start of tracking (4 s after the approach)
+def _plant_set(name):
+    """The plant parameters of the named set of scripts/campaigns/scenarios.toml on the default arm."""
+    params = {k: v for k, v in SCENARIOS["sets"][name].items() if not k.startswith("reference.")}
+    s, wall = runs.setup({"dt": 0.01, **params})
+    return runs.centre_and_wall(s, wall, rest=None)[1]
+
+
+def _controller_set(name):
+    return {k.split(".", 1)[1]: v for k, v in SCENARIOS["sets"][name].items() if k.startswith("controller.")}
+
+
+THESIS = _controller_set("thesis")                 # the thesis' law as written
+LOADS = _plant_set("load_at_switch")               # with load_factor: the load change at the switch
+GRAVITY = {"gravity": _plant_set("gravity")["gravity"]}
+WALL = _plant_set("wall")                          # 1e3 N/m, 2 cm in front of the centre
+STIFF_WALL = _plant_set("stiff_wall")              # the stiff wall, held at 1 ms
 
 
 def reference(kind, t_start, centre=XC):
-    if kind == "wall":
-        return wall_reference(centre, t_start)
-    if kind == "stretch":
-        return stretch_reference(centre, t_start)
-    return {"circle": circle_reference, "bang": bang_sine_reference}[kind](centre, t_start=t_start)
+    """r(t) of the reference `kind` through `centre` (default F(q_start) of the default arm) from t_start."""
+    return runs.reference({"kind": kind}, centre, t_start)
 
 
-def wall_reference(centre, t_start, depth=0.05, period=4.0, amplitude=0.05, ramp_time=2.0):
-    """x: a ramp of `depth` towards +x over `ramp_time` (the wall is 2 cm in front of the centre,
-    so the reference ends 3 cm behind it; 2 s: 2.5 cm/s), y: a sine of `amplitude` along the wall
-    from t_start + 2 s."""
-    c = np.asarray(centre, float)
-    w = 2 * np.pi / period
-
-    def r(t):
-        s = t - t_start
-        ramp = min(max(s / ramp_time, 0.0), 1.0)
-        ty = max(s - 2.0, 0.0)
-        on = 1.0 if s > 2.0 else 0.0
-        return np.array([c[0] + depth * ramp, c[1] + amplitude * np.sin(w * ty),
-                         depth / ramp_time if 0.0 < s < ramp_time else 0.0, on * amplitude * w * np.cos(w * ty),
-                         0.0, -on * amplitude * w * w * np.sin(w * ty)])
-    return r
+def specs(only=None, sampling=None):
+    """The runs of scripts/campaigns/scenarios.toml (those keyed in `only`), with `sampling` (an
+    item of SAMPLINGS) for every controller run instead of the default one_sample_delay."""
+    c = dict(SCENARIOS)
+    if sampling is not None:
+        c["controller"] = {**c.get("controller", {}), "sampling": SAMPLINGS[sampling]}
+    return [s for s in campaign.expand(c) if only is None or s["key"] in only]
 
 
-STRETCH_REACH = 1.995   # m, of the 2 m the arm reaches: q2 = 0.14 rad at the far end
+def spec_of(case):
+    """The spec of a controller case (key, label, reference kind, dt, controller parameters, plant
+    parameters) on the default arm; with gravity on, the reference is centred where the
+    excitation leaves the arm."""
+    key, label, kind, dt, cparams, pparams = case
+    spec = {"key": key, "label": label, "reference.kind": kind, "dt": dt,
+            **{f"controller.{k}": v for k, v in cparams.items()}, **{f"plant.{k}": v for k, v in pparams.items()}}
+    if pparams.get("gravity", 0.0):
+        spec["reference.centre"] = "rest"
+    return spec
 
 
-def stretch_reference(centre, t_start, reach=STRETCH_REACH, period=4.0):
-    """From `centre` out along the radius to `reach` from the base and back, a cosine profile of
-    `period` repeated: the stretched-arm singularity (q2 = 0 at 2 m) approached three times."""
-    c = np.asarray(centre, float)
-    u = c / np.linalg.norm(c)
-    a = reach - np.linalg.norm(c)
-    w = 2 * np.pi / period
-
-    def r(t):
-        s = max(t - t_start, 0.0)
-        on = 1.0 if t >= t_start else 0.0
-        return np.concatenate([c + u * a * (1 - np.cos(w * s)) / 2, on * u * a * w * np.sin(w * s) / 2,
-                               on * u * a * w * w * np.cos(w * s) / 2])
-    return r
+_FMUS = {}
 
 
-def rest_position(dt, cparams, pparams):
-    """Where the excitation leaves the end-effector at t = 11 s (gravity makes the arm sag
-    under the joint hold): the centre of the references of the gravity scenarios."""
-    run = cosimulate(T_EXC, dt, controller_params=cparams, plant_params=pparams)
-    return run["x_ee"][-1]
+def fmus():
+    """The 2R FMUs, read once in this process."""
+    if not _FMUS:
+        _FMUS.update(campaign.fmu_files({"name": "scenarios"}))
+    return _FMUS
 
 
-# (key, label, reference kind, dt, controller parameters, plant parameters)
-CONTROLLER_CASES = [
-    ("hinf_circle", "hinf, nominal", "circle", 0.01, {}, {}),
-    ("hinf_bang", "hinf, nominal", "bang", 0.01, {}, {}),
-    ("lead_circle", "hinf, reference fed 10 samples ahead (lead)", "circle", 0.01, {"reference_preview": 4}, {}),
-    ("lead_bang", "hinf, reference fed 10 samples ahead (lead)", "bang", 0.01, {"reference_preview": 4}, {}),
-    ("lead_bang_thesis_gamma", "hinf, lead, gamma_rule = thesis (3.29)", "bang", 0.01,
-     {"reference_preview": 4, "gamma_rule": 2}, {}),
-    ("h2_circle", "h2 with preview, nominal", "circle", 0.01, {"law": 2}, {}),
-    ("h2_bang", "h2 with preview, nominal", "bang", 0.01, {"law": 2}, {}),
-    ("robust_circle", "robust (Theorem 3.3), nominal", "circle", 0.01, {"law": 3}, {}),
-    ("robust_bang", "robust (Theorem 3.3), nominal", "bang", 0.01, {"law": 3}, {}),
-    ("robust_bang_load3", "robust, m2 x3 at the switch to control", "bang", 0.01, {"law": 3}, {**LOADS, "load_factor": 3.0}),
-    ("hinf_circle_heavy2", "hinf, excited and run on m2 = 2", "circle", 0.01, {}, heavy_link2(2.0)),
-    ("hinf_bang_heavy2", "hinf, excited and run on m2 = 2", "bang", 0.01, {}, heavy_link2(2.0)),
-    ("hinf_circle_heavy3", "hinf, excited and run on m2 = 3", "circle", 0.01, {}, heavy_link2(3.0)),
-    ("hinf_bang_heavy3", "hinf, excited and run on m2 = 3", "bang", 0.01, {}, heavy_link2(3.0)),
-    ("hinf_circle_load2", "hinf, m2 x2 at the switch to control", "circle", 0.01, {}, {**LOADS, "load_factor": 2.0}),
-    ("hinf_bang_load2", "hinf, m2 x2 at the switch to control", "bang", 0.01, {}, {**LOADS, "load_factor": 2.0}),
-    ("hinf_circle_load3", "hinf, m2 x3 at the switch to control", "circle", 0.01, {}, {**LOADS, "load_factor": 3.0}),
-    ("hinf_bang_load3", "hinf, m2 x3 at the switch to control", "bang", 0.01, {}, {**LOADS, "load_factor": 3.0}),
-    ("gravity_hinf_circle", "hinf, gravity on", "circle", 0.01, {}, GRAVITY),
-    ("gravity_bias_circle", "bias_removal, gravity on", "circle", 0.01, {"law": 6}, GRAVITY),
-    ("gravity_hinf_bang", "hinf, gravity on", "bang", 0.01, {}, GRAVITY),
-    ("gravity_bias_bang", "bias_removal, gravity on", "bang", 0.01, {"law": 6}, GRAVITY),
-    ("hybrid_circle", "hybrid, free space", "circle", 0.01, {"law": 4}, {}),
-    ("impedance_circle", "impedance, free space", "circle", 0.01, {"law": 5}, {}),
-    ("wall_free_hinf", "hinf, the wall reference without a wall", "wall", 0.01, {}, {}),
-    ("wall_hinf", "hinf, wall 1e3 N/m", "wall", 0.01, {}, WALL),
-    ("wall_hybrid", "hybrid, f_d = 10 N, wall 1e3 N/m", "wall", 0.01, {"law": 4, "f_desired[1]": 10.0}, WALL),
-    ("wall_hybrid_fd5", "hybrid, f_d = 5 N, wall 1e3 N/m", "wall", 0.01, {"law": 4, "f_desired[1]": 5.0}, WALL),
-    ("wall_hybrid_thesis", "hybrid as the thesis writes it (force_loop off), f_d = 10 N, wall 1e3 N/m", "wall", 0.01,
-     {"law": 4, "f_desired[1]": 10.0, "force_loop": False}, WALL),
-    ("wall_impedance", "impedance, K = 300 N/m, wall 1e3 N/m", "wall", 0.01, {"law": 5}, WALL),
-    ("wall_impedance_thesis", "impedance as the thesis writes it (force_loop off), wall 1e3 N/m", "wall", 0.01,
-     {"law": 5, "force_loop": False}, WALL),
-    ("wall_hinf_stiff", "hinf, wall 1e4 N/m", "wall", 0.01, {}, STIFF_WALL),
-    ("wall_hybrid_stiff", "hybrid, f_d = 10 N, wall 1e4 N/m", "wall", 0.01, {"law": 4, "f_desired[1]": 10.0}, STIFF_WALL),
-    ("wall_free_hinf_1ms", "hinf, the wall reference without a wall, dt = 1 ms", "wall", 0.001, {}, {}),
-    ("wall_hinf_stiff_1ms", "hinf, wall 1e4 N/m, dt = 1 ms", "wall", 0.001, {}, STIFF_WALL),
-    ("wall_hybrid_stiff_1ms", "hybrid, f_d = 10 N, wall 1e4 N/m, dt = 1 ms", "wall", 0.001,
-     {"law": 4, "f_desired[1]": 10.0}, STIFF_WALL),
-    ("wall_impedance_stiff_1ms", "impedance, K = 300 N/m, wall 1e4 N/m, dt = 1 ms", "wall", 0.001, {"law": 5}, STIFF_WALL),
-    ("wall_impedance_stiff_1ms_dither", "impedance, K = 300 N/m, dither 2 %, wall 1e4 N/m, dt = 1 ms", "wall", 0.001,
-     {"law": 5, "dither": 0.02}, STIFF_WALL),
-    ("thesis_circle", "hinf as the thesis writes it", "circle", 0.01, THESIS, {}),
-    ("thesis_bang", "hinf as the thesis writes it", "bang", 0.01, THESIS, {}),
-    ("h2_thesis_circle", "h2 as the thesis writes it (3.65)", "circle", 0.01, {**THESIS, "law": 2}, {}),
-    ("gamma_thesis_circle", "hinf, gamma_rule = thesis (3.29)", "circle", 0.01, {"gamma_rule": 2}, {}),
-    ("gamma_thesis_bang", "hinf, gamma_rule = thesis (3.29)", "bang", 0.01, {"gamma_rule": 2}, {}),
-    ("hinf_circle_1ms", "hinf, nominal, dt = 1 ms (defaults)", "circle", 0.001, {}, {}),
-    ("hinf_bang_1ms", "hinf, nominal, dt = 1 ms (defaults)", "bang", 0.001, {}, {}),
-    ("hinf_circle_load2_1ms", "hinf, m2 x2 at the switch, dt = 1 ms", "circle", 0.001, {}, {**LOADS, "load_factor": 2.0}),
-    ("hinf_bang_load2_1ms", "hinf, m2 x2 at the switch, dt = 1 ms", "bang", 0.001, {}, {**LOADS, "load_factor": 2.0}),
-    ("hinf_circle_load3_1ms", "hinf, m2 x3 at the switch, dt = 1 ms", "circle", 0.001, {}, {**LOADS, "load_factor": 3.0}),
-    ("hinf_bang_load3_1ms", "hinf, m2 x3 at the switch, dt = 1 ms", "bang", 0.001, {}, {**LOADS, "load_factor": 3.0}),
-]
-
-# (key, label, baseline, reference kind, plant parameters, model)
-BASELINE_CASES = [
-    ("osc_circle", "OSC computed torque, exact model", "osc", "circle", {}, "exact"),
-    ("osc_bang", "OSC computed torque, exact model", "osc", "bang", {}, "exact"),
-    ("jpd_circle", "joint PD + DLS IK", "jpd", "circle", {}, "nominal"),
-    ("jpd_bang", "joint PD + DLS IK", "jpd", "bang", {}, "nominal"),
-    ("osc_nominal_circle_heavy2", "OSC, nominal model on m2 = 2", "osc", "circle", heavy_link2(2.0), "nominal"),
-    ("osc_nominal_bang_heavy2", "OSC, nominal model on m2 = 2", "osc", "bang", heavy_link2(2.0), "nominal"),
-    ("osc_nominal_circle_heavy3", "OSC, nominal model on m2 = 3", "osc", "circle", heavy_link2(3.0), "nominal"),
-    ("osc_nominal_bang_heavy3", "OSC, nominal model on m2 = 3", "osc", "bang", heavy_link2(3.0), "nominal"),
-    ("osc_circle_1ms", "OSC computed torque, exact model, dt = 1 ms", "osc", "circle", {}, "exact"),
-    ("osc_bang_1ms", "OSC computed torque, exact model, dt = 1 ms", "osc", "bang", {}, "exact"),
-]
+def result(spec, m):
+    """A run's metrics as the tables and tests read them."""
+    return {**m, "key": spec.get("key"), "label": spec.get("label"), "kind": spec["reference.kind"], "dt": spec["dt"],
+            "source": "baseline" if spec.get("baseline") else "controller", "alarm": m.get("alarm", 0),
+            "mode_control": m.get("control_fraction") == 1.0}
 
 
-def rms_after(run, t_from):
-    """RMS of |x_r - x_ee| from t_from on (2 s after the start of tracking: the recovery window
-    of a load change)."""
-    late = run["t"] >= t_from
-    e = np.linalg.norm(run["r"][late, :2] - run["x_ee"][late], axis=1)
-    return float(np.sqrt(np.mean(e ** 2))) if late.any() else float("nan")
-
-
-def wall_metrics(run):
-    """Contact force along the wall normal (the plant's f is the force of the wall on the
-    end-effector, along -x here: the end-effector pushes with -f), in control and once settled
-    (T_WALL_SETTLED after the start), the tangential error once settled, and the apparent
-    stiffness: settled force over the settled |x_r - x| along the normal (+ 0.0: no "-0" in the table)."""
-    fx = -run["f"][:, 0]
-    control = run["t"] >= T_EXC
-    late = run["t"] >= T_EXC + T_WALL_SETTLED
-    if not late.any():
-        nan = float("nan")
-        return dict(force_mean=nan, force_std=nan, force_max=nan, rms_tangential=nan, stiffness=nan)
-    e_tan = run["r"][late, 1] - run["x_ee"][late, 1]
-    force = float(fx[late].mean())
-    deviation = float((run["r"][late, 0] - run["x_ee"][late, 0]).mean())
-    return dict(force_mean=force, force_std=float(fx[late].std()), force_max=float(fx[control].max()) + 0.0,
-                rms_tangential=float(np.sqrt(np.mean(e_tan ** 2))),
-                stiffness=force / abs(deviation) if force > 0.1 else float("nan"))
+def run_spec(spec):
+    """(metrics, run) of one spec, in this process."""
+    m, run = runs.simulate(spec, fmus())
+    return result(spec, m), run
 
 
 def run_controller_case(case):
-    key, label, kind, dt, cparams, pparams = case
-    centre = rest_position(dt, cparams, pparams) if pparams.get("gravity", 0.0) else XC
-    # with reference_preview = lead (4) the master feeds the reference `horizon` samples ahead
-    lead = cparams.get("horizon", 10) * dt if cparams.get("reference_preview") == 4 else 0.0
-    run = cosimulate(T_EXC + T_CTRL, dt, controller_params=cparams, plant_params=pparams,
-                     reference=reference(kind, T_EXC, centre), reference_lead=lead)
-    m = metrics(run, t0=T_EXC, settled=2.0 if kind == "bang" else None)
-    control = run["t"] >= T_EXC - 1e-9
-    if run["plant_failure"] is not None:
-        m["diverged"], m["t_diverged"] = True, run["plant_failure"][0]
-    m["alarm"] = int(np.bitwise_or.reduce(run["alarm"][control])) if control.any() else 0
-    m["mode_control"] = bool(np.all(run["mode"][control] == 1)) if control.any() else False
-    m["rms_after_2s"] = rms_after(run, T_EXC + 2.0)
-    if kind == "wall":
-        m.update(wall_metrics(run))
-    m.update(key=key, label=label, kind=kind, dt=dt, source="controller")
-    return m, run
-
-
-def run_baseline_case(case, dt_override=None):
-    key, label, name, kind, pparams, model = case
-    dt = 0.001 if key.endswith("_1ms") else 0.01
-    run = run_baseline(name, reference(kind, 0.0), T_CTRL, dt, pparams, model)
-    m = metrics(run, t0=0.0, settled=2.0 if kind == "bang" else None)
-    m["rms_after_2s"] = rms_after(run, 2.0)
-    m.update(key=key, label=label, kind=kind, dt=dt, source="baseline", alarm=0)
-    return m, run
+    """(metrics, run) of a controller case (spec_of)."""
+    return run_spec(spec_of(case))
 
 
 SAMPLINGS = {"direct_feedthrough": 1, "one_sample_delay": 2}   # the controller's sampling items
 
 
 def run_all(only=None, sampling=None):
-    """Every case (or those keyed in `only`); `sampling` (an item of SAMPLINGS) overrides the
-    controller's default one_sample_delay in every controller case."""
-    results, runs = [], {}
-    override = {} if sampling is None else {"sampling": SAMPLINGS[sampling]}
-    for key, label, kind, dt, cparams, pparams in CONTROLLER_CASES:
-        if only is None or key in only:
-            m, run = run_controller_case((key, label, kind, dt, {**cparams, **override}, pparams))
-            results.append(m)
-            runs[key] = run
-    for case in BASELINE_CASES:
-        if only is None or case[0] in only:
-            m, run = run_baseline_case(case)
-            results.append(m)
-            runs[case[0]] = run
-    return results, runs
+    """Every run of the scenario campaign (or those keyed in `only`), in this process; `sampling`
+    (an item of SAMPLINGS) overrides the controller's default one_sample_delay."""
+    results, out = [], {}
+    for spec in specs(only, sampling):
+        m, run = run_spec(spec)
+        results.append(m)
+        out[spec["key"]] = run
+    return results, out
 
 
 def fmt(x, spec):
@@ -416,6 +299,9 @@ def main():
     ap.add_argument("--sampling", choices=sorted(SAMPLINGS), default=None,
                     help="the controller's sampling in every case (default: its own default, one_sample_delay)")
     ap.add_argument("--write-docs", action="store_true", help="also put the table into docs/results.md")
+    ap.add_argument("--plain", action="store_true", help="run one after another in this process, not on a LocalCluster")
+    ap.add_argument("--scheduler", help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    ap.add_argument("--resume", action="store_true", help="keep the runs already in DIR/scenarios*.parquet")
     ap.add_argument("--docs-block", default=None,
                     help="the markers in docs/results.md the table goes between (default: scenarios, "
                          "or window_sweep with --window-sweep)")
@@ -434,16 +320,39 @@ def main():
         return
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
-    results, runs = run_all(args.only, args.sampling)
-    md = table(results)
+    rows = run_campaign(args)
+    md = table(rows)
     (args.out / "scenarios.md").write_text(md)
     if not args.no_plots:
-        for key, run in runs.items():
-            plot(key, run, args.out)
+        for row in rows:
+            plot(row["key"], runs.series(row), args.out)
     print(md)
-    print(f"{len(results)} runs in {time.time() - t0:.0f} s; table in {args.out / 'scenarios.md'}")
+    print(f"{len(rows)} runs in {time.time() - t0:.0f} s; table in {args.out / 'scenarios.md'}")
     if args.write_docs:
         write_docs(args.docs_block or "scenarios", md)
+
+
+def run_campaign(args):
+    """The scenario campaign (the runs of --only, with --sampling) through the campaign runner, from
+    scratch unless --resume; its rows in the file's order, as `result` gives them. Exits with the
+    errors if a run failed."""
+    c = dict(SCENARIOS)
+    c["name"] = "scenarios" + ("" if args.sampling is None else f"_{args.sampling}")
+    if args.sampling is not None:
+        c["controller"] = {"sampling": SAMPLINGS[args.sampling]}
+    if args.only is not None:
+        c["runs"] = [r for r in c["runs"] if r["key"] in args.only]
+    if not args.no_plots:
+        c["series_every"] = 1
+    path = args.out / f"{c['name']}.parquet"
+    if not args.resume:
+        path.unlink(missing_ok=True)
+    results, _ = campaign.run(c, path, scheduler=args.scheduler, plain=args.plain)
+    rows = [results.rows[campaign.run_id(s)] for s in campaign.expand(c)]
+    failed = [f"{r['key']}: {r['status']}: {r['error']}" for r in rows if r["status"] in campaign.FAILED]
+    if failed:
+        sys.exit("scenarios.py: runs failed:\n" + "\n".join(failed))
+    return [result(r, r) for r in rows]
 
 
 if __name__ == "__main__":

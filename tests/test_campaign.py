@@ -185,6 +185,33 @@ def test_an_interrupted_campaign_resumes_where_it_stopped(smoke, plain, tmp_path
     assert campaign.same_metrics(list(results.rows.values()), plain[0])
     _, third = campaign.run(smoke, path, plain=True, progress=False)
     assert third == {"done": 0, "failed": 0, "skipped": 16}
+    # a row made with other FMUs (another build) is not the run's: it is run again and replaced
+    results = campaign.Results(path, smoke)
+    stale = sorted(results.rows)[3]
+    results.rows[stale] = {**results.rows[stale], "fmus": "0" * 16 + "+" + "0" * 16}
+    results.flush()
+    results, fourth = campaign.run(smoke, path, plain=True, progress=False)
+    assert fourth == {"done": 1, "failed": 0, "skipped": 15}
+    assert campaign.same_metrics(list(results.rows.values()), plain[0])
+
+
+def test_the_scenario_table_is_the_scenario_campaign_s(controller_fmu, plant_fmu, tmp_path):
+    """scripts/scenarios.py writes its tables from the campaign runner's rows: the same table as
+    the runs made in this process (a wall set, a centre at rest under gravity, a baseline)."""
+    import argparse
+    import scenarios
+    keys = {"hinf_circle", "wall_hybrid", "gravity_bias_circle", "osc_circle"}
+    args = argparse.Namespace(sampling=None, only=keys, no_plots=True, out=tmp_path, resume=False, scheduler=None,
+                              plain=False)
+    rows = scenarios.run_campaign(args)
+    direct, _ = scenarios.run_all(keys)
+    assert [r["key"] for r in rows] == [m["key"] for m in direct] and len(rows) == 4
+    assert scenarios.table(rows) == scenarios.table(direct)
+    for row, m in zip(rows, direct):
+        assert all(campaign.same_value(row[k], v) for k, v in m.items()), (row, m)
+    by = {r["key"]: r for r in rows}
+    assert by["wall_hybrid"]["force_max"] > 10.0   # the wall of the set is there (at 10 ms the default sampling loses it)
+    assert by["osc_circle"]["source"] == "baseline" and by["osc_circle"].get("control_fraction") is None
 
 
 # ------------------------------------------------------------------------------- faults
