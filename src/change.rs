@@ -124,16 +124,15 @@ impl ChangeMonitor {
             (false, false) => None,
         };
         if kind.is_some() {
-            self.hold = hold_samples;
-            self.detections += 1;
+            self.hold_now(hold_samples);
         } else {
             self.hold = self.hold.saturating_sub(1);
         }
         kind
     }
 
-    /// A change seen by the controller itself (`ChangeKind::AcceptedAfterCalm`): the predictor
-    /// is held for `hold_samples` from now.
+    /// A change detected now (by `observe`, or by the controller itself:
+    /// `ChangeKind::AcceptedAfterCalm`): the predictor is held for `hold_samples` from now.
     pub fn hold_now(&mut self, hold_samples: u64) {
         self.hold = hold_samples;
         self.detections += 1;

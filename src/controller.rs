@@ -1579,8 +1579,9 @@ impl<K: Robot> Controller<K> {
             // with passive compensation the data are (tau + M4 tau_p, y): tau_p measured with y
             let tau = self.predictor_torque(inputs, tau);
             self.state.identifier.push(&tau, inputs.y)?;
+            // a detected change holds the predictor for a whole window (2i + j - 1 samples)
+            let hold = self.config.identification.samples_needed() as u64;
             if control && self.state.last_prediction.is_some() {
-                let hold = self.config.identification.samples_needed() as u64;
                 let contact = inputs.f.iter().any(|f| f.abs() > self.config.change.contact_force);
                 let observed =
                     self.state.change.observe(&self.config.change, out.prediction_error, self.config.sample_time, hold, contact);
@@ -1600,7 +1601,6 @@ impl<K: Robot> Controller<K> {
             }
             let due = self.state.k.is_multiple_of(self.config.predictor_period as u64);
             if self.state.identifier.window().is_full() && due && self.refresh_allowed(t) {
-                let hold = self.config.identification.samples_needed() as u64;
                 // in control, every refresh rejected for a whole window: a window the gate
                 // would accept now differs by its newest samples (src/change.rs)
                 let calm = self.state.in_control
