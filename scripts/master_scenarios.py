@@ -23,6 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import masters  # noqa: E402
+import runs  # noqa: E402
 import scenarios  # noqa: E402
 from baselines import circle_reference  # noqa: E402
 from cosim import CONTROLLER_FMU, PLANT_FMU  # noqa: E402
@@ -45,7 +46,7 @@ def scenario(kind, dt, x0):
         return {"sampling": SAMPLINGS[kind]}, {}, None
     if kind == "circle":
         return {}, {}, circle_reference(x0, t_start=T_SWITCH)
-    return HYBRID, WALL[dt], scenarios.wall_reference(x0, T_SWITCH)
+    return HYBRID, WALL[dt], runs.wall_reference(x0, T_SWITCH)
 
 
 def simulate(job):

@@ -15,7 +15,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from baselines import circle_reference  # noqa: E402
 from cosim import FMU_DIR, cosimulate  # noqa: E402
-from scenarios import wall_reference  # noqa: E402
+from runs import wall_reference  # noqa: E402
 
 CONTROLLER = FMU_DIR / "MfoscPlanar3RPR.fmu"
 PLANT = FMU_DIR / "Planar3RPR.fmu"
@@ -58,7 +58,7 @@ def turn(t_start, swing=0.3, reach=0.05, period=PERIOD, centre=HOME):
 
 
 def wall(t_start, centre=HOME):
-    """Into the wall and along it, the serial arm's wall reference (scenarios.wall_reference: x
+    """Into the wall and along it, the serial arm's wall reference (runs.wall_reference: x
     a 2 s ramp of 5 cm towards +x, to 3 cm behind a wall 2 cm in front of the centre, y a sine of
     5 cm along it from t_start + 2 s), constant orientation."""
     return planar(wall_reference(centre[:2], t_start), centre[2])

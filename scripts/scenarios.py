@@ -43,8 +43,7 @@ import campaign  # noqa: E402
 import runs  # noqa: E402
 from baselines import XC  # noqa: E402
 from cosim import ROOT  # noqa: E402
-from runs import (STRETCH_REACH, T_EXC, T_WALL_SETTLED, stretch_reference, wall_metrics,  # noqa: E402,F401
-                  wall_reference)
+from runs import STRETCH_REACH, T_EXC, T_WALL_SETTLED  # noqa: E402
 
 T_CTRL = 12.0    # tracking time after the switch
 CAMPAIGN = ROOT / "scripts" / "campaigns" / "scenarios.toml"   # the cases: one run each
