@@ -118,8 +118,10 @@ def _draw(rng, name, law):
 
 
 def axes(c):
-    """The names of the swept axes of campaign `c`: its grid's, then its random ones'."""
-    return list(c.get("grid", {})) + [k for k in c.get("random", {}) if k not in ("seed", "samples")]
+    """The names of the swept axes of campaign `c`: `label` if it lists several runs, then its
+    grid's, then its random ones'."""
+    listed = ["label"] if len(c.get("runs", [])) > 1 else []
+    return listed + list(c.get("grid", {})) + [k for k in c.get("random", {}) if k not in ("seed", "samples")]
 
 
 def expand(c):
@@ -272,7 +274,7 @@ def local_cluster(workers=None):
                             silence_logs=logging.CRITICAL)
 
 
-def connect(scheduler=None, workers=None):
+def connect(scheduler=None, workers=None, timeout="30s"):
     """A Client of the cluster at `scheduler`, or of a new LocalCluster; its workers must run one
     thread each (a run's FMU instances are named per process, scripts/cosim.py)."""
     from distributed import Client
@@ -281,8 +283,16 @@ def connect(scheduler=None, workers=None):
         client = Client(cluster)
         client._campaign_cluster = cluster
     else:
-        client = Client(scheduler, timeout="30s")
-        client.wait_for_workers(1, timeout=60)
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError) as exc:
+            raise CampaignError(f"no Dask scheduler answers at {scheduler}: {exc}") from None
+        try:
+            client.wait_for_workers(1, timeout=60)
+        except TimeoutError:
+            client.close()
+            raise CampaignError(f"no worker joined the scheduler at {scheduler} within 60 s "
+                                "(`PYTHONPATH=scripts .venv/bin/dask worker ADDRESS --nthreads 1`)") from None
     threads = client.nthreads()
     if any(n != 1 for n in threads.values()):
         client.close()

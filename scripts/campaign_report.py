@@ -135,12 +135,14 @@ def _plot(rows, swept, heat, metric, bound, path, name):
         ax.scatter(x[finite], vals[finite], s=10, alpha=0.6, label="ran")
         if (~finite).any():
             ax.scatter(x[~finite], np.full((~finite).sum(), top), marker="x", color="C3", label="diverged")
-        med = [np.median(vals[finite & (at == pos[v])]) if np.any(finite & (at == pos[v])) else np.nan for v in levels]
+        # the median of every run with a value, as the tables below (diverged runs included)
+        valued = np.isfinite(vals)
+        med = [np.median(vals[valued & (at == pos[v])]) if np.any(valued & (at == pos[v])) else np.nan for v in levels]
         ax.plot(list(pos.values()), med, "k-", lw=1, label="median")
         if bound is not None:
             ax.axhline(bound, color="C2", ls="--", lw=1, label="held below")
         if not numeric:
-            ax.set_xticks(list(pos.values()), [str(v) for v in levels])
+            ax.set_xticks(list(pos.values()), [str(v) for v in levels], rotation=15, ha="right", fontsize=7)
         ax.set_yscale("log")
         ax.set_xlabel(axis)
         ax.set_ylabel(metric)
@@ -157,7 +159,7 @@ def _plot(rows, swept, heat, metric, bound, path, name):
                 v = [x for x in v if x is not None and np.isfinite(x)]
                 grid[i, j] = max(v) if v else np.nan
         im = ax.imshow(np.log10(grid), origin="lower", aspect="auto", cmap="viridis")
-        ax.set_xticks(range(len(a_levels)), [_value(a) for a in a_levels])
+        ax.set_xticks(range(len(a_levels)), [_value(a) for a in a_levels], rotation=15, ha="right", fontsize=7)
         ax.set_yticks(range(len(b_levels)), [_value(b) for b in b_levels])
         ax.set_xlabel(heat[0])
         ax.set_ylabel(heat[1])

@@ -115,6 +115,11 @@ def test_a_campaign_expands_to_its_grid_crossed_with_its_random_samples():
     ids = [campaign.run_id(r) for r in runs]
     assert len(set(ids)) == len(ids)
     assert campaign.axes(c) == ["arm.m2", "reference.kind", "plant.load_factor", "controller.excitation_seed"]
+    # runs listed one by one are crossed with the grid and the samples, and their label is an axis
+    listed = {**c, "runs": [{"label": "a"}, {"label": "b", "controller.law": 2}]}
+    assert len(campaign.expand(listed)) == 2 * len(runs)
+    assert campaign.axes(listed)[0] == "label"
+    assert {r["controller.law"] for r in campaign.expand(listed) if r["label"] == "b"} == {2}
 
 
 @pytest.mark.parametrize("bad, message", [
@@ -123,6 +128,8 @@ def test_a_campaign_expands_to_its_grid_crossed_with_its_random_samples():
     ({"reference": "spiral"}, "reference 'spiral'"),
     ({"random": {"arm.m1": {"uniform": [1, 2]}}}, "needs `samples`"),
     ({"random": {"samples": 2, "arm.m1": {"normal": [1, 2]}}}, "unknown law 'normal'"),
+    ({"runs": [{"key": "x", "use": ["walls"]}], "sets": {"wall": {"wall.gap": 0.02}}}, r"run x: no \[sets.walls\]"),
+    ({"runs": [{"controller_law": 2}]}, "axis 'controller_law'"),
 ])
 def test_a_campaign_that_cannot_run_says_why(bad, message):
     with pytest.raises(campaign.CampaignError, match=message):
@@ -230,6 +237,15 @@ def test_a_run_that_times_out_or_fails_is_recorded_with_its_error(controller_fmu
     # a second pass skips them; --retry-failed runs them again
     assert campaign.run(c, results.path, plain=True, progress=False)[1]["skipped"] == 4
     assert campaign.run(c, results.path, plain=True, retry_failed=True, progress=False)[1] == {"done": 0, "failed": 3, "skipped": 1}
+
+
+def test_a_scheduler_that_does_not_answer_is_named(tmp_path):
+    import socket
+    with socket.socket() as s:   # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    with pytest.raises(campaign.CampaignError, match=f"no Dask scheduler answers at tcp://127.0.0.1:{port}"):
+        campaign.connect(f"tcp://127.0.0.1:{port}", timeout="2s")
 
 
 def test_a_run_that_kills_its_worker_is_recorded_as_crashed(controller_fmu, plant_fmu, tmp_path):
