@@ -21,8 +21,12 @@ Scenarios (the controller's defaults except `link_length` and `sample_time`):
   noise     the payload scenario with the sensors of `sensor`: q only, differenced by the controller, exact or
             from an encoder of ENCODER_RESOLUTION; or y measured with white noise of the same levels.
 
+Each run is a spec of scripts/runs.py (`spec`); the tables' runs go through the campaign runner
+(scripts/campaign.py: a LocalCluster of this machine's cores, or the cluster of --scheduler), their
+results to OUT/family.parquet (default out/), from scratch.
+
 Usage: .venv/bin/python scripts/family.py [--only payload|contact|noise] [--dt 0.01|0.001] [--set NAME=VALUE ...]
-                                          [--jobs N] [--write-docs [--block NAME]]
+                                          [--workers N | --scheduler ADDRESS] [--out OUT] [--write-docs [--block NAME]]
 prints the tables; --set passes a controller parameter to every run (the mechanism tables);
 --write-docs puts them into docs/results.md (markers `family`, or those of --block).
 """
@@ -30,44 +34,34 @@ import argparse
 import json
 import shlex
 import sys
-from multiprocessing import Pool
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from baselines import Q0, ArmModel, circle_reference  # noqa: E402
-from cosim import cosimulate  # noqa: E402
+import campaign  # noqa: E402
+from baselines import Q0, ArmModel  # noqa: E402
 from docs_tables import ROOT as DOCS_ROOT, splice  # noqa: E402
-from runs import T_EXC, T_WALL_SETTLED, arm, errors, rms, wall_metrics, wall_reference  # noqa: E402
+from runs import T_EXC, arm, simulate  # noqa: E402
 
 T_LOAD = T_EXC + 8.0    # the payload, after 8 s of calm tracking
 F_DESIRED = 10.0        # N, hybrid
 WALLS = {0.01: 1e3, 0.001: 1e4}   # N/m: the wall held at each sample time
 
-ARMS = {
-    "default": arm(1.0, 1.0, 1.0, 1.0),
-    "heavy_short": arm(1.0, 0.6, 3.0, 2.0),
-    "light_long": arm(1.2, 1.2, 0.5, 0.5),
-    "small": arm(0.6, 0.8, 2.0, 0.5),
-    "friction": arm(1.0, 1.0, 1.5, 1.0, friction=0.5),
+ARM_KEYS = {   # the family, as the runs' arm keys (scripts/runs.py)
+    "default": dict(l1=1.0, l2=1.0, m1=1.0, m2=1.0),
+    "heavy_short": dict(l1=1.0, l2=0.6, m1=3.0, m2=2.0),
+    "light_long": dict(l1=1.2, l2=1.2, m1=0.5, m2=0.5),
+    "small": dict(l1=0.6, l2=0.8, m1=2.0, m2=0.5),
+    "friction": dict(l1=1.0, l2=1.0, m1=1.5, m2=1.0, friction=0.5),
 }
+ARMS = {name: arm(**a) for name, a in ARM_KEYS.items()}   # their plant parameters
 CONTACT_LAWS = {"hinf": 1, "hybrid": 4, "impedance": 5}
-
-
-def lengths(name):
-    p = ARMS[name]
-    return p["link_length[1]"], p["link_length[2]"]
 
 
 def centre(name):
     """F(q_start) of the arm: where the excitation holds it, the centre of the references."""
     return ArmModel.from_params(ARMS[name]).fk(Q0)
-
-
-def controller_params(name, extra=None):
-    l1, l2 = lengths(name)
-    return {"link_length[1]": l1, "link_length[2]": l2, **(extra or {})}
 
 
 ENCODER_RESOLUTION = 1e-5   # rad: an encoder of 2^19 to 2^20 counts per turn
@@ -89,56 +83,70 @@ def sensor(kind, dt):
     return {"noise_std_q": s, "noise_std_qdot": np.sqrt(2.0) * s / dt, "noise_std_qddot": np.sqrt(6.0) * s / dt ** 2}, {}
 
 
+def spec(kind, name, dt, law=None, extra=None, plant_extra=None):
+    """The run (scripts/runs.py) of scenario `kind` (payload, contact, noise) on arm `name` at `dt`;
+    `law`: the contact law, or the noise scenario's sensors; `extra`, `plant_extra`: more
+    controller and plant parameters."""
+    a = ARM_KEYS[name]
+    out = {"key": f"{kind}/{name}/{dt:g}" + (f"/{law}" if law else ""), "dt": dt, **{f"arm.{k}": v for k, v in a.items()}}
+    controller, plant = dict(extra or {}), dict(plant_extra or {})
+    if kind in ("payload", "noise"):
+        out.update({"reference.kind": "circle", "duration": T_LOAD + 8.0, "plant.load_time": T_LOAD,
+                    "plant.load_factor": 2.0})
+        if kind == "noise":
+            sensor_plant, sensor_controller = sensor(law, dt)
+            controller, plant = {**sensor_controller, **controller}, {**sensor_plant, **plant}
+    else:
+        out.update({"reference.kind": "wall", "reference.ramp_time": 1.0, "duration": T_EXC + 12.0,
+                    "wall.stiffness": WALLS[dt], "wall.damping": 50.0, "wall.gap": 0.02, "wall.from_switch": True})
+        controller = {"law": CONTACT_LAWS[law], **({"f_desired[1]": F_DESIRED} if law == "hybrid" else {}), **controller}
+    out.update({f"controller.{k}": v for k, v in controller.items()})
+    out.update({f"plant.{k}": v for k, v in plant.items()})
+    return out
+
+
+def figures(kind, m):
+    """The figures of the tables from a run's metrics (runs.measure) of scenario `kind`."""
+    if kind == "contact":
+        return dict(max_error=m["max_error_approach"], max_force=m["force_max_approach"], failed=m["plant_failed"],
+                    **{k: m[k] for k in ("force_mean", "force_std", "force_max", "rms_tangential", "stiffness")})
+    return dict(before=m["rms_before"], max_after=m["max_after"], late=m["rms_late"], changes=m["changes"],
+                failed=m["plant_failed"])
+
+
+_FMUS = {}
+
+
+def _simulate(kind, name, dt, law=None, extra=None, plant_extra=None, before_step=None):
+    if not _FMUS:
+        _FMUS.update(campaign.fmu_files({"name": "family"}))
+    m, run = simulate(spec(kind, name, dt, law, extra, plant_extra), _FMUS, before_step=before_step)
+    return figures(kind, m), run
+
+
 def payload(name, dt, extra=None, plant_extra=None, before_step=None):
-    """The payload scenario on arm `name` at `dt`: (metrics, run); `before_step` as cosim.cosimulate's."""
-    plant = {**ARMS[name], "load_time": T_LOAD, "load_factor": 2.0, **(plant_extra or {})}
-    run = cosimulate(T_LOAD + 8.0, dt, controller_params=controller_params(name, extra), plant_params=plant,
-                     reference=circle_reference(centre(name), t_start=T_EXC), before_step=before_step)
-    t, e = run["t"], errors(run)
-    after = (t >= T_LOAD) & (t < T_LOAD + 2.0)
-    m = dict(before=rms(e, (t >= T_EXC + 2.0) & (t < T_LOAD)), max_after=float(e[after].max()) if after.any() else np.nan,
-             late=rms(e, t >= T_LOAD + 2.0), changes=int(np.sum(np.diff(run["change_detected"].astype(int)) > 0)),
-             failed=run["plant_failure"] is not None or not np.all(np.isfinite(e)))
-    return m, run
+    """The payload scenario on arm `name` at `dt`: (figures, run); `before_step` as cosim.cosimulate's."""
+    return _simulate("payload", name, dt, None, extra, plant_extra, before_step)
 
 
 def contact(name, dt, law, extra=None, before_step=None):
-    """The first-contact scenario on arm `name` at `dt` under `law`: (metrics, run); `before_step` as
+    """The first-contact scenario on arm `name` at `dt` under `law`: (figures, run); `before_step` as
     cosim.cosimulate's."""
-    c = centre(name)
-    plant = {**ARMS[name], "wall_enabled": True, "wall_normal[1]": 1.0, "wall_normal[2]": 0.0,
-             "wall_offset": float(c[0]) + 0.02, "wall_stiffness": WALLS[dt], "wall_damping": 50.0, "wall_time": T_EXC}
-    cp = {"law": CONTACT_LAWS[law], **({"f_desired[1]": F_DESIRED} if law == "hybrid" else {}), **(extra or {})}
-    run = cosimulate(T_EXC + 12.0, dt, controller_params=controller_params(name, cp), plant_params=plant,
-                     reference=wall_reference(c, T_EXC, ramp_time=1.0), before_step=before_step)
-    t, e = run["t"], errors(run)
-    approach = (t >= T_EXC) & (t < T_EXC + T_WALL_SETTLED)
-    m = dict(max_error=float(e[approach].max()), max_force=float((-run["f"][approach, 0]).max()),
-             failed=run["plant_failure"] is not None or not np.all(np.isfinite(e)), **wall_metrics(run))
-    return m, run
-
-
-def job(spec):
-    kind, name, dt, law, extra = spec
-    if kind == "noise":
-        plant, controller = sensor(law, dt)
-        m = payload(name, dt, {**controller, **(extra or {})}, plant)[0]
-    else:
-        m = (payload(name, dt, extra) if kind == "payload" else contact(name, dt, law, extra))[0]
-    return {**m, "kind": kind, "arm": name, "dt": dt, "law": law}
+    return _simulate("contact", name, dt, law, extra, None, before_step)
 
 
 def specs(only=None, dts=(0.01, 0.001), extra=None):
+    """The runs of the tables: (kind, arm, dt, law) with their specs."""
     out = []
     for dt in dts:
         for name in ARMS:
             if only in (None, "payload"):
-                out.append(("payload", name, dt, None, extra))
+                out.append(("payload", name, dt, None))
             if only in (None, "contact"):
-                out.extend(("contact", name, dt, law, extra) for law in CONTACT_LAWS)
+                out.extend(("contact", name, dt, law) for law in CONTACT_LAWS)
             if only in (None, "noise"):
-                out.extend(("noise", name, dt, kind, extra) for kind in SENSORS)
-    return out
+                out.extend(("noise", name, dt, kind) for kind in SENSORS)
+    return [(case, spec(*case, extra)) for case in out]
 
 
 def mm(x, spec=".3f"):
@@ -178,14 +186,25 @@ def main():
     ap.add_argument("--only", choices=["payload", "contact", "noise"])
     ap.add_argument("--dt", type=float, action="append")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE")
-    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--workers", type=int, help="the LocalCluster's workers (default: this machine's cores)")
+    ap.add_argument("--scheduler", help="run on the Dask cluster of this scheduler (tcp://HOST:PORT)")
+    ap.add_argument("--out", type=Path, default=DOCS_ROOT / "out", help="the results go to OUT/family.parquet")
     ap.add_argument("--write-docs", action="store_true")
     ap.add_argument("--block", default="family", help="the docs/results.md block --write-docs replaces")
     args = ap.parse_args()
     extra = {k: json.loads(v) for k, v in (s.split("=", 1) for s in args.set)}
-    with Pool(args.jobs) as pool:
-        results = pool.map(job, specs(args.only, tuple(args.dt or (0.01, 0.001)), extra))
-    text = tables(results)
+    cases = specs(args.only, tuple(args.dt or (0.01, 0.001)), extra)
+    path = args.out / "family.parquet"
+    path.unlink(missing_ok=True)   # from scratch: the tables are of this build
+    c = {"name": "family", "runs": [s for _, s in cases]}
+    results, _ = campaign.run(c, path, scheduler=args.scheduler, workers=args.workers)
+    rows = []
+    for ((kind, name, dt, law), _), s in zip(cases, campaign.expand(c)):
+        row = results.rows[campaign.run_id(s)]
+        if row["status"] in campaign.FAILED:
+            sys.exit(f"family.py: {s['key']}: {row['status']}: {row['error']}")
+        rows.append({**figures(kind, row), "kind": kind, "arm": name, "dt": dt, "law": law})
+    text = tables(rows)
     print(text)
     if args.write_docs:
         command = shlex.join([".venv/bin/python", "scripts/family.py", *sys.argv[1:]])

@@ -236,9 +236,10 @@ def reference(ref, centre, t_start):
     return None
 
 
-def simulate(spec, fmus, deadline=None):
+def simulate(spec, fmus, deadline=None, before_step=None):
     """Run `spec` with the FmuFiles `fmus` (name -> FmuFile); (metrics, run). Raises RunTimeout
-    after the wall-clock time `deadline` (time.monotonic) and SpecError for a spec it cannot run."""
+    after the wall-clock time `deadline` (time.monotonic) and SpecError for a spec it cannot run;
+    `before_step(k, controller, plant)` as cosim.cosimulate's (a controller run only)."""
     s, wall = setup(spec)
     controller_path = extracted(fmus[spec.get("controller_fmu", "MfoscPlanar2R")])
     plant_path = extracted(fmus[spec.get("plant_fmu", "Planar2RArm")])
@@ -253,9 +254,11 @@ def simulate(spec, fmus, deadline=None):
         run = run_baseline(spec["baseline"], r, s.duration, spec["dt"], plant, spec.get("baseline_model"),
                            plant_path=plant_path)
     else:
-        def watchdog(k, _controller, _plant):
+        def watchdog(k, controller, plant_slave):
             if deadline is not None and k % 50 == 0 and time.monotonic() > deadline:
                 raise RunTimeout(f"still running at t = {k * spec['dt']:.2f} s of {s.duration:g} s")
+            if before_step is not None:
+                before_step(k, controller, plant_slave)
 
         run = cosimulate(s.duration, spec["dt"], controller_params=s.controller, plant_params=plant, reference=r,
                          controller_path=controller_path, plant_path=plant_path, before_step=watchdog,
@@ -274,6 +277,7 @@ def measure(run, spec, t_start, plant):
     rms, max: |x_r - x_ee| from t_start on; rms_after_2s: from t_start + 2 s; rms_final: over the
     last 2 s; rms_settled (bang): from 1 s after each jump to 0.15 s before the next; tau_max;
     diverged (non-finite, |q - q_start| > 1.5 rad, or the plant refused a step), t_diverged;
+    plant_failed (non-finite, or the plant refused a step);
     alarm: the alarm bits seen in control; changes: the change detections in control;
     control_fraction: of the samples after the switch, those in control mode (the controller
     stays in excitation, with a warning, until a predictor passes its rank gate); warnings: the
@@ -294,7 +298,9 @@ def measure(run, spec, t_start, plant):
         out.update(rms=float("nan"), max=float("nan"), tau_max=float("nan"), diverged=False, t_diverged=float("nan"))
     if run.get("plant_failure") is not None:
         out["diverged"], out["t_diverged"] = True, float(run["plant_failure"][0])
-    out["diverged"] = bool(out["diverged"] or not np.all(np.isfinite(e)))
+    # the plant refused a step or the error is not finite (diverged also counts an arm thrown far)
+    out["plant_failed"] = bool(run.get("plant_failure") is not None or not np.all(np.isfinite(e)))
+    out["diverged"] = bool(out["diverged"] or out["plant_failed"])
     out["rms_after_2s"] = rms(e, t >= t_start + 2.0)
     out["rms_final"] = rms(e, t >= t[-1] - 2.0 + 1e-9)
     if "mode" in run:   # the controller FMU's diagnostics (a baseline has none)
