@@ -164,6 +164,19 @@ def test_the_smoke_campaign_runs_and_reports(plain, tmp_path):
     assert (tmp_path / "smoke.png").stat().st_size > 10_000
 
 
+def test_a_run_replayed_alone_gives_its_row_and_writes_its_csv_and_plot(smoke, plain, tmp_path, capsys):
+    row = plain[0][5]
+    campaign.replay(smoke, row["run_id"], tmp_path)
+    printed = json.loads(capsys.readouterr().out.split("\nwrote ")[0])
+    assert all(campaign.same_value(printed[k], v) for k, v in row.items() if k in printed and k != "fmus"), printed
+    assert printed["max"] == row["max"] and printed["run_id"] == row["run_id"]
+    csv = (tmp_path / f"run_{row['run_id']}.csv").read_text().splitlines()
+    assert csv[0].startswith("t,q1,q2") and len(csv) == 1 + row["steps"]
+    assert (tmp_path / f"run_{row['run_id']}.png").stat().st_size > 10_000
+    with pytest.raises(campaign.CampaignError, match="no run 'nope'"):
+        campaign.replay(smoke, "nope", tmp_path)
+
+
 def test_a_local_cluster_gives_the_plain_loop_s_rows(smoke, plain, tmp_path):
     results, counts = campaign.run(smoke, tmp_path / "local.parquet", workers=2, progress=False)
     rows = list(results.rows.values())
