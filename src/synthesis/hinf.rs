@@ -30,15 +30,15 @@
 //!   "Control").
 //! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, lambda_max_ws, sigma_max_ws, sym_eigs, SynthesisError};
+use super::lanczos::LargestEigen;
+use super::{add_identity, chol_solve_ws, chol_ws, col, sym_eigs, SynthesisError};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
-use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
-use faer::{Accum, Col, Mat, MatMut, MatRef, Par};
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use super::damping::qdot_rows;
 use super::game::{Game, Law, Layout, Role};
@@ -124,9 +124,8 @@ pub struct HinfWorkspace {
     kt: Mat<f64>,
     gx: Mat<f64>,
     y: Mat<f64>,
-    sv: Col<f64>,
-    /// Y^T Y of gamma_min (3l i square).
-    yty: Mat<f64>,
+    /// gamma_min and sqrt(lambda_max P) (Lanczos).
+    eig: LargestEigen,
     am: Mat<f64>,
     x: Mat<f64>,
     qt: Mat<f64>,
@@ -189,7 +188,6 @@ impl HinfWorkspace {
         let nl1 = x3 + ni;
         let req = StackReq::any_of(&[
             llt::cholesky_in_place_scratch::<f64>(y3.max(x3).max(ni).max(ne), Par::Seq, Default::default()),
-            evd::self_adjoint_evd_scratch::<f64>(x3, ComputeEigenvectors::No, Par::Seq, Default::default()),
             plu::lu_in_place_scratch::<usize, f64>(nl1, nl1, Par::Seq, Default::default()),
             plu_solve::solve_in_place_scratch::<usize, f64>(nl1, 1, Par::Seq),
         ]);
@@ -210,8 +208,7 @@ impl HinfWorkspace {
             kt: Mat::zeros(ni, ne),
             gx: Mat::zeros(ne, ne),
             y: Mat::zeros(ne, x3),
-            sv: Col::zeros(x3),
-            yty: Mat::zeros(x3, x3),
+            eig: LargestEigen::new(ne.max(x3)),
             am: Mat::zeros(x3, x3),
             x: Mat::zeros(x3, x3),
             qt: Mat::zeros(x3, x3),
@@ -299,8 +296,8 @@ impl HinfWorkspace {
         chol_ws(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
         self.y.copy_from(self.r1.as_ref());
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
-        let gamma_min = sigma_max_ws(self.y.as_ref(), &mut self.yty, &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2")?;
-        let sqrt_lmax_p = lambda_max_ws(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
+        let gamma_min = self.eig.sigma_max(self.y.as_ref(), "chol(I + K K^T)^-1 H1 M2")?;
+        let sqrt_lmax_p = self.eig.lambda_max(self.p.as_ref(), "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
         Ok((gamma_min, sqrt_lmax_p))
     }
 

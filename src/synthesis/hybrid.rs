@@ -117,15 +117,15 @@
 //! of [`m3_from_jacobian`]; [`super::problem::ProblemWorkspace`] runs the law through them. The
 //! functions above it allocate and are the references for the tests.
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, identity, lambda_max_ws, sigma_max, sigma_max_ws, sym_eigs, to_vec};
+use super::lanczos::LargestEigen;
+use super::{add_identity, chol_solve_ws, chol_ws, col, identity, sigma_max, sym_eigs, to_vec};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
-use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::householder;
 use faer::linalg::matmul::matmul;
 use faer::linalg::qr::no_pivoting::factor as qr;
 use faer::prelude::*;
-use faer::{Accum, Col, Conj, Mat, MatMut, MatRef, Par, Side};
+use faer::{Accum, Conj, Mat, MatMut, MatRef, Par, Side};
 
 use super::game::{Game, Law, Layout, Role};
 use super::hinf::HinfInputs;
@@ -449,8 +449,8 @@ pub struct HybridWorkspace {
     gt: Mat<f64>,
     q_coeff: Mat<f64>,
     gd: Mat<f64>,
-    sv: Col<f64>,
-    gram: Mat<f64>,
+    /// The three gamma bounds (Lanczos).
+    eig: LargestEigen,
     // solve_at
     p: Mat<f64>,
     am: Mat<f64>,
@@ -502,13 +502,12 @@ impl HybridWorkspace {
         let (nt, ny, nr, nf, n2) = (n * i, 3 * n * i, 3 * l * i, l * i, nz2 * i);
         let (nz, nd) = (ny + n2, nr + nf);
         let bs = qr::recommended_block_size::<f64>(nz, nt).max(1);
-        // The largest min(rows, cols) of the three matrices whose sigma_max is taken.
-        let nsv = nz.saturating_sub(nt).min(nd).max(ny.min(nr)).max(n2.min(nf));
+        // The largest dimension of P and of the two matrices whose sigma_max is taken.
+        let neig = nz.saturating_sub(nt).max(nd).max(nr).max(n2).max(nf);
         let req = StackReq::any_of(&[
             llt::cholesky_in_place_scratch::<f64>(nr.max(nf).max(nt), Par::Seq, Default::default()),
             qr::qr_in_place_scratch::<f64>(nz, nt, bs, Par::Seq, Default::default()),
             householder::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(nz, bs, nd),
-            evd::self_adjoint_evd_scratch::<f64>(nsv, ComputeEigenvectors::No, Par::Seq, Default::default()),
         ]);
         Self {
             n,
@@ -523,8 +522,7 @@ impl HybridWorkspace {
             gt: Mat::zeros(nz, nt),
             q_coeff: Mat::zeros(bs, nz.min(nt)),
             gd: Mat::zeros(nz, nd),
-            sv: Col::zeros(nsv),
-            gram: Mat::zeros(nsv, nsv),
+            eig: LargestEigen::new(neig),
             p: Mat::zeros(nr, nr),
             am: Mat::zeros(nr, nr),
             x: Mat::zeros(nr, nr),
@@ -607,18 +605,11 @@ impl HybridWorkspace {
             MemStack::new(&mut self.mem),
         );
         let nz = self.gd.nrows();
-        let gamma_min_f = sigma_max_ws(
-            self.gd.as_ref().subrows(nt, nz - nt),
-            &mut self.gram,
-            &mut self.sv,
-            &mut self.mem,
-            "(I - Pi_t) [H1 M2, 0; 0, H2 M3]",
-        )?;
+        let gamma_min_f = self.eig.sigma_max(self.gd.as_ref().subrows(nt, nz - nt), "(I - Pi_t) [H1 M2, 0; 0, H2 M3]")?;
         // P = R^T R = M2^T Q1 M2 (independent of gamma, used by solve_at); sqrt(lambda_max P) = sigma_max(H1 M2).
         matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq);
-        let sqrt_lambda_max_p =
-            lambda_max_ws(self.p.as_ref(), &mut self.sv, &mut self.mem, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
-        let sigma_max_h2m3 = sigma_max_ws(self.h2m3.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H2 M3")?;
+        let sqrt_lambda_max_p = self.eig.lambda_max(self.p.as_ref(), "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
+        let sigma_max_h2m3 = self.eig.sigma_max(self.h2m3.as_ref(), "H2 M3")?;
         self.prepared = true;
         Ok(HybridGammas { gamma_min_f, sqrt_lambda_max_p, sigma_max_h2m3 })
     }

@@ -6,17 +6,16 @@ pub mod h2;
 pub mod hinf;
 pub mod hybrid;
 pub mod impedance;
+pub mod lanczos;
 pub mod parallel;
 pub mod problem;
 pub mod robust;
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{self as llt, LltRegularization};
-use faer::linalg::evd;
-use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
-use faer::prelude::{Reborrow, ReborrowMut};
-use faer::{Accum, Col, Mat, MatMut, MatRef, Par, Side};
+use faer::prelude::ReborrowMut;
+use faer::{Mat, MatMut, MatRef, Par, Side};
 
 /// Failures of a law's synthesis (every law: hinf, h2, robust, hybrid, impedance).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -75,44 +74,6 @@ pub(crate) fn chol_ws(m: MatMut<'_, f64>, mem: &mut MemBuffer, stage: &'static s
 pub(crate) fn chol_solve_ws(l: MatRef<'_, f64>, mut rhs: MatMut<'_, f64>) {
     solve_lower_triangular_in_place(l, rhs.rb_mut(), Par::Seq);
     solve_upper_triangular_in_place(l.transpose(), rhs.rb_mut(), Par::Seq);
-}
-
-/// The largest eigenvalue of the symmetric `a` (k x k) from its eigenvalues alone; `s` holds at
-/// least k entries.
-pub(crate) fn lambda_max_ws(
-    a: MatRef<'_, f64>,
-    s: &mut Col<f64>,
-    mem: &mut MemBuffer,
-    stage: &'static str,
-) -> Result<f64, SynthesisError> {
-    let mut s = s.as_mut().subrows_mut(0, a.nrows());
-    evd::self_adjoint_evd(a, s.rb_mut().as_diagonal_mut(), None, Par::Seq, MemStack::new(mem), Default::default())
-        .map_err(|_| SynthesisError::Eigen { stage })?;
-    Ok(s.iter().fold(0.0f64, |m, &x| m.max(x)))
-}
-
-/// sigma_max(a) as sqrt(lambda_max) of the smaller Gram matrix of `a` (0 for an empty `a`):
-/// cheaper than an SVD, and faer's SVD does not converge on some ordinary matrices (hybrid.rs,
-/// `svd_non_convergence_falls_back_to_the_gram_eigenvalues`). `gram` and `s` hold at least
-/// k x k and k entries, k = min(rows, cols).
-pub(crate) fn sigma_max_ws(
-    a: MatRef<'_, f64>,
-    gram: &mut Mat<f64>,
-    s: &mut Col<f64>,
-    mem: &mut MemBuffer,
-    stage: &'static str,
-) -> Result<f64, SynthesisError> {
-    let k = a.nrows().min(a.ncols());
-    if k == 0 {
-        return Ok(0.0);
-    }
-    let mut g = gram.as_mut().submatrix_mut(0, 0, k, k);
-    if a.nrows() <= a.ncols() {
-        matmul(g.rb_mut(), Accum::Replace, a, a.transpose(), 1.0, Par::Seq);
-    } else {
-        matmul(g.rb_mut(), Accum::Replace, a.transpose(), a, 1.0, Par::Seq);
-    }
-    Ok(lambda_max_ws(g.rb(), s, mem, stage)?.max(0.0).sqrt())
 }
 
 /// The n x n identity (the allocating reference functions).

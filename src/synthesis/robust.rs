@@ -97,14 +97,14 @@
 //! is how x_w3 (fed the applied torque) and x_w4 (fed zero: s_wc is not fed back) move on after
 //! the torque is applied. The functions above it allocate and are the references for the tests.
 
-use super::{add_identity, chol_solve_ws, chol_ws, col, identity, sigma_max, sigma_max_ws, sym_eigs, to_vec};
+use super::lanczos::LargestEigen;
+use super::{add_identity, chol_solve_ws, chol_ws, col, identity, sigma_max, sym_eigs, to_vec};
 use faer::dyn_stack::{MemBuffer, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
-use faer::linalg::evd::{self, ComputeEigenvectors};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
-use faer::{Accum, Col, Mat, MatRef, Par, Side};
+use faer::{Accum, Mat, MatRef, Par, Side};
 
 use super::game::{Game, Law, Layout, Role};
 use super::hinf::HinfInputs;
@@ -379,9 +379,8 @@ pub struct RobustWorkspace {
     gx: Mat<f64>,
     rw: Mat<f64>,
     y: Mat<f64>,
-    /// The smaller Gram matrix of y and of R W, for their sigma_max.
-    gram: Mat<f64>,
-    sv: Col<f64>,
+    /// sigma_max of y and of R W (Lanczos).
+    eig: LargestEigen,
     // solve_at
     aw: Mat<f64>,
     awwt: Mat<f64>,
@@ -427,7 +426,6 @@ impl RobustWorkspace {
         let nd = nr + ns;
         let req = StackReq::any_of(&[
             llt::cholesky_in_place_scratch::<f64>(ny.max(nd).max(nt), Par::Seq, Default::default()),
-            evd::self_adjoint_evd_scratch::<f64>(ny.min(nd), ComputeEigenvectors::No, Par::Seq, Default::default()),
         ]);
         Self {
             n,
@@ -449,8 +447,7 @@ impl RobustWorkspace {
             gx: Mat::zeros(ny, ny),
             rw: Mat::zeros(ny, nd),
             y: Mat::zeros(ny, nd),
-            gram: Mat::zeros(ny.min(nd), ny.min(nd)),
-            sv: Col::zeros(ny.min(nd)),
+            eig: LargestEigen::new(ny.max(nd)),
             aw: Mat::zeros(nd, nd),
             awwt: Mat::zeros(nd, nr),
             pz: Mat::zeros(nr, nr),
@@ -545,9 +542,9 @@ impl RobustWorkspace {
         self.y.copy_from(self.rw.as_ref());
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
         let gamma_min_delta =
-            sigma_max_ws(self.y.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
+            self.eig.sigma_max(self.y.as_ref(), "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
         let sqrt_lambda_max_pw =
-            sigma_max_ws(self.rw.as_ref(), &mut self.gram, &mut self.sv, &mut self.mem, "H1 M2 [I, -M1 H4]")?;
+            self.eig.sigma_max(self.rw.as_ref(), "H1 M2 [I, -M1 H4]")?;
         self.prepared = true;
         Ok(RobustGammas { gamma_min_delta, sqrt_lambda_max_pw })
     }
