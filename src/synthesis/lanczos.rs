@@ -14,10 +14,7 @@
 //! (beta_j = 0) or after as many steps as the dimension, T_j holds the eigenvalues exactly.
 //! Tested against the dense eigenvalue decomposition in this module and in every law's tests.
 
-use faer::linalg::matmul::matmul;
-use faer::prelude::{Reborrow, ReborrowMut};
-use faer::{Accum, Mat, MatMut, MatRef, Par};
-
+use faer::{Mat, MatMut, MatRef};
 
 use super::SynthesisError;
 
@@ -329,9 +326,12 @@ mod tests {
         // invariant subspace before the dimension), graded spectra, and clustered tops: 1e-13.
         let mut rng = Rng::new(7);
         let mut ws = LargestEigen::new(120);
-        for &(n, rank, grade) in &[(1, 1, 0.0), (5, 5, 0.0), (60, 60, 0.0), (90, 90, 3.0), (90, 12, 0.0), (120, 40, 6.0), (90, 90, 0.0)] {
+        for &(n, rank, grade) in
+            &[(1, 1, 0.0), (5, 5, 0.0), (60, 60, 0.0), (90, 90, 3.0), (90, 12, 0.0), (120, 40, 6.0), (90, 90, 0.0)]
+        {
             let g = random(&mut rng, n, rank);
-            let d = Mat::<f64>::from_fn(rank, rank, |r, c| if r == c { 10f64.powf(-grade * r as f64 / rank as f64) } else { 0.0 });
+            let d =
+                Mat::<f64>::from_fn(rank, rank, |r, c| if r == c { 10f64.powf(-grade * r as f64 / rank as f64) } else { 0.0 });
             let a = &g * &d * g.transpose();
             let a = (&a + a.transpose()) * 0.5;
             let want = dense_lambda_max(a.as_ref());
@@ -361,7 +361,17 @@ mod tests {
         let i = Mat::<f64>::identity(40, 40) * 3.0;
         assert!((ws.lambda_max(i.as_ref(), "I").unwrap() - 3.0).abs() <= 1e-15 * 3.0);
         assert_eq!(ws.steps(), 1, "the start vector is an eigenvector of 3 I");
-        let d = Mat::<f64>::from_fn(40, 40, |r, c| if r == c { if r < 5 { 2.0 } else { 1.0 / (1.0 + r as f64) } } else { 0.0 });
+        let d = Mat::<f64>::from_fn(40, 40, |r, c| {
+            if r == c {
+                if r < 5 {
+                    2.0
+                } else {
+                    1.0 / (1.0 + r as f64)
+                }
+            } else {
+                0.0
+            }
+        });
         assert!((ws.lambda_max(d.as_ref(), "d").unwrap() - 2.0).abs() <= 1e-14 * 2.0);
     }
 
@@ -381,7 +391,8 @@ mod tests {
         let mut rng = Rng::new(5);
         let mut ws = LargestEigen::new(40);
         for t in 0..1000 {
-            let (r, c, rank) = (1 + (rng.next_u64() % 30) as usize, 1 + (rng.next_u64() % 30) as usize, 1 + (rng.next_u64() % 30) as usize);
+            let (r, c, rank) =
+                (1 + (rng.next_u64() % 30) as usize, 1 + (rng.next_u64() % 30) as usize, 1 + (rng.next_u64() % 30) as usize);
             let a = random(&mut rng, r, rank) * random(&mut rng, rank, c);
             let want = a.singular_values().unwrap()[0];
             let got = ws.sigma_max(a.as_ref(), "random").unwrap();

@@ -424,9 +424,7 @@ impl RobustWorkspace {
     pub fn new(n: usize, l: usize, i: usize, nw: [usize; 4], nu4: usize) -> Self {
         let (nt, ny, nr, ns) = (n * i, 3 * n * i, 3 * l * i, nu4 * i);
         let nd = nr + ns;
-        let req = StackReq::any_of(&[
-            llt::cholesky_in_place_scratch::<f64>(ny.max(nd).max(nt), Par::Seq, Default::default()),
-        ]);
+        let req = StackReq::any_of(&[llt::cholesky_in_place_scratch::<f64>(ny.max(nd).max(nt), Par::Seq, Default::default())]);
         Self {
             n,
             l,
@@ -541,10 +539,8 @@ impl RobustWorkspace {
         chol_ws(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
         self.y.copy_from(self.rw.as_ref());
         solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
-        let gamma_min_delta =
-            self.eig.sigma_max(self.y.as_ref(), "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
-        let sqrt_lambda_max_pw =
-            self.eig.sigma_max(self.rw.as_ref(), "H1 M2 [I, -M1 H4]")?;
+        let gamma_min_delta = self.eig.sigma_max(self.y.as_ref(), "chol(I + K K^T)^-1 H1 M2 [I, -M1 H4]")?;
+        let sqrt_lambda_max_pw = self.eig.sigma_max(self.rw.as_ref(), "H1 M2 [I, -M1 H4]")?;
         self.prepared = true;
         Ok(RobustGammas { gamma_min_delta, sqrt_lambda_max_pw })
     }
