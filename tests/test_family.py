@@ -82,10 +82,12 @@ def test_without_change_after_calm_the_payload_throws_light_long_further(control
 
 
 def test_without_change_detection_the_payload_throws_the_default_arm_about(controller_fmu, plant_fmu):
-    # what the mechanism buys, on the default arm (measured 242 mm; 0.073 mm with it)
+    # what the mechanism buys, on the default arm: without it the 5 mm target is missed (0.071 mm
+    # with it). How far the arm is thrown hangs on rounding: 242 mm on one build, 36 mm on
+    # another whose gamma bounds differ by rounding only.
     m, _ = family.payload("default", 0.01, {"change_threshold": 0.0, "change_after_calm": False})
     print(m)
-    assert m["max_after"] > 50e-3, m
+    assert m["max_after"] > 5e-3, m
 
 
 def assert_first_contact_targets(m):

@@ -283,7 +283,7 @@ fn stacked<'a>(
     vs: &'a [f64],
     base: &HinfInputs<'a>,
 ) -> HinfInputs<'a> {
-    HinfInputs { m1: m1s.as_ref(), m2: m2s.as_ref(), hw1: hw1s, x_w1: x_w1s, v: vs, posture: None, ..*base }
+    HinfInputs { m1: m1s.as_ref(), m2: m2s.as_ref(), hw1: hw1s, x_w1: x_w1s, v: vs, posture: None, blocks: None, ..*base }
 }
 
 /// The players of Theorem 6.1's game: (l_wc, r_wc, tau_opt_d).

@@ -16,11 +16,10 @@
 //! with L1 nonsingular, e.g. the thesis rule gamma = factor gamma_min (3.29) (then the max-min point).
 //!
 //! Thesis disagreements (what was chosen):
-//! - (3.29)/(3.56) need P^-1; gamma_min is computed as sigma_max(chol(I + K K^T)^-1 R), R = H1 M2,
-//!   K K^T = R B Q2^-1 B^T R^T (docs/thesis-errata.md, (3.29)); equal to (3.29) where P is
-//!   invertible (tested).
-//! - K = R B H2^-1 would need H2 invertible; here K = R B L2^-T with Q2 = L2 L2^T (Cholesky),
-//!   which gives the same K K^T without assuming H2 triangular/invertible block by block.
+//! - (3.29)/(3.56) need P^-1; gamma_min^2 is computed as lambda_max(R^T (I + K K^T)^-1 R),
+//!   R = H1 M2, K K^T = R B Q2^-1 B^T R^T (docs/thesis-errata.md, (3.29)), in its Woodbury form
+//!   lambda_max(P - P B A3^-1 B^T P) with A3 = B^T P B + Q2 (3.54), which needs neither P^-1 nor
+//!   H2^-1; equal to (3.29) where P is invertible (tested).
 //! - (3.40)-(3.41) only give the max-min point; a min-max saddle also needs P - gamma^2 I < 0, so
 //!   gamma = gamma_factor * max(gamma_min, sqrt(lambda_max P)) (docs/design.md, "Control"). Since
 //!   gamma_min^2 = lambda_max(P - P B A3^-1 B^T P) <= lambda_max(P), the max is always sqrt(lambda_max P).
@@ -32,6 +31,7 @@
 
 use super::lanczos::LargestEigen;
 use super::{add_identity, chol_solve_ws, chol_ws, col, sym_eigs, SynthesisError};
+use crate::kinematics::{block_diag_mul, block_diag_transpose_mul, mul_block_diag};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor as llt;
 use faer::linalg::lu::partial_pivoting::{factor as plu, solve as plu_solve};
@@ -69,6 +69,19 @@ pub struct HinfInputs<'a> {
     pub v: &'a [f64],
     /// The posture term of a redundant arm (n > l), or none.
     pub posture: Option<Posture<'a>>,
+    /// N1 and N2 where M1 = blockdiag(N1, ..., N1) and M2 = blockdiag(N2, ..., N2) (3.30)-(3.31),
+    /// so that the products with them skip the zero blocks; none where they are not (the stacked
+    /// channel of the damping game).
+    pub blocks: Option<DiagBlocks<'a>>,
+}
+
+/// The repeated diagonal blocks of M1 and M2 (3.30)-(3.31).
+#[derive(Clone, Copy, Debug)]
+pub struct DiagBlocks<'a> {
+    /// N1 (3l x 3n).
+    pub n1: MatRef<'a, f64>,
+    /// N2 (3n x 3l).
+    pub n2: MatRef<'a, f64>,
 }
 
 /// The posture term of a redundant arm (not in the thesis; docs/design.md, "Redundancy"): the
@@ -90,7 +103,7 @@ pub struct Posture<'a> {
 pub struct HinfScalars {
     /// gamma used (3.23).
     pub gamma: f64,
-    /// gamma_min (3.29), safe form.
+    /// gamma_min (3.29), in the Schur form (no P^-1).
     pub gamma_min: f64,
     /// sqrt(lambda_max(P)) = sigma_max(H1 M2): the min-max bound.
     pub sqrt_lambda_max_p: f64,
@@ -100,6 +113,17 @@ fn scale(mut m: MatMut<'_, f64>, f: f64) {
     for c in 0..m.ncols() {
         for r in 0..m.nrows() {
             m[(r, c)] *= f;
+        }
+    }
+}
+
+/// m <- (m + m^T) / 2 of the square `m`, so that both triangles hold the same values.
+fn symmetrize(mut m: MatMut<'_, f64>) {
+    for c in 0..m.ncols() {
+        for r in c + 1..m.nrows() {
+            let v = 0.5 * (m[(r, c)] + m[(c, r)]);
+            m[(r, c)] = v;
+            m[(c, r)] = v;
         }
     }
 }
@@ -119,16 +143,17 @@ pub struct HinfWorkspace {
     b: Mat<f64>,
     pb: Mat<f64>,
     a3: Mat<f64>,
-    l2: Mat<f64>,
-    rb: Mat<f64>,
-    kt: Mat<f64>,
-    gx: Mat<f64>,
-    y: Mat<f64>,
+    /// Cholesky factor of A3 (ni x ni).
+    l3: Mat<f64>,
+    /// L3^-1 (P B)^T of gamma_min (ni x 3li).
+    z: Mat<f64>,
     /// gamma_min and sqrt(lambda_max P) (Lanczos).
     eig: LargestEigen,
     am: Mat<f64>,
-    x: Mat<f64>,
-    qt: Mat<f64>,
+    /// gamma^2 t1 - gxv (x3).
+    t1g: Mat<f64>,
+    /// Q1 M2 (ne x x3).
+    q1m2: Mat<f64>,
     qtb: Mat<f64>,
     sg: Mat<f64>,
     lw_wp: Mat<f64>,
@@ -203,15 +228,12 @@ impl HinfWorkspace {
             b: Mat::zeros(x3, ni),
             pb: Mat::zeros(x3, ni),
             a3: Mat::zeros(ni, ni),
-            l2: Mat::zeros(ni, ni),
-            rb: Mat::zeros(ne, ni),
-            kt: Mat::zeros(ni, ne),
-            gx: Mat::zeros(ne, ne),
-            y: Mat::zeros(ne, x3),
+            l3: Mat::zeros(ni, ni),
+            z: Mat::zeros(ni, x3),
             eig: LargestEigen::new(ne.max(x3)),
             am: Mat::zeros(x3, x3),
-            x: Mat::zeros(x3, x3),
-            qt: Mat::zeros(x3, x3),
+            t1g: Mat::zeros(x3, 1),
+            q1m2: Mat::zeros(ne, x3),
             qtb: Mat::zeros(x3, ni),
             sg: Mat::zeros(ni, ni),
             lw_wp: Mat::zeros(y3, 1),
@@ -258,9 +280,13 @@ impl HinfWorkspace {
             assert_eq!(p.kn.shape(), (3 * ni, 3 * ni), "Kn size");
             assert_eq!(p.y_ref.len(), 3 * ni, "y_ref length");
         }
+        if let Some(b) = &inp.blocks {
+            assert_eq!(b.n1.shape(), (nr / self.i, 3 * self.n), "N1 size");
+            assert_eq!(b.n2.shape(), (ne / self.i, nr / self.i), "N2 size");
+        }
     }
 
-    /// P, B, A3 and gamma_min (3.29) in the safe form, sqrt(lambda_max P); independent of gamma.
+    /// P, B, A3 and gamma_min (3.29) in the Schur form (no P^-1), sqrt(lambda_max P); independent of gamma.
     pub fn prepare(&mut self, inp: &HinfInputs<'_>) -> Result<(f64, f64), SynthesisError> {
         self.check(inp);
         // Q2, plus (Kn Ltau)^T Kn Ltau with the posture term.
@@ -277,26 +303,32 @@ impl HinfWorkspace {
             matmul(self.q2e.as_mut(), Accum::Add, self.b3.transpose(), self.b3.as_ref(), g * g, Par::Seq);
         }
         let q2 = self.q2e.as_ref();
-        matmul(self.r1.as_mut(), Accum::Replace, inp.hw1.h.as_ref(), inp.m2, 1.0, Par::Seq); // R = H1 M2
-        matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq); // P = R^T R
-        matmul(self.b.as_mut(), Accum::Replace, inp.m1, inp.ltau, 1.0, Par::Seq); // B = M1 Ltau
+        // R = H1 M2, P = R^T R = M2^T Q1 M2, B = M1 Ltau
+        match inp.blocks {
+            Some(blocks) => {
+                mul_block_diag(inp.hw1.h.as_ref(), blocks.n2, self.r1.as_mut());
+                mul_block_diag(inp.hw1.q.as_ref(), blocks.n2, self.q1m2.as_mut());
+                block_diag_transpose_mul(blocks.n2, self.q1m2.as_ref(), self.p.as_mut());
+                symmetrize(self.p.as_mut());
+                block_diag_mul(blocks.n1, inp.ltau, self.b.as_mut());
+            }
+            None => {
+                matmul(self.r1.as_mut(), Accum::Replace, inp.hw1.h.as_ref(), inp.m2, 1.0, Par::Seq);
+                matmul(self.p.as_mut(), Accum::Replace, self.r1.transpose(), self.r1.as_ref(), 1.0, Par::Seq);
+                matmul(self.b.as_mut(), Accum::Replace, inp.m1, inp.ltau, 1.0, Par::Seq);
+            }
+        }
         matmul(self.pb.as_mut(), Accum::Replace, self.p.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
         self.a3.copy_from(q2); // A3 = B^T P B + Q2 (3.54)
         matmul(self.a3.as_mut(), Accum::Add, self.b.transpose(), self.pb.as_ref(), 1.0, Par::Seq);
-        // K^T = L2^-1 (R B)^T with Q2 = L2 L2^T, so K K^T = R B Q2^-1 B^T R^T.
-        self.l2.copy_from(q2);
-        chol_ws(self.l2.as_mut(), &mut self.mem, "Q2")?;
-        matmul(self.rb.as_mut(), Accum::Replace, self.r1.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
-        self.kt.copy_from(self.rb.transpose());
-        solve_lower_triangular_in_place(self.l2.as_ref(), self.kt.as_mut(), Par::Seq);
-        // I + K K^T = Lx Lx^T; gamma_min = sigma_max(Y), Y = Lx^-1 R, as sqrt(lambda_max(Y^T Y)).
-        self.gx.fill(0.0);
-        add_identity(self.gx.as_mut(), 1.0);
-        matmul(self.gx.as_mut(), Accum::Add, self.kt.transpose(), self.kt.as_ref(), 1.0, Par::Seq);
-        chol_ws(self.gx.as_mut(), &mut self.mem, "I + K K^T")?;
-        self.y.copy_from(self.r1.as_ref());
-        solve_lower_triangular_in_place(self.gx.as_ref(), self.y.as_mut(), Par::Seq);
-        let gamma_min = self.eig.sigma_max(self.y.as_ref(), "chol(I + K K^T)^-1 H1 M2")?;
+        // gamma_min^2 = lambda_max(R^T (I + K K^T)^-1 R) with K K^T = R B Q2^-1 B^T R^T, which is
+        // (Woodbury) lambda_max(P - P B A3^-1 B^T P): with A3 = L3 L3^T and Z = L3^-1 (P B)^T,
+        // the largest eigenvalue of P - Z^T Z, applied without forming it.
+        self.l3.copy_from(self.a3.as_ref());
+        chol_ws(self.l3.as_mut(), &mut self.mem, "B^T P B + Q2")?;
+        self.z.copy_from(self.pb.transpose());
+        solve_lower_triangular_in_place(self.l3.as_ref(), self.z.as_mut(), Par::Seq);
+        let gamma_min = self.eig.lambda_max_minus_gram(self.p.as_ref(), self.z.as_ref(), "P - P B A3^-1 B^T P")?.max(0.0).sqrt();
         let sqrt_lmax_p = self.eig.lambda_max(self.p.as_ref(), "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
         Ok((gamma_min, sqrt_lmax_p))
     }
@@ -312,13 +344,11 @@ impl HinfWorkspace {
         scale(self.am.as_mut(), -1.0);
         add_identity(self.am.as_mut(), g2);
         chol_ws(self.am.as_mut(), &mut self.mem, "gamma^2 I - P")?;
-        // X = (gamma^2 I - P)^-1 P; Q~1 = gamma^2 X (3.62); I + gamma^-2 Q~1 = I + X (3.63).
-        self.x.copy_from(self.p.as_ref());
-        chol_solve_ws(self.am.as_ref(), self.x.as_mut());
-        self.qt.copy_from(self.x.as_ref());
-        scale(self.qt.as_mut(), g2);
+        // Q~1 = gamma^2 (gamma^2 I - P)^-1 P (3.62), applied, never formed: Q~1 B from P B.
+        self.qtb.copy_from(self.pb.as_ref());
+        chol_solve_ws(self.am.as_ref(), self.qtb.as_mut());
+        scale(self.qtb.as_mut(), g2);
         // Sg = B^T Q~1 B + Q2 (3.64).
-        matmul(self.qtb.as_mut(), Accum::Replace, self.qt.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
         self.sg.copy_from(self.q2e.as_ref());
         matmul(self.sg.as_mut(), Accum::Add, self.b.transpose(), self.qtb.as_ref(), 1.0, Par::Seq);
         // with the joint-velocity output: l eliminated, c |t3 + B3 tau|^2 with c = gamma^2 g^2 / (gamma^2 - g^2)
@@ -335,8 +365,12 @@ impl HinfWorkspace {
         // Known vectors a = M1 Lw w_p, gxv, h2g2x and t1 = a - v; u = Q~1 t1 - (I + gamma^-2 Q~1) gxv.
         self.known_vectors(inp);
         self.add_velocity_gradient(c);
-        matmul(self.u.as_mut(), Accum::Replace, self.qt.as_ref(), self.t1.as_ref(), 1.0, Par::Seq);
-        matmul(self.u.as_mut(), Accum::Add, self.x.as_ref(), self.gxv.as_ref(), -1.0, Par::Seq);
+        // with X = (gamma^2 I - P)^-1 P and Q~1 = gamma^2 X (3.62)-(3.63): u = X (gamma^2 t1 - gxv) - gxv
+        for k in 0..self.u.nrows() {
+            self.t1g[(k, 0)] = g2 * self.t1[(k, 0)] - self.gxv[(k, 0)];
+        }
+        matmul(self.u.as_mut(), Accum::Replace, self.p.as_ref(), self.t1g.as_ref(), 1.0, Par::Seq);
+        chol_solve_ws(self.am.as_ref(), self.u.as_mut());
         for k in 0..self.u.nrows() {
             self.u[(k, 0)] -= self.gxv[(k, 0)];
         }
@@ -782,6 +816,8 @@ pub(crate) mod tests {
         pub(crate) v: Vec<f64>,
         /// The posture term's Kn and y_ref, or none.
         pub(crate) posture: Option<(Mat<f64>, Vec<f64>)>,
+        /// N1 and N2, the blocks of m1 and m2 (none: the dense products).
+        pub(crate) blocks: Option<(Mat<f64>, Mat<f64>)>,
     }
 
     impl Problem {
@@ -831,6 +867,7 @@ pub(crate) mod tests {
                 x_w2: rng.vec(nw2),
                 v: rng.vec(3 * l * i),
                 w,
+                blocks: Some((maps.n1.clone(), maps.n2.clone())),
                 posture: posture.map(|(kq, kqd)| {
                     let (mut pn, mut jplus, mut g) = (Mat::zeros(n, n), Mat::zeros(n, l), Mat::zeros(l, l));
                     crate::kinematics::null_space_projector(maps.j.as_ref(), pn.as_mut(), jplus.as_mut(), g.as_mut()).unwrap();
@@ -857,6 +894,7 @@ pub(crate) mod tests {
                 x_w2: &self.x_w2,
                 v: &self.v,
                 posture: self.posture.as_ref().map(|(kn, y_ref)| Posture { kn: kn.as_ref(), y_ref }),
+                blocks: self.blocks.as_ref().map(|(n1, n2)| DiagBlocks { n1: n1.as_ref(), n2: n2.as_ref() }),
             }
         }
 
@@ -1117,11 +1155,30 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_block_diagonal_products_equal_the_dense_ones() {
+        // M1 and M2 by their blocks N1, N2 against the dense block diagonals: gamma bounds,
+        // torque and worst-case disturbance to rounding, on the 2R and the redundant 3R arm
+        let mut rng = Rng::new(0x94D0_49BB_1331_11EB);
+        for (pr, horizon) in [(Problem::random(&mut rng, 10), 10), (Problem::redundant(&mut rng, 6, 2.0, 0.5), 6)] {
+            let dense = Problem { blocks: None, ..pr.clone() };
+            let (mut a, mut b) = (pr.workspace(horizon), dense.workspace(horizon));
+            let (ga, la) = a.prepare(&pr.inputs()).unwrap();
+            let (gb, lb) = b.prepare(&dense.inputs()).unwrap();
+            assert!((ga - gb).abs() <= 1e-12 * gb && (la - lb).abs() <= 1e-12 * lb, "{ga} {gb} {la} {lb}");
+            a.solve_at(&pr.inputs(), 1.5 * ga).unwrap();
+            b.solve_at(&dense.inputs(), 1.5 * ga).unwrap();
+            assert!(rel_err(a.tau(), b.tau()) <= 1e-11, "tau {:e}", rel_err(a.tau(), b.tau()));
+            assert!(rel_err(a.r_wc(), b.r_wc()) <= 1e-11, "r {:e}", rel_err(a.r_wc(), b.r_wc()));
+        }
+    }
+
+    #[test]
     fn stationary_reports_singular_l1() {
         // M2 = 0: P = 0, gamma_min = 0 and L1 = diag(-gamma^2 I, Q2), exactly singular at gamma = 0.
         let mut rng = Rng::new(0xBF58_476D_1CE4_E5B9);
         let mut pr = Problem::random(&mut rng, 3);
         pr.m2.fill(0.0);
+        pr.blocks = None;
         let inp = pr.inputs();
         let mut ws = pr.workspace(3);
         let (gmin, _) = ws.prepare(&inp).unwrap();
@@ -1185,7 +1242,7 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn gamma_min_safe_form_equals_3_29() {
+    fn gamma_min_schur_form_equals_3_29() {
         let mut rng = Rng::new(0x0123_4567_89AB_CDEF);
         let mut worst = 0.0f64;
         for i in 3..=5 {
@@ -1208,6 +1265,52 @@ pub(crate) mod tests {
                 worst = worst.max(e);
             }
         }
-        println!("gamma_min safe form vs (3.29): worst rel diff {worst:.2e}");
+        println!("gamma_min Schur form vs (3.29): worst rel diff {worst:.2e}");
+    }
+
+    #[test]
+    fn gamma_min_equals_the_product_form() {
+        // prepare's Schur form lambda_max(P - P B A3^-1 B^T P), applied by Lanczos, against
+        // - the Schur complement formed densely (LU) and its dense eigenvalues: 1e-12;
+        // - the product form sigma_max(chol(I + K K^T)^-1 R), K = R B L2^-T, Q2 = L2 L2^T, by an
+        //   SVD, to 10 cond(P) eps (at least 1e-12): on the defaults (cond(P) ~ 1e8 to 1e9, their 1e4
+        //   position gain) the product form loses that much (in 60-digit arithmetic, on case 1:
+        //   the Schur form is off by 2.6e-14, the product form by 2.6e-9).
+        let mut rng = Rng::new(0x2545_F491_4F6C_DD1D);
+        let (mut worst_dense, mut worst_product) = (0.0f64, [0.0f64; 2]);
+        for case in 0..12 {
+            let i = 3 + case % 8;
+            let mut pr = Problem::random(&mut rng, i);
+            let defaults = case % 2 == 1;
+            if defaults {
+                pr.w = WeightDesign::default().build(2, 0.01, i).unwrap();
+                pr.x_w1 = rng.vec(pr.w.w1.states());
+                pr.x_w2 = rng.vec(pr.w.w2.states());
+            }
+            let inp = pr.inputs();
+            let (gmin, _) = pr.workspace(i).prepare(&inp).unwrap();
+            let (p, b) = p_and_b(&inp);
+            let a3 = b.transpose() * &p * &b + inp.hw2.q.as_ref();
+            let pb = &p * &b;
+            let schur = &p - &pb * a3.partial_piv_lu().solve(pb.transpose().to_owned());
+            let dense = sym_eigs(schur.as_ref()).last().unwrap().sqrt();
+            let e = (gmin - dense).abs() / dense;
+            assert!(e < 1e-12, "case {case}: {gmin} vs the dense Schur complement {dense}: {e:e}");
+            worst_dense = worst_dense.max(e);
+            let r = inp.hw1.h.as_ref() * inp.m2;
+            let l2 = inp.hw2.q.llt(faer::Side::Lower).unwrap().L().to_owned();
+            let kt = l2.partial_piv_lu().solve((&r * &b).transpose().to_owned());
+            let gx = Mat::<f64>::identity(r.nrows(), r.nrows()) + kt.transpose() * &kt;
+            let lx = gx.llt(faer::Side::Lower).unwrap().L().to_owned();
+            let product = lx.partial_piv_lu().solve(&r).singular_values().unwrap()[0];
+            let e = (gmin - product).abs() / product;
+            let bound = (10.0 * cond(p.as_ref()) * f64::EPSILON).max(1e-12);
+            assert!(e < bound, "case {case}: {gmin} vs the product form {product}: {e:e} (bound {bound:e})");
+            worst_product[defaults as usize] = worst_product[defaults as usize].max(e);
+        }
+        println!(
+            "gamma_min: worst rel diff {worst_dense:.2e} to the dense Schur complement, {:.2e} / {:.2e} to the product form (random / default weights)",
+            worst_product[0], worst_product[1]
+        );
     }
 }

@@ -1487,6 +1487,7 @@ pub(crate) mod tests {
             x_w2,
             v,
             posture: None,
+            blocks: Some(ws.blocks()),
         }
     }
 
@@ -1702,6 +1703,7 @@ pub(crate) mod tests {
                 x_w2: &x_w2,
                 v: &v,
                 posture: None,
+                blocks: None,
             };
             let dense = || {
                 let m3 = m3_from_jacobian(j.as_ref(), i);

@@ -45,7 +45,7 @@
 //! # gamma_min_i (4.37) / (4.45)
 //!
 //! L1i = L1, so the Hessian (4.44) is (3.53) and gamma_min_i = gamma_min of (3.29), computed by
-//! [`super::hinf::HinfWorkspace::prepare`] in its safe form, with the same min-max bound
+//! [`super::hinf::HinfWorkspace::prepare`] in its Schur form (no P^-1), with the same min-max bound
 //! sqrt(lambda_max P). It depends neither on f nor on M3 (tested). [`impedance_gamma`] takes
 //! `gamma_factor * max(gamma_min, sqrt(lambda_max P))`.
 //!
@@ -108,7 +108,7 @@ pub struct ImpedanceSolution {
 /// The gamma bounds of the impedance game: those of Theorem 3.1 (4.37).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImpedanceGammas {
-    /// gamma_min_i = gamma_min (3.29), (4.45), safe form.
+    /// gamma_min_i = gamma_min (3.29), (4.45), Schur form (no P^-1).
     pub gamma_min: f64,
     /// sqrt(lambda_max P) = sigma_max(H1 M2): the min-max bound.
     pub sqrt_lambda_max_p: f64,
@@ -224,7 +224,7 @@ pub fn impedance_closed_form(inp: &ImpedanceInputs<'_>, gamma: f64) -> Result<Im
     Ok(ImpedanceSolution { r: to_vec(r.as_ref()), tau: to_vec(tau.as_ref()) })
 }
 
-/// gamma_min_i (4.37) = gamma_min (3.29) in the safe form of hinf.rs, and sqrt(lambda_max P).
+/// gamma_min_i (4.37) = gamma_min (3.29) in the Schur form of hinf.rs, and sqrt(lambda_max P).
 pub fn impedance_gammas(inp: &ImpedanceInputs<'_>) -> Result<ImpedanceGammas, SynthesisError> {
     impedance_layout(inp);
     let bi = &inp.base;

@@ -14,7 +14,8 @@
 //! (beta_j = 0) or after as many steps as the dimension, T_j holds the eigenvalues exactly.
 //! Tested against the dense eigenvalue decomposition in this module and in every law's tests.
 
-use faer::{Mat, MatMut, MatRef};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 use super::SynthesisError;
 
@@ -50,12 +51,14 @@ enum Operator<'a> {
     GramOfColumns(MatRef<'a, f64>),
     /// A A^T (A has more columns than rows).
     GramOfRows(MatRef<'a, f64>),
+    /// A - Z^T Z (A symmetric, Z with as many columns as A).
+    MinusGram(MatRef<'a, f64>, MatRef<'a, f64>),
 }
 
 impl Operator<'_> {
     fn dim(&self) -> usize {
         match self {
-            Operator::Symmetric(a) | Operator::GramOfColumns(a) => a.ncols(),
+            Operator::Symmetric(a) | Operator::GramOfColumns(a) | Operator::MinusGram(a, _) => a.ncols(),
             Operator::GramOfRows(a) => a.nrows(),
         }
     }
@@ -74,20 +77,31 @@ impl Operator<'_> {
                 gemv_t(a, v, h);
                 gemv(a, h, out);
             }
+            Operator::MinusGram(a, z) => {
+                let h = &mut half[..z.nrows()];
+                gemv(z, v, h);
+                gemv(a, v, out);
+                matvec(out, Accum::Add, z.transpose(), h, -1.0);
+            }
         }
     }
 }
 
-/// out <- a x, by columns (a matrix-vector product is memory-bound: axpys over contiguous
-/// columns beat a general matrix product of one column).
+/// out <- accum out + alpha a x, by faer's matrix-vector kernel (it dispatches to the
+/// machine's SIMD at run time; this crate's own loops are compiled for the baseline target).
+fn matvec(out: &mut [f64], accum: Accum, a: MatRef<'_, f64>, x: &[f64], alpha: f64) {
+    let (n, m) = (out.len(), x.len());
+    matmul(MatMut::from_column_major_slice_mut(out, n, 1), accum, a, MatRef::from_column_major_slice(x, m, 1), alpha, Par::Seq);
+}
+
+/// out <- a x.
 fn gemv(a: MatRef<'_, f64>, x: &[f64], out: &mut [f64]) {
-    out.iter_mut().for_each(|o| *o = 0.0);
-    for (c, &xc) in x.iter().enumerate() {
-        match a.col(c).try_as_col_major() {
-            Some(col) => out.iter_mut().zip(col.as_slice()).for_each(|(o, &v)| *o += v * xc),
-            None => out.iter_mut().enumerate().for_each(|(r, o)| *o += a[(r, c)] * xc),
-        }
-    }
+    matvec(out, Accum::Replace, a, x, 1.0);
+}
+
+/// out <- a^T x.
+fn gemv_t(a: MatRef<'_, f64>, x: &[f64], out: &mut [f64]) {
+    matvec(out, Accum::Replace, a.transpose(), x, 1.0);
 }
 
 /// x . y with eight partial sums (a single running sum is bound by the latency of the adds).
@@ -102,16 +116,6 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
         }
     }
     acc.iter().sum::<f64>() + tail
-}
-
-/// out <- a^T x, a dot product per column.
-fn gemv_t(a: MatRef<'_, f64>, x: &[f64], out: &mut [f64]) {
-    for (c, o) in out.iter_mut().enumerate() {
-        *o = match a.col(c).try_as_col_major() {
-            Some(col) => dot(col.as_slice(), x),
-            None => (0..a.nrows()).map(|r| a[(r, c)] * x[r]).sum(),
-        };
-    }
 }
 
 impl LargestEigen {
@@ -149,6 +153,20 @@ impl LargestEigen {
         self.run(Operator::Symmetric(a), stage)
     }
 
+    /// lambda_max(a - z^T z) of the symmetric `a` (a Schur complement: positive semidefinite
+    /// where it is one in exact arithmetic; rounding can make a zero one slightly negative).
+    pub fn lambda_max_minus_gram(
+        &mut self,
+        a: MatRef<'_, f64>,
+        z: MatRef<'_, f64>,
+        stage: &'static str,
+    ) -> Result<f64, SynthesisError> {
+        assert_eq!(a.nrows(), a.ncols(), "lambda_max of a square matrix");
+        assert_eq!(z.ncols(), a.ncols(), "{stage}: z and a differ in columns");
+        assert!(z.nrows() <= self.capacity(), "{stage}: larger than the workspace");
+        self.run(Operator::MinusGram(a, z), stage)
+    }
+
     /// sigma_max(a), as sqrt(lambda_max) of its smaller Gram matrix, applied without forming it
     /// (0 for an empty `a`).
     pub fn sigma_max(&mut self, a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, SynthesisError> {
@@ -179,9 +197,7 @@ impl LargestEigen {
                 let c = &mut self.coef.col_as_slice_mut(0)[..j + 1];
                 for _ in 0..2 {
                     gemv_t(done, w, c);
-                    for (q, &cq) in c.iter().enumerate() {
-                        w.iter_mut().zip(&self.basis.col_as_slice(q)[..k]).for_each(|(w, &b)| *w -= b * cq);
-                    }
+                    matvec(w, Accum::Add, done, c, -1.0);
                 }
                 alpha
             };

@@ -97,7 +97,7 @@ fn workspace(inp: &ParallelInputs<'_>) -> HinfWorkspace {
     HinfWorkspace::new(b.ltau.ncols() / i, b.m1.nrows() / (3 * i), i, b.x_w1.len(), b.x_w2.len())
 }
 
-/// (gamma_min_c (5.39), sqrt(lambda_max P)): Theorem 3.1's, in the safe form.
+/// (gamma_min_c (5.39), sqrt(lambda_max P)): Theorem 3.1's, in the Schur form (no P^-1).
 pub fn parallel_gammas(inp: &ParallelInputs<'_>) -> Result<(f64, f64), SynthesisError> {
     parallel_layout(inp);
     workspace(inp).prepare(&inp.base)

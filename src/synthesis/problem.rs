@@ -19,7 +19,7 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 
 use super::damping::{DampingInputs, DampingWorkspace, LambdaRule, LambdaWorkspace};
-use super::hinf::{HinfInputs, HinfScalars, HinfWorkspace, Posture};
+use super::hinf::{DiagBlocks, HinfInputs, HinfScalars, HinfWorkspace, Posture};
 use super::hybrid::{fill_m3, hybrid_gamma, HybridInputs, HybridWorkspace};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use super::SynthesisError;
@@ -502,6 +502,7 @@ impl ProblemWorkspace {
             x_w2,
             v: &self.v,
             posture: self.posture.as_ref().map(|p| Posture { kn: p.kn.as_ref(), y_ref: &p.y_ref }),
+            blocks: Some(DiagBlocks { n1: self.maps.n1.as_ref(), n2: self.maps.n2.as_ref() }),
         };
         if let Some(d) = &mut self.damping {
             if let Some(game) = &mut d.game {
@@ -592,11 +593,16 @@ impl ProblemWorkspace {
     }
 }
 
-/// Test helper: M1, M2 and v of the last synthesis, the inputs the laws' dense references need.
+/// Test helpers: M1, M2 and v of the last synthesis (the inputs the laws' dense references need), and N1, N2.
 #[cfg(test)]
 impl ProblemWorkspace {
     pub(crate) fn last_horizon_inputs(&self) -> (faer::MatRef<'_, f64>, faer::MatRef<'_, f64>, &[f64]) {
         (self.m1.as_ref(), self.m2.as_ref(), &self.v)
+    }
+
+    /// N1 and N2 of the last synthesis, the blocks of M1 and M2.
+    pub(crate) fn blocks(&self) -> DiagBlocks<'_> {
+        DiagBlocks { n1: self.maps.n1.as_ref(), n2: self.maps.n2.as_ref() }
     }
 }
 
@@ -701,6 +707,7 @@ mod tests {
             x_w2: &x_w2,
             v: &v,
             posture: None,
+            blocks: None,
         };
         let (_, expect) = closed_form(&inputs, s.gamma).unwrap();
         let e = rel_err(&tau, &expect);
