@@ -138,14 +138,16 @@ pub struct HinfWorkspace {
     nr: usize,
     nw1: usize,
     nw2: usize,
+    /// R = H1 M2 (ne x x3; only without the diagonal blocks).
     r1: Mat<f64>,
+    /// P = M2^T Q1 M2 (3.29).
     p: Mat<f64>,
     b: Mat<f64>,
     pb: Mat<f64>,
     a3: Mat<f64>,
-    /// Cholesky factor of A3 (ni x ni).
+    /// Cholesky factor of A3 = B^T P B + Q2 (3.54) (ni x ni).
     l3: Mat<f64>,
-    /// L3^-1 (P B)^T of gamma_min (ni x 3li).
+    /// L3^-1 (P B)^T, gamma_min^2 = lambda_max(P - Z^T Z) (3.29) (ni x 3li).
     z: Mat<f64>,
     /// gamma_min and sqrt(lambda_max P) (Lanczos).
     eig: LargestEigen,
@@ -306,7 +308,6 @@ impl HinfWorkspace {
         // R = H1 M2, P = R^T R = M2^T Q1 M2, B = M1 Ltau
         match inp.blocks {
             Some(blocks) => {
-                mul_block_diag(inp.hw1.h.as_ref(), blocks.n2, self.r1.as_mut());
                 mul_block_diag(inp.hw1.q.as_ref(), blocks.n2, self.q1m2.as_mut());
                 block_diag_transpose_mul(blocks.n2, self.q1m2.as_ref(), self.p.as_mut());
                 symmetrize(self.p.as_mut());
@@ -1258,7 +1259,7 @@ pub(crate) mod tests {
                 assert!(cp < 1e6, "cond(P) = {cp:e}");
                 let lit = gamma_min_literal(p.as_ref(), b.as_ref(), inp.hw2.q.as_ref());
                 let e = (gmin - lit).abs() / lit;
-                assert!(e < 1e-8, "gamma_min safe {gmin} vs (3.29) {lit}: rel {e:e}");
+                assert!(e < 1e-8, "gamma_min Schur form {gmin} vs (3.29) {lit}: rel {e:e}");
                 // sqrt(lambda_max P) of the workspace against the dense eigenvalues of P.
                 let lmax = *sym_eigs(p.as_ref()).last().unwrap();
                 assert!((smax * smax - lmax).abs() / lmax < 1e-10, "{smax} vs {lmax}");

@@ -427,14 +427,15 @@ pub fn hold_force(f_k: &[f64], horizon: usize) -> Vec<f64> {
 /// matmul scratch exists (the first call on a thread).
 ///
 /// The same formulas in the same operation order as the dense functions (module doc), with
-/// preallocated matrices and one `MemBuffer` for the scratch of every Cholesky factorization, the
-/// QR of G_t and the eigenvalue decompositions. Departures in the evaluation: P is R^T R with
-/// R = H1 M2 (the dense functions form M2^T Q1 M2), formed once in `prepare`; gamma_min_f is
-/// sigma_max of the last rows of Q^T G_d (G_t = Q [R_t; 0]), which has the singular values of
-/// (I - Pi_t) G_d = Q [0; I] [0, I] Q^T G_d without forming the thin Q; and every sigma_max is
-/// sqrt(lambda_max) of the smaller Gram matrix instead of an SVD (as hinf.rs and robust.rs; cheaper,
-/// and faer's SVD does not converge on some ordinary matrices: H1 M2 at one sample of the hybrid
-/// circle scenario, where the dense functions fall back to the same route).
+/// preallocated matrices and one `MemBuffer` for the scratch of every Cholesky factorization and
+/// the QR of G_t. Departures in the evaluation: P is R^T R with R = H1 M2 (the dense functions form
+/// M2^T Q1 M2), formed once in `prepare`; gamma_min_f is sigma_max of the last rows of Q^T G_d
+/// (G_t = Q [R_t; 0]), which has the singular values of (I - Pi_t) G_d = Q [0; I] [0, I] Q^T G_d
+/// without forming the thin Q; and every sigma_max is the square root of the largest eigenvalue of
+/// the smaller Gram operator, applied by Lanczos iteration without forming it ([`LargestEigen`],
+/// as hinf.rs and robust.rs), instead of an SVD (cheaper, and faer's SVD does not converge on
+/// some ordinary matrices: H1 M2 at one sample of the hybrid circle scenario, where the dense
+/// functions fall back to the Gram eigenvalues).
 pub struct HybridWorkspace {
     n: usize,
     l: usize,
@@ -1558,8 +1559,8 @@ pub(crate) mod tests {
         // y at t = 21.48 s of the hybrid circle scenario (scripts/scenarios.py, FMU defaults: links 1 m,
         // lambda 5, affine N1, prototype weights at 10 ms, i = 10): faer's SVD of H1 M2 stops without
         // converging there (its bidiagonal QR iteration); a first version of the workspace took sigma_max
-        // from that SVD and put the sample in mode 2. The workspace uses the Gram eigenvalues, the dense
-        // reference falls back to them.
+        // from that SVD and put the sample in mode 2. The workspace applies the Gram operator by
+        // Lanczos iteration, the dense reference falls back to the Gram eigenvalues.
         let y = [
             0.8581403622286188,
             1.3741714875653344,

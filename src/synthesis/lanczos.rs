@@ -3,8 +3,10 @@
 //! their gamma bounds (gamma_min, sqrt(lambda_max P)), without a full eigenvalue decomposition
 //! at every sample (docs/results.md, "Per-sample cost of the controller").
 //!
-//! The iteration starts from a fixed pseudo-random vector, so the result is a function of the
-//! matrix alone (a restored FMU state gives the same torques). The Ritz value theta_j, the
+//! The iteration starts from a fixed pseudo-random vector, so on one machine the result is a
+//! function of the matrix alone (a restored FMU state gives the same torques); the products run
+//! through faer's matmul, which picks its SIMD kernels at run time, so another CPU may round
+//! differently (docs/results.md, "Figures that hang on rounding"). The Ritz value theta_j, the
 //! largest eigenvalue of the Lanczos tridiagonal T_j (by Laguerre's method from above), never
 //! exceeds lambda_max and is accepted once the residual of its Ritz vector,
 //! |beta_j s_j| = |A u - theta u| (s_j the last entry of T_j's unit eigenvector), is below
@@ -389,6 +391,48 @@ mod tests {
             }
         });
         assert!((ws.lambda_max(d.as_ref(), "d").unwrap() - 2.0).abs() <= 1e-14 * 2.0);
+    }
+
+    #[test]
+    fn the_schur_complement_matches_the_dense_decomposition() {
+        // lambda_max(A - Z^T Z) as gamma_min uses it, A positive definite: Z small (a positive
+        // result), Z of A's size (cancellation), Z large (an indefinite or negative definite
+        // result). The rounding of applying A - Z^T Z is of order eps (|A| + |Z|^2), the bound's
+        // unit here; 1e-13 of it leaves room for 90 steps of reorthogonalized products.
+        let mut rng = Rng::new(13);
+        let mut ws = LargestEigen::new(90);
+        for &(n, k, zscale) in &[(30, 3, 0.1), (60, 6, 1.0), (90, 9, 1.0), (40, 40, 0.5), (40, 40, 3.0), (20, 25, 10.0)] {
+            let g = random(&mut rng, n, n);
+            let a = &g * g.transpose() * (1.0 / n as f64) + Mat::<f64>::identity(n, n) * 0.01;
+            let a = (&a + a.transpose()) * 0.5;
+            let z = random(&mut rng, k, n) * zscale;
+            let s = &a - z.transpose() * &z;
+            let s = (&s + s.transpose()) * 0.5;
+            let want = dense_lambda_max(s.as_ref());
+            let got = ws.lambda_max_minus_gram(a.as_ref(), z.as_ref(), "test").unwrap();
+            let unit = dense_lambda_max(a.as_ref()) + z.singular_values().unwrap()[0].powi(2);
+            assert!((got - want).abs() <= 1e-13 * unit, "n {n} k {k} |Z| {zscale}: {got:e} vs {want:e} (unit {unit:e})");
+        }
+    }
+
+    #[test]
+    fn a_near_cluster_at_the_top_is_resolved_to_its_spread() {
+        // top eigenvalues 2 and 2 (1 - 1e-8) (and 2 (1 - 1e-6)) over a decaying rest: the residual
+        // test cannot tell the two apart, but the result lies in the cluster, never above it.
+        let n = 60;
+        let top = [2.0, 2.0 * (1.0 - 1e-8), 2.0 * (1.0 - 1e-6)];
+        let d = Mat::<f64>::from_fn(n, n, |r, c| match (r == c, r < 3) {
+            (true, true) => top[r],
+            (true, false) => 1.0 / (1.0 + r as f64),
+            _ => 0.0,
+        });
+        // a random orthogonal basis, so that the start vector is not aligned with the axes
+        let mut rng = Rng::new(17);
+        let q = random(&mut rng, n, n).qr().compute_Q();
+        let a = &q * &d * q.transpose();
+        let a = (&a + a.transpose()) * 0.5;
+        let got = LargestEigen::new(n).lambda_max(a.as_ref(), "cluster").unwrap();
+        assert!(got <= 2.0 * (1.0 + 1e-14) && got >= 2.0 * (1.0 - 1e-8) * (1.0 - 1e-14), "{got:.17e}");
     }
 
     #[test]

@@ -26,7 +26,7 @@ pub enum SynthesisError {
         /// Which matrix.
         stage: &'static str,
     },
-    /// The symmetric eigenvalue decomposition behind gamma_min did not converge.
+    /// The Lanczos iteration behind a gamma bound (gamma_min, sqrt(lambda_max P)) met a non-finite value.
     #[error("synthesis: eigenvalues of {stage} failed")]
     Eigen {
         /// Which matrix.

@@ -356,7 +356,7 @@ pub fn robust_gamma(g: &RobustGammas, gamma_factor: f64) -> f64 {
 ///
 /// It computes exactly what [`gamma_min_delta`] and [`robust_closed_form`] compute (same formulas,
 /// module doc), with preallocated matrices and one `MemBuffer` holding the scratch of every
-/// Cholesky factorization and eigenvalue decomposition. Only Q3 = H3^T H3 and H3^T Gamma3 of W3 enter the law, so the
+/// Cholesky factorization; its gamma bounds come from Lanczos iteration ([`super::lanczos`]). Only Q3 = H3^T H3 and H3^T Gamma3 of W3 enter the law, so the
 /// number of W3 outputs is not a size of the workspace (H3 and Gamma3 are not read).
 pub struct RobustWorkspace {
     n: usize,
