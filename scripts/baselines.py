@@ -28,13 +28,13 @@ tests/test_baselines.py checks them against the FMU.
 Usage as a script: `python scripts/baselines.py` prints the metrics of every baseline and scenario.
 """
 import sys
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from cosim import PLANT_FMU, ROOT, Slave  # noqa: E402,F401  (ROOT re-exported for callers)
+from cosim import PLANT_FMU, Slave  # noqa: E402
 
 Q0 = np.array([0.7, 1.5])   # operating point = the plant's default q_start
 TAU_MAX = 200.0             # N m per joint, as the FMU controller's tau_max default

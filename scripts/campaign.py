@@ -169,6 +169,17 @@ def fmu_files(c):
     return out
 
 
+_DEFAULT_FMUS = {}
+
+
+def default_fmu_files():
+    """The FmuFile of each default FMU (the 2R controller and plant), read once in this process:
+    the FMUs of runs made in-process (scenarios.py, family.py, the tests)."""
+    if not _DEFAULT_FMUS:
+        _DEFAULT_FMUS.update(fmu_files({"name": "default"}))
+    return _DEFAULT_FMUS
+
+
 def execute(spec, fmus, timeout=DEFAULT_TIMEOUT):
     """One run as a row: its id, parameters, status and metrics (the task a worker runs; it never
     raises: an exception in the run is recorded as the run's error)."""

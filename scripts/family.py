@@ -114,13 +114,8 @@ def figures(kind, m):
                 failed=m["plant_failed"])
 
 
-_FMUS = {}
-
-
 def _simulate(kind, name, dt, law=None, extra=None, plant_extra=None, before_step=None):
-    if not _FMUS:
-        _FMUS.update(campaign.fmu_files({"name": "family"}))
-    m, run = simulate(spec(kind, name, dt, law, extra, plant_extra), _FMUS, before_step=before_step)
+    m, run = simulate(spec(kind, name, dt, law, extra, plant_extra), campaign.default_fmu_files(), before_step=before_step)
     return figures(kind, m), run
 
 

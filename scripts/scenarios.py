@@ -94,14 +94,9 @@ def spec_of(case):
     return spec
 
 
-_FMUS = {}
-
-
 def fmus():
     """The 2R FMUs, read once in this process."""
-    if not _FMUS:
-        _FMUS.update(campaign.fmu_files({"name": "scenarios"}))
-    return _FMUS
+    return campaign.default_fmu_files()
 
 
 def result(spec, m):
