@@ -37,7 +37,7 @@ def test_a_payload_after_calm_tracking_throws_no_arm_of_the_family_about(payload
     t = run["t"]
     after = (t >= family.T_LOAD) & (t < family.T_LOAD + 1.0)
     assert run["change_detected"][after].any(), t[1:][np.diff(run["change_detected"]) != 0]
-    # and tracking recovers: within 0.5 mm RMS from 2 s after (measured 0.002-0.36 mm)
+    # and tracking recovers: within 0.5 mm RMS from 2 s after (measured 0.024-0.23 mm)
     assert m["late"] <= 0.5e-3, m
 
 
@@ -82,7 +82,7 @@ def test_without_change_after_calm_the_payload_throws_light_long_further(control
 
 
 def test_without_change_detection_the_payload_throws_the_default_arm_about(controller_fmu, plant_fmu):
-    # what the mechanism buys, on the default arm: without it the 5 mm target is missed (0.071 mm
+    # what the mechanism buys, on the default arm: without it the 5 mm target is missed (0.073 mm
     # with it). How far the arm is thrown hangs on rounding: 242 mm on one build, 36 mm on
     # another whose gamma bounds differ by rounding only.
     m, _ = family.payload("default", 0.01, {"change_threshold": 0.0, "change_after_calm": False})
