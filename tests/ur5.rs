@@ -40,8 +40,14 @@ fn config(arm: &SerialChain) -> ControllerConfig {
 /// Excitation for 11 s at rest at Q0, then `seconds` of a circle of 5 cm radius (period 8 s) in
 /// the y-z plane through the start point; the plant the same URDF's dynamics, no friction.
 fn run(seconds: f64, posture: PostureGains) -> Run {
+    run_with_gamma_factor(seconds, posture, 1.0)
+}
+
+/// `run` with the configuration's `gamma_factor` multiplied by `scale`.
+fn run_with_gamma_factor(seconds: f64, posture: PostureGains, scale: f64) -> Run {
     let arm = chain();
     let mut cfg = config(&arm);
+    cfg.gamma_factor *= scale;
     cfg.posture = posture;
     let t_start = cfg.excitation_time;
     let mut ctrl = Controller::new(cfg, arm.clone()).expect("a valid configuration");
@@ -61,15 +67,28 @@ fn run(seconds: f64, posture: PostureGains) -> Run {
 
 #[test]
 fn a_ur5_from_its_urdf_is_identified_and_tracks_a_circle() {
-    let r = run(16.0, DEFAULT_POSTURE);
-    println!("UR5 circle (position, no gravity): {r:?}");
-    assert_eq!(r.control_samples, 1600, "the law ran from the end of the excitation on");
-    // Measured: 0.34 mm RMS, 2.3 mm max (a burst at 19.5 s, after a predictor refresh from calm
-    // data: the rank drops to 139 and the new predictor mixes regimes; the error is 4 um before
-    // it), torque peak 3.6 N m, joints within 0.16 rad of q0. Bounds about 3x and 2x above: a
-    // deterministic run, a regression past them is a change of behaviour, not noise.
-    assert!(r.rms < 1e-3 && r.max < 5e-3, "{r:?}");
-    assert!(r.tau_peak < 10.0 && r.drift < 0.3, "{r:?}");
+    // The run has a burst at 19.5 s, after a predictor refresh from calm data (the rank drops to
+    // 139 and the new predictor mixes regimes; the error is 4 um before it). How large the burst
+    // is hangs on rounding: with gamma_factor moved by -2e-12 .. 2e-12 of itself, measured
+    // 0.15 to 1.04 mm RMS and 0.81 to 6.0 mm max (docs/results.md, "Figures that hang on
+    // rounding"). So the error bounds hold for the median of five runs, the run itself and
+    // four moved by rounding (measured 0.37 mm RMS, 2.8 mm max; 0.34 and 2.3 mm on the build
+    // before the Lanczos gamma bounds): about 3x and 2x above the medians; torque (2.8 to 7.3 N m
+    // measured) and drift (0.16 rad) for every run.
+    let runs: Vec<Run> =
+        [0.0, -2e-12, -1e-12, 1e-12, 2e-12].iter().map(|e| run_with_gamma_factor(16.0, DEFAULT_POSTURE, 1.0 + e)).collect();
+    for r in &runs {
+        println!("UR5 circle (position, no gravity): {r:?}");
+        assert_eq!(r.control_samples, 1600, "the law ran from the end of the excitation on");
+        assert!(r.tau_peak < 10.0 && r.drift < 0.3, "{r:?}");
+    }
+    let median = |f: fn(&Run) -> f64| {
+        let mut v: Vec<f64> = runs.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (rms, max) = (median(|r| r.rms), median(|r| r.max));
+    assert!(rms < 1e-3 && max < 5e-3, "median RMS {rms:e}, median max {max:e}: {runs:?}");
     // Without the posture term the tip still tracks, but the self-motion runs away (measured:
     // 17 rad in 3 s; wrist 3 turns freely, tool0 lies on its axis).
     let r0 = run(3.0, PostureGains { kq: 0.0, kqd: 0.0 });

@@ -432,7 +432,8 @@ mod tests {
         let a = &q * &d * q.transpose();
         let a = (&a + a.transpose()) * 0.5;
         let got = LargestEigen::new(n).lambda_max(a.as_ref(), "cluster").unwrap();
-        assert!(got <= 2.0 * (1.0 + 1e-14) && got >= 2.0 * (1.0 - 1e-8) * (1.0 - 1e-14), "{got:.17e}");
+        let cluster = 2.0 * (1.0 - 1e-8) * (1.0 - 1e-14)..=2.0 * (1.0 + 1e-14);
+        assert!(cluster.contains(&got), "{got:.17e}");
     }
 
     #[test]
