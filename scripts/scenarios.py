@@ -94,11 +94,6 @@ def spec_of(case):
     return spec
 
 
-def fmus():
-    """The 2R FMUs, read once in this process."""
-    return campaign.default_fmu_files()
-
-
 def result(spec, m):
     """A run's metrics as the tables and tests read them."""
     return {**m, "key": spec.get("key"), "label": spec.get("label"), "kind": spec["reference.kind"], "dt": spec["dt"],
@@ -108,7 +103,7 @@ def result(spec, m):
 
 def run_spec(spec):
     """(metrics, run) of one spec, in this process."""
-    m, run = runs.simulate(spec, fmus())
+    m, run = runs.simulate(spec, campaign.default_fmu_files())
     return result(spec, m), run
 
 

@@ -1,7 +1,8 @@
 //! The one seeded pseudo-random generator of the tests, the benchmarks and the synthetic data:
 //! ChaCha8 (`rand_chacha`), reproducible across platforms and versions of this crate, seeded from
 //! a `u64`. (The PRBS of the excitation keeps its own LFSR: that is the excitation's
-//! specification, not a random draw.)
+//! specification, not a random draw; and the Lanczos start vector of `synthesis::lanczos` is a
+//! fixed xorshift sequence, part of the synthesis' arithmetic, not a draw either.)
 
 use rand::{Rng as _, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -28,7 +28,6 @@ KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load2", "hinf_bang_load2", "hin
 
 DELAYED_KEYS = ["hinf_circle", "hinf_bang", "hinf_circle_load3", "hinf_circle_1ms"]
 ROUNDING = (-2e-12, -1e-12, 1e-12, 2e-12)   # relative moves of gamma_factor besides the run itself
-GAMMA_FACTOR = 1.1                          # the controller FMU's default
 
 
 @pytest.fixture(scope="module")
@@ -38,13 +37,14 @@ def results(controller_fmu, plant_fmu):
 
 
 @pytest.fixture(scope="module")
-def perturbed(results):
+def perturbed(results, controller_fmu):
     """{key: metrics of the run and of the runs with gamma_factor moved by ROUNDING} for the
     figures that hang on rounding."""
+    default = float(controller_fmu.vars["gamma_factor"].start)   # the FMU's own default
     out = {}
     for key in ("hinf_bang_load2", "lead_bang_thesis_gamma"):
         spec = scenarios.specs([key], "direct_feedthrough")[0]
-        g = spec.get("controller.gamma_factor", GAMMA_FACTOR)
+        g = spec.get("controller.gamma_factor", default)
         out[key] = [results[0][key]] + [scenarios.run_spec({**spec, "controller.gamma_factor": g * (1 + e)})[0]
                                         for e in ROUNDING]
     return out
