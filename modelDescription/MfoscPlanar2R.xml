@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{eaf42fe6-8fe9-c1b7-3dcc-6d8743ba5552}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar2R" guid="{0cd8ba86-03fc-4630-561d-3564fd1f7315}" description="Model-free operational-space H-infinity control of a planar 2R arm (Saleem 2009): excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar2R" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -612,6 +612,14 @@
     <!-- index 130 -->
     <ScalarVariable name="change_after_calm" valueReference="129" description="In control, after the rank gate rejected every window for a whole window (calm tracking), a window it would accept is a change: that predictor is discarded and the current one held as after change_threshold (docs/design.md, Sudden changes)" causality="parameter" variability="fixed">
       <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 131 -->
+    <ScalarVariable name="report_gamma_min" valueReference="130" description="Compute gamma_min (3.29) at every sample and output it. false: only where it sets gamma (gamma_rule = thesis), and gamma_min outputs 0; the torque is the same (under the saddle rule gamma is gamma_factor x sqrt(lambda_max(P))), a sample of the hinf, h2 and parallel laws saves its Schur-complement Lanczos run and a Cholesky factor (docs/parallel.md, Per-sample cost)" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- index 132 -->
+    <ScalarVariable name="lanczos_warm_start" valueReference="131" description="The Lanczos runs of the gamma bounds of the hinf, h2 and parallel laws start from the previous sample&apos;s Ritz vectors (part of the FMU state) instead of a fixed vector: fewer steps (13 and 10 instead of 21 and 17 on the 3-RPR at horizon 20), the same bounds to about 1e-14 but not the same bits (docs/parallel.md, Per-sample cost)" causality="parameter" variability="fixed">
+      <Boolean start="false"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

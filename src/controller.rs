@@ -20,8 +20,9 @@ use crate::kinematics::{
 };
 use crate::measurement::Differencing;
 use crate::synthesis::damping::{LambdaRule, LAMBDA_FACTOR};
+use crate::synthesis::hinf::BoundStarts;
 use crate::synthesis::problem::{
-    DampingSetup, GammaRule, PostureGains, ProblemError, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis,
+    BoundsSetup, DampingSetup, GammaRule, PostureGains, ProblemError, ProblemSetup, ProblemWorkspace, ReferencePreview, Synthesis,
 };
 use crate::synthesis::robust::advance_robust_weight_states;
 use crate::variables::{ALARM_SATURATION, ALARM_TRACKING, MODE_CONTROL, MODE_EXCITATION, MODE_FALLBACK};
@@ -216,6 +217,9 @@ pub struct ControllerConfig {
     /// The posture term of a redundant arm (n > l; docs/design.md, "Redundancy"): the
     /// self-motion held at the posture the excitation held. Unused when n = l.
     pub posture: PostureGains,
+    /// The gamma bounds' per-sample work (`report_gamma_min`, `lanczos_warm_start`).
+    #[serde(default)]
+    pub bounds: BoundsSetup,
 }
 
 /// How the damping lambda of the DLS inverse (3.21) is chosen (`damping`).
@@ -600,6 +604,7 @@ impl ControllerConfig {
             sample_time: self.sample_time,
             horizon: self.horizon,
             posture: self.posture,
+            bounds: self.bounds,
         }
     }
 }
@@ -806,6 +811,10 @@ struct State {
     /// The y taken at the last committed sample, with `differencing` (None before the first).
     #[serde(default)]
     last_y: Option<JointState>,
+    /// With `lanczos_warm_start`: the gamma bounds' Ritz vectors of the last committed control
+    /// sample, where the next sample's Lanczos runs start (zeros before the first: the fixed start).
+    #[serde(default)]
+    bound_starts: BoundStarts,
 }
 
 /// The controller's derived, preallocated data (see [`Controller`]).
@@ -835,6 +844,8 @@ struct LawScratch {
     preview: Vec<f64>,
     /// The synthesis failure of the last `sample`, reported at commit.
     failure: Option<LawError>,
+    /// The sample count k of the last synthesis, whose Ritz vectors the problem holds.
+    synthesized_at: Option<u64>,
 }
 
 impl Clone for Scratch {
@@ -877,6 +888,7 @@ impl LawScratch {
             weights,
             problem,
             failure: None,
+            synthesized_at: None,
         }
     }
 }
@@ -942,6 +954,7 @@ impl<K: Robot> Controller<K> {
             calm_since: 0,
             anchor: None,
             last_y: None,
+            bound_starts: scratch.problem.bound_starts().cloned().unwrap_or_default(),
         };
         Ok(Controller { scratch: Scratch(Some(Box::new(scratch))), kinematics, state, config })
     }
@@ -1185,6 +1198,8 @@ impl<K: Robot> Controller<K> {
         }
         Self::fill_offset(&self.config, bias, inputs, last_tau, &passive, sc);
         sc.problem.set_torque_offset(&sc.offset);
+        sc.problem.set_bound_starts(&self.state.bound_starts);
+        sc.synthesized_at = None;
         let s = sc.problem.synthesize(
             predictor,
             &sc.weights,
@@ -1195,6 +1210,7 @@ impl<K: Robot> Controller<K> {
             Some((&sc.uncertainty, &self.state.x_w3, &self.state.x_w4)),
             Some(&sc.force),
         )?;
+        sc.synthesized_at = Some(self.state.k);
         let t = &sc.problem.tau()[..self.config.joints];
         if let Some((k, &value)) = t.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(LawError::NonFiniteTorque { joint: k + 1, value });
@@ -1245,6 +1261,10 @@ impl<K: Robot> Controller<K> {
             || !sized(self.state.last_y.as_deref(), 3 * n)
         {
             return Err("controller state: the last torque, prediction, y or force loop offset has the wrong size".into());
+        }
+        let starts = [&self.state.bound_starts.gamma_min, &self.state.bound_starts.lambda_max_p];
+        if starts.iter().any(|v| !v.is_empty() && v.len() != 3 * l * i) {
+            return Err("controller state: the Lanczos warm starts have the wrong size".into());
         }
         if self.state.x_w1.iter().chain(&self.state.x_w2).chain(&self.state.x_w3).chain(&self.state.x_w4).any(|x| !x.is_finite())
             || !self.state.saturated_time.is_finite()
@@ -1504,6 +1524,13 @@ impl<K: Robot> Controller<K> {
             }
             self.state.lambda = out.lambda_next;
             self.state.reference_offset.clone_from(&out.reference_offset);
+            // the Ritz vectors of this sample's synthesis (not of one recomputed since, or lost
+            // with a restored state: the starts then stay those of the last committed sample)
+            if sc.synthesized_at == Some(self.state.k) {
+                if let Some(starts) = sc.problem.bound_starts() {
+                    self.state.bound_starts.copy_from(starts);
+                }
+            }
             // The committed sample decides (with direct feedthrough a sample may have been
             // recomputed since the one the master read): its mode, with the last message.
             let failure = sc.failure.take();

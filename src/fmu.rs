@@ -23,7 +23,7 @@ use crate::excitation::ExcitationConfig;
 use crate::identification::{IdentificationConfig, PredictorMethod, RefreshOutcome};
 use crate::kinematics::{N1Form, Planar2R, Robot};
 use crate::measurement::Differencing;
-use crate::synthesis::problem::{GammaRule, PostureGains, ReferencePreview};
+use crate::synthesis::problem::{BoundsSetup, GammaRule, PostureGains, ReferencePreview};
 use crate::variables::*;
 use crate::weights::{ChannelWeight, UncertaintyDesign, WeightDesign};
 use mfosc_fmi2::instance::MAX_INTERNAL_STEPS;
@@ -369,6 +369,7 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         alarm_error: v.r(l.alarm_error),
         sampling,
         posture: PostureGains { kq: v.real(l.posture_gains)[0], kqd: v.real(l.posture_gains)[1] },
+        bounds: BoundsSetup { report_gamma_min: v.b(l.report_gamma_min), warm_start: v.b(l.lanczos_warm_start) },
     };
     config.validate()?;
     Ok(config)
@@ -696,7 +697,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 130);
+        assert_eq!(MfoscPlanar2R::variables().len(), 132);
     }
 
     #[test]

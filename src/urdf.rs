@@ -297,6 +297,7 @@ mod tests {
             sample_time: 0.01,
             horizon: 2,
             posture: PostureGains::default(),
+            bounds: Default::default(),
         };
         let weights = WeightDesign::default().build(6, 0.01, 2).unwrap();
         let mut ws = ProblemWorkspace::new(&arm, &weights, None, setup);

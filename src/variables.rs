@@ -108,6 +108,8 @@ pub struct Layout {
     /// Whether the actuators are given the law's force minus M4 tau_p (empty for a serial arm).
     pub passive_compensation: Block,
     pub change_after_calm: Block,
+    pub report_gamma_min: Block,
+    pub lanczos_warm_start: Block,
 }
 
 impl Layout {
@@ -217,6 +219,8 @@ impl Layout {
             tau_p: Block::next(&mut vr, passive),
             passive_compensation: Block::next(&mut vr, if passive > 0 { 1 } else { 0 }),
             change_after_calm: Block::next(&mut vr, 1),
+            report_gamma_min: Block::next(&mut vr, 1),
+            lanczos_warm_start: Block::next(&mut vr, 1),
         }
     }
 
@@ -717,6 +721,8 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         bool_par("change_after_calm", l.change_after_calm, &[DEFAULT_CHANGE.after_calm], "In control, after the rank gate rejected every window for a whole window (calm tracking), a window it would accept is a change: that predictor is discarded and the current one held as after change_threshold (docs/design.md, Sudden changes)"),
         bool_par("differenced_velocity", l.differenced_velocity, &[false], "Take qdot as the backward difference of q over the sample, (q_k - q_k-1) / sample_time, for an arm whose drives report q only; the y input's qdot is ignored (docs/design.md, Measured and differenced y)"),
         bool_par("differenced_acceleration", l.differenced_acceleration, &[false], "Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input's qddot is ignored"),
+        bool_par("report_gamma_min", l.report_gamma_min, &[true], "Compute gamma_min (3.29) at every sample and output it. false: only where it sets gamma (gamma_rule = thesis), and gamma_min outputs 0; the torque is the same (under the saddle rule gamma is gamma_factor x sqrt(lambda_max(P))), a sample of the hinf, h2 and parallel laws saves its Schur-complement Lanczos run and a Cholesky factor (docs/parallel.md, Per-sample cost)"),
+        bool_par("lanczos_warm_start", l.lanczos_warm_start, &[false], "The Lanczos runs of the gamma bounds of the hinf, h2 and parallel laws start from the previous sample's Ritz vectors (part of the FMU state) instead of a fixed vector: fewer steps (13 and 10 instead of 21 and 17 on the 3-RPR at horizon 20), the same bounds to about 1e-14 but not the same bits (docs/parallel.md, Per-sample cost)"),
         bool_out("change_detected", l.change_detected, "A change was detected within the last window: the predictor is held, not refreshed (change_threshold)"),
         out("predictor_age", l.predictor_age, "s", "Time since the current predictor passed the rank gate (0 before the first)"),
     ]);

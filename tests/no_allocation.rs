@@ -8,6 +8,7 @@ use mfosc::controller::{Controller, DampingMode, Inputs, Law, SampleOutput, Samp
 use mfosc::fmu::{read_config, FmuRobot, Planar2RFmu};
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::Planar2R;
+use mfosc::synthesis::problem::BoundsSetup;
 use mfosc::variables::MODE_CONTROL;
 use mfosc::FmuModel;
 use mfosc_fmi2::Model;
@@ -42,12 +43,13 @@ fn sample_once<K: mfosc::kinematics::Robot>(
 }
 
 /// Allocations over 100 control samples of `law` under `sampling`, after 100 warm-up ones.
-fn control_allocations(law: Law, sampling: Sampling, damping: DampingMode) -> usize {
+fn control_allocations(law: Law, sampling: Sampling, damping: DampingMode, bounds: BoundsSetup) -> usize {
     let v = FmuModel::variables().start_values();
     let mut config = read_config::<Planar2RFmu>(&v).expect("the defaults are valid");
     config.law = law;
     config.sampling = sampling;
     config.damping = damping;
+    config.bounds = bounds;
     let dt = config.sample_time;
     let mut ctrl: Controller<Planar2R> = Controller::new(config, Planar2RFmu::robot(&v).unwrap()).expect("a valid configuration");
     let arm = Arm2R::default();
@@ -97,11 +99,22 @@ fn no_law_allocates_per_sample() {
     for law in [Law::Hinf, Law::H2, Law::Robust, Law::Hybrid, Law::Impedance, Law::BiasRemoval] {
         for sampling in [Sampling::DirectFeedthrough, Sampling::OneSampleDelay] {
             for damping in [DampingMode::Fixed, DampingMode::Optimal] {
-                let n = control_allocations(law, sampling, damping);
+                let n = control_allocations(law, sampling, damping, BoundsSetup::default());
                 if n != 0 {
                     failures
                         .push(format!("{law:?} under {sampling:?}, {damping:?} damping: {n} allocations in 100 control samples"));
                 }
+            }
+        }
+    }
+    // the gamma bounds' options: gamma_min skipped, Lanczos warm-started (its starts copied
+    // into the law and back into the state at every sample)
+    let lean = BoundsSetup { report_gamma_min: false, warm_start: true };
+    for law in [Law::Hinf, Law::H2] {
+        for sampling in [Sampling::DirectFeedthrough, Sampling::OneSampleDelay] {
+            let n = control_allocations(law, sampling, DampingMode::Fixed, lean);
+            if n != 0 {
+                failures.push(format!("{law:?} under {sampling:?} with {lean:?}: {n} allocations in 100 control samples"));
             }
         }
     }

@@ -29,7 +29,7 @@
 //!   "Control").
 //! - (3.53) calls L1 the Hessian; the Hessian of J is 2 L1 (same inertia, irrelevant here).
 
-use super::lanczos::LargestEigen;
+use super::lanczos::{LargestEigen, Start};
 use super::{add_identity, chol_solve_ws, chol_ws, col, sym_eigs, SynthesisError};
 use crate::kinematics::{block_diag_mul, block_diag_transpose_mul, mul_block_diag};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -39,6 +39,7 @@ use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::solve_lower_triangular_in_place;
 use faer::prelude::*;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
+use serde::{Deserialize, Serialize};
 
 use super::damping::qdot_rows;
 use super::game::{Game, Law, Layout, Role};
@@ -128,6 +129,24 @@ fn symmetrize(mut m: MatMut<'_, f64>) {
     }
 }
 
+/// The Ritz vectors of the two gamma bounds of the last sample, the warm starts of the next
+/// (`lanczos_warm_start`; [`super::lanczos::Start::Warm`]). An empty or zero vector: the fixed start.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BoundStarts {
+    /// Of P - P B A3^-1 B^T P (gamma_min^2, (3.29)).
+    pub gamma_min: Vec<f64>,
+    /// Of P (lambda_max P).
+    pub lambda_max_p: Vec<f64>,
+}
+
+impl BoundStarts {
+    /// self <- other, without allocating when the lengths agree (a derived `clone_from` would).
+    pub fn copy_from(&mut self, other: &BoundStarts) {
+        self.gamma_min.clone_from(&other.gamma_min);
+        self.lambda_max_p.clone_from(&other.lambda_max_p);
+    }
+}
+
 /// Workspace of the law (3.28)/(3.64) for fixed (n, l, i, nw1, nw2): no allocation per sample.
 pub struct HinfWorkspace {
     n: usize,
@@ -151,6 +170,12 @@ pub struct HinfWorkspace {
     z: Mat<f64>,
     /// gamma_min and sqrt(lambda_max P) (Lanczos).
     eig: LargestEigen,
+    /// gamma_min is computed in `prepare` ([`Self::set_gamma_min_wanted`]).
+    gamma_min_wanted: bool,
+    /// A3 holds this sample's B^T P B + Q2 (`prepare` forms it only with gamma_min).
+    a3_ready: bool,
+    /// The Lanczos runs start from these and leave their Ritz vectors in them; None: the fixed start.
+    starts: Option<BoundStarts>,
     am: Mat<f64>,
     /// gamma^2 t1 - gxv (x3).
     t1g: Mat<f64>,
@@ -233,6 +258,9 @@ impl HinfWorkspace {
             l3: Mat::zeros(ni, ni),
             z: Mat::zeros(ni, x3),
             eig: LargestEigen::new(ne.max(x3)),
+            gamma_min_wanted: true,
+            a3_ready: false,
+            starts: None,
             am: Mat::zeros(x3, x3),
             t1g: Mat::zeros(x3, 1),
             q1m2: Mat::zeros(ne, x3),
@@ -288,9 +316,37 @@ impl HinfWorkspace {
         }
     }
 
+    /// Whether `prepare` computes gamma_min (default): without it, it returns 0 for gamma_min and
+    /// skips A3, its Cholesky factor and the Schur-complement Lanczos run. For gamma rules where
+    /// gamma_min does not set gamma (gamma_factor max(gamma_min, sqrt(lambda_max P)) is
+    /// gamma_factor sqrt(lambda_max P), since gamma_min^2 <= lambda_max P) and the H2 law.
+    pub fn set_gamma_min_wanted(&mut self, wanted: bool) {
+        self.gamma_min_wanted = wanted;
+    }
+
+    /// Start the gamma bounds' Lanczos runs from the previous sample's Ritz vectors (`Some`,
+    /// preallocated here) or from the fixed vector (`None`, default).
+    pub fn set_warm_start(&mut self, warm: bool) {
+        self.starts = warm.then(|| BoundStarts { gamma_min: vec![0.0; self.nr], lambda_max_p: vec![0.0; self.nr] });
+    }
+
+    /// The warm starts `prepare` reads and overwrites (None without [`Self::set_warm_start`]).
+    pub fn starts(&self) -> Option<&BoundStarts> {
+        self.starts.as_ref()
+    }
+
+    /// Set the warm starts of the next `prepare` from `from` (no allocation when the lengths agree;
+    /// a vector of another length starts that run from the fixed vector).
+    pub fn set_starts(&mut self, from: &BoundStarts) {
+        if let Some(s) = &mut self.starts {
+            s.copy_from(from);
+        }
+    }
+
     /// P, B, A3 and gamma_min (3.29) in the Schur form (no P^-1), sqrt(lambda_max P); independent of gamma.
     pub fn prepare(&mut self, inp: &HinfInputs<'_>) -> Result<(f64, f64), SynthesisError> {
         self.check(inp);
+        self.a3_ready = false;
         // Q2, plus (Kn Ltau)^T Kn Ltau with the posture term.
         self.q2e.copy_from(inp.hw2.q.as_ref());
         if let Some(posture) = &inp.posture {
@@ -304,7 +360,6 @@ impl HinfWorkspace {
             }
             matmul(self.q2e.as_mut(), Accum::Add, self.b3.transpose(), self.b3.as_ref(), g * g, Par::Seq);
         }
-        let q2 = self.q2e.as_ref();
         // R = H1 M2, P = R^T R = M2^T Q1 M2, B = M1 Ltau
         match inp.blocks {
             Some(blocks) => {
@@ -320,18 +375,38 @@ impl HinfWorkspace {
             }
         }
         matmul(self.pb.as_mut(), Accum::Replace, self.p.as_ref(), self.b.as_ref(), 1.0, Par::Seq);
-        self.a3.copy_from(q2); // A3 = B^T P B + Q2 (3.54)
-        matmul(self.a3.as_mut(), Accum::Add, self.b.transpose(), self.pb.as_ref(), 1.0, Par::Seq);
-        // gamma_min^2 = lambda_max(R^T (I + K K^T)^-1 R) with K K^T = R B Q2^-1 B^T R^T, which is
-        // (Woodbury) lambda_max(P - P B A3^-1 B^T P): with A3 = L3 L3^T and Z = L3^-1 (P B)^T,
-        // the largest eigenvalue of P - Z^T Z, applied without forming it.
-        self.l3.copy_from(self.a3.as_ref());
-        chol_ws(self.l3.as_mut(), &mut self.mem, "B^T P B + Q2")?;
-        self.z.copy_from(self.pb.transpose());
-        solve_lower_triangular_in_place(self.l3.as_ref(), self.z.as_mut(), Par::Seq);
-        let gamma_min = self.eig.lambda_max_minus_gram(self.p.as_ref(), self.z.as_ref(), "P - P B A3^-1 B^T P")?.max(0.0).sqrt();
-        let sqrt_lmax_p = self.eig.lambda_max(self.p.as_ref(), "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
+        let mut gamma_min = 0.0;
+        if self.gamma_min_wanted {
+            self.form_a3();
+            // gamma_min^2 = lambda_max(R^T (I + K K^T)^-1 R) with K K^T = R B Q2^-1 B^T R^T, which is
+            // (Woodbury) lambda_max(P - P B A3^-1 B^T P): with A3 = L3 L3^T and Z = L3^-1 (P B)^T,
+            // the largest eigenvalue of P - Z^T Z, applied without forming it.
+            self.l3.copy_from(self.a3.as_ref());
+            chol_ws(self.l3.as_mut(), &mut self.mem, "B^T P B + Q2")?;
+            self.z.copy_from(self.pb.transpose());
+            solve_lower_triangular_in_place(self.l3.as_ref(), self.z.as_mut(), Par::Seq);
+            let start = self.starts.as_ref().map_or(Start::Fixed, |s| Start::Warm(&s.gamma_min));
+            let schur = self.eig.lambda_max_minus_gram_from(self.p.as_ref(), self.z.as_ref(), start, "P - P B A3^-1 B^T P")?;
+            gamma_min = schur.max(0.0).sqrt();
+            if let Some(s) = &mut self.starts {
+                s.gamma_min.resize(self.nr, 0.0);
+                self.eig.ritz_vector(&mut s.gamma_min);
+            }
+        }
+        let start = self.starts.as_ref().map_or(Start::Fixed, |s| Start::Warm(&s.lambda_max_p));
+        let sqrt_lmax_p = self.eig.lambda_max_from(self.p.as_ref(), start, "P = (H1 M2)^T H1 M2")?.max(0.0).sqrt();
+        if let Some(s) = &mut self.starts {
+            s.lambda_max_p.resize(self.nr, 0.0);
+            self.eig.ritz_vector(&mut s.lambda_max_p);
+        }
         Ok((gamma_min, sqrt_lmax_p))
+    }
+
+    /// A3 = B^T P B + Q2 (3.54), from this sample's B and P B.
+    fn form_a3(&mut self) {
+        self.a3.copy_from(self.q2e.as_ref());
+        matmul(self.a3.as_mut(), Accum::Add, self.b.transpose(), self.pb.as_ref(), 1.0, Par::Seq);
+        self.a3_ready = true;
     }
 
     /// Closed form (3.64) extended with the known term, at a given gamma; needs `prepare` first.
@@ -437,6 +512,7 @@ impl HinfWorkspace {
         const STAGE: &str = "stationarity matrix L1 (3.49)";
         self.check(inp);
         assert!(self.vel_gain.is_none(), "the joint-velocity output is solved by solve_at and solve_h2 only");
+        assert!(self.a3_ready, "solve_stationary needs gamma_min (set_gamma_min_wanted) and prepare first");
         let (nr, nt) = (self.p.nrows(), self.b.ncols());
         // L1 = [P - gamma^2 I, -P B; -(P B)^T, A3] (3.49), from the blocks of `prepare`.
         let g2 = gamma * gamma;
@@ -514,6 +590,9 @@ impl HinfWorkspace {
     /// (Theorem 3.2 extended as in [`super::h2::h2_closed_form`]); needs `prepare` first. r_wc is zero.
     pub fn solve_h2(&mut self, inp: &HinfInputs<'_>) -> Result<(), SynthesisError> {
         self.check(inp);
+        if !self.a3_ready {
+            self.form_a3();
+        }
         self.sg.copy_from(self.a3.as_ref());
         chol_ws(self.sg.as_mut(), &mut self.mem, "B^T P B + Q2")?;
         self.known_vectors(inp);
@@ -1170,6 +1249,60 @@ pub(crate) mod tests {
             b.solve_at(&dense.inputs(), 1.5 * ga).unwrap();
             assert!(rel_err(a.tau(), b.tau()) <= 1e-11, "tau {:e}", rel_err(a.tau(), b.tau()));
             assert!(rel_err(a.r_wc(), b.r_wc()) <= 1e-11, "r {:e}", rel_err(a.r_wc(), b.r_wc()));
+        }
+    }
+
+    #[test]
+    fn without_gamma_min_the_torque_is_the_same() {
+        // set_gamma_min_wanted(false): gamma_min 0, the same sqrt(lambda_max P) and, at the saddle
+        // rule's gamma, the same hinf and h2 torques to the bit (A3 formed by solve_h2 itself)
+        let mut rng = Rng::new(0x2545_F491_4F6C_DD1D);
+        for (pr, horizon) in [(Problem::random(&mut rng, 10), 10), (Problem::redundant(&mut rng, 6, 2.0, 0.5), 6)] {
+            let (mut full, mut lean) = (pr.workspace(horizon), pr.workspace(horizon));
+            lean.set_gamma_min_wanted(false);
+            let (gamma_min, s_full) = full.prepare(&pr.inputs()).unwrap();
+            let (zero, s_lean) = lean.prepare(&pr.inputs()).unwrap();
+            assert!(gamma_min > 0.0 && gamma_min <= s_full);
+            assert_eq!((zero, s_lean.to_bits()), (0.0, s_full.to_bits()));
+            let gamma = 1.1 * gamma_min.max(s_full);
+            full.solve_at(&pr.inputs(), gamma).unwrap();
+            lean.solve_at(&pr.inputs(), 1.1 * zero.max(s_lean)).unwrap();
+            assert_eq!(full.tau(), lean.tau());
+            assert_eq!(full.r_wc(), lean.r_wc());
+            full.solve_h2(&pr.inputs()).unwrap();
+            lean.solve_h2(&pr.inputs()).unwrap();
+            assert_eq!(full.tau(), lean.tau());
+        }
+    }
+
+    #[test]
+    fn warm_started_bounds_equal_the_fixed_start_ones() {
+        // a sample, then the next one a little way along (the same problem with M2's blocks, the
+        // arm's N2, moved by 1e-4): the warm-started bounds equal the fixed-start ones to the
+        // Lanczos tolerance, as does the torque at the gamma they give, against the dense
+        // eigenvalue decomposition too
+        let mut rng = Rng::new(0x6A09_E667_F3BC_C908);
+        let pr = Problem::random(&mut rng, 10);
+        let mut moved = pr.clone();
+        let (_, n2) = moved.blocks.as_mut().unwrap();
+        *n2 = &*n2 + rng.mat(n2.nrows(), n2.ncols()) * 1e-4;
+        fill_block_diag(n2.as_ref(), 10, moved.m2.as_mut());
+        let (mut fixed, mut warm) = (pr.workspace(10), pr.workspace(10));
+        warm.set_warm_start(true);
+        warm.prepare(&pr.inputs()).unwrap();
+        let (g0, s0) = fixed.prepare(&moved.inputs()).unwrap();
+        let (g1, s1) = warm.prepare(&moved.inputs()).unwrap();
+        assert!((g1 - g0).abs() <= 1e-13 * g0 && (s1 - s0).abs() <= 1e-13 * s0, "{g1} {g0} {s1} {s0}");
+        let (p, _) = p_and_b(&moved.inputs());
+        let dense = sym_eigs(p.as_ref()).last().unwrap().sqrt();
+        assert!((s1 - dense).abs() <= 1e-12 * dense, "{s1} against the dense {dense}");
+        fixed.solve_at(&moved.inputs(), 1.1 * s0).unwrap();
+        warm.solve_at(&moved.inputs(), 1.1 * s1).unwrap();
+        assert!(rel_err(warm.tau(), fixed.tau()) <= 1e-11, "tau {:e}", rel_err(warm.tau(), fixed.tau()));
+        // the starts now hold this sample's unit Ritz vectors
+        let starts = warm.starts().unwrap();
+        for v in [&starts.gamma_min, &starts.lambda_max_p] {
+            assert!((v.iter().map(|x| x * x).sum::<f64>().sqrt() - 1.0).abs() <= 1e-12);
         }
     }
 

@@ -1451,6 +1451,7 @@ pub(crate) mod tests {
             sample_time: 0.01,
             horizon: i,
             posture: Default::default(),
+            bounds: Default::default(),
         };
         let ws = ProblemWorkspace::new(&arm, w, None, setup);
         (arm, ws)

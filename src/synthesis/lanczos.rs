@@ -15,6 +15,16 @@
 //! the error is of order the residual squared over the gap. At an invariant subspace
 //! (beta_j = 0) or after as many steps as the dimension, T_j holds the eigenvalues exactly.
 //! Tested against the dense eigenvalue decomposition in this module and in every law's tests.
+//!
+//! A warm start ([`Start::Warm`], the controller's `lanczos_warm_start`) begins from the Ritz
+//! vector of the previous sample's matrix, mixed with the fixed vector in a proportion
+//! [`WARM_MIX`]: the operators change little from one sample to the next, so the iteration
+//! converges in a few steps instead of tens, while every eigenvector keeps a share of the start
+//! (were the previous top eigenvector now a lower one, an iteration from it alone could accept
+//! that lower eigenvalue; with the mix its residual stays above the tolerance unless the two
+//! eigenvalues are within about `TOL / WARM_MIX` sqrt(dim) of each other, 1.3e-7 of them at
+//! dim 180, and then the value accepted is off by at most that). The result is the same largest
+//! eigenvalue to the tolerance, not the same bits.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -23,6 +33,19 @@ use super::SynthesisError;
 
 /// Relative residual at which the Ritz value is accepted.
 const TOL: f64 = 1e-14;
+
+/// Weight of the fixed start vector in a warm start (docs of the module).
+pub const WARM_MIX: f64 = 1e-6;
+
+/// Where an iteration starts.
+#[derive(Clone, Copy, Debug)]
+pub enum Start<'a> {
+    /// The fixed pseudo-random vector: the result is a function of the matrix alone.
+    Fixed,
+    /// A previous Ritz vector (of the operator's dimension; a zero, short or non-finite one
+    /// falls back to the fixed start), mixed with the fixed vector by [`WARM_MIX`].
+    Warm(&'a [f64]),
+}
 
 /// Workspace for matrices of at most `dim` rows and columns (allocated once, none per call).
 #[derive(Clone, Debug)]
@@ -43,6 +66,8 @@ pub struct LargestEigen {
     upper: Vec<f64>,
     /// Lanczos steps of the last call (tests, benchmarks).
     steps: usize,
+    /// The Ritz value of the last call (for [`LargestEigen::ritz_vector`]).
+    theta: f64,
 }
 
 /// The operator the iteration applies: A itself, or the smaller Gram matrix of A.
@@ -135,6 +160,7 @@ impl LargestEigen {
             diag: vec![0.0; d],
             upper: vec![0.0; d],
             steps: 0,
+            theta: 0.0,
         }
     }
 
@@ -151,8 +177,13 @@ impl LargestEigen {
     /// lambda_max of the symmetric positive semidefinite `a` (only its values are read, both
     /// triangles: `a` must be symmetric).
     pub fn lambda_max(&mut self, a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, SynthesisError> {
+        self.lambda_max_from(a, Start::Fixed, stage)
+    }
+
+    /// [`LargestEigen::lambda_max`] from a given start.
+    pub fn lambda_max_from(&mut self, a: MatRef<'_, f64>, start: Start<'_>, stage: &'static str) -> Result<f64, SynthesisError> {
         assert_eq!(a.nrows(), a.ncols(), "lambda_max of a square matrix");
-        self.run(Operator::Symmetric(a), stage)
+        self.run(Operator::Symmetric(a), start, stage)
     }
 
     /// lambda_max(a - z^T z) of the symmetric `a` (a Schur complement: positive semidefinite
@@ -163,10 +194,38 @@ impl LargestEigen {
         z: MatRef<'_, f64>,
         stage: &'static str,
     ) -> Result<f64, SynthesisError> {
+        self.lambda_max_minus_gram_from(a, z, Start::Fixed, stage)
+    }
+
+    /// [`LargestEigen::lambda_max_minus_gram`] from a given start.
+    pub fn lambda_max_minus_gram_from(
+        &mut self,
+        a: MatRef<'_, f64>,
+        z: MatRef<'_, f64>,
+        start: Start<'_>,
+        stage: &'static str,
+    ) -> Result<f64, SynthesisError> {
         assert_eq!(a.nrows(), a.ncols(), "lambda_max of a square matrix");
         assert_eq!(z.ncols(), a.ncols(), "{stage}: z and a differ in columns");
         assert!(z.nrows() <= self.capacity(), "{stage}: larger than the workspace");
-        self.run(Operator::MinusGram(a, z), stage)
+        self.run(Operator::MinusGram(a, z), start, stage)
+    }
+
+    /// The unit Ritz vector of the last call's Ritz value (its operator's dimension long), the
+    /// warm start of the next sample's call.
+    pub fn ritz_vector(&mut self, out: &mut [f64]) {
+        let m = self.steps;
+        let k = out.len();
+        if m == 0 {
+            out.iter_mut().for_each(|v| *v = 0.0);
+            return;
+        }
+        if m == 1 {
+            self.x[0] = 1.0;
+        } else {
+            self.last_ritz_entry(m, self.theta);
+        }
+        gemv(self.basis.as_ref().submatrix(0, 0, k, m), &self.x[..m], out);
     }
 
     /// sigma_max(a), as sqrt(lambda_max) of its smaller Gram matrix, applied without forming it
@@ -174,17 +233,21 @@ impl LargestEigen {
     pub fn sigma_max(&mut self, a: MatRef<'_, f64>, stage: &'static str) -> Result<f64, SynthesisError> {
         let op = if a.nrows() >= a.ncols() { Operator::GramOfColumns(a) } else { Operator::GramOfRows(a) };
         assert!(a.nrows().max(a.ncols()) <= self.capacity(), "{stage}: larger than the workspace");
-        Ok(self.run(op, stage)?.max(0.0).sqrt())
+        Ok(self.run(op, Start::Fixed, stage)?.max(0.0).sqrt())
     }
 
-    fn run(&mut self, op: Operator<'_>, stage: &'static str) -> Result<f64, SynthesisError> {
+    fn run(&mut self, op: Operator<'_>, start: Start<'_>, stage: &'static str) -> Result<f64, SynthesisError> {
         let k = op.dim();
         assert!(k <= self.capacity(), "{stage}: larger than the workspace");
         self.steps = 0;
+        self.theta = 0.0;
         if k == 0 {
             return Ok(0.0);
         }
         start_vector(self.basis.as_mut().submatrix_mut(0, 0, k, 1));
+        if let Start::Warm(warm) = start {
+            mix_warm_start(warm, &mut self.basis.col_as_slice_mut(0)[..k]);
+        }
         let mut theta = 0.0f64;
         for j in 0..k {
             self.steps = j + 1;
@@ -221,6 +284,7 @@ impl LargestEigen {
             let (w, next) = (&self.w.col_as_slice(0)[..k], &mut self.basis.col_as_slice_mut(j + 1)[..k]);
             next.iter_mut().zip(w).for_each(|(n, w)| *n = w / beta);
         }
+        self.theta = theta;
         Ok(theta)
     }
 
@@ -279,6 +343,21 @@ fn start_vector(mut v: MatMut<'_, f64>) {
     for r in 0..v.nrows() {
         v[(r, 0)] /= norm;
     }
+}
+
+/// v <- (warm / |warm| + WARM_MIX v) normalized, for the fixed unit start `v`; `v` unchanged
+/// unless `warm` has its length and a finite, nonzero norm.
+fn mix_warm_start(warm: &[f64], v: &mut [f64]) {
+    if warm.len() != v.len() {
+        return;
+    }
+    let norm = dot(warm, warm).sqrt();
+    if !(norm.is_finite() && norm > 0.0) {
+        return;
+    }
+    v.iter_mut().zip(warm).for_each(|(v, w)| *v = w / norm + WARM_MIX * *v);
+    let mixed = dot(v, v).sqrt();
+    v.iter_mut().for_each(|v| *v /= mixed);
 }
 
 /// The largest eigenvalue of the symmetric tridiagonal T_m of diagonal `a` and off-diagonal `b`,
@@ -434,6 +513,76 @@ mod tests {
         let got = LargestEigen::new(n).lambda_max(a.as_ref(), "cluster").unwrap();
         let cluster = 2.0 * (1.0 - 1e-8) * (1.0 - 1e-14)..=2.0 * (1.0 + 1e-14);
         assert!(cluster.contains(&got), "{got:.17e}");
+    }
+
+    /// Q diag(top, rest) Q^T with Q a random orthogonal basis (so no axis is an eigenvector).
+    fn with_spectrum(rng: &mut Rng, eigenvalues: &[f64]) -> (Mat<f64>, Mat<f64>) {
+        let n = eigenvalues.len();
+        let q = random(rng, n, n).qr().compute_Q();
+        let d = Mat::<f64>::from_fn(n, n, |r, c| if r == c { eigenvalues[r] } else { 0.0 });
+        let a = &q * &d * q.transpose();
+        ((&a + a.transpose()) * 0.5, q)
+    }
+
+    #[test]
+    fn a_warm_start_from_the_last_ritz_vector_converges_in_fewer_steps_to_the_same_value() {
+        // A, then A + 1e-4 E (a sample later): from A's Ritz vector the iteration reaches
+        // lambda_max(A + 1e-4 E) to 1e-13, as the fixed start and the dense decomposition do, in
+        // fewer steps; the Ritz vector is a unit eigenvector to the tolerance
+        let mut rng = Rng::new(23);
+        let n = 120;
+        let g = random(&mut rng, n, n);
+        let grade = Mat::<f64>::from_fn(n, n, |r, c| if r == c { 10f64.powf(-6.0 * r as f64 / n as f64) } else { 0.0 });
+        let a = &g * &grade * g.transpose();
+        let a = (&a + a.transpose()) * 0.5;
+        let e = random(&mut rng, n, n);
+        let moved = &a + (&e + e.transpose()) * (0.5e-4 * dense_lambda_max(a.as_ref()) / n as f64);
+        let mut ws = LargestEigen::new(n);
+        let theta = ws.lambda_max(a.as_ref(), "A").unwrap();
+        let mut u = vec![0.0; n];
+        ws.ritz_vector(&mut u);
+        let au = &a * MatRef::from_column_major_slice(&u, n, 1);
+        let residual = (0..n).map(|r| (au[(r, 0)] - theta * u[r]).powi(2)).sum::<f64>().sqrt();
+        assert!(residual <= 1e-12 * theta, "residual {residual:e}");
+        assert!((u.iter().map(|x| x * x).sum::<f64>().sqrt() - 1.0).abs() <= 1e-12);
+        let fixed = ws.lambda_max(moved.as_ref(), "fixed").unwrap();
+        let fixed_steps = ws.steps();
+        let warm = ws.lambda_max_from(moved.as_ref(), Start::Warm(&u), "warm").unwrap();
+        let want = dense_lambda_max(moved.as_ref());
+        assert!((warm - want).abs() <= 1e-13 * want && (fixed - want).abs() <= 1e-13 * want, "{warm} {fixed} {want}");
+        assert!(ws.steps() < fixed_steps, "warm {} steps, fixed {fixed_steps}", ws.steps());
+        println!("warm start: {} Lanczos steps, fixed start {fixed_steps}", ws.steps());
+    }
+
+    #[test]
+    fn a_warm_start_on_a_lower_eigenvector_still_finds_the_top() {
+        // the previous top eigenvector is now the second one (eigenvalues crossed): the share
+        // of the fixed start keeps the top one in the Krylov space, and it is found
+        let mut rng = Rng::new(29);
+        let n = 60;
+        let spectrum: Vec<f64> = (0..n).map(|r| if r == 0 { 2.0 } else { 1.0 / r as f64 }).collect();
+        let (a, q) = with_spectrum(&mut rng, &spectrum);
+        let second: Vec<f64> = (0..n).map(|r| q[(r, 1)]).collect();
+        let mut ws = LargestEigen::new(n);
+        let got = ws.lambda_max_from(a.as_ref(), Start::Warm(&second), "crossed").unwrap();
+        assert!((got - 2.0).abs() <= 1e-13 * 2.0, "{got}");
+        // and from the Schur-complement operator's side: A - Z^T Z with Z = 0
+        let z = Mat::<f64>::zeros(3, n);
+        let got = ws.lambda_max_minus_gram_from(a.as_ref(), z.as_ref(), Start::Warm(&second), "crossed").unwrap();
+        assert!((got - 2.0).abs() <= 1e-13 * 2.0, "{got}");
+    }
+
+    #[test]
+    fn an_unusable_warm_start_is_the_fixed_start() {
+        // empty, of another length, zero or not finite: the same bits as the fixed start
+        let mut rng = Rng::new(31);
+        let (a, _) = with_spectrum(&mut rng, &(1..=40).map(|r| 1.0 / r as f64).collect::<Vec<_>>());
+        let mut ws = LargestEigen::new(40);
+        let fixed = ws.lambda_max(a.as_ref(), "fixed").unwrap();
+        for warm in [vec![], vec![1.0; 39], vec![0.0; 40], vec![f64::NAN; 40], vec![f64::INFINITY; 40]] {
+            let got = ws.lambda_max_from(a.as_ref(), Start::Warm(&warm), "unusable").unwrap();
+            assert_eq!(got.to_bits(), fixed.to_bits(), "start {:?}", &warm[..warm.len().min(2)]);
+        }
     }
 
     #[test]

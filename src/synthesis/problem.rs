@@ -19,7 +19,7 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 
 use super::damping::{DampingInputs, DampingWorkspace, LambdaRule, LambdaWorkspace};
-use super::hinf::{DiagBlocks, HinfInputs, HinfScalars, HinfWorkspace, Posture};
+use super::hinf::{BoundStarts, DiagBlocks, HinfInputs, HinfScalars, HinfWorkspace, Posture};
 use super::hybrid::{fill_m3, hybrid_gamma, HybridInputs, HybridWorkspace};
 use super::robust::{robust_gamma, RobustInputs, RobustWorkspace};
 use super::SynthesisError;
@@ -99,6 +99,27 @@ pub struct ProblemSetup {
     pub horizon: usize,
     /// The posture term of a redundant arm ([`Posture`]); used only where n > l, by the hinf and h2 laws.
     pub posture: PostureGains,
+    /// How the hinf-family laws compute their gamma bounds per sample.
+    #[serde(default)]
+    pub bounds: BoundsSetup,
+}
+
+/// The per-sample work of the gamma bounds of the hinf, h2 and parallel laws (their
+/// [`HinfWorkspace`]); the defaults are the exact, history-free computation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BoundsSetup {
+    /// gamma_min is computed (and output) at every sample; otherwise only where it sets gamma
+    /// (`GammaRule::Thesis`), and 0 is output: the torque is the same, since under the saddle
+    /// rule gamma_factor max(gamma_min, sqrt(lambda_max P)) is gamma_factor sqrt(lambda_max P).
+    pub report_gamma_min: bool,
+    /// The Lanczos runs start from the previous sample's Ritz vectors (part of the FMU state).
+    pub warm_start: bool,
+}
+
+impl Default for BoundsSetup {
+    fn default() -> Self {
+        BoundsSetup { report_gamma_min: true, warm_start: false }
+    }
 }
 
 /// Optimal damping: the static weight W3 on the joint velocities and the rule for lambda.
@@ -285,6 +306,8 @@ impl ProblemWorkspace {
         });
         assert!(damping.is_none() || posture.is_none(), "optimal damping has no posture term");
         let mut law = HinfWorkspace::new(n, l, i, nw1, nw2);
+        law.set_gamma_min_wanted(setup.bounds.report_gamma_min || setup.gamma_rule == GammaRule::Thesis);
+        law.set_warm_start(setup.bounds.warm_start);
         if let Some(d) = &damping {
             if d.game.is_none() && matches!(setup.synthesis, Synthesis::Hinf | Synthesis::H2) {
                 law.set_velocity_weight(Some(d.w3_gain));
@@ -349,6 +372,17 @@ impl ProblemWorkspace {
                 block[n..].fill(0.0);
             }
         }
+    }
+
+    /// The warm starts of the gamma bounds' Lanczos runs, after `synthesize` the Ritz vectors
+    /// of its sample (None unless `bounds.warm_start`).
+    pub fn bound_starts(&self) -> Option<&BoundStarts> {
+        self.law.starts()
+    }
+
+    /// Start the next `synthesize`'s Lanczos runs from `from` (ignored unless `bounds.warm_start`).
+    pub fn set_bound_starts(&mut self, from: &BoundStarts) {
+        self.law.set_starts(from);
     }
 
     /// The setup this workspace was built for.
@@ -628,6 +662,7 @@ mod tests {
             sample_time: 0.01,
             horizon: 4,
             posture: PostureGains::default(),
+            bounds: BoundsSetup::default(),
         }
     }
 
