@@ -16,7 +16,9 @@
 //!
 //! * `parallel/...`: the `MfoscPlanar3RPR` FMU's controller (law = parallel) on a stand-in
 //!   for the 3-RPR ([`ParallelLoop`]), the 0.1 m circle: `parallel_10ms`, `parallel_1ms`
-//!   (the defaults) and `parallel_1ms_h20` (`horizon` = 20, which tracks to 0.1 mm at 1 ms).
+//!   (the defaults) and `parallel_1ms_h20` (`horizon` = 20, which tracks to 0.1 mm at 1 ms),
+//!   the latter also with `report_gamma_min = false` (`..._no_gamma_min`: the same torques),
+//!   with `lanczos_warm_start` (`..._warm`) and with both (`..._lean`).
 //!
 //! Run: `cargo bench --bench controller`.
 
@@ -272,11 +274,15 @@ struct ParallelLoop {
 }
 
 impl ParallelLoop {
-    fn new(law: i32, dt: f64, horizon: i32) -> Self {
+    /// The controller of `law` at `dt` and `horizon`, with `report_gamma_min` and
+    /// `lanczos_warm_start` as given.
+    fn new(law: i32, dt: f64, horizon: i32, (report_gamma_min, warm_start): (bool, bool)) -> Self {
         let mut v = MfoscPlanar3RPR::variables().start_values();
         v.set_i(PLANAR3RPR.law, law);
         v.set_i(PLANAR3RPR.horizon, horizon);
         v.set_r(PLANAR3RPR.sample_time, dt);
+        v.set_b(PLANAR3RPR.report_gamma_min, report_gamma_min);
+        v.set_b(PLANAR3RPR.lanczos_warm_start, warm_start);
         let config = read_config::<Planar3RprFmu>(&v).expect("the default parameters are valid");
         let robot = Planar3Rpr::default_robot();
         let controller = Controller::new(config, robot).expect("valid configuration");
@@ -321,10 +327,16 @@ fn bench_parallel(c: &mut Criterion) {
     group.sample_size(20);
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(3));
-    for (name, law, dt, horizon) in
-        [("parallel_10ms", 7, 0.01, 10), ("parallel_1ms", 7, 0.001, 10), ("parallel_1ms_h20", 7, 0.001, 20)]
-    {
-        let mut l = ParallelLoop::new(law, dt, horizon);
+    const DEFAULT: (bool, bool) = (true, false);
+    for (name, law, dt, horizon, bounds) in [
+        ("parallel_10ms", 7, 0.01, 10, DEFAULT),
+        ("parallel_1ms", 7, 0.001, 10, DEFAULT),
+        ("parallel_1ms_h20", 7, 0.001, 20, DEFAULT),
+        ("parallel_1ms_h20_no_gamma_min", 7, 0.001, 20, (false, false)),
+        ("parallel_1ms_h20_warm", 7, 0.001, 20, (true, true)),
+        ("parallel_1ms_h20_lean", 7, 0.001, 20, (false, true)),
+    ] {
+        let mut l = ParallelLoop::new(law, dt, horizon, bounds);
         let switch = (l.controller.config.excitation_time / dt).round() as u64;
         while l.k < switch + 10 {
             l.step();

@@ -1,8 +1,8 @@
 """The 3-RPR parallel manipulator in closed loop: the controller FMU MfoscPlanar3RPR on the plant
 FMU Planar3RPR (docs/parallel.md), against exact-model computed torque in the same harness
 (scripts/parallel_scenarios.py, scripts/parallel_baselines.py, which measure the figures of
-docs/parallel.md). The 10 ms cases only: a 1 ms run takes 25 s to 90 s, beyond the suite's time
-budget; the 1 ms figures are the scripts'.
+docs/parallel.md). The 10 ms cases, and the 1 ms circle with `horizon` 20 (two runs of about
+16 s); the other 1 ms figures are the scripts' (a run takes 15 s to 90 s).
 """
 import sys
 from pathlib import Path
@@ -65,6 +65,18 @@ def test_circle_at_10ms_beats_exact_model_computed_torque_with_its_settings():
     ct, _ = baseline("circle_10ms")
     assert m["held"] and ct["held"]
     assert m["rms_mm"] <= ct["rms_mm"], (m, ct)
+
+
+def test_circle_at_1ms_within_0_1_mm_and_the_same_torques_without_gamma_min():
+    # horizon 20 at 1 ms: measured 0.0997 mm RMS (the target is 0.1 mm); report_gamma_min =
+    # false, whose sample costs 0.37 ms instead of 0.53 ms (docs/parallel.md, Per-sample cost),
+    # gives the same torques to the bit and gamma_min 0
+    m, run = ps.run_case("circle", 0.001, {"law": 7, "horizon": 20})
+    lean, lean_run = ps.run_case("circle", 0.001, {"law": 7, "horizon": 20, "report_gamma_min": False})
+    assert m["held"] and m["rms_mm"] <= 0.1, m
+    assert np.array_equal(lean_run["tau"], run["tau"]) and lean == m
+    control = run["mode"] == 1
+    assert np.all(run["gamma_min"][control] > 0) and np.all(lean_run["gamma_min"] == 0)
 
 
 def test_orientation_turn_is_tracked():
