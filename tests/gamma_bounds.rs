@@ -12,6 +12,9 @@ use mfosc::variables::{MODE_CONTROL, PLANAR2R};
 use mfosc::FmuModel;
 use mfosc_fmi2::Model;
 
+mod common;
+use common::circle_5cm;
+
 /// A controller from the FMU's defaults with the Boolean parameters `flags` set.
 fn controller(flags: &[(mfosc_fmi2::Block, bool)]) -> Controller<Planar2R> {
     let mut v = FmuModel::variables().start_values();
@@ -41,18 +44,9 @@ impl Loop {
     fn step(&mut self) -> SampleOutput {
         let dt = self.ctrl.config.sample_time;
         let t = self.k as f64 * dt;
-        let t0 = self.ctrl.config.excitation_time;
-        let (s, c) = (0.5 * (t - t0).max(0.0)).sin_cos();
-        let on = if t >= t0 { 1.0 } else { 0.0 };
+        // F(q_start): the circle starts where the excitation held the arm
         let centre = [0.7f64.cos() + 2.2f64.cos(), 0.7f64.sin() + 2.2f64.sin()];
-        let r = [
-            centre[0] + 0.05 * (c - 1.0),
-            centre[1] + 0.05 * s,
-            -0.025 * s * on,
-            0.025 * c * on,
-            -0.0125 * c * on,
-            -0.0125 * s * on,
-        ];
+        let r = circle_5cm(t, self.ctrl.config.excitation_time, centre);
         let y = [self.q[0], self.q[1], self.qd[0], self.qd[1], self.qdd[0], self.qdd[1]];
         let inputs = Inputs { r: &r, y: &y, tau_g: &[0.0; 2], f: &[0.0; 2], tau_p: &[] };
         let mut out = SampleOutput::default();

@@ -14,7 +14,7 @@ use mfosc::FmuModel;
 use mfosc_fmi2::Model;
 
 mod common;
-use common::allocations;
+use common::{allocations, circle_5cm};
 
 /// One sample of `ctrl` under `sampling` (the `k`-th): sample and commit, or the
 /// one-sample-delay step; `pending` is the sample whose torque the plant applies next.
@@ -61,16 +61,7 @@ fn control_allocations(law: Law, sampling: Sampling, damping: DampingMode, bound
     for k in 0..3000 {
         let t = k as f64 * dt;
         // held until the law takes over at 11 s, then a circle of 5 cm
-        let (s, c) = (0.5 * (t - 11.0).max(0.0)).sin_cos();
-        let on = if t >= 11.0 { 1.0 } else { 0.0 };
-        let r = [
-            centre[0] + 0.05 * (c - 1.0),
-            centre[1] + 0.05 * s,
-            -0.025 * s * on,
-            0.025 * c * on,
-            -0.0125 * c * on,
-            -0.0125 * s * on,
-        ];
+        let r = circle_5cm(t, 11.0, centre);
         let y = [q[0], q[1], qd[0], qd[1], qdd[0], qdd[1]];
         let inputs = Inputs { r: &r, y: &y, tau_g: &zeros_n, f: &zeros_l, tau_p: &[] };
         if control == 100 {

@@ -16,6 +16,14 @@ use nalgebra::Vector3;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+/// The 2R tests' reference [x_r; xdot_r; xddot_r] at t: held at `centre` until `t0`, then a
+/// circle of 5 cm at 0.5 rad/s through it.
+pub fn circle_5cm(t: f64, t0: f64, centre: [f64; 2]) -> [f64; 6] {
+    let (s, c) = (0.5 * (t - t0).max(0.0)).sin_cos();
+    let on = if t >= t0 { 1.0 } else { 0.0 };
+    [centre[0] + 0.05 * (c - 1.0), centre[1] + 0.05 * s, -0.025 * s * on, 0.025 * c * on, -0.0125 * c * on, -0.0125 * s * on]
+}
+
 /// Counts the heap allocations of the current thread.
 struct Counting;
 std::thread_local! {
