@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{0fc71f9a-d78c-b77a-aa77-b1c680177185}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscPlanar3RPR" guid="{706fb2ff-5ffd-7b24-3a4e-eeeb967ad263}" description="Model-free operational-space H-infinity control of the 3-RPR planar parallel manipulator (Saleem 2009, Section 5.2): the platform pose from the three actuators, the passive joints&apos; torques tau_p as a known input (law = parallel)" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscPlanar3RPR" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -724,6 +724,10 @@
     <!-- index 158 -->
     <ScalarVariable name="lanczos_warm_start" valueReference="157" description="The Lanczos runs of the gamma bounds of the hinf, h2 and parallel laws start from the previous sample&apos;s Ritz vectors (part of the FMU state) instead of a fixed vector: fewer steps (13 and 10 instead of 21 and 17 on the 3-RPR at horizon 20), the same bounds to about 1e-14 but not the same bits (docs/parallel.md, Per-sample cost)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 159 -->
+    <ScalarVariable name="difference_span" valueReference="158" description="Samples m the differences of differenced_velocity and differenced_acceleration span: qdot_k = (q_k - q_k-m) / (m sample_time), qddot likewise; the encoder&apos;s noise falls by m in qdot and m^2 in qddot, at a lag of m/2 and m samples (at 1 ms, 10 gives the noise of 10 ms) (docs/results.md, Sensor noise)" causality="parameter" variability="fixed">
+      <Integer start="1" min="1" max="100"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{4a26be3b-c207-4ff4-38a3-c0a8ff4ed91d}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="MfoscUR5" guid="{d32e8a5a-acb8-3292-f388-c3fcb4a33ed7}" description="Model-free operational-space H-infinity control (Saleem 2009) of the 6-joint arm of ur5_robot.urdf (base_link to tool0), the tip&apos;s position as operational space: excites the arm, identifies a subspace predictor, synthesizes the torque" version="0.1.0" generationTool="mfosc fmu-build" variableNamingConvention="structured" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="MfoscUR5" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="s">
@@ -840,6 +840,10 @@
     <!-- index 187 -->
     <ScalarVariable name="lanczos_warm_start" valueReference="186" description="The Lanczos runs of the gamma bounds of the hinf, h2 and parallel laws start from the previous sample&apos;s Ritz vectors (part of the FMU state) instead of a fixed vector: fewer steps (13 and 10 instead of 21 and 17 on the 3-RPR at horizon 20), the same bounds to about 1e-14 but not the same bits (docs/parallel.md, Per-sample cost)" causality="parameter" variability="fixed">
       <Boolean start="false"/>
+    </ScalarVariable>
+    <!-- index 188 -->
+    <ScalarVariable name="difference_span" valueReference="187" description="Samples m the differences of differenced_velocity and differenced_acceleration span: qdot_k = (q_k - q_k-m) / (m sample_time), qddot likewise; the encoder&apos;s noise falls by m in qdot and m^2 in qddot, at a lag of m/2 and m samples (at 1 ms, 10 gives the noise of 10 ms) (docs/results.md, Sensor noise)" causality="parameter" variability="fixed">
+      <Integer start="1" min="1" max="100"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -500,6 +500,13 @@ impl ControllerConfig {
             });
         }
         require((0.0..=1.0).contains(&self.dither), "dither", self.dither, "in [0, 1] (a fraction of excitation_amplitude)")?;
+        let span = self.differencing.span;
+        require(
+            (1..=crate::measurement::MAX_SPAN).contains(&span),
+            "difference_span",
+            span,
+            "in [1, 100] (samples a difference spans)",
+        )?;
         let rate = self.torque_rate_limit;
         require(rate >= 0.0 && rate.is_finite(), "torque_rate_limit", rate, ">= 0 (N.m/s; 0: no limit)")?;
         let c = &self.change;
@@ -808,9 +815,10 @@ struct State {
     /// reinstated when a change is detected (src/change.rs); None before.
     #[serde(default)]
     anchor: Option<Predictor>,
-    /// The y taken at the last committed sample, with `differencing` (None before the first).
+    /// With `differencing`: the y's taken at the last `difference_span` committed samples,
+    /// oldest first (3n each; empty before the first).
     #[serde(default)]
-    last_y: Option<JointState>,
+    y_history: Vec<f64>,
     /// With `lanczos_warm_start`: the gamma bounds' Ritz vectors of the last committed control
     /// sample, where the next sample's Lanczos runs start (zeros before the first: the fixed start).
     #[serde(default)]
@@ -953,7 +961,7 @@ impl<K: Robot> Controller<K> {
             accepted_at: 0,
             calm_since: 0,
             anchor: None,
-            last_y: None,
+            y_history: Vec::with_capacity(3 * config.joints * config.differencing.kept()),
             bound_starts: scratch.problem.bound_starts().cloned().unwrap_or_default(),
         };
         Ok(Controller { scratch: Scratch(Some(Box::new(scratch))), kinematics, state, config })
@@ -1258,7 +1266,8 @@ impl<K: Robot> Controller<K> {
             || !sized(self.state.last_prediction.as_deref(), 3 * n)
             || !sized(Some(&self.state.reference_offset.position), l)
             || !sized(Some(&self.state.reference_offset.velocity), l)
-            || !sized(self.state.last_y.as_deref(), 3 * n)
+            || !self.state.y_history.len().is_multiple_of(3 * n)
+            || self.state.y_history.len() > 3 * n * self.config.differencing.kept()
         {
             return Err("controller state: the last torque, prediction, y or force loop offset has the wrong size".into());
         }
@@ -1269,7 +1278,7 @@ impl<K: Robot> Controller<K> {
         if self.state.x_w1.iter().chain(&self.state.x_w2).chain(&self.state.x_w3).chain(&self.state.x_w4).any(|x| !x.is_finite())
             || !self.state.saturated_time.is_finite()
             || !self.state.reference_offset.is_finite()
-            || self.state.last_y.iter().flatten().any(|v| !v.is_finite())
+            || self.state.y_history.iter().any(|v| !v.is_finite())
             || !self.state.lambda.is_finite()
             || self.state.lambda < 0.0
         {
@@ -1498,7 +1507,7 @@ impl<K: Robot> Controller<K> {
         if !self.config.differencing.any() {
             return *inputs;
         }
-        self.config.differencing.estimate(inputs.y, self.state.last_y.as_deref(), self.config.sample_time, y);
+        self.config.differencing.estimate(inputs.y, &self.state.y_history, self.config.sample_time, y);
         Inputs { y, ..*inputs }
     }
 
@@ -1666,9 +1675,7 @@ impl<K: Robot> Controller<K> {
         self.state.last_prediction = out.has_prediction.then(|| out.y_pred.clone());
         self.state.last_tau = Some(out.tau.clone());
         self.state.excitation.commit(inputs.y);
-        if self.config.differencing.any() {
-            self.state.last_y = Some(inputs.y.iter().copied().collect());
-        }
+        self.config.differencing.remember(inputs.y, &mut self.state.y_history);
         self.state.k += 1;
         if !self.state.in_control
             && self.time() >= self.config.excitation_time - 0.5 * self.config.sample_time

@@ -307,7 +307,11 @@ pub fn read_config<R: FmuRobot>(v: &Values) -> Result<ControllerConfig, ConfigEr
         predictor_period: v.i(l.predictor_period).max(1) as usize,
         refresh_in_control: v.b(l.refresh_in_control),
         torque_rate_limit: v.r(l.torque_rate_limit),
-        differencing: Differencing { velocity: v.b(l.differenced_velocity), acceleration: v.b(l.differenced_acceleration) },
+        differencing: Differencing {
+            velocity: v.b(l.differenced_velocity),
+            acceleration: v.b(l.differenced_acceleration),
+            span: v.i(l.difference_span).clamp(0, i32::MAX) as u32,
+        },
         change: ChangeConfig {
             threshold: v.r(l.change_threshold),
             memory: v.r(l.change_memory),
@@ -697,7 +701,7 @@ mod tests {
 
     #[test]
     fn variable_table_is_valid() {
-        assert_eq!(MfoscPlanar2R::variables().len(), 132);
+        assert_eq!(MfoscPlanar2R::variables().len(), 133);
     }
 
     #[test]
@@ -770,6 +774,11 @@ mod tests {
         let mut v = MfoscPlanar2R::variables().start_values();
         v.set_i(L.law, 9);
         assert!(matches!(read_config(&v), Err(ConfigError::UnknownLaw(9))));
+        for span in [0, -3, 101] {
+            let mut v = MfoscPlanar2R::variables().start_values();
+            v.set_i(L.difference_span, span);
+            assert!(read_config(&v).unwrap_err().to_string().contains("difference_span"), "span {span}");
+        }
         // Section 5.1: impedance with bias removal is refused, and says why.
         let mut v = MfoscPlanar2R::variables().start_values();
         v.set_i(L.law, 5);

@@ -110,6 +110,7 @@ pub struct Layout {
     pub change_after_calm: Block,
     pub report_gamma_min: Block,
     pub lanczos_warm_start: Block,
+    pub difference_span: Block,
 }
 
 impl Layout {
@@ -221,6 +222,7 @@ impl Layout {
             change_after_calm: Block::next(&mut vr, 1),
             report_gamma_min: Block::next(&mut vr, 1),
             lanczos_warm_start: Block::next(&mut vr, 1),
+            difference_span: Block::next(&mut vr, 1),
         }
     }
 
@@ -723,6 +725,7 @@ pub fn declarations(l: &Layout, d: &RobotDefaults, kinematics: Option<Declaratio
         bool_par("differenced_acceleration", l.differenced_acceleration, &[false], "Take qddot as the backward difference of qdot (the measured one, or the differenced one with differenced_velocity), for an arm that does not measure qddot; the y input's qddot is ignored"),
         bool_par("report_gamma_min", l.report_gamma_min, &[true], "Compute gamma_min (3.29) at every sample and output it. false: only where it sets gamma (gamma_rule = thesis), and gamma_min outputs 0; the torque is the same (under the saddle rule gamma is gamma_factor x sqrt(lambda_max(P))), a sample of the hinf, h2 and parallel laws saves its Schur-complement Lanczos run and a Cholesky factor (docs/parallel.md, Per-sample cost)"),
         bool_par("lanczos_warm_start", l.lanczos_warm_start, &[false], "The Lanczos runs of the gamma bounds of the hinf, h2 and parallel laws start from the previous sample's Ritz vectors (part of the FMU state) instead of a fixed vector: fewer steps (13 and 10 instead of 21 and 17 on the 3-RPR at horizon 20), the same bounds to about 1e-14 but not the same bits (docs/parallel.md, Per-sample cost)"),
+        int_par("difference_span", l.difference_span, &[1], 1, Some(crate::measurement::MAX_SPAN as i32), "Samples m the differences of differenced_velocity and differenced_acceleration span: qdot_k = (q_k - q_k-m) / (m sample_time), qddot likewise; the encoder's noise falls by m in qdot and m^2 in qddot, at a lag of m/2 and m samples (at 1 ms, 10 gives the noise of 10 ms) (docs/results.md, Sensor noise)"),
         bool_out("change_detected", l.change_detected, "A change was detected within the last window: the predictor is held, not refreshed (change_threshold)"),
         out("predictor_age", l.predictor_age, "s", "Time since the current predictor passed the rank gate (0 before the first)"),
     ]);

@@ -224,6 +224,10 @@ RUNS = {
     "controller_differenced": (dict(real={"sample_time": 0.001},
                                     boolean={"differenced_velocity": True, "differenced_acceleration": True}),
                                0.001, controller_steps),
+    # ... and the last difference_span y's
+    "controller_span": (dict(real={"sample_time": 0.001}, integer={"difference_span": 7},
+                             boolean={"differenced_velocity": True, "differenced_acceleration": True}),
+                        0.001, controller_steps),
 }
 
 
