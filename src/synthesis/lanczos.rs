@@ -19,7 +19,8 @@
 //! A warm start ([`Start::Warm`], the controller's `lanczos_warm_start`) begins from the Ritz
 //! vector of the previous sample's matrix, mixed with the fixed vector in a proportion
 //! [`WARM_MIX`]: the operators change little from one sample to the next, so the iteration
-//! converges in a few steps instead of tens, while every eigenvector keeps a share of the start
+//! converges in fewer steps (13 and 10 instead of 21 and 17 for the 3-RPR's two bounds at
+//! horizon 20, 180 dimensions), while every eigenvector keeps a share of the start
 //! (were the previous top eigenvector now a lower one, an iteration from it alone could accept
 //! that lower eigenvalue; with the mix its residual stays above the tolerance unless the two
 //! eigenvalues are within about `TOL / WARM_MIX` sqrt(dim) of each other, 1.3e-7 of them at
@@ -211,8 +212,8 @@ impl LargestEigen {
         self.run(Operator::MinusGram(a, z), start, stage)
     }
 
-    /// The unit Ritz vector of the last call's Ritz value (its operator's dimension long), the
-    /// warm start of the next sample's call.
+    /// The unit Ritz vector of the last call's Ritz value into `out`, which is as long as that
+    /// call's operator's dimension: the warm start of the next sample's call.
     pub fn ritz_vector(&mut self, out: &mut [f64]) {
         let m = self.steps;
         let k = out.len();
