@@ -12,7 +12,8 @@
 //!   step is not timed), the 0.1 m circle: `hinf_10ms` (the default: the predictor of the
 //!   excitation kept), `hinf_10ms_refreshed` (`refresh_in_control = true`: the predictor
 //!   refreshed every sample), `pose_10ms`, and `hinf_1ms_h20` (1 ms, `horizon` = 20,
-//!   `window` = 2000: the settings that track at 1 ms).
+//!   `window` = 2000: the settings that track at 1 ms), and `hinf_10ms_lean`, `pose_10ms_lean`
+//!   (`report_gamma_min = false`, `lanczos_warm_start = true`).
 //!
 //! * `parallel/...`: the `MfoscPlanar3RPR` FMU's controller (law = parallel) on a stand-in
 //!   for the 3-RPR ([`ParallelLoop`]), the 0.1 m circle: `parallel_10ms`, `parallel_1ms`
@@ -31,6 +32,7 @@ use mfosc::fmu::{read_config, FmuRobot, MfoscPlanar2R, MfoscPlanar3RPR, Planar2R
 use mfosc::identification::synthetic::Arm2R;
 use mfosc::kinematics::{Kinematics, Planar2R, Robot};
 use mfosc::parallel::Planar3Rpr;
+use mfosc::synthesis::problem::BoundsSetup;
 use mfosc::urdf::{arm_defaults, ChainSpec, PoseChain, SerialChain, UrdfSpec, URDF_DEFAULTS, URDF_WINDOW};
 use mfosc::variables::PLANAR2R;
 use mfosc_fmi2::Model;
@@ -255,6 +257,16 @@ fn bench_ur5(c: &mut Criterion) {
     bench_loop(&mut group, "hinf_10ms_refreshed", Ur5Loop::new(ur5_config::<position::Ur5>(true, 0.01, 10, window), arm()));
     bench_loop(&mut group, "pose_10ms", Ur5Loop::new(ur5_config::<pose::Ur5Pose>(false, 0.01, 10, window), PoseChain(arm())));
     bench_loop(&mut group, "hinf_1ms_h20", Ur5Loop::new(ur5_config::<position::Ur5>(false, 0.001, 20, 2000), arm()));
+    let lean = |mut c: ControllerConfig| {
+        c.bounds = BoundsSetup { report_gamma_min: false, warm_start: true };
+        c
+    };
+    bench_loop(&mut group, "hinf_10ms_lean", Ur5Loop::new(lean(ur5_config::<position::Ur5>(false, 0.01, 10, window)), arm()));
+    bench_loop(
+        &mut group,
+        "pose_10ms_lean",
+        Ur5Loop::new(lean(ur5_config::<pose::Ur5Pose>(false, 0.01, 10, window)), PoseChain(arm())),
+    );
     group.finish();
 }
 
