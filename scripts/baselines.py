@@ -25,9 +25,12 @@ The dynamics below are plant/src/dynamics.rs in numpy (payload folded into link 
     M qdd + C(q, qdot) qdot = tau + tau_grav(q) + tau_fric(qdot)      (no wall modelled)
 tests/test_baselines.py checks them against the FMU.
 
-Usage as a script: `python scripts/baselines.py` prints the metrics of every baseline and scenario.
+Usage as a script: `python scripts/baselines.py` prints the metrics of every baseline and scenario;
+`--deepc` the DeePC peer beside the controller FMU, `--deepc-sweep` its parameter sweep,
+`--deepc-solver` its sensitivity to OSQP's settings (docs/deepc.md).
 """
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -207,15 +210,21 @@ class JointPDDLSIK:
     def reset(self, y0):
         self.q_des = np.array(y0[:2], float)   # warm start from the measured configuration
 
+    def ik(self, r):
+        """(q_des, qd_des) of the reference r: `iterations` DLS steps from the last q_des (reset() first),
+        qd_des = J* xd_r at q_des."""
+        m = self.model
+        for _ in range(self.iterations):
+            self.q_des = self.q_des + dls(m.jacobian(self.q_des), self.lam) @ (r[:2] - m.fk(self.q_des))
+        return self.q_des, dls(m.jacobian(self.q_des), self.lam) @ r[2:4]
+
     def __call__(self, t, y, r):
         m = self.model
         q, qd = np.asarray(y[:2], float), np.asarray(y[2:4], float)
         if self.q_des is None:
             self.reset(y)
-        for _ in range(self.iterations):
-            self.q_des = self.q_des + dls(m.jacobian(self.q_des), self.lam) @ (r[:2] - m.fk(self.q_des))
-        qd_des = dls(m.jacobian(self.q_des), self.lam) @ r[2:4]
-        return self.kp * (self.q_des - q) + self.kd * (qd_des - qd) - m.gravity_torque(q)
+        q_des, qd_des = self.ik(r)
+        return self.kp * (q_des - q) + self.kd * (qd_des - qd) - m.gravity_torque(q)
 
 
 def osc_computed_torque(model, wn=20.0, zeta=1.0):
@@ -387,6 +396,486 @@ def format_metrics(label, m):
     return s
 
 
+# ---------------------------------------------------------------- DeePC: the data-driven peer
+# Regularized DeePC (Coulson, Lygeros, Doerfler 2019) on the Hankel data the controller FMU
+# learns from: the FMU excites the arm with its own PRBS (the excitation phase of the same
+# co-simulation), and DeePC's Hankel matrices are built from the very window of the FMU's last
+# accepted predictor refresh before the PRBS ends (docs/deepc.md). Per sample one QP, solved
+# with OSQP, warm-started, only its vectors updated.
+
+def block_hankel(w, depth):
+    """Block Hankel matrix of depth `depth` of the samples w (T, d): block row r is
+    w[r:r + c].T, c = T - depth + 1 columns (one per window of `depth` consecutive samples)."""
+    w = np.asarray(w, float)
+    c = len(w) - depth + 1
+    if c < 1:
+        raise ValueError(f"{len(w)} samples make no Hankel column of depth {depth}")
+    return np.vstack([w[r:r + c].T for r in range(depth)])
+
+
+# The DeePC parameters per sample time, from the sweep of `--deepc-sweep` (docs/deepc.md).
+DEEPC_TUNED = {
+    0.01: dict(outputs="q_qdot", q_weight=1e9, qd_weight=0.0, r_weight=1.0, lambda_g=1.0, lambda_y=1e11),
+    0.001: dict(outputs="q_qdot", q_weight=1e12, qd_weight=0.0, r_weight=1.0, lambda_g=1e-6, lambda_y=1e11),
+}
+OSQP_SETTINGS = dict(verbose=False, eps_abs=1e-6, eps_rel=1e-6, warm_starting=True, polishing=False, max_iter=4000)
+
+
+class DeePC:
+    """Regularized DeePC on data pairs (u_k, y_k) = (tau_k-1, y_k), the FMU's identification
+    pairs: the torque held over the sample before y_k was measured. So at sample k, with y_k just
+    read, the past is u_ini = (tau_k-t_ini .. tau_k-1), y_ini = (y_k-t_ini+1 .. y_k), and the
+    future is u = (tau_k .. tau_k+N-1), y = (y_k+1 .. y_k+N): the first future input is the
+    torque to apply now.
+
+    Variables x = [g; u; y; sigma] (g: j columns; sigma: the slack on y_ini). The QP
+        min  sum_s |y_s - y_ref,s|^2_Q + |u_s|^2_R + lambda_g |g|^2 + lambda_y |sigma|^2
+        s.t. Up g = u_ini, Yp g = y_ini + sigma, Uf g = u, Yf g = y, |u| <= tau_max, (1^T g = 1)
+    with the squared 2-norm regularizers (a QP; the paper's 1-norms are not) and, with `affine`
+    (the default), the data centred on their means and the affine constraint 1^T g = 1: the
+    same predictions H g, but the regularizer pulls towards the data's operating point instead
+    of q = 0 rad, and OSQP converges in tens of iterations instead of thousands (docs/deepc.md).
+    `outputs`: "q" (y = q) or "q_qdot" (y = [q; qdot], qd_weight on the qdot rows).
+    The joint reference comes from JointPDDLSIK's IK of the operational reference at t_k
+    (q_des, qd_des) and qdd_des = J* (xdd_r - Jdot qd_des), extrapolated to second order over the
+    horizon (as the FMU's default reference_preview = extrapolate does in operational space).
+    `delay`: compute tau_k+1 from y_k (the FMU's default one_sample_delay): the torque applied now
+    is the one computed at the last sample, fixed as the first future input.
+    After each call: `last` = dict(qp=seconds of the vector updates and the solve, call=seconds of
+    the whole call (reference and IK included), iter, status, polish: OSQP's).
+    """
+
+    def __init__(self, u_data, y_data, t_ini, horizon, dt, *, outputs="q", q_weight=1e6, qd_weight=0.0,
+                 r_weight=1e-2, lambda_g=1e-2, lambda_y=1e6, tau_max=TAU_MAX, affine=True, delay=False,
+                 model=NOMINAL, settings=None):
+        import osqp
+        import scipy.sparse as sp
+
+        if outputs not in ("q", "q_qdot"):
+            raise ValueError(f"outputs {outputs!r}: 'q' or 'q_qdot'")
+        u_data, y_data = np.asarray(u_data, float), np.asarray(y_data, float)
+        self.outputs, self.dt, self.tau_max, self.delay = outputs, float(dt), float(tau_max), bool(delay)
+        self.p = 2 if outputs == "q" else 4
+        y_data = y_data[:, :self.p]
+        self.u_data, self.y_data = u_data, y_data
+        self.m = m = u_data.shape[1]
+        p, ti, n = self.p, int(t_ini), int(horizon)
+        self.t_ini, self.horizon = ti, n
+        self.uc = u_data.mean(axis=0) if affine else np.zeros(m)
+        self.yc = y_data.mean(axis=0) if affine else np.zeros(p)
+        U, Y = block_hankel(u_data - self.uc, ti + n), block_hankel(y_data - self.yc, ti + n)
+        self.j = j = U.shape[1]
+        self.Up, self.Uf, self.Yp, self.Yf = U[:m * ti], U[m * ti:], Y[:p * ti], Y[p * ti:]
+        self.q_bar = np.tile([q_weight] * 2 + [qd_weight] * (p - 2), n)       # diag of Q over the horizon
+        self.weights = dict(q_weight=q_weight, qd_weight=qd_weight, r_weight=r_weight, lambda_g=lambda_g,
+                            lambda_y=lambda_y, affine=affine)
+        # x = [g (j); u (m n); y (p n); sigma (p ti)]
+        self.iu, self.iy, self.isig = j, j + m * n, j + m * n + p * n
+        nx = self.isig + p * ti
+        self.P = sp.diags(2.0 * np.concatenate([np.full(j, lambda_g), np.full(m * n, r_weight), self.q_bar,
+                                                np.full(p * ti, lambda_y)])).tocsc()
+        eye = sp.identity
+        rows = [[sp.csc_matrix(self.Up), None, None, None],
+                [sp.csc_matrix(self.Yp), None, None, -eye(p * ti)],
+                [sp.csc_matrix(self.Uf), -eye(m * n), None, None],
+                [sp.csc_matrix(self.Yf), None, -eye(p * n), None],
+                [sp.csc_matrix((m * n, j)), eye(m * n), None, None]]
+        if affine:
+            rows.append([sp.csc_matrix(np.ones((1, j))), None, None, None])
+        self.A = sp.bmat(rows, format="csc")
+        # rows: [u_ini (m ti) | y_ini (p ti) | 0 (m n + p n) | input bounds (m n) | 1 (affine)]
+        self.ib = m * ti + p * ti + m * n + p * n
+        u_lo, u_hi = -self.tau_max - np.tile(self.uc, n), self.tau_max - np.tile(self.uc, n)
+        self.lo = np.concatenate([np.zeros(self.ib), u_lo, [1.0] if affine else []])
+        self.hi = np.concatenate([np.zeros(self.ib), u_hi, [1.0] if affine else []])
+        self.u_lo, self.u_hi = u_lo.copy(), u_hi.copy()
+        self.qv = np.zeros(nx)
+        self.solver = osqp.OSQP()
+        self.settings = {**OSQP_SETTINGS, **(settings or {})}
+        self.solver.setup(self.P, self.qv, self.A, self.lo, self.hi, **self.settings)
+        self.ik = JointPDDLSIK(model)           # its IK only (the kinematics; its gains are not used)
+        self.taus = self.ys = None
+        self.next_tau = None
+        self.last = {}
+
+    def start(self, taus, ys):
+        """The last t_ini samples before now: taus[s] the torque held over sample s, ys[s] the
+        plant's y at s (q, qdot, ...); the IK warm-starts from the newest q."""
+        self.taus = np.array(taus, float)[-self.t_ini:, :self.m]
+        self.ys = np.array(ys, float)[-self.t_ini:, :self.p]
+        self.ik.reset(np.asarray(ys[-1], float))
+        self.next_tau = None
+
+    def reset(self, y0):
+        """Start from rest at y0 (no excitation record: the past is y0 with zero torque)."""
+        y0 = np.asarray(y0, float)
+        self.start(np.zeros((self.t_ini, self.m)), np.tile(y0[:max(self.p, 2)], (self.t_ini, 1)))
+
+    def joint_reference(self, r):
+        """y_ref over the horizon (n, p): the IK of r(t_k), extrapolated to t_k + s dt, s = 1..n."""
+        model, lam = self.ik.model, self.ik.lam
+        q_des, qd_des = self.ik.ik(r)
+        qdd_des = dls(model.jacobian(q_des), lam) @ (r[4:6] - model.jacobian_dot(q_des, qd_des) @ qd_des)
+        h = self.dt * np.arange(1, self.horizon + 1)[:, None]
+        q = q_des + qd_des * h + 0.5 * qdd_des * h * h
+        return q if self.p == 2 else np.hstack([q, qd_des + qdd_des * h])
+
+    def solve(self, u_ini, y_ini, y_ref, first=None):
+        """The QP for the past (u_ini (t_ini, m), y_ini (t_ini, p)) and y_ref (n, p); `first`: a
+        first future input fixed at this value. Updates the vectors q, l, u only (warm start from
+        the last solution). Returns the future inputs (n, m) and OSQP's result."""
+        mt, pt = self.m * self.t_ini, self.p * self.t_ini
+        b = np.concatenate([(u_ini - self.uc).ravel(), (y_ini - self.yc).ravel()])
+        self.lo[:mt + pt] = b
+        self.hi[:mt + pt] = b
+        if first is not None:
+            self.lo[self.ib:self.ib + self.m] = self.hi[self.ib:self.ib + self.m] = np.asarray(first) - self.uc
+        else:
+            self.lo[self.ib:self.ib + self.m] = self.u_lo[:self.m]
+            self.hi[self.ib:self.ib + self.m] = self.u_hi[:self.m]
+        self.qv[self.iy:self.isig] = -2.0 * self.q_bar * (np.asarray(y_ref) - self.yc).ravel()
+        self.solver.update(q=self.qv, l=self.lo, u=self.hi)
+        res = self.solver.solve(raise_error=False)
+        u = res.x[self.iu:self.iy].reshape(self.horizon, self.m) + self.uc
+        return u, res
+
+    def __call__(self, t, y, r):
+        t0 = time.perf_counter()
+        if self.taus is None:
+            self.reset(y)
+        y = np.asarray(y, float)
+        y_ini = np.vstack([self.ys[1:], y[:self.p]])
+        y_ref = self.joint_reference(np.asarray(r, float))
+        t1 = time.perf_counter()
+        first = self.next_tau if self.delay else None
+        u, res = self.solve(self.taus, y_ini, y_ref, first)
+        if self.delay:
+            tau = u[0] if first is None else first
+            self.next_tau = np.clip(u[1], -self.tau_max, self.tau_max)
+        else:
+            tau = u[0]
+        tau = np.clip(tau, -self.tau_max, self.tau_max)
+        t2 = time.perf_counter()
+        self.taus = np.vstack([self.taus[1:], tau])
+        self.ys = y_ini
+        self.last = dict(qp=t2 - t1, call=t2 - t0, iter=res.info.iter, status=res.info.status_val,
+                         polish=res.info.status_polish)
+        return tau
+
+
+class CoSimSession:
+    """The controller FMU MfoscPlanar2R and the plant FMU in scripts/cosim.py's Gauss-Seidel loop
+    (its _Pair: the same exchange, rows at t_k before the step), driven here so that a peer can
+    take over from the FMU at the switch to control and the FMU's fmi2DoStep can be timed.
+
+    excite(reference) runs the excitation phase (t < excitation_time) and saves both FMUs' states
+    at the switch; track(...) restores them and runs the control phase with the FMU itself
+    ("mfosc") or DeePC ("deepc") on the data of the excitation, so that several tracking runs
+    share one excitation (the FMU states restore bit for bit)."""
+
+    def __init__(self, dt, controller_params=None, plant_params=None, controller_path=None, plant_path=PLANT_FMU):
+        from cosim import CONTROLLER_FMU, _Pair
+        self.dt = float(dt)
+        cparams = {"sample_time": self.dt, **(controller_params or {})}
+        tag = f"{id(self)}"
+        self.controller = Slave(controller_path or CONTROLLER_FMU, f"deepc_controller_{tag}", cparams)
+        try:
+            self.plant = Slave(plant_path, f"deepc_plant_{tag}", plant_params or {})
+        except BaseException:
+            self.controller.close()
+            raise
+        start = {v.name: v.start for v in self.controller.md.modelVariables}
+        par = lambda name, conv=float: conv(cparams.get(name, start[name]))  # noqa: E731
+        # the FMU's own defaults, from its model description
+        self.t_switch, self.settle_time = par("excitation_time"), par("settle_time")
+        self.window, self.horizon = par("window", int), par("horizon", int)
+        self.tau_max = min(par("tau_max[1]"), par("tau_max[2]"))
+        p = {**PLANT_DEFAULTS, **(plant_params or {})}
+        self.q_start = np.array([p["q_start[1]"], p["q_start[2]"]], float)
+        for s in (self.controller, self.plant):
+            s.fmu.enterInitializationMode()
+        self.pair = _Pair(self.controller, self.plant)
+        self.k_switch = int(np.ceil(self.t_switch / self.dt - 1e-9))
+        self.rec = None
+        self.states = None
+
+    def close(self):
+        for s in (self.plant, self.controller):
+            if self.states is not None:
+                try:
+                    s.fmu.freeFMUState(self.states[s is self.plant])
+                except Exception:
+                    pass
+            s.close()
+        self.states = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _row(self, rec, t, r, outputs, tau, fmu_step=np.nan, peer=None):
+        for key, v in (("t", t), ("y", outputs[0]), ("x_ee", outputs[3]), ("r", r), ("tau", tau),
+                       ("fmu_step", fmu_step)):
+            rec[key].append(v)
+        last = peer.last if peer is not None else {}
+        for key in ("qp", "call", "iter", "status", "polish"):
+            rec[f"deepc_{key}"].append(last.get(key, np.nan))
+
+    @staticmethod
+    def _new():
+        return {k: [] for k in ("t", "y", "x_ee", "r", "tau", "fmu_step", "deepc_qp", "deepc_call", "deepc_iter",
+                                "deepc_status", "deepc_polish")}
+
+    def _fmu_sample(self, rec, k, reference, before_step=None):
+        """Row k with the controller FMU: the exchange, then its doStep (timed) and the plant's;
+        `before_step(k, controller, plant)` between the two, as in cosim.cosimulate."""
+        t = k * self.dt
+        r = np.asarray(reference(t), float)
+        outputs, tau = self.pair.gauss_seidel_exchange(r)
+        if before_step is not None:
+            before_step(k, self.controller, self.plant)
+        c = self.controller.fmu
+        t0 = time.perf_counter()
+        c.fmi2DoStep(c.component, t, self.dt, 1)
+        step = time.perf_counter() - t0
+        self._row(rec, t, r, outputs, tau, step)
+        return self._plant_step(t)
+
+    def _plant_step(self, t):
+        try:
+            self.plant.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=self.dt)
+        except Exception:   # the plant refuses a non-finite state: the loop diverged
+            return False
+        return True
+
+    def excite(self, reference, before_step=None):
+        """The excitation phase, rows 0 .. k_switch - 1, with `reference` fed to the FMU as cosim feeds
+        it (`before_step` as cosim's); then the data window and both FMUs' states at the switch."""
+        self.pair.gauss_seidel_exchange(np.asarray(reference(0.0), float))
+        for s in (self.controller, self.plant):
+            s.fmu.exitInitializationMode()
+        self.rec = self._new()
+        for k in range(self.k_switch):
+            if not self._fmu_sample(self.rec, k, reference, before_step):
+                raise RuntimeError(f"the plant failed in the excitation at t = {k * self.dt:g} s")
+        self.states = (self.controller.fmu.getFMUState(), self.plant.fmu.getFMUState())
+        # the window of the FMU's last accepted refresh in the PRBS: the pairs (tau_k-1, y_k),
+        # k = K - T + 1 .. K, T = 2i + j - 1, K the last sample before the PRBS ends
+        # (docs/design.md, Identification; tests/test_deepc.py compares it with the FMU's dump)
+        prbs_end = self.t_switch - self.settle_time
+        self.k_window = int(np.ceil(prbs_end / self.dt - 1e-9)) - 1
+        t_len = 2 * self.horizon + self.window - 1
+        ks = np.arange(self.k_window - t_len + 1, self.k_window + 1)
+        tau, y = np.asarray(self.rec["tau"]), np.asarray(self.rec["y"])
+        self.u_data, self.y_data = tau[ks - 1], y[ks]
+        # that window is the FMU's predictor at the switch: its age is the time since sample K + 1
+        age = self.controller.fmu.getReal([self.controller.vr["predictor_age"]])[0]
+        self.window_is_fmus = abs(age - (self.k_switch - self.k_window - 1) * self.dt) < 0.5 * self.dt
+        return self
+
+    def deepc(self, **params):
+        """A DeePC on the excitation's window: t_ini = N = the FMU's horizon, tau_max the FMU's;
+        `params`: DeePC's keywords (default DEEPC_TUNED of this dt)."""
+        p = {"tau_max": self.tau_max, **DEEPC_TUNED.get(self.dt, DEEPC_TUNED[0.01]), **params}
+        return DeePC(self.u_data, self.y_data, self.horizon, self.horizon, self.dt, **p)
+
+    def track(self, peer, reference, duration, stop_on_divergence=True):
+        """The control phase from the saved states, rows k_switch .. round(duration / dt) - 1: the
+        FMU itself (peer "mfosc") or a DeePC (peer: a DeePC object, started on the excitation's
+        last t_ini samples). Returns the whole run (the excitation's rows first) as arrays: t, y,
+        x_ee, r, tau, fmu_step (s of the FMU's doStep, NaN where it did not step), deepc_qp,
+        deepc_call (s), deepc_iter, deepc_status; q_start, dt, diverged, t_diverged, t_switch."""
+        self.controller.fmu.setFMUState(self.states[0])
+        self.plant.fmu.setFMUState(self.states[1])
+        rec = self._new()
+        n = int(round(duration / self.dt))
+        diverged, t_div = False, None
+        tau_x, y_x = np.asarray(self.rec["tau"]), np.asarray(self.rec["y"])
+        if peer != "mfosc":
+            k0 = self.k_switch
+            peer.start(tau_x[k0 - peer.t_ini:k0], y_x[k0 - peer.t_ini:k0])
+        for k in range(self.k_switch, n):
+            t = k * self.dt
+            if peer == "mfosc":
+                ok = self._fmu_sample(rec, k, reference)
+            else:
+                r = np.asarray(reference(t), float)
+                outputs = self.pair.plant_outputs()
+                y = np.asarray(outputs[0], float)
+                tau = np.clip(peer(t, y, r), -self.tau_max, self.tau_max)
+                self._row(rec, t, r, outputs, tau, peer=peer)
+                if not np.all(np.isfinite(y)) or not np.all(np.isfinite(tau)) \
+                        or np.abs(y[:2] - self.q_start).max() > DIVERGENCE_Q:
+                    diverged, t_div = True, t
+                    if stop_on_divergence:
+                        break
+                self.pair.feed_plant(list(tau))
+                ok = self._plant_step(t)
+            if not ok:
+                diverged, t_div = True, t
+                break
+        out = {}
+        for key in rec:
+            out[key] = np.asarray(self.rec[key] + rec[key], float)
+        out.update(q_start=self.q_start, dt=self.dt, diverged=diverged, t_diverged=t_div, t_switch=self.t_switch)
+        return out
+
+
+def deepc_reference(kind, t_start):
+    """The scenario reference `kind` (circle, bang) through F(q_start) from t_start, as
+    scripts/runs.py builds it for the hinf rows of scripts/campaigns/scenarios.toml."""
+    if kind == "circle":
+        return circle_reference(XC, radius=0.1, period=8.0, t_start=t_start)
+    if kind == "bang":
+        return bang_sine_reference(XC, amplitude=0.1, t_start=t_start)
+    raise ValueError(f"reference {kind!r}: circle or bang")
+
+
+def cost_stats(seconds):
+    """(median, p99) in ms of per-sample times (NaN excluded)."""
+    s = np.asarray(seconds, float)
+    s = s[np.isfinite(s)]
+    return (float(1e3 * np.median(s)), float(1e3 * np.percentile(s, 99))) if s.size else (np.nan, np.nan)
+
+
+def deepc_metrics(run, kind):
+    """baselines.metrics from the switch (settled windows on the bang-bang), the per-sample costs
+    in control (ms: DeePC's QP and call, the FMU's doStep) and OSQP's iterations."""
+    t0 = run["t_switch"]
+    m = metrics(run, t0=t0, settled=2.0 if kind == "bang" else None)
+    control = run["t"] >= t0 - 1e-9
+    m["qp_ms"] = cost_stats(run["deepc_qp"][control])
+    m["call_ms"] = cost_stats(run["deepc_call"][control])
+    m["fmu_ms"] = cost_stats(run["fmu_step"][control])
+    it = run["deepc_iter"][control]
+    it = it[np.isfinite(it)]
+    m["iter"] = (float(np.median(it)), float(it.max())) if it.size else (np.nan, np.nan)
+    st = run["deepc_status"][control]
+    m["unsolved"] = int(np.sum(np.isfinite(st) & (st != 1)))
+    return m
+
+
+def run_deepc(kind, dt, track_time=12.0, deepc_params=None, controller_params=None, plant_params=None):
+    """(deepc run, mfosc run, session facts): the FMU excites the arm for its excitation_time, then
+    DeePC (on that excitation's window) and, from the same saved state, the FMU itself track the
+    reference `kind` for `track_time` s."""
+    with CoSimSession(dt, controller_params, plant_params) as s:
+        ref = deepc_reference(kind, s.t_switch)
+        s.excite(ref)
+        duration = s.t_switch + track_time
+        mine = s.track(s.deepc(**(deepc_params or {})), ref, duration)
+        fmu = s.track("mfosc", ref, duration)
+        facts = dict(window_is_fmus=s.window_is_fmus, window=s.window, horizon=s.horizon, k_window=s.k_window,
+                     t_switch=s.t_switch)
+    return mine, fmu, facts
+
+
+def _ms(pair):
+    return f"{pair[0]:.3g} / {pair[1]:.3g}"
+
+
+def deepc_table(dts=(0.01, 0.001), kinds=("circle", "bang"), track_time=12.0):
+    """The side-by-side table: for each reference and dt, DeePC and the FMU from the same excitation."""
+    lines = ["| reference | dt [ms] | controller | RMS [mm] | max [mm] | settled RMS [mm] | max torque [N m] "
+             "| QP + updates, median / p99 [ms] | whole call [ms] | OSQP iterations, median / max "
+             "| FMU doStep, median / p99 [ms] |", "|" + "---|" * 11]
+    print("\n".join(lines), flush=True)
+    for dt in dts:
+        for kind in kinds:
+            t0 = time.time()
+            mine, fmu, facts = run_deepc(kind, dt, track_time)
+            for label, run in (("DeePC", mine), ("mfosc hinf", fmu)):
+                m = deepc_metrics(run, kind)
+                div = f" (diverged at {m['t_diverged']:.2f} s)" if m["diverged"] else ""
+                settled = f"{1e3 * m['rms_settled']:.3g}" if "rms_settled" in m else ""
+                if label == "DeePC":
+                    costs = [_ms(m["qp_ms"]), _ms(m["call_ms"]), "%.0f / %.0f" % m["iter"], ""]
+                else:
+                    costs = ["", "", "", _ms(m["fmu_ms"])]
+                lines.append(f"| {kind} | {1e3 * dt:g} | {label}{div} | {1e3 * m['rms']:.3g} | {1e3 * m['max']:.3g} "
+                             f"| {settled} | {m['tau_max']:.3g} | " + " | ".join(costs) + " |")
+                print(lines[-1], flush=True)
+            if not facts["window_is_fmus"]:
+                print(f"  NOTE: {kind} at {dt} s: the FMU's predictor at the switch is not the window's", flush=True)
+            print(f"  ({kind}, dt {dt}: {time.time() - t0:.0f} s wall)", file=sys.stderr, flush=True)
+    return "\n".join(lines) + "\n"
+
+
+# The documented DeePC sweep (`--deepc-sweep`, docs/deepc.md): R = 1 (N m)^-2 fixed (only the
+# ratios matter); from one excitation per dt, the circle and the bang-bang reference tracked for
+# DEEPC_SWEEP_TIME s each; OSQP capped at DEEPC_SWEEP_MAX_ITER iterations (the table's runs keep
+# OSQP_SETTINGS' cap).
+DEEPC_SWEEP = {
+    0.01: dict(outputs=["q", "q_qdot"], q_weight=[1e8, 1e9, 1e10], lambda_g=[1, 10], lambda_y=[1e9, 1e11]),
+    0.001: dict(outputs=["q", "q_qdot"], q_weight=[1e10, 1e12], lambda_g=[1e-6, 1e-4], lambda_y=[1e9, 1e11]),
+}
+DEEPC_SWEEP_TIME = {0.01: 8.0, 0.001: 2.0}
+DEEPC_SWEEP_MAX_ITER = 1000
+
+
+def deepc_sweep(dts=(0.01, 0.001)):
+    """Each point of DEEPC_SWEEP on the circle and the bang-bang reference; prints the rows and
+    the pick: the lowest sum of the circle's RMS and the bang-bang's settled RMS among the points
+    that diverged on neither and left at most 1 % of the circle's QPs unsolved (the bang-bang's
+    saturated QPs may hit the cap). Returns the markdown table."""
+    import itertools
+    lines = ["| dt [ms] | outputs | Q | lambda_g | lambda_y | circle RMS [mm] | circle max [mm] "
+             "| bang settled RMS [mm] | bang RMS [mm] | circle QP median / p99 [ms] | unsolved QPs circle / bang |",
+             "|" + "---|" * 11]
+    print("\n".join(lines), flush=True)
+    for dt in dts:
+        grid, best = DEEPC_SWEEP[dt], None
+        with CoSimSession(dt) as s:
+            refs = {kind: deepc_reference(kind, s.t_switch) for kind in ("circle", "bang")}
+            s.excite(refs["circle"])     # both references hold the centre until the switch
+            for values in itertools.product(*grid.values()):
+                p = dict(zip(grid, values), r_weight=1.0, settings=dict(max_iter=DEEPC_SWEEP_MAX_ITER))
+                m, n = {}, {}
+                for kind, ref in refs.items():
+                    run = s.track(s.deepc(**p), ref, s.t_switch + DEEPC_SWEEP_TIME[dt])
+                    m[kind] = deepc_metrics(run, kind)
+                    n[kind] = int(np.sum(run["t"] >= s.t_switch - 1e-9))
+                c, b = m["circle"], m["bang"]
+                div = " (diverged)"
+                lines.append(f"| {1e3 * dt:g} | {p['outputs']} | {p['q_weight']:g} | {p['lambda_g']:g} "
+                             f"| {p['lambda_y']:g} | {1e3 * c['rms']:.3g}{div if c['diverged'] else ''} "
+                             f"| {1e3 * c['max']:.3g} | {1e3 * b['rms_settled']:.3g}{div if b['diverged'] else ''} "
+                             f"| {1e3 * b['rms']:.3g} | {_ms(c['qp_ms'])} | {c['unsolved']} / {b['unsolved']} |")
+                print(lines[-1], flush=True)
+                score = c["rms"] + b["rms_settled"]
+                if not (c["diverged"] or b["diverged"]) and c["unsolved"] <= 0.01 * n["circle"] \
+                        and np.isfinite(score) and (best is None or score < best[0]):
+                    best = (score, {k: p[k] for k in grid})
+        pick = f"pick at {1e3 * dt:g} ms: {best[1] if best else None}"
+        print(pick, flush=True)
+        lines.append(f"\n{pick}\n")
+    return "\n".join(lines) + "\n"
+
+
+DEEPC_SOLVER_VARIANTS = ({}, dict(check_termination=5), dict(check_termination=10), dict(eps_abs=3e-6, eps_rel=3e-6),
+                         dict(eps_abs=1e-7, eps_rel=1e-7))
+
+
+def deepc_solver_sensitivity(dts=(0.01, 0.001)):
+    """The tuned DeePC on the circle (DEEPC_SWEEP_TIME s) with OSQP_SETTINGS changed as in
+    DEEPC_SOLVER_VARIANTS: how much the figures hang on where OSQP stops."""
+    lines = ["| dt [ms] | OSQP settings changed | RMS [mm] | max [mm] | QP median / p99 [ms] | iterations median / max |",
+             "|" + "---|" * 6]
+    print("\n".join(lines), flush=True)
+    for dt in dts:
+        with CoSimSession(dt) as s:
+            ref = deepc_reference("circle", s.t_switch)
+            s.excite(ref)
+            for st in DEEPC_SOLVER_VARIANTS:
+                m = deepc_metrics(s.track(s.deepc(settings=st), ref, s.t_switch + DEEPC_SWEEP_TIME[dt]), "circle")
+                lines.append(f"| {1e3 * dt:g} | {st or 'none'} | {1e3 * m['rms']:.3g} | {1e3 * m['max']:.3g} "
+                             f"| {_ms(m['qp_ms'])} | %.0f / %.0f |" % m["iter"])
+                print(lines[-1], flush=True)
+    return "\n".join(lines) + "\n"
+
+
 def scenarios():
     """(label, name, reference kind, plant_params, model_params) of the comparison table."""
     rows = []
@@ -410,5 +899,26 @@ def main(duration=12.0, dt=0.01):
         print(format_metrics(label, metrics(run, settled=2.0 if ref == "bangsine" else None)))
 
 
+def cli():
+    import argparse
+    ap = argparse.ArgumentParser(description="The model-based baselines (no option), or the DeePC peer.")
+    ap.add_argument("--deepc", action="store_true", help="DeePC beside the controller FMU: the table of docs/deepc.md")
+    ap.add_argument("--deepc-sweep", action="store_true", help="the DeePC parameter sweep of docs/deepc.md")
+    ap.add_argument("--deepc-solver", action="store_true", help="the tuned DeePC with OSQP's settings varied")
+    ap.add_argument("--dt", default="0.01,0.001", help="sample times for --deepc / --deepc-sweep (comma-separated, s)")
+    ap.add_argument("--kinds", default="circle,bang", help="references for --deepc (circle, bang)")
+    ap.add_argument("--track-time", type=float, default=12.0, help="s of tracking after the switch (--deepc)")
+    args = ap.parse_args()
+    dts = tuple(float(x) for x in args.dt.split(","))
+    if args.deepc_sweep:
+        deepc_sweep(dts)
+    elif args.deepc_solver:
+        deepc_solver_sensitivity(dts)
+    elif args.deepc:
+        deepc_table(dts, tuple(args.kinds.split(",")), args.track_time)
+    else:
+        main()
+
+
 if __name__ == "__main__":
-    main()
+    cli()
