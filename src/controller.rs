@@ -505,7 +505,7 @@ impl ControllerConfig {
             (1..=crate::measurement::MAX_SPAN).contains(&span),
             "difference_span",
             span,
-            "in [1, 100] (samples a difference spans)",
+            format!("in [1, {}] (samples a difference spans)", crate::measurement::MAX_SPAN),
         )?;
         let rate = self.torque_rate_limit;
         require(rate >= 0.0 && rate.is_finite(), "torque_rate_limit", rate, ">= 0 (N.m/s; 0: no limit)")?;
