@@ -26,7 +26,8 @@ The dynamics below are plant/src/dynamics.rs in numpy (payload folded into link 
 tests/test_baselines.py checks them against the FMU.
 
 Usage as a script: `python scripts/baselines.py` prints the metrics of every baseline and scenario;
-`--deepc` the DeePC peer beside the controller FMU, `--deepc-sweep` its parameter sweep,
+`--deepc` the DeePC peer beside the controller FMU (`--delay`: on the FMU's one-sample delay),
+`--deepc-sweep` its parameter sweep,
 `--deepc-solver` its sensitivity to OSQP's settings (docs/deepc.md).
 """
 import sys
@@ -776,8 +777,9 @@ def _ms(pair):
     return f"{pair[0]:.3g} / {pair[1]:.3g}"
 
 
-def deepc_table(dts=(0.01, 0.001), kinds=("circle", "bang"), track_time=12.0):
-    """The side-by-side table: for each reference and dt, DeePC and the FMU from the same excitation."""
+def deepc_table(dts=(0.01, 0.001), kinds=("circle", "bang"), track_time=12.0, deepc_params=None):
+    """The side-by-side table: for each reference and dt, DeePC (`deepc_params`: DeePC's keywords
+    over the tuned ones) and the FMU from the same excitation."""
     lines = ["| reference | dt [ms] | controller | RMS [mm] | max [mm] | settled RMS [mm] | max torque [N m] "
              "| QP + updates, median / p99 [ms] | whole call [ms] | OSQP iterations, median / max "
              "| FMU doStep, median / p99 [ms] |", "|" + "---|" * 11]
@@ -785,7 +787,7 @@ def deepc_table(dts=(0.01, 0.001), kinds=("circle", "bang"), track_time=12.0):
     for dt in dts:
         for kind in kinds:
             t0 = time.time()
-            mine, fmu, facts = run_deepc(kind, dt, track_time)
+            mine, fmu, facts = run_deepc(kind, dt, track_time, deepc_params)
             for label, run in (("DeePC", mine), ("mfosc hinf", fmu)):
                 m = deepc_metrics(run, kind)
                 div = f" (diverged at {m['t_diverged']:.2f} s)" if m["diverged"] else ""
@@ -908,6 +910,8 @@ def cli():
     ap.add_argument("--dt", default="0.01,0.001", help="sample times for --deepc / --deepc-sweep (comma-separated, s)")
     ap.add_argument("--kinds", default="circle,bang", help="references for --deepc (circle, bang)")
     ap.add_argument("--track-time", type=float, default=12.0, help="s of tracking after the switch (--deepc)")
+    ap.add_argument("--delay", action="store_true",
+                    help="--deepc with DeePC on the FMU's one-sample delay (tau_k+1 from y_k), the tuned weights")
     args = ap.parse_args()
     dts = tuple(float(x) for x in args.dt.split(","))
     if args.deepc_sweep:
@@ -915,7 +919,7 @@ def cli():
     elif args.deepc_solver:
         deepc_solver_sensitivity(dts)
     elif args.deepc:
-        deepc_table(dts, tuple(args.kinds.split(",")), args.track_time)
+        deepc_table(dts, tuple(args.kinds.split(",")), args.track_time, {"delay": True} if args.delay else None)
     else:
         main()
 
